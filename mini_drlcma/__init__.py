@@ -1,0 +1,48 @@
+"""mini_drlcma: fine-tuning deep RL with gradient-free optimisation, in NumPy.
+
+A teaching implementation of [dB20]. A deep policy π(o) = h(g(o; θ_s); θ_a) is
+first trained by DQN or DDPG with parameter-space noise; then the encoder θ_s is
+frozen and CMA-ES fine-tunes the action-selection parameters θ_a on the true,
+undiscounted return.
+
+Reading order (the order in which data flows):
+
+1. ``magman``      the Magman environment (pymunk physics, gymnasium API)
+2. ``mlp``         MLP with manual backprop, layer norm, activations, losses
+3. ``optim``       Adam and per-tensor gradient clipping
+4. ``policy``      the split π = h(g(o)): encoder θ_s and head θ_a
+5. ``replay``      the experience replay buffer
+6. ``param_noise`` parameter-space noise and the adaptive σ of [dB20 eq. 2]
+7. ``dqn``         DQN with an explicit policy head
+8. ``ddpg``        DDPG
+9. ``cmaes``       CMA-ES (ask/tell) from scratch
+10. ``evaluate``   rollouts and test evaluation
+11. ``finetune``   the two-phase pipeline: DRL → switch → CMA-ES → test
+12. ``__main__``   ``python -m mini_drlcma``: the main job and the experiments
+
+References (the keys cited in comments throughout the code):
+
+[dB20] T. de Bruin, J. Kober, K. Tuyls, R. Babuška. Fine-tuning deep RL with
+       gradient-free optimization. IFAC World Congress, 2020.
+[M15]  V. Mnih et al. Human-level control through deep reinforcement learning.
+       Nature 518, 2015.
+[L16]  T. Lillicrap et al. Continuous control with deep reinforcement learning.
+       ICLR, 2016.
+[P18]  M. Plappert et al. Parameter space noise for exploration. ICLR, 2018.
+[H16]  N. Hansen. The CMA evolution strategy: a tutorial. arXiv:1604.00772, 2016.
+"""
+
+import gymnasium
+
+__version__ = "0.1.0"
+
+MAGMAN_ID = "mini_drlcma/Magman-v0"
+
+# Since gymnasium 1.0 the "gymnasium.envs" entry-point group is no longer read:
+# importing the package registers the environment.
+if MAGMAN_ID not in gymnasium.envs.registry:
+    gymnasium.register(
+        id=MAGMAN_ID,
+        entry_point="mini_drlcma.magman:MagmanEnv",
+        max_episode_steps=100,  # 2.0 s at 50 Hz
+    )

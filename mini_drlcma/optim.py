@@ -1,0 +1,90 @@
+"""Adam (Kingma & Ba, 2015) and per-tensor gradient clipping.
+
+Both work on the plain parameter dicts of :mod:`mini_drlcma.mlp`.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def check_like(grads: dict, params: dict, name: str = "grads") -> None:
+    """Raise ValueError unless ``grads`` has exactly the keys and shapes of ``params``."""
+    if grads.keys() != params.keys():
+        raise ValueError(f"{name} keys {sorted(grads)} differ from params keys {sorted(params)}")
+    for key, p in params.items():
+        if np.shape(grads[key]) != p.shape:
+            raise ValueError(f"{name}[{key!r}] has shape {np.shape(grads[key])}, "
+                             f"params[{key!r}] has {p.shape}")
+
+
+def clip_by_norm(grads: dict, max_norm: float) -> dict:
+    """Scale each tensor whose L2 norm exceeds ``max_norm`` down to that norm.
+
+    The paper clips each tensor separately (norm 10), not the global norm.
+    Returns a new dict; tensors under the limit are passed through unchanged.
+    """
+    if not max_norm > 0:
+        raise ValueError(f"max_norm must be positive, got {max_norm}")
+    clipped = {}
+    for key, g in grads.items():
+        norm = np.sqrt(np.sum(g * g))
+        clipped[key] = g * (max_norm / norm) if norm > max_norm else g
+    return clipped
+
+
+class Adam:
+    """Adam with bias correction; ``step`` updates the parameters in place.
+
+    m ← β₁ m + (1 − β₁) g,  v ← β₂ v + (1 − β₂) g²,
+    p ← p − lr · (m / (1 − β₁ᵗ)) / (sqrt(v / (1 − β₂ᵗ)) + ε)
+
+    Parameters
+    ----------
+    params : dict of arrays, the parameters to be optimised (for shapes)
+    lr : float, learning rate
+    betas : (β₁, β₂), decay rates of the moment estimates, each in [0, 1)
+    eps : float, added to the denominator
+    """
+
+    def __init__(self, params: dict, lr=1e-3, betas=(0.9, 0.999), eps=1e-8):
+        if not lr > 0:
+            raise ValueError(f"lr must be positive, got {lr}")
+        if not (0 <= betas[0] < 1 and 0 <= betas[1] < 1):
+            raise ValueError(f"betas must lie in [0, 1), got {betas}")
+        if not eps > 0:
+            raise ValueError(f"eps must be positive, got {eps}")
+        self.lr, self.betas, self.eps = float(lr), tuple(betas), float(eps)
+        self.m = {k: np.zeros_like(v) for k, v in params.items()}
+        self.v = {k: np.zeros_like(v) for k, v in params.items()}
+        self.t = 0
+
+    def step(self, params: dict, grads: dict) -> None:
+        """One Adam update of ``params`` (in place) with ``grads`` (same keys/shapes)."""
+        check_like(grads, params)
+        b1, b2 = self.betas
+        self.t += 1
+        # fold both bias corrections into one step size
+        step = self.lr * np.sqrt(1 - b2 ** self.t) / (1 - b1 ** self.t)
+        eps_hat = self.eps * np.sqrt(1 - b2 ** self.t)
+        for key, p in params.items():
+            g, m, v = grads[key], self.m[key], self.v[key]
+            m *= b1
+            m += (1 - b1) * g
+            v *= b2
+            v += (1 - b2) * (g * g)
+            p -= step * m / (np.sqrt(v) + eps_hat)
+
+    def state_dict(self) -> dict:
+        """Moments and step count as plain arrays (for checkpoints)."""
+        out = {f"m/{k}": v for k, v in self.m.items()}
+        out.update({f"v/{k}": v for k, v in self.v.items()})
+        out["t"] = np.array(self.t)
+        return out
+
+    def load_state_dict(self, state: dict) -> None:
+        """Restore what :meth:`state_dict` returned."""
+        for k in self.m:
+            self.m[k][...] = state[f"m/{k}"]
+            self.v[k][...] = state[f"v/{k}"]
+        self.t = int(state["t"])

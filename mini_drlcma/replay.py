@@ -1,0 +1,88 @@
+"""Experience replay: a preallocated ring of NumPy arrays, sampled uniformly."""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+
+
+class Batch(NamedTuple):
+    """A minibatch of transitions (B is the batch size)."""
+    obs: np.ndarray         # (B, obs_dim) float64
+    actions: np.ndarray     # (B, *action_shape) float64, or (B,) int64 for discrete
+    rewards: np.ndarray     # (B,) float64
+    next_obs: np.ndarray    # (B, obs_dim) float64
+    terminated: np.ndarray  # (B,) float64: 1.0 for a true terminal, never for truncation
+
+
+class ReplayBuffer:
+    """Fixed-capacity FIFO of transitions ``(o, a, r, o', T)``.
+
+    When full, the oldest transition is overwritten. Only ``terminated`` is
+    stored: a time-limit truncation is not a terminal state ([dB20] sec. 4.2,
+    the (1 − T) factor of the training target).
+
+    Parameters
+    ----------
+    capacity : int, maximum number of transitions kept
+    obs_dim : int, length of an observation vector
+    action_shape : tuple, shape of one action; ``()`` for a discrete action
+    discrete : bool, store actions as int64 (DQN) instead of float64
+    """
+
+    def __init__(self, capacity: int, obs_dim: int, action_shape=(), discrete=False):
+        if capacity < 1:
+            raise ValueError(f"capacity must be at least 1, got {capacity}")
+        self.capacity = int(capacity)
+        self.obs = np.zeros((capacity, obs_dim))
+        self.actions = np.zeros((capacity, *action_shape), np.int64 if discrete else np.float64)
+        self.rewards = np.zeros(capacity)
+        self.next_obs = np.zeros((capacity, obs_dim))
+        self.terminated = np.zeros(capacity)
+        self.size = 0   # number of stored transitions
+        self.next = 0   # index the next transition is written to
+
+    def __len__(self) -> int:
+        return self.size
+
+    def add(self, obs, action, reward, next_obs, terminated) -> None:
+        """Store one transition, overwriting the oldest when full."""
+        obs, next_obs = np.asarray(obs), np.asarray(next_obs)
+        if obs.shape != self.obs.shape[1:] or next_obs.shape != self.obs.shape[1:]:
+            raise ValueError(f"obs and next_obs must have shape {self.obs.shape[1:]}, "
+                             f"got {obs.shape} and {next_obs.shape}")
+        if np.shape(action) != self.actions.shape[1:]:
+            raise ValueError(f"action must have shape {self.actions.shape[1:]}, "
+                             f"got {np.shape(action)}")
+        if np.ndim(reward) != 0 or np.ndim(terminated) != 0:
+            raise ValueError("reward and terminated must be scalars")
+        i = self.next
+        self.obs[i], self.actions[i], self.rewards[i] = obs, action, reward
+        self.next_obs[i], self.terminated[i] = next_obs, float(terminated)
+        self.next = (i + 1) % self.capacity
+        self.size = min(self.size + 1, self.capacity)
+
+    def sample(self, batch_size: int, rng: np.random.Generator) -> Batch:
+        """Draw ``batch_size`` transitions uniformly, with replacement."""
+        if batch_size < 1:
+            raise ValueError(f"batch_size must be at least 1, got {batch_size}")
+        if self.size == 0:
+            raise ValueError("cannot sample from an empty ReplayBuffer")
+        idx = rng.integers(0, self.size, batch_size)
+        return Batch(self.obs[idx], self.actions[idx], self.rewards[idx],
+                     self.next_obs[idx], self.terminated[idx])
+
+    def state_dict(self) -> dict:
+        """The stored transitions and ring position as plain arrays."""
+        n = self.size
+        return {"obs": self.obs[:n], "actions": self.actions[:n], "rewards": self.rewards[:n],
+                "next_obs": self.next_obs[:n], "terminated": self.terminated[:n],
+                "size": np.array(n), "next": np.array(self.next)}
+
+    def load_state_dict(self, state: dict) -> None:
+        """Restore what :meth:`state_dict` returned (same capacity and shapes)."""
+        n = int(state["size"])
+        for name in ("obs", "actions", "rewards", "next_obs", "terminated"):
+            getattr(self, name)[:n] = state[name]
+        self.size, self.next = n, int(state["next"])
