@@ -1,5 +1,7 @@
 """Gradient checks of the MLP and losses against central finite differences."""
 
+import zlib
+
 import numpy as np
 import pytest
 
@@ -35,7 +37,7 @@ SHAPES = [[3, 5, 2], [2, 7, 6, 4], [4, 3]]
 @pytest.mark.parametrize("layer_norm", [True, False])
 @pytest.mark.parametrize("out_activation", ["identity", "tanh"])
 def test_backward_matches_finite_differences(sizes, activation, layer_norm, out_activation):
-    rng = np.random.default_rng(hash((tuple(sizes), activation, layer_norm)) % 2**32)
+    rng = np.random.default_rng(zlib.crc32(f"{sizes}{activation}{layer_norm}{out_activation}".encode()))
     net = MLP(sizes, activation=activation, layer_norm=layer_norm, out_activation=out_activation)
     params = net.init(rng)
     for v in params.values():  # move gains/shifts/biases off their special init values
