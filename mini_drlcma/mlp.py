@@ -58,23 +58,26 @@ def layer_norm(z: np.ndarray, gain: np.ndarray, shift: np.ndarray):
     """Normalise each row of ``z`` (B, n) to zero mean and unit variance.
 
     Returns ``(h, z_hat, inv_std)`` with ``h = z_hat · gain + shift``.
+    Row means are taken as ``z @ (1/n)`` (a matrix-vector product is faster
+    than ``mean(axis=1)`` at these sizes).
     """
-    mean = z.mean(axis=1, keepdims=True)  # (B, 1)
-    centred = z - mean
-    inv_std = 1.0 / np.sqrt((centred * centred).mean(axis=1, keepdims=True) + LN_EPS)
-    z_hat = centred * inv_std  # (B, n)
+    row_mean = np.full(z.shape[1], 1.0 / z.shape[1])
+    centred = z - (z @ row_mean)[:, None]                          # (B, n)
+    inv_std = 1.0 / np.sqrt((centred * centred) @ row_mean + LN_EPS)[:, None]  # (B, 1)
+    z_hat = centred * inv_std
     return z_hat * gain + shift, z_hat, inv_std
 
 
 def layer_norm_backward(dh, z_hat, inv_std, gain):
     """Backward of :func:`layer_norm`: returns ``(dz, dgain, dshift)``."""
-    dgain = (dh * z_hat).sum(axis=0)
-    dshift = dh.sum(axis=0)
-    dz_hat = dh * gain  # (B, n)
-    n = z_hat.shape[1]
+    col_sum = np.ones(dh.shape[0])
+    dgain = col_sum @ (dh * z_hat)                                 # Σ over the batch
+    dshift = col_sum @ dh
+    dz_hat = dh * gain                                             # (B, n)
+    row_mean = np.full(z_hat.shape[1], 1.0 / z_hat.shape[1])
     # dz = (1/σ) (dẑ − mean(dẑ) − ẑ · mean(dẑ · ẑ)), means over the row
-    dz = inv_std * (dz_hat - dz_hat.sum(axis=1, keepdims=True) / n
-                    - z_hat * ((dz_hat * z_hat).sum(axis=1, keepdims=True) / n))
+    dz = inv_std * (dz_hat - (dz_hat @ row_mean)[:, None]
+                    - z_hat * ((dz_hat * z_hat) @ row_mean)[:, None])
     return dz, dgain, dshift
 
 
@@ -165,7 +168,22 @@ class MLP:
             x = a
         return x, cache
 
-    def backward(self, params: dict, cache: list, dy: np.ndarray):
+    def predict_one(self, params: dict, x: np.ndarray) -> np.ndarray:
+        """The forward pass for one observation (n_in,) → (n_out,), without a cache.
+
+        The same maths as :meth:`forward`, written for 1-D vectors: acting
+        happens once per env step, so this path is kept short.
+        """
+        for i in range(self.n_layers):
+            last = i == self.n_layers - 1
+            z = x @ params[f"W{i}"] + params[f"b{i}"]
+            if self.layer_norm and not last:
+                c = z - z.mean()
+                z = c * (params[f"gain{i}"] / np.sqrt(c @ c / c.size + LN_EPS)) + params[f"shift{i}"]
+            x = activate(self.out_activation if last else self.activation, z)
+        return x
+
+    def backward(self, params: dict, cache: list, dy: np.ndarray, param_grads: bool = True):
         """Backward pass: gradients of a scalar loss given ``dy = ∂loss/∂y``.
 
         Parameters
@@ -173,10 +191,13 @@ class MLP:
         params : dict, the parameters used in the forward pass
         cache : list, from :meth:`forward`
         dy : (B, n_out) array
+        param_grads : bool
+            False skips the parameter gradients (``grads`` is then empty):
+            for when only ``dx`` is needed, as in DDPG's actor step.
 
         Returns
         -------
-        grads : dict with the same keys and shapes as ``params``
+        grads : dict with the same keys and shapes as ``params`` (or empty)
         dx : (B, n_in) array, ∂loss/∂x
         """
         batch = cache[-1][3].shape[0]
@@ -190,12 +211,14 @@ class MLP:
             x, z_hat, inv_std, a = cache[i]
             dz = activate_backward(self.out_activation if last else self.activation, a, da)
             if z_hat is not None:
-                dz, grads[f"gain{i}"], grads[f"shift{i}"] = layer_norm_backward(
-                    dz, z_hat, inv_std, params[f"gain{i}"])
-            grads[f"W{i}"] = x.T @ dz  # (n_i, B) @ (B, n_i+1)
-            grads[f"b{i}"] = dz.sum(axis=0)
+                dz, dgain, dshift = layer_norm_backward(dz, z_hat, inv_std, params[f"gain{i}"])
+                if param_grads:
+                    grads[f"gain{i}"], grads[f"shift{i}"] = dgain, dshift
+            if param_grads:
+                grads[f"W{i}"] = x.T @ dz  # (n_i, B) @ (B, n_i+1)
+                grads[f"b{i}"] = np.ones(len(dz)) @ dz  # Σ over the batch
             da = dz @ params[f"W{i}"].T  # (B, n_i+1) @ (n_i+1, n_i)
-        return {k: grads[k] for k in params}, da
+        return ({k: grads[k] for k in params} if param_grads else {}), da
 
 
 # --- flat vectors (what CMA-ES and parameter noise work on) -----------------

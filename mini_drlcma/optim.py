@@ -28,7 +28,7 @@ def clip_by_norm(grads: dict, max_norm: float) -> dict:
         raise ValueError(f"max_norm must be positive, got {max_norm}")
     clipped = {}
     for key, g in grads.items():
-        norm = np.sqrt(np.sum(g * g))
+        norm = np.sqrt(np.vdot(g, g))
         clipped[key] = g * (max_norm / norm) if norm > max_norm else g
     return clipped
 
@@ -55,8 +55,10 @@ class Adam:
         if not eps > 0:
             raise ValueError(f"eps must be positive, got {eps}")
         self.lr, self.betas, self.eps = float(lr), tuple(betas), float(eps)
-        self.m = {k: np.zeros_like(v) for k, v in params.items()}
-        self.v = {k: np.zeros_like(v) for k, v in params.items()}
+        size = sum(v.size for v in params.values())
+        # the moments of all tensors as two flat vectors: a handful of large
+        # NumPy operations per step instead of many small ones
+        self.m, self.v = np.zeros(size), np.zeros(size)
         self.t = 0
 
     def step(self, params: dict, grads: dict) -> None:
@@ -64,27 +66,25 @@ class Adam:
         check_like(grads, params)
         b1, b2 = self.betas
         self.t += 1
-        # fold both bias corrections into one step size
+        g = np.concatenate([np.ravel(grads[k]) for k in params])
+        self.m *= b1
+        self.m += (1 - b1) * g                    # m ← β₁ m + (1 − β₁) g
+        self.v *= b2
+        self.v += (1 - b2) * (g * g)              # v ← β₂ v + (1 − β₂) g²
+        # both bias corrections folded into one step size and ε:
+        # lr m̂ / (sqrt(v̂) + ε) = step · m / (sqrt(v) + ε sqrt(1 − β₂ᵗ))
         step = self.lr * np.sqrt(1 - b2 ** self.t) / (1 - b1 ** self.t)
-        eps_hat = self.eps * np.sqrt(1 - b2 ** self.t)
-        for key, p in params.items():
-            g, m, v = grads[key], self.m[key], self.v[key]
-            m *= b1
-            m += (1 - b1) * g
-            v *= b2
-            v += (1 - b2) * (g * g)
-            p -= step * m / (np.sqrt(v) + eps_hat)
+        update = self.m / (np.sqrt(self.v) + self.eps * np.sqrt(1 - b2 ** self.t))
+        update *= step
+        start = 0
+        for p in params.values():
+            p -= update[start:start + p.size].reshape(p.shape)
+            start += p.size
 
     def state_dict(self) -> dict:
         """Moments and step count as plain arrays (for checkpoints)."""
-        out = {f"m/{k}": v for k, v in self.m.items()}
-        out.update({f"v/{k}": v for k, v in self.v.items()})
-        out["t"] = np.array(self.t)
-        return out
+        return {"m": self.m.copy(), "v": self.v.copy(), "t": np.array(self.t)}
 
     def load_state_dict(self, state: dict) -> None:
         """Restore what :meth:`state_dict` returned."""
-        for k in self.m:
-            self.m[k][...] = state[f"m/{k}"]
-            self.v[k][...] = state[f"v/{k}"]
-        self.t = int(state["t"])
+        self.m[...], self.v[...], self.t = state["m"], state["v"], int(state["t"])

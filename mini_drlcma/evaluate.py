@@ -1,0 +1,50 @@
+"""Rollouts and test evaluation: the one place where episodes are scored.
+
+Returns are **undiscounted** sums of rewards: the objective the paper
+fine-tunes for ([dB20] sec. 4), whatever discount the learner uses.
+"""
+
+from __future__ import annotations
+
+from typing import Callable, NamedTuple
+
+import numpy as np
+
+
+class EvalResult(NamedTuple):
+    """Undiscounted returns of ``episodes`` test episodes."""
+    mean: float
+    std: float
+    returns: np.ndarray  # (episodes,)
+
+
+def rollout(env, act: Callable, seed=None, max_steps=None) -> float:
+    """Play one episode with ``act(obs) -> action``; return its undiscounted return.
+
+    The episode ends when the env says terminated or truncated, or after
+    ``max_steps`` steps if given.
+    """
+    obs, _ = env.reset(seed=seed)
+    total, steps, done = 0.0, 0, False
+    while not done:
+        obs, reward, terminated, truncated, _ = env.step(act(obs))
+        total += float(reward)
+        steps += 1
+        done = terminated or truncated or (max_steps is not None and steps >= max_steps)
+    return total
+
+
+def episode_seeds(seed: int, episodes: int) -> list:
+    """``episodes`` integer env seeds drawn from a generator made from ``seed``."""
+    return np.random.default_rng(seed).integers(0, 2**31 - 1, episodes).tolist()
+
+
+def evaluate(env, act: Callable, episodes: int = 100, seed: int = 0) -> EvalResult:
+    """Mean and standard deviation of the undiscounted return over ``episodes`` rollouts.
+
+    No exploration: pass a greedy ``act`` (for example ``policy.act``).
+    """
+    if episodes < 1:
+        raise ValueError(f"episodes must be at least 1, got {episodes}")
+    returns = np.array([rollout(env, act, s) for s in episode_seeds(seed, episodes)])
+    return EvalResult(float(returns.mean()), float(returns.std()), returns)

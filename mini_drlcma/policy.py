@@ -1,0 +1,132 @@
+"""The paper's split policy π(o) = h(g(o; θ_s); θ_a) ([dB20] sec. 4.1).
+
+``g`` is the state encoder (parameters θ_s; ``None`` means the identity, as
+for DDPG on Magman where the whole actor is the head) and ``h`` the
+action-selection head (parameters θ_a). CMA-ES only ever sees the flat
+vector of θ_a: :meth:`Policy.head_vector` and :meth:`Policy.with_head`.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+
+import numpy as np
+
+from .mlp import MLP, flatten, unflatten
+
+
+class Policy:
+    """A greedy policy made of an encoder g and a head h.
+
+    Parameters
+    ----------
+    encoder : MLP or None
+        g; None is the identity (s̄ = o).
+    encoder_params : dict (empty when ``encoder`` is None)
+    head : MLP
+        h, from s̄ to (B, n_out): actions in [−1, 1] (continuous) or logits (discrete).
+    head_params : dict
+    action_low, action_high : (n_out,) arrays or None
+        Bounds of a continuous action space: the head's output in [−1, 1] is
+        rescaled to them. None for a discrete policy (``act`` returns argmax).
+    """
+
+    def __init__(self, encoder, encoder_params, head, head_params,
+                 action_low=None, action_high=None):
+        self.encoder, self.encoder_params = encoder, encoder_params
+        self.head, self.head_params = head, head_params
+        self.discrete = action_low is None
+        self.action_low = None if self.discrete else np.asarray(action_low, np.float64)
+        self.action_high = None if self.discrete else np.asarray(action_high, np.float64)
+
+    # --- evaluation ---------------------------------------------------------
+
+    def features(self, obs: np.ndarray) -> np.ndarray:
+        """s̄ = g(o; θ_s) for a batch of observations (B, obs_dim) → (B, d)."""
+        if self.encoder is None:
+            return obs
+        return self.encoder.forward(self.encoder_params, obs)[0]
+
+    def head_output(self, features: np.ndarray, head_params=None) -> np.ndarray:
+        """h(s̄; θ_a) for (B, d) features → (B, n_out); ``head_params`` default θ_a."""
+        params = self.head_params if head_params is None else head_params
+        return self.head.forward(params, features)[0]
+
+    def to_env(self, out: np.ndarray):
+        """One head output (n_out,) → an env action (rescaled, or the argmax index)."""
+        if self.discrete:
+            return int(np.argmax(out))
+        return self.action_low + (out + 1.0) * 0.5 * (self.action_high - self.action_low)
+
+    def act(self, obs):
+        """The greedy action for one observation (obs_dim,), no exploration noise."""
+        x = np.asarray(obs, dtype=np.float64)
+        if x.ndim != 1:
+            raise ValueError(f"obs must be one 1-D observation, got shape {x.shape}")
+        if self.encoder is not None:
+            x = self.encoder.predict_one(self.encoder_params, x)
+        return self.to_env(self.head.predict_one(self.head_params, x))
+
+    # --- the head as a flat vector (for CMA-ES) ------------------------------
+
+    def head_vector(self) -> np.ndarray:
+        """θ_a as one 1-D vector (a copy)."""
+        return flatten(self.head_params)
+
+    def with_head(self, vec: np.ndarray) -> "Policy":
+        """A new policy with head θ_a = ``vec``; the encoder θ_s is shared, untouched."""
+        return Policy(self.encoder, self.encoder_params, self.head,
+                      unflatten(vec, like=self.head_params), self.action_low, self.action_high)
+
+    def copy(self) -> "Policy":
+        """A deep copy of all parameters."""
+        return Policy(self.encoder, {k: v.copy() for k, v in self.encoder_params.items()},
+                      self.head, {k: v.copy() for k, v in self.head_params.items()},
+                      self.action_low, self.action_high)
+
+    # --- saving ---------------------------------------------------------------
+
+    def save(self, path) -> None:
+        """Write the policy to ``path`` (.npz, no pickle), atomically."""
+        arrays = {f"encoder/{k}": v for k, v in self.encoder_params.items()}
+        arrays.update({f"head/{k}": v for k, v in self.head_params.items()})
+        if not self.discrete:
+            arrays["action_low"], arrays["action_high"] = self.action_low, self.action_high
+        arrays["architecture"] = np.array(json.dumps(
+            {"encoder": _describe(self.encoder), "head": _describe(self.head)}))
+        save_npz_atomic(path, arrays)
+
+    @classmethod
+    def load(cls, path) -> "Policy":
+        """Read a policy written by :meth:`save`."""
+        with np.load(path, allow_pickle=False) as data:
+            arch = json.loads(str(data["architecture"]))
+            enc = {k[8:]: data[k] for k in data.files if k.startswith("encoder/")}
+            head = {k[5:]: data[k] for k in data.files if k.startswith("head/")}
+            low = data["action_low"] if "action_low" in data.files else None
+            high = data["action_high"] if "action_high" in data.files else None
+        encoder = None if arch["encoder"] is None else MLP(**arch["encoder"])
+        return cls(encoder, enc, MLP(**arch["head"]), head, low, high)
+
+
+def _describe(net):
+    if net is None:
+        return None
+    return dict(sizes=net.sizes, activation=net.activation, layer_norm=net.layer_norm,
+                out_activation=net.out_activation, out_init=net.out_init)
+
+
+def save_npz_atomic(path, arrays: dict) -> None:
+    """``np.savez`` to a temporary file in the same folder, then ``os.replace``."""
+    path = os.fspath(path)
+    folder = os.path.dirname(os.path.abspath(path))
+    fd, tmp = tempfile.mkstemp(dir=folder, suffix=".npz")
+    try:
+        with os.fdopen(fd, "wb") as f:
+            np.savez(f, **arrays)
+        os.replace(tmp, path)
+    except BaseException:
+        os.unlink(tmp)
+        raise
