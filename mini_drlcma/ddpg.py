@@ -115,11 +115,32 @@ def check_box(space, name="action space") -> None:
         raise ValueError(f"DDPG needs a bounded action space, got {space}")
 
 
+def _check_finite(name: str, loss: float, update: int) -> None:
+    """Stop training, before any parameter changes, when a loss is NaN or inf."""
+    if not np.isfinite(loss):
+        raise FloatingPointError(f"non-finite {name} loss {loss} at update {update}")
+
+
 def soft_update(target: dict, online: dict, tau: float) -> None:
     """θ⁻ ← τ θ + (1 − τ) θ⁻, in place."""
     for k, t in target.items():
         t *= 1.0 - tau
         t += tau * online[k]
+
+
+def actor_gradient(actor, critic, actor_params, critic_params, obs):
+    """The deterministic policy gradient [L16] of loss = −mean_o Q(o, π(o)).
+
+    ∂loss/∂θ_π = −mean ∂Q/∂a · ∂π/∂θ_π: the critic's gradient w.r.t. its
+    action input, backpropagated through the actor. ``obs`` is (B, n_obs).
+    Returns ``(loss, grads)`` with grads keyed like ``actor_params``.
+    """
+    a, actor_cache = actor.forward(actor_params, obs)
+    q, cache = critic.forward(critic_params, np.hstack([obs, a]))     # (B, 1)
+    _, dx = critic.backward(critic_params, cache, np.full_like(q, -1.0 / len(q)),
+                            param_grads=False)                       # dx: (B, n_obs + n_act)
+    grads, _ = actor.backward(actor_params, actor_cache, dx[:, obs.shape[1]:])
+    return -float(q.mean()), grads
 
 
 class DDPG:
@@ -161,26 +182,21 @@ class DDPG:
         # critic: Huber(Q(o, a) − y) + c‖θ_Q‖²
         q, cache = critic.forward(self.critic_params, np.hstack([b.obs, b.actions]))
         critic_loss, dq = huber(q[:, 0], y)
+        _check_finite("critic", critic_loss, self.history.updates + 1)
         grads, _ = critic.backward(self.critic_params, cache, dq[:, None])
         l2_loss, l2_grads = l2_penalty(self.critic_params, cfg.critic_l2)
         for k, g in l2_grads.items():
             grads[k] += g
         self.critic_opt.step(self.critic_params, clip_by_norm(grads, cfg.clip_norm))
         # actor: ascend Q(o, π(o)) through the critic's input gradient ∂Q/∂a   [L16]
-        a, actor_cache = actor.forward(self.actor_params, b.obs)
-        q_pi, cache = critic.forward(self.critic_params, np.hstack([b.obs, a]))
-        actor_loss = -float(q_pi.mean())
-        _, dx = critic.backward(self.critic_params, cache, np.full_like(q_pi, -1.0 / len(q_pi)),
-                                param_grads=False)
-        grads, _ = actor.backward(self.actor_params, actor_cache, dx[:, -self.n_act:])
+        actor_loss, grads = actor_gradient(actor, critic, self.actor_params,
+                                           self.critic_params, b.obs)
+        _check_finite("actor", actor_loss, self.history.updates + 1)
         self.actor_opt.step(self.actor_params, clip_by_norm(grads, cfg.clip_norm))
         # targets: θ⁻ ← τ θ + (1 − τ) θ⁻
         soft_update(self.actor_target, self.actor_params, cfg.tau)
         soft_update(self.critic_target, self.critic_params, cfg.tau)
         self.history.updates += 1
-        if not (np.isfinite(critic_loss) and np.isfinite(actor_loss)):
-            raise FloatingPointError(f"non-finite loss at update {self.history.updates}: "
-                                     f"critic {critic_loss}, actor {actor_loss}")
         return critic_loss + l2_loss, actor_loss
 
     # --- one episode ------------------------------------------------------------

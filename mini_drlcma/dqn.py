@@ -1,0 +1,241 @@
+"""DQN [M15] with an explicit policy head [P18], explored with parameter noise ([dB20] secs. 4.2–4.3).
+
+Order of this module, as the algorithm runs: config → networks → one update
+→ one training episode → the training loop.
+
+Networks: a shared encoder s̄ = g(o; θ_s) (tanh + layer norm), a linear Q
+head Q(s̄, ·; θ_Q) and a linear policy head π(s̄; θ_a) = softmax(logits).
+Every ``train_every`` env steps, one update from a uniform minibatch:
+
+    y = r + (1 − T) γ Q⁻(s̄', argmax π⁻(s̄'))        target [dB20 sec. 4.2]
+    Q:      minimise Huber(Q(s̄, a) − y) + c‖θ_{Q,a}‖²  (encoder and Q head)
+    policy: minimise cross-entropy(π(s̄), argmax_a Q(s̄, a)), with s̄ held
+            fixed: its gradient stops at the encoder
+    targets: θ⁻ ← θ every ``target_every`` env steps
+
+Per episode: θ_ā ~ N(θ_a, σ² I) on the policy head [dB20 eq. 1]; after it, σ
+follows [dB20 eq. 2] with d = the fraction of the episode's observations on
+which argmax π̃ ≠ argmax π, and δ = ε.
+
+Differences from the paper
+--------------------------
+1. Small MLP encoders for vector observations instead of the Atari/CarRacing
+   convolutional networks.
+2. The first ``warmup_steps`` env steps use uniform random actions, and never
+   count as θ*.
+3. The L2 penalty c‖θ_{Q,a}‖² is applied to the weight matrices of the Q and
+   policy heads (the paper's θ_{Q,a}); biases and layer-norm gains are not
+   penalised.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import gymnasium as gym
+import numpy as np
+
+from .ddpg import History, check_box, episode_seed
+from .mlp import MLP, huber, l2_penalty, softmax_cross_entropy
+from .optim import Adam, clip_by_norm
+from .param_noise import AdaptiveSigma, perturb
+from .policy import Policy
+from .replay import ReplayBuffer
+
+
+@dataclass(frozen=True)
+class DQNConfig:
+    """DQN hyper-parameters; defaults are the paper's ([dB20] supplement)."""
+    episodes: int = 100
+    """number of training episodes"""
+    max_steps: int | None = None
+    """stop after this many env steps (None: no limit)"""
+    warmup_steps: int = 1000
+    """first env steps with uniform random actions, before any update"""
+    hidden: tuple = (64, 64)
+    """encoder widths (tanh + layer norm); the last one is the size of s̄"""
+    batch_size: int = 32
+    """minibatch size"""
+    buffer_size: int = 1_000_000
+    """replay capacity"""
+    gamma: float = 0.99
+    """discount γ"""
+    lr: float = 1e-4
+    """Adam learning rate"""
+    adam_eps: float = 1e-4
+    """Adam ε"""
+    l2: float = 0.01
+    """L2 coefficient c on the Q- and policy-head weights"""
+    clip_norm: float = 10.0
+    """per-tensor gradient norm limit"""
+    train_every: int = 4
+    """env steps between updates"""
+    target_every: int = 10_000
+    """env steps between hard target copies"""
+    epsilon: float = 0.1
+    """desired fraction of changed actions δ = ε of eq. 2"""
+    epsilon_floor: float = 0.01
+    """probability of a uniform random action on top of the parameter noise"""
+    sigma_init: float = 0.05
+    """initial parameter-noise scale σ"""
+    noise_alpha: float = 1.01
+    """eq. 2 multiplier α"""
+
+    def __post_init__(self):
+        for name in ("episodes", "batch_size", "buffer_size", "train_every", "target_every"):
+            if getattr(self, name) < 1:
+                raise ValueError(f"{name} must be at least 1, got {getattr(self, name)}")
+        if self.max_steps is not None and self.max_steps < 1:
+            raise ValueError(f"max_steps must be at least 1 or None, got {self.max_steps}")
+        if self.warmup_steps < 0:
+            raise ValueError(f"warmup_steps must be non-negative, got {self.warmup_steps}")
+        if not 0 <= self.gamma <= 1:
+            raise ValueError(f"gamma must lie in [0, 1], got {self.gamma}")
+        if not (0 < self.epsilon < 1 and 0 <= self.epsilon_floor < 1):
+            raise ValueError(f"epsilon must lie in (0, 1) and epsilon_floor in [0, 1), "
+                             f"got {self.epsilon}, {self.epsilon_floor}")
+        for name in ("lr", "clip_norm", "sigma_init"):
+            if not getattr(self, name) > 0:
+                raise ValueError(f"{name} must be positive, got {getattr(self, name)}")
+
+
+def td_target(rewards, terminated, gamma, q_next_target, logits_next_target):
+    """y = r + (1 − T) γ Q⁻(s̄', argmax π⁻(s̄')); all arrays (B,) or (B, n_actions).
+
+    Only a true terminal (T = 1) stops the bootstrap; a time-limit truncation
+    is stored as T = 0.
+    """
+    chosen = np.argmax(logits_next_target, axis=1)                    # argmax π⁻(s̄')
+    q_chosen = q_next_target[np.arange(len(chosen)), chosen]          # (B,)
+    return rewards + (1.0 - terminated) * gamma * q_chosen
+
+
+class DQN:
+    """A DQN learner on one env; :meth:`run_episode` plays and learns one episode."""
+
+    def __init__(self, env, cfg: DQNConfig, rng: np.random.Generator):
+        check_box(env.observation_space, "observation space")
+        if not isinstance(env.action_space, gym.spaces.Discrete):
+            raise TypeError(f"DQN needs a Discrete action space, got {env.action_space}")
+        self.env, self.cfg, self.rng = env, cfg, rng
+        n_obs, self.n_act = env.observation_space.shape[0], int(env.action_space.n)
+        self.encoder = MLP([n_obs, *cfg.hidden], "tanh", True, "tanh")
+        self.q_head = MLP([cfg.hidden[-1], self.n_act], out_activation="identity")
+        self.pi_head = MLP([cfg.hidden[-1], self.n_act], out_activation="identity")
+        # one dict per part: θ_s (encoder), θ_Q (Q head), θ_a (policy head)
+        self.params = {"enc": self.encoder.init(rng), "q": self.q_head.init(rng),
+                       "pi": self.pi_head.init(rng)}
+        self.target = {part: {k: v.copy() for k, v in p.items()} for part, p in self.params.items()}
+        self.opts = {part: Adam(p, cfg.lr, eps=cfg.adam_eps) for part, p in self.params.items()}
+        self.buffer = ReplayBuffer(cfg.buffer_size, n_obs, (), discrete=True)
+        self.noise = AdaptiveSigma(cfg.sigma_init, cfg.epsilon, cfg.noise_alpha)
+        self.history = History()
+
+    def policy(self, pi_params=None, enc_params=None) -> Policy:
+        """The greedy policy argmax π(g(o)) with copies of the given (default: current) parameters."""
+        enc = self.params["enc"] if enc_params is None else enc_params
+        pi = self.params["pi"] if pi_params is None else pi_params
+        return Policy(self.encoder, {k: v.copy() for k, v in enc.items()},
+                      self.pi_head, {k: v.copy() for k, v in pi.items()})
+
+    # --- one gradient update ----------------------------------------------
+
+    def gradients(self, b):
+        """Losses and gradients on a minibatch ``b``: ``(td_loss, ce_loss, grads)``.
+
+        ``grads`` has one dict per part ("enc", "q", "pi"), L2 included.
+        """
+        cfg, p, t = self.cfg, self.params, self.target
+        # target: y = r + (1 − T) γ Q⁻(s̄', argmax π⁻(s̄'))
+        feat_next = self.encoder.forward(t["enc"], b.next_obs)[0]
+        y = td_target(b.rewards, b.terminated, cfg.gamma,
+                      self.q_head.forward(t["q"], feat_next)[0],
+                      self.pi_head.forward(t["pi"], feat_next)[0])
+        # Q loss through the Q head into the encoder
+        feat, enc_cache = self.encoder.forward(p["enc"], b.obs)
+        q, q_cache = self.q_head.forward(p["q"], feat)                # (B, n_actions)
+        rows = np.arange(len(y))
+        td_loss, dq_taken = huber(q[rows, b.actions], y)
+        dq = np.zeros_like(q)
+        dq[rows, b.actions] = dq_taken
+        q_grads, dfeat = self.q_head.backward(p["q"], q_cache, dq)
+        enc_grads, _ = self.encoder.backward(p["enc"], enc_cache, dfeat)
+        # policy head: cross-entropy towards argmax Q; s̄ is a constant here (stop
+        # gradient): its dfeat is dropped, so nothing reaches the encoder
+        logits, pi_cache = self.pi_head.forward(p["pi"], feat)
+        ce_loss, dlogits = softmax_cross_entropy(logits, np.argmax(q, axis=1))
+        pi_grads, _ = self.pi_head.backward(p["pi"], pi_cache, dlogits)
+        for part, grads in (("q", q_grads), ("pi", pi_grads)):
+            _, l2_grads = l2_penalty(p[part], cfg.l2)
+            for k, g in l2_grads.items():
+                grads[k] += g
+        return td_loss, ce_loss, {"enc": enc_grads, "q": q_grads, "pi": pi_grads}
+
+    def update(self) -> tuple:
+        """One Adam step of every part on a fresh minibatch; returns (td loss, ce loss)."""
+        b = self.buffer.sample(self.cfg.batch_size, self.rng)
+        td_loss, ce_loss, grads = self.gradients(b)
+        if not (np.isfinite(td_loss) and np.isfinite(ce_loss)):  # stop before it spreads
+            raise FloatingPointError(f"non-finite loss at update {self.history.updates + 1}: "
+                                     f"TD {td_loss}, cross-entropy {ce_loss}")
+        for part, g in grads.items():
+            self.opts[part].step(self.params[part], clip_by_norm(g, self.cfg.clip_norm))
+        self.history.updates += 1
+        return td_loss, ce_loss
+
+    def _copy_targets(self) -> None:
+        for part, params in self.params.items():
+            for k, v in params.items():
+                self.target[part][k][...] = v
+
+    # --- one episode ------------------------------------------------------------
+
+    def run_episode(self, seed=None):
+        """Play one training episode (learning as it goes); returns its return, or None if cut short."""
+        cfg, h, p = self.cfg, self.history, self.params
+        warmup = h.steps < cfg.warmup_steps
+        noisy = perturb(p["pi"], self.noise.sigma, self.rng)              # eq. 1, on θ_a
+        obs, _ = self.env.reset(seed=seed)
+        total, done, differing, seen = 0.0, False, 0, 0
+        while not done:
+            if cfg.max_steps is not None and h.steps >= cfg.max_steps:
+                return None
+            feat = self.encoder.predict_one(p["enc"], np.asarray(obs, np.float64))
+            greedy_noisy = int(np.argmax(self.pi_head.predict_one(noisy, feat)))
+            differing += greedy_noisy != int(np.argmax(self.pi_head.predict_one(p["pi"], feat)))
+            seen += 1
+            if h.steps < cfg.warmup_steps or self.rng.random() < cfg.epsilon_floor:
+                a = int(self.rng.integers(self.n_act))
+            else:
+                a = greedy_noisy
+            next_obs, r, terminated, truncated, _ = self.env.step(a)
+            self.buffer.add(obs, a, r, next_obs, terminated)  # bootstrap on terminated only
+            h.steps += 1
+            total += float(r)
+            if h.steps > cfg.warmup_steps and h.steps % cfg.train_every == 0:
+                self.update()
+            if h.steps % cfg.target_every == 0:
+                self._copy_targets()
+            obs, done = next_obs, terminated or truncated
+        h.returns.append(total)
+        h.sigmas.append(0.0 if warmup else self.noise.sigma)
+        h.distances.append(differing / seen)  # the paper's d: fraction of this episode's obs
+        if not warmup:
+            if total > h.best_return and all(np.all(np.isfinite(v)) for v in noisy.values()):
+                h.best_return, h.best_policy = total, self.policy(noisy)  # θ*: perturbed θ_ā
+            self.noise.update(differing / seen)                           # eq. 2, δ = ε
+        return total
+
+
+def train_dqn(env, cfg: DQNConfig = DQNConfig(), seed: int = 0):
+    """Train DQN for ``cfg.episodes`` episodes (or ``cfg.max_steps`` steps).
+
+    Returns ``(policy, history)``: the greedy policy-head policy of the final
+    networks and a :class:`~mini_drlcma.ddpg.History` (``best_policy`` is θ*).
+    """
+    agent = DQN(env, cfg, np.random.default_rng(seed))
+    seeds = np.random.default_rng([seed, 1])
+    for _ in range(cfg.episodes):
+        if agent.run_episode(episode_seed(seeds)) is None:
+            break
+    return agent.policy(), agent.history

@@ -1,0 +1,221 @@
+"""DQN, DDPG, the policy split, parameter noise and evaluation."""
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import mini_drlcma  # noqa: F401
+from mini_drlcma.ddpg import DDPG, DDPGConfig, actor_gradient, train_ddpg
+from mini_drlcma.dqn import DQN, DQNConfig, td_target, train_dqn
+from mini_drlcma.evaluate import evaluate, rollout
+from mini_drlcma.mlp import MLP, softmax_cross_entropy
+from mini_drlcma.param_noise import (AdaptiveSigma, calibrate_sigma, ddpg_distance,
+                                     dqn_distance, head_distance, perturb)
+from mini_drlcma.policy import Policy
+from mini_drlcma.replay import Batch
+
+from test_mlp import numeric_grad, rel_err
+
+
+def magman(**kw):
+    return gym.make("mini_drlcma/Magman-v0", **kw)
+
+
+# --- targets and gradients ---------------------------------------------------
+
+def test_td_target_terminal_vs_truncated():
+    q_next = np.array([[1.0, 5.0], [2.0, 3.0], [4.0, -1.0]])
+    logits_next = np.array([[0.0, 1.0], [3.0, 0.0], [0.0, 2.0]])  # target policy picks 1, 0, 1
+    rewards = np.array([1.0, 1.0, 1.0])
+    terminated = np.array([0.0, 1.0, 0.0])  # a truncated step is stored as terminated = 0
+    y = td_target(rewards, terminated, 0.9, q_next, logits_next)
+    # uses Q⁻ at argmax π⁻, not max Q⁻ (row 0: both 5; row 2: π⁻ picks −1 though max is 4)
+    np.testing.assert_allclose(y, [1 + 0.9 * 5.0, 1.0, 1 + 0.9 * -1.0])
+
+
+def test_actor_gradient_through_critic_matches_finite_differences():
+    rng = np.random.default_rng(0)
+    actor = MLP([3, 5, 2], "tanh", True, "tanh")
+    critic = MLP([5, 6, 1], "tanh", True, "identity")
+    ap, cp = actor.init(rng), critic.init(rng)
+    obs = rng.standard_normal((7, 3))
+    _, grads = actor_gradient(actor, critic, ap, cp, obs)
+    for key in ap:
+        num = numeric_grad(lambda: actor_gradient(actor, critic, ap, cp, obs)[0], ap[key])
+        assert rel_err(grads[key], num) < 1e-6, key
+
+
+def dqn_agent(seed=0, **kw):
+    env = magman(continuous=False)
+    return DQN(env, DQNConfig(warmup_steps=50, **kw), np.random.default_rng(seed))
+
+
+def random_batch(rng, n_obs=2, n_act=16, size=8):
+    return Batch(rng.standard_normal((size, n_obs)), rng.integers(0, n_act, size),
+                 rng.standard_normal(size), rng.standard_normal((size, n_obs)),
+                 (rng.random(size) < 0.3).astype(float))
+
+
+def test_policy_head_cross_entropy_gradient_matches_finite_differences():
+    agent = dqn_agent()
+    batch = random_batch(np.random.default_rng(1))
+    _, _, grads = agent.gradients(batch)
+    p = agent.params
+    feat = agent.encoder.forward(p["enc"], batch.obs)[0]
+    labels = np.argmax(agent.q_head.forward(p["q"], feat)[0], axis=1)
+
+    def loss():
+        logits = agent.pi_head.forward(p["pi"], feat)[0]
+        return softmax_cross_entropy(logits, labels)[0] + agent.cfg.l2 * np.sum(p["pi"]["W0"] ** 2)
+    for key in p["pi"]:
+        np.testing.assert_allclose(grads["pi"][key], numeric_grad(loss, p["pi"][key]),
+                                   rtol=1e-6, atol=1e-9)
+
+
+def test_policy_head_gradient_does_not_reach_encoder():
+    a, b = dqn_agent(), dqn_agent()
+    for v in b.params["pi"].values():
+        v += 5.0  # a very different policy head
+    batch = random_batch(np.random.default_rng(2))
+    ga, gb = a.gradients(batch)[2], b.gradients(batch)[2]
+    for key in ga["enc"]:
+        np.testing.assert_array_equal(ga["enc"][key], gb["enc"][key])
+    assert not np.array_equal(ga["pi"]["W0"], gb["pi"]["W0"])
+
+
+# --- parameter noise -----------------------------------------------------------
+
+def test_adaptive_sigma_moves_the_right_way():
+    s = AdaptiveSigma(1.0, delta=0.2)
+    assert s.update(0.1) == pytest.approx(1.01)      # too little exploration: grow
+    assert s.update(0.2) == pytest.approx(1.01 ** 2)  # d = δ counts as "within"
+    assert s.update(0.5) == pytest.approx(1.01)      # too much: shrink
+    with pytest.raises(ValueError, match="alpha"):
+        AdaptiveSigma(1.0, 0.2, alpha=1.0)
+    with pytest.raises(ValueError, match="distance"):
+        s.update(np.nan)
+
+
+def test_perturb_leaves_input_untouched_and_has_scale_sigma():
+    head = MLP([10, 200, 5]).init(np.random.default_rng(0))
+    before = {k: v.copy() for k, v in head.items()}
+    noisy = perturb(head, 0.3, np.random.default_rng(1))
+    for k in head:
+        np.testing.assert_array_equal(head[k], before[k])
+    diff = np.concatenate([(noisy[k] - head[k]).ravel() for k in head])
+    assert diff.std() == pytest.approx(0.3, rel=0.05)  # ~3200 draws: 1 % standard error
+
+
+def test_distances():
+    a = np.array([[0.0, 1.0], [2.0, 0.0]])
+    assert ddpg_distance(a, a + 0.5) == pytest.approx(0.5)
+    assert dqn_distance(a, np.array([[1.0, 0.0], [3.0, 0.0]])) == 0.5
+
+
+@pytest.mark.parametrize("discrete", [False, True])
+def test_calibrate_sigma_reaches_target_distance(discrete):
+    rng = np.random.default_rng(0)
+    head = MLP([2, 16, 4], "tanh", True, "identity" if discrete else "tanh")
+    policy = Policy(None, {}, head, head.init(rng),
+                    None if discrete else -np.ones(4), None if discrete else np.ones(4))
+    obs = rng.uniform(-1, 1, (256, 2))
+    target = 0.3
+    sigma = calibrate_sigma(policy, obs, target, rng)
+    d = np.mean([head_distance(policy, obs, perturb(policy.head_params, sigma, rng), discrete)
+                 for _ in range(100)])
+    assert d == pytest.approx(target, rel=0.3)
+
+
+# --- policy ----------------------------------------------------------------------
+
+def test_policy_head_vector_and_save_load(tmp_path):
+    agent = dqn_agent()
+    policy = agent.policy()
+    vec = policy.head_vector()
+    assert vec.size == sum(v.size for v in policy.head_params.values())
+    other = policy.with_head(vec + 1.0)
+    np.testing.assert_array_equal(policy.head_vector(), vec)           # original untouched
+    assert other.encoder_params is policy.encoder_params               # θ_s shared, as is
+    policy.save(tmp_path / "p.npz")
+    loaded = Policy.load(tmp_path / "p.npz")
+    obs = np.array([0.2, -0.1])
+    assert loaded.act(obs) == policy.act(obs)
+    np.testing.assert_array_equal(loaded.head_vector(), vec)
+    ddpg_policy = DDPG(magman(), DDPGConfig(), np.random.default_rng(0)).policy()
+    ddpg_policy.save(tmp_path / "d.npz")
+    np.testing.assert_array_equal(Policy.load(tmp_path / "d.npz").act(obs), ddpg_policy.act(obs))
+    assert ddpg_policy.act(obs).shape == (4,)
+
+
+# --- smoke runs ---------------------------------------------------------------------
+
+def test_ddpg_smoke_run_updates_and_is_deterministic():
+    cfg = DDPGConfig(episodes=3, warmup_steps=100, batch_size=16)
+    policy, h = train_ddpg(magman(), cfg, seed=4)
+    assert len(h.returns) == 3 and h.steps == 300
+    assert h.updates == 200  # one per step after the warm-up
+    assert h.sigmas[0] == 0.0 and h.sigmas[1] > 0  # warm-up, then parameter noise
+    assert h.best_return == max(h.returns[1:]) and h.best_policy is not None
+    _, h2 = train_ddpg(magman(), cfg, seed=4)
+    assert h.returns == h2.returns and h.sigmas == h2.sigmas
+    _, h3 = train_ddpg(magman(), cfg, seed=5)
+    assert h.returns != h3.returns
+
+
+def test_best_policy_reproduces_best_return():
+    env = magman()
+    _, h = train_ddpg(env, DDPGConfig(episodes=4, warmup_steps=100, batch_size=16), seed=0)
+    # Magman is deterministic: θ* replays its episode's return exactly
+    assert rollout(env, h.best_policy.act) == pytest.approx(h.best_return, abs=1e-9)
+
+
+def test_dqn_smoke_run_updates_and_is_deterministic():
+    cfg = DQNConfig(episodes=3, warmup_steps=100, batch_size=16, train_every=4, target_every=50)
+    policy, h = train_dqn(magman(continuous=False), cfg, seed=1)
+    assert h.steps == 300 and h.updates == 50  # steps 104, 108, ..., 300
+    assert all(0 <= d <= 1 for d in h.distances)
+    _, h2 = train_dqn(magman(continuous=False), cfg, seed=1)
+    assert h.returns == h2.returns and h.distances == h2.distances
+    assert isinstance(policy.act(np.zeros(2)), int)
+
+
+def test_max_steps_cuts_training():
+    _, h = train_ddpg(magman(), DDPGConfig(episodes=10, max_steps=250, warmup_steps=50), seed=0)
+    assert h.steps == 250 and len(h.returns) == 2  # the cut third episode is not recorded
+
+
+def test_non_finite_loss_stops_training():
+    agent = DDPG(magman(), DDPGConfig(warmup_steps=0, batch_size=4), np.random.default_rng(0))
+    for _ in range(4):
+        agent.buffer.add(np.zeros(2), np.zeros(4), np.nan, np.zeros(2), False)
+    with pytest.raises(FloatingPointError, match="critic"):
+        agent.update()
+
+
+def test_bad_spaces_and_configs():
+    with pytest.raises(TypeError, match="Discrete"):
+        DQN(magman(), DQNConfig(), np.random.default_rng(0))
+    with pytest.raises(TypeError, match="Box"):
+        DDPG(magman(continuous=False), DDPGConfig(), np.random.default_rng(0))
+    with pytest.raises(TypeError, match="observation space"):
+        DQN(gym.make("FrozenLake-v1"), DQNConfig(), np.random.default_rng(0))
+    with pytest.raises(ValueError, match="gamma"):
+        DDPGConfig(gamma=1.5)
+    with pytest.raises(ValueError, match="tau"):
+        DDPGConfig(tau=0)
+    with pytest.raises(ValueError, match="batch_size"):
+        DQNConfig(batch_size=0)
+    with pytest.raises(ValueError, match="epsilon"):
+        DQNConfig(epsilon=0)
+
+
+# --- evaluation -------------------------------------------------------------------------
+
+def test_evaluate_scores_undiscounted_returns():
+    env = magman()
+    res = evaluate(env, lambda obs: -np.ones(4), episodes=3, seed=0)
+    # all magnets off from x = 0: the ball stays, reward −0.035 for 100 steps
+    assert res.mean == pytest.approx(-3.5) and res.std == pytest.approx(0.0, abs=1e-12)
+    assert res.returns.shape == (3,)
+    with pytest.raises(ValueError, match="episodes"):
+        evaluate(env, lambda obs: -np.ones(4), episodes=0)
