@@ -88,27 +88,36 @@ class Policy:
 
     # --- saving ---------------------------------------------------------------
 
-    def save(self, path) -> None:
-        """Write the policy to ``path`` (.npz, no pickle), atomically."""
+    def to_arrays(self) -> dict:
+        """All parameters and the architecture as plain arrays (``np.savez``-able)."""
         arrays = {f"encoder/{k}": v for k, v in self.encoder_params.items()}
         arrays.update({f"head/{k}": v for k, v in self.head_params.items()})
         if not self.discrete:
             arrays["action_low"], arrays["action_high"] = self.action_low, self.action_high
         arrays["architecture"] = np.array(json.dumps(
             {"encoder": _describe(self.encoder), "head": _describe(self.head)}))
-        save_npz_atomic(path, arrays)
+        return arrays
+
+    @classmethod
+    def from_arrays(cls, arrays) -> "Policy":
+        """Inverse of :meth:`to_arrays` (any mapping of names to arrays)."""
+        arch = json.loads(str(arrays["architecture"]))
+        enc = {k[8:]: np.array(arrays[k]) for k in arrays if k.startswith("encoder/")}
+        head = {k[5:]: np.array(arrays[k]) for k in arrays if k.startswith("head/")}
+        low = np.array(arrays["action_low"]) if "action_low" in arrays else None
+        high = np.array(arrays["action_high"]) if "action_high" in arrays else None
+        encoder = None if arch["encoder"] is None else MLP(**arch["encoder"])
+        return cls(encoder, enc, MLP(**arch["head"]), head, low, high)
+
+    def save(self, path) -> None:
+        """Write the policy to ``path`` (.npz, no pickle), atomically."""
+        save_npz_atomic(path, self.to_arrays())
 
     @classmethod
     def load(cls, path) -> "Policy":
         """Read a policy written by :meth:`save`."""
         with np.load(path, allow_pickle=False) as data:
-            arch = json.loads(str(data["architecture"]))
-            enc = {k[8:]: data[k] for k in data.files if k.startswith("encoder/")}
-            head = {k[5:]: data[k] for k in data.files if k.startswith("head/")}
-            low = data["action_low"] if "action_low" in data.files else None
-            high = data["action_high"] if "action_high" in data.files else None
-        encoder = None if arch["encoder"] is None else MLP(**arch["encoder"])
-        return cls(encoder, enc, MLP(**arch["head"]), head, low, high)
+            return cls.from_arrays({k: data[k] for k in data.files})
 
 
 def _describe(net):

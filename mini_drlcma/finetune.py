@@ -1,0 +1,327 @@
+"""The two-phase method of [dB20] sec. 4: DRL → switch → CMA-ES → test.
+
+1. **Gradient-based phase.** DDPG or DQN with parameter-space noise for
+   ``switch_episode`` episodes (:mod:`mini_drlcma.ddpg`, :mod:`mini_drlcma.dqn`).
+2. **Switch.** Restore θ*, the (perturbed) parameters of the episode with the
+   highest undiscounted return so far ([dB20] sec. 4.4). Freeze the encoder
+   θ_s; the critic is no longer used.
+3. **Gradient-free phase.** CMA-ES on the head θ_a with μ₀ = θ_a*, C₀ = I and
+   σ₀ from the eq. 2 loop run to the desired initial action-space exploration
+   ε₀ on replay observations ([dB20] sec. 4.4). A candidate's fitness is the
+   mean undiscounted return of K rollouts; CMA-ES minimises −fitness.
+4. **Test.** The best policy seen (by training return) is evaluated greedily
+   on ``test_episodes`` episodes.
+
+Every episode of either phase counts towards the ``episodes`` budget. CMA-ES
+only runs whole generations: budget left over that cannot hold one more
+generation (λ·K episodes) is not used. ``switch_episode = 0`` is CMA-ES alone
+(its σ₀ calibrated on the observations of one greedy episode of the initial
+policy, which counts as an episode); ``switch_episode ≥ episodes`` is DRL alone.
+
+Candidates are scored through any ``concurrent.futures.Executor``; every
+rollout's env seed is derived from (seed, generation, candidate, rollout)
+before dispatch, so results do not depend on the number of workers.
+
+Differences from the paper
+--------------------------
+1. The paper does not say how an episode budget is split at its end; here
+   a partial CMA-ES generation is never started.
+2. CMA-ES runs on a budget only: its convergence criteria are switched off.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import os
+import time
+from dataclasses import dataclass, field
+
+import gymnasium as gym
+import numpy as np
+
+from . import MAGMAN_ID
+from .cmaes import CMAES
+from .ddpg import DDPG, DDPGConfig
+from .dqn import DQN, DQNConfig
+from .evaluate import evaluate, rollout
+from .param_noise import calibrate_sigma
+from .policy import Policy, save_npz_atomic
+
+
+@dataclass(frozen=True)
+class FinetuneConfig:
+    """One run of the method; defaults are the paper's Magman setting ([dB20] sec. 5)."""
+    env_id: str = MAGMAN_ID
+    """gymnasium id of the environment"""
+    env_kwargs: tuple = ()
+    """keyword arguments for gymnasium.make, as (name, value) pairs"""
+    algo: str = "ddpg"
+    """gradient-based learner: "ddpg" (Box actions) or "dqn" (Discrete actions)"""
+    episodes: int = 2000
+    """episode budget of both phases together"""
+    switch_episode: int = 50
+    """DRL episodes before the switch to CMA-ES"""
+    exploration: float = 0.5
+    """initial action-space exploration ε₀ (DQN) or σ_a0 (DDPG) that σ₀ is calibrated to"""
+    rollouts: int = 1
+    """K: episodes averaged into one candidate's fitness"""
+    popsize: int | None = None
+    """CMA-ES λ; None is 4 + ⌊3 ln n⌋"""
+    sigma0: float | None = None
+    """a fixed CMA-ES σ₀ instead of the calibrated one"""
+    calibration_obs: int = 256
+    """replay observations used to calibrate σ₀"""
+    test_episodes: int = 100
+    """greedy test episodes at the end"""
+    checkpoint_every: int = 10
+    """CMA-ES generations between checkpoints (with an output folder)"""
+    ddpg: DDPGConfig = DDPGConfig()
+    """settings of the DDPG phase (its episodes field is ignored)"""
+    dqn: DQNConfig = DQNConfig()
+    """settings of the DQN phase (its episodes field is ignored)"""
+
+    def __post_init__(self):
+        if self.algo not in ("ddpg", "dqn"):
+            raise ValueError(f"algo must be 'ddpg' or 'dqn', got {self.algo!r}")
+        if self.episodes < 1:
+            raise ValueError(f"episodes must be at least 1, got {self.episodes}")
+        if self.switch_episode < 0:
+            raise ValueError(f"switch_episode must be non-negative, got {self.switch_episode}")
+        if not self.exploration > 0:
+            raise ValueError(f"exploration must be positive, got {self.exploration}")
+        if self.rollouts < 1:
+            raise ValueError(f"rollouts (K) must be at least 1, got {self.rollouts}")
+        if self.sigma0 is not None and not self.sigma0 > 0:
+            raise ValueError(f"sigma0 must be positive or None, got {self.sigma0}")
+        if self.popsize is not None and self.popsize < 2:
+            raise ValueError(f"popsize must be at least 2 or None, got {self.popsize}")
+        if self.test_episodes < 1 or self.calibration_obs < 1 or self.checkpoint_every < 1:
+            raise ValueError("test_episodes, calibration_obs and checkpoint_every must be >= 1")
+
+    def to_json(self) -> str:
+        """The config as JSON (for checkpoints, summaries and worker processes)."""
+        return json.dumps(dataclasses.asdict(self), sort_keys=True)
+
+    @classmethod
+    def from_json(cls, text: str) -> "FinetuneConfig":
+        """Inverse of :meth:`to_json`."""
+        d = json.loads(text)
+        d["env_kwargs"] = tuple(tuple(kv) for kv in d["env_kwargs"])
+        for name, sub in (("ddpg", DDPGConfig), ("dqn", DQNConfig)):
+            d[name] = sub(**{k: tuple(v) if k == "hidden" else v for k, v in d[name].items()})
+        return cls(**d)
+
+
+@dataclass
+class TrialResult:
+    """What one trial produced."""
+    returns: list = field(default_factory=list)  # undiscounted return of every episode
+    phases: list = field(default_factory=list)   # "drl" or "cmaes", per episode
+    best_return: float = -np.inf                 # best training return (an episode or a candidate's mean)
+    best_policy: Policy | None = None
+    sigma0: float = float("nan")                 # CMA-ES σ₀ (nan for DRL alone)
+    test_mean: float = float("nan")
+    test_std: float = float("nan")
+    wall_seconds: float = 0.0
+
+
+def make_env(cfg: FinetuneConfig):
+    """The run's environment; the algorithm must match its action space."""
+    env = gym.make(cfg.env_id, **dict(cfg.env_kwargs))
+    discrete = isinstance(env.action_space, gym.spaces.Discrete)
+    if (cfg.algo == "dqn") != discrete:
+        raise TypeError(f"algo {cfg.algo!r} does not fit the action space {env.action_space} "
+                        f"of {cfg.env_id}: use 'dqn' for Discrete, 'ddpg' for Box")
+    return env
+
+
+def fitness(returns) -> float:
+    """CMA-ES minimises: the fitness of a candidate is −(mean undiscounted return)."""
+    return -float(np.mean(returns))
+
+
+def rollout_seeds(seed: int, generation: int, n: int) -> np.ndarray:
+    """The env seeds of one generation's rollouts, fixed before dispatch."""
+    return np.random.SeedSequence([seed, 7, generation]).generate_state(n) % (2**31 - 1)
+
+
+_ENVS = {}  # one env per (id, kwargs) in each worker process
+
+
+def score_candidate(cfg_json: str, policy: Policy, head: np.ndarray, seeds) -> list:
+    """Undiscounted returns of the policy with head θ_a = ``head``, one per seed."""
+    if cfg_json not in _ENVS:
+        _ENVS[cfg_json] = make_env(FinetuneConfig.from_json(cfg_json))
+    env, act = _ENVS[cfg_json], policy.with_head(head).act
+    return [rollout(env, act, int(s)) for s in seeds]
+
+
+def score_generation(cfg, policy, X, seeds, executor, generation, trial) -> np.ndarray:
+    """Returns (λ, K) for the candidates X (λ, n); any worker error names its candidate."""
+    cfg_json, seeds = cfg.to_json(), seeds.reshape(len(X), cfg.rollouts)
+    if executor is not None:  # dispatch all, then collect in order
+        futures = [executor.submit(score_candidate, cfg_json, policy, X[i], seeds[i])
+                   for i in range(len(X))]
+    returns = []
+    for i in range(len(X)):
+        try:
+            returns.append(futures[i].result() if executor is not None
+                           else score_candidate(cfg_json, policy, X[i], seeds[i]))
+        except Exception as err:
+            raise RuntimeError(f"trial {trial}, generation {generation}: candidate {i} "
+                               f"failed: {err!r}") from err
+    return np.array(returns)
+
+
+class Trial:
+    """One run of the method, step by step, with checkpoints (:meth:`save`, :meth:`load`)."""
+
+    def __init__(self, cfg: FinetuneConfig, seed: int = 0, trial: int = 0, log=None):
+        self.cfg, self.seed, self.trial = cfg, seed, trial
+        self.log = log or (lambda line: None)
+        self.env = make_env(cfg)
+        self.result = TrialResult()
+        self.es, self.policy, self.generation = None, None, 0
+
+    # --- phase 1: DRL -------------------------------------------------------
+
+    def run_drl(self) -> None:
+        """Play the DRL episodes, then restore θ* and calibrate σ₀ (the switch)."""
+        cfg, res = self.cfg, self.result
+        rng = np.random.default_rng([self.seed, 1])
+        if cfg.algo == "ddpg":
+            agent = DDPG(self.env, cfg.ddpg, rng)
+        else:
+            agent = DQN(self.env, cfg.dqn, rng)
+        episode_seeds = np.random.default_rng([self.seed, 2])
+        for episode in range(min(cfg.switch_episode, cfg.episodes)):
+            ret = agent.run_episode(int(episode_seeds.integers(0, 2**31 - 1)))
+            res.returns.append(ret)
+            res.phases.append("drl")
+            self.log(f"trial {self.trial} | episode {episode + 1} | drl | return {ret:.4f} | "
+                     f"best {agent.history.best_return:.4f} | sigma {agent.noise.sigma:.4g}")
+        h = agent.history
+        # switch: restore θ* (the perturbed parameters of the best episode)
+        self.policy = h.best_policy if h.best_policy is not None else agent.policy()
+        res.best_return, res.best_policy = h.best_return, self.policy
+        if len(res.returns) >= cfg.episodes:
+            return
+        if len(agent.buffer) == 0:  # CMA-ES alone: observe one greedy episode first
+            obs = []
+            ret = rollout(self.env, lambda o: (obs.append(o), self.policy.act(o))[1],
+                          int(episode_seeds.integers(0, 2**31 - 1)))
+            res.returns.append(ret)
+            res.phases.append("cmaes")
+            if ret > res.best_return:
+                res.best_return = ret
+            calib_obs = np.array(obs, dtype=np.float64)
+        else:
+            calib_obs = agent.buffer.sample(cfg.calibration_obs, rng).obs
+        delta = cfg.exploration
+        res.sigma0 = cfg.sigma0 or calibrate_sigma(self.policy, calib_obs, delta, rng)
+        self.es = CMAES(self.policy.head_vector(), res.sigma0, popsize=cfg.popsize,
+                        seed=int(np.random.default_rng([self.seed, 3]).integers(2**31)),
+                        tolfun=None, tolx=None, tolconditioncov=None)
+        self.log(f"trial {self.trial} | switch after {len(res.returns)} episodes | "
+                 f"n = {self.es.mean.size} | lambda = {self.es.popsize} | sigma0 = {res.sigma0:.4g}")
+
+    # --- phase 2: CMA-ES ----------------------------------------------------------
+
+    def generation_fits(self) -> bool:
+        return (self.es is not None and len(self.result.returns)
+                + self.es.popsize * self.cfg.rollouts <= self.cfg.episodes)
+
+    def run_generation(self, executor=None) -> None:
+        """Ask, score (K rollouts per candidate), tell; log every episode."""
+        cfg, res, es = self.cfg, self.result, self.es
+        X = es.ask()
+        seeds = rollout_seeds(self.seed, self.generation, len(X) * cfg.rollouts)
+        returns = score_generation(cfg, self.policy, X, seeds, executor, self.generation, self.trial)
+        es.tell(X, [fitness(r) for r in returns])
+        res.returns.extend(returns.ravel().tolist())
+        res.phases.extend(["cmaes"] * returns.size)
+        means = returns.mean(axis=1)
+        if means.max() > res.best_return:
+            res.best_return = float(means.max())
+            res.best_policy = self.policy.with_head(X[int(np.argmax(means))])
+        self.generation += 1
+        self.log(f"trial {self.trial} | episode {len(res.returns)} | cmaes | gen {self.generation} "
+                 f"| return {means.mean():.4f} | best {res.best_return:.4f} | sigma {es.sigma:.4g}")
+
+    # --- checkpoints ---------------------------------------------------------------------
+
+    def save(self, path, wall_seconds: float) -> None:
+        """Everything needed to continue after the switch, atomically to ``path`` (.npz)."""
+        res = self.result
+        arrays = {f"policy/{k}": v for k, v in self.policy.to_arrays().items()}
+        arrays.update({f"best/{k}": v for k, v in res.best_policy.to_arrays().items()})
+        arrays.update({f"es/{k}": v for k, v in self.es.state_dict().items()})
+        arrays.update(config=self.cfg.to_json(), seed=self.seed, trial=self.trial,
+                      generation=self.generation, returns=np.array(res.returns),
+                      phases=np.array(res.phases), best_return=res.best_return,
+                      sigma0=res.sigma0, wall_seconds=wall_seconds)
+        save_npz_atomic(path, arrays)
+
+    @classmethod
+    def load(cls, path, cfg: FinetuneConfig, log=None) -> tuple:
+        """A trial continued from :meth:`save`'s file; returns (trial, wall seconds so far).
+
+        Raises ValueError if the file is unreadable or belongs to another config.
+        """
+        try:
+            with np.load(path, allow_pickle=False) as f:
+                data = {k: f[k] for k in f.files}
+            saved_cfg = str(data["config"])
+        except Exception as err:
+            raise ValueError(f"cannot read checkpoint {path}: {err}") from err
+        if saved_cfg != cfg.to_json():
+            raise ValueError(f"checkpoint {path} was written by a run with another configuration")
+        t = cls(cfg, int(data["seed"]), int(data["trial"]), log)
+        part = lambda prefix: {k[len(prefix):]: v for k, v in data.items() if k.startswith(prefix)}  # noqa: E731
+        t.policy = Policy.from_arrays(part("policy/"))
+        t.es = CMAES.from_state_dict(part("es/"))
+        t.generation = int(data["generation"])
+        res = t.result
+        res.returns, res.phases = data["returns"].tolist(), data["phases"].tolist()
+        res.best_return, res.sigma0 = float(data["best_return"]), float(data["sigma0"])
+        res.best_policy = Policy.from_arrays(part("best/"))
+        return t, float(data["wall_seconds"])
+
+    # --- test -------------------------------------------------------------------------
+
+    def test(self) -> None:
+        """Greedy evaluation of the best policy on ``test_episodes`` episodes."""
+        res = self.result
+        ev = evaluate(self.env, res.best_policy.act, self.cfg.test_episodes,
+                      seed=int(np.random.default_rng([self.seed, 4]).integers(2**31)))
+        res.test_mean, res.test_std = ev.mean, ev.std
+        self.log(f"trial {self.trial} | test over {self.cfg.test_episodes} episodes: "
+                 f"{ev.mean:.4f} ± {ev.std:.4f}")
+
+
+def run_trial(cfg: FinetuneConfig, seed: int = 0, executor=None, trial: int = 0,
+              log=None, checkpoint=None, resume: bool = False) -> TrialResult:
+    """DRL → switch → CMA-ES → test. Returns the :class:`TrialResult`.
+
+    With a ``checkpoint`` path, the trial's state is written there at the
+    switch and every ``cfg.checkpoint_every`` generations; with ``resume``
+    and an existing checkpoint, the trial continues from it (bit-identical
+    results). A trial interrupted before the switch restarts from scratch.
+    """
+    start = time.perf_counter()
+    if resume and checkpoint is not None and os.path.exists(checkpoint):
+        t, before = Trial.load(checkpoint, cfg, log)
+        start -= before
+    else:
+        t = Trial(cfg, seed, trial, log)
+        t.run_drl()
+        if checkpoint is not None and t.es is not None:
+            t.save(checkpoint, time.perf_counter() - start)
+    while t.generation_fits():
+        t.run_generation(executor)
+        if checkpoint is not None and t.generation % cfg.checkpoint_every == 0:
+            t.save(checkpoint, time.perf_counter() - start)
+    t.test()
+    t.result.wall_seconds = time.perf_counter() - start
+    return t.result
