@@ -37,12 +37,11 @@ import gymnasium
 __version__ = "0.1.0"
 
 MAGMAN_ID = "mini_drlcma/Magman-v0"
+MAGMAN_DISCRETE_ID = "mini_drlcma/MagmanDiscrete-v0"  # on/off magnets, for DQN
 
 # Since gymnasium 1.0 the "gymnasium.envs" entry-point group is no longer read:
 # importing the package registers the environment.
-if MAGMAN_ID not in gymnasium.envs.registry:
-    gymnasium.register(
-        id=MAGMAN_ID,
-        entry_point="mini_drlcma.magman:MagmanEnv",
-        max_episode_steps=100,  # 2.0 s at 50 Hz
-    )
+for env_id, kwargs in ((MAGMAN_ID, {}), (MAGMAN_DISCRETE_ID, {"continuous": False})):
+    if env_id not in gymnasium.envs.registry:
+        gymnasium.register(id=env_id, entry_point="mini_drlcma.magman:MagmanEnv",
+                           max_episode_steps=100, kwargs=kwargs)  # 100 steps = 2.0 s at 50 Hz

@@ -1,0 +1,189 @@
+"""``python -m mini_drlcma``: the main job — DRL → CMA-ES fine-tuning, with a report.
+
+With no arguments: Magman, DDPG for 50 episodes, then CMA-ES with σ₀
+calibrated to ε₀ = 0.5, 2000 episodes per trial, 2 trials on 2 workers
+(about two minutes on 2 cores). Writes ``episodes.csv``, ``summary.json``,
+``config.json`` and, when matplotlib is installed, ``learning_curve.png`` to
+``--out``.
+
+    python -m mini_drlcma --switch-episode 0        # CMA-ES alone
+    python -m mini_drlcma --switch-episode 2000     # DDPG alone
+    python -m mini_drlcma --env CartPole-v1 --algo dqn --episodes 600 --switch-episode 300
+    python -m mini_drlcma --resume runs/default     # continue an interrupted run
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import os
+import sys
+import time
+
+import gymnasium as gym
+import numpy as np
+
+from . import MAGMAN_ID
+from .evaluate import bootstrap_ci
+from .finetune import FinetuneConfig, make_env, run_trials
+
+RESULT_FILES = ("episodes.csv", "summary.json", "config.json")
+
+
+def parse_args(argv=None):
+    p = argparse.ArgumentParser(prog="python -m mini_drlcma", description=__doc__,
+                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--env", default=MAGMAN_ID, help="gymnasium id (default: %(default)s)")
+    p.add_argument("--algo", choices=["ddpg", "dqn"], default=None,
+                   help="DRL algorithm (default: ddpg for Box actions, dqn for Discrete)")
+    p.add_argument("--episodes", type=int, default=2000, help="episode budget per trial")
+    p.add_argument("--switch-episode", type=int, default=50, help="DRL episodes before CMA-ES")
+    p.add_argument("--exploration", type=float, default=0.5,
+                   help="initial action-space exploration ε₀ / σ_a0 for σ₀")
+    p.add_argument("--rollouts", type=int, default=1, help="K: episodes per CMA-ES candidate")
+    p.add_argument("--trials", type=int, default=2, help="independent trials (seeds)")
+    p.add_argument("--seed", type=int, default=0, help="seed of the first trial")
+    p.add_argument("--workers", type=int, default=2, help="worker processes")
+    p.add_argument("--test-episodes", type=int, default=100)
+    p.add_argument("--out", default="runs/default", help="output folder")
+    p.add_argument("--resume", metavar="DIR", help="continue the run stored in DIR")
+    p.add_argument("--quiet", action="store_true", help="no per-episode progress lines")
+    return p.parse_args(argv)
+
+
+def config_from_args(args) -> FinetuneConfig:
+    """The run's config; raises ValueError/TypeError with a clear message on bad input."""
+    try:
+        spec = gym.spec(args.env)
+    except Exception:
+        raise ValueError(f"unknown environment id {args.env!r}") from None
+    algo = args.algo
+    if algo is None:
+        algo = "dqn" if isinstance(gym.make(spec.id).action_space, gym.spaces.Discrete) else "ddpg"
+    if args.trials < 1 or args.workers < 1:
+        raise ValueError(f"--trials and --workers must be at least 1, "
+                         f"got {args.trials} and {args.workers}")
+    cfg = FinetuneConfig(env_id=args.env, algo=algo, episodes=args.episodes,
+                         switch_episode=args.switch_episode, exploration=args.exploration,
+                         rollouts=args.rollouts, test_episodes=args.test_episodes)
+    make_env(cfg)  # checks that the algorithm fits the action space
+    return cfg
+
+
+def prepare_out(out: str, cfg: FinetuneConfig, resume: bool) -> None:
+    """Create ``out``; refuse a folder that holds another run's files."""
+    config_path = os.path.join(out, "config.json")
+    if os.path.exists(config_path):
+        with open(config_path) as f:
+            same = json.load(f)["config"] == json.loads(cfg.to_json())
+        if not resume or not same:
+            raise ValueError(f"{out} holds another run's files: pass --resume {out} to continue "
+                             f"it, or choose another --out")
+    elif os.path.isdir(out) and any(os.path.exists(os.path.join(out, f)) for f in RESULT_FILES):
+        raise ValueError(f"{out} holds another run's files; choose another --out")
+    os.makedirs(out, exist_ok=True)
+
+
+def write_json_atomic(path, obj) -> None:
+    tmp = f"{path}.tmp"
+    with open(tmp, "w") as f:
+        json.dump(obj, f, indent=2)
+    os.replace(tmp, path)
+
+
+def write_results(out, cfg, results, seed) -> dict:
+    """episodes.csv and summary.json for the finished trials."""
+    with open(os.path.join(out, "episodes.csv.tmp"), "w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(["trial", "episode", "phase", "return"])
+        for t, res in enumerate(results):
+            for e, (phase, ret) in enumerate(zip(res.phases, res.returns), start=1):
+                w.writerow([t, e, phase, repr(float(ret))])
+    os.replace(os.path.join(out, "episodes.csv.tmp"), os.path.join(out, "episodes.csv"))
+    summary = {"config": json.loads(cfg.to_json()), "trials": [
+        {"trial": t, "seed": seed + t, "best_training_return": max(res.returns),
+         "test_mean": res.test_mean, "test_std": res.test_std, "episodes": len(res.returns),
+         "sigma0": res.sigma0, "wall_seconds": res.wall_seconds}
+        for t, res in enumerate(results)]}
+    write_json_atomic(os.path.join(out, "summary.json"), summary)
+    return summary
+
+
+def plot_learning_curve(out, results, title) -> str:
+    """learning_curve.png: mean return per episode with 95 % bootstrapped bounds."""
+    try:
+        import matplotlib
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+    except ImportError:
+        return "matplotlib is not installed: no plot (pip install '.[plot]')"
+    length = min(len(r.returns) for r in results)
+    returns = np.array([r.returns[:length] for r in results])          # (T, episodes)
+    lo, hi = bootstrap_ci(returns, np.random.default_rng(0))
+    x = np.arange(1, length + 1)
+    fig, ax = plt.subplots(figsize=(7, 4))
+    ax.fill_between(x, lo, hi, alpha=0.3, label="95 % bootstrapped CI of the mean")
+    ax.plot(x, returns.mean(axis=0), lw=1, label=f"mean over {len(results)} trials")
+    ax.set(xlabel="episode", ylabel="undiscounted return", title=title)
+    ax.legend(loc="lower right")
+    fig.tight_layout()
+    path = os.path.join(out, "learning_curve.png")
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return f"plot: {path}"
+
+
+def print_table(summary, wall) -> None:
+    rows = summary["trials"]
+    print(f"\n{'trial':>5} {'best training return':>21} {'test mean ± SD':>22} "
+          f"{'episodes':>9} {'wall s':>7}")
+    for r in rows:
+        print(f"{r['trial']:>5} {r['best_training_return']:>21.4f} "
+              f"{r['test_mean']:>12.4f} ± {r['test_std']:<7.4f} {r['episodes']:>9} "
+              f"{r['wall_seconds']:>7.1f}")
+    best = np.array([r["best_training_return"] for r in rows])
+    test = np.array([r["test_mean"] for r in rows])
+    print(f"{'mean':>5} {best.mean():>21.4f} {test.mean():>12.4f} {'':>9} {'':>9} "
+          f"(total wall time {wall:.1f} s)")
+
+
+def main(argv=None) -> int:
+    args = parse_args(argv)
+    try:
+        if args.resume:
+            path = os.path.join(args.resume, "config.json")
+            if not os.path.exists(path):
+                raise ValueError(f"--resume {args.resume}: no config.json there to resume")
+            with open(path) as f:
+                saved = json.load(f)
+            cfg = FinetuneConfig.from_json(json.dumps(saved["config"]))
+            args.out, args.trials, args.seed = args.resume, saved["trials"], saved["seed"]
+        else:
+            cfg = config_from_args(args)
+        prepare_out(args.out, cfg, resume=bool(args.resume))
+    except (ValueError, TypeError) as err:
+        print(f"error: {err}", file=sys.stderr)
+        return 2
+    write_json_atomic(os.path.join(args.out, "config.json"),
+                      {"config": json.loads(cfg.to_json()), "trials": args.trials,
+                       "seed": args.seed})
+    print(f"{cfg.algo.upper()}({cfg.switch_episode}) -> CMA-ES(eps0 = {cfg.exploration}) on "
+          f"{cfg.env_id}: {cfg.episodes} episodes x {args.trials} trials, "
+          f"{args.workers} workers, output in {args.out}", flush=True)
+    start = time.perf_counter()
+    try:
+        results = run_trials(cfg, args.trials, args.seed, args.workers, args.out,
+                             resume=bool(args.resume), quiet=args.quiet)
+    except (ValueError, RuntimeError) as err:
+        print(f"error: {err}", file=sys.stderr)
+        return 1
+    summary = write_results(args.out, cfg, results, args.seed)
+    print_table(summary, time.perf_counter() - start)
+    print(plot_learning_curve(args.out, results, f"{cfg.algo.upper()}({cfg.switch_episode}) → "
+                              f"CMA-ES(ε₀ = {cfg.exploration}) on {cfg.env_id}"))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,160 @@
+"""The two-phase pipeline and the command line, on tiny budgets."""
+
+import csv
+import json
+from concurrent.futures import ProcessPoolExecutor
+
+import numpy as np
+import pytest
+
+from mini_drlcma import MAGMAN_DISCRETE_ID
+from mini_drlcma.__main__ import main
+from mini_drlcma.ddpg import DDPGConfig
+from mini_drlcma.dqn import DQNConfig
+from mini_drlcma.finetune import FinetuneConfig, Trial, fitness, run_trial
+
+SMALL_DDPG = DDPGConfig(hidden=(8, 8), warmup_steps=100, batch_size=16)
+SMALL_DQN = DQNConfig(hidden=(8, 8), warmup_steps=100, batch_size=16, target_every=100)
+
+
+def ddpg_cfg(**kw):
+    base = dict(episodes=3 + 2 * 6, switch_episode=3, popsize=6, test_episodes=2,
+                ddpg=SMALL_DDPG)
+    base.update(kw)
+    return FinetuneConfig(**base)
+
+
+def test_fitness_is_minus_the_mean_return():
+    assert fitness([-1.0, -3.0]) == 2.0
+
+
+def test_encoder_is_frozen_and_best_is_tracked():
+    cfg = FinetuneConfig(env_id=MAGMAN_DISCRETE_ID, algo="dqn", episodes=3 + 3 * 5,
+                         switch_episode=3, popsize=5, test_episodes=2, dqn=SMALL_DQN)
+    t = Trial(cfg, seed=0)
+    t.run_drl()
+    encoder_before = {k: v.copy() for k, v in t.policy.encoder_params.items()}
+    head_size = t.policy.head_vector().size
+    assert t.es.mean.size == head_size  # CMA-ES sees θ_a only
+    while t.generation_fits():
+        t.run_generation()
+    assert t.generation == 3
+    for k, v in encoder_before.items():
+        np.testing.assert_array_equal(t.result.best_policy.encoder_params[k], v)
+    cmaes_returns = np.array(t.result.returns[3:]).reshape(3, 5)
+    assert t.result.best_return >= cmaes_returns.mean(axis=1).max()
+    assert t.es.best_f == pytest.approx(-cmaes_returns.max())  # K = 1: fitness = −return
+
+
+def test_episode_accounting_and_phases():
+    res = run_trial(ddpg_cfg(episodes=3 + 2 * 6 + 4), seed=1)  # 4 episodes too few for a generation
+    assert len(res.returns) == 3 + 2 * 6
+    assert res.phases == ["drl"] * 3 + ["cmaes"] * 12
+    assert np.isfinite(res.test_mean) and res.sigma0 > 0
+
+
+def test_rollouts_per_candidate():
+    res = run_trial(ddpg_cfg(episodes=3 + 2 * 6 * 2, rollouts=2), seed=1)
+    assert len(res.returns) == 3 + 24
+
+
+def test_switch_zero_is_cmaes_alone_and_past_budget_is_drl_alone():
+    alone = run_trial(ddpg_cfg(switch_episode=0, episodes=1 + 2 * 6), seed=0)
+    assert alone.phases == ["cmaes"] * 13  # one greedy episode to calibrate σ₀, then CMA-ES
+    drl = run_trial(ddpg_cfg(switch_episode=10, episodes=5), seed=0)
+    assert drl.phases == ["drl"] * 5 and np.isnan(drl.sigma0)
+    assert np.isfinite(drl.test_mean)
+
+
+def test_results_do_not_depend_on_workers():
+    cfg = ddpg_cfg()
+    serial = run_trial(cfg, seed=2)
+    with ProcessPoolExecutor(2) as pool:
+        parallel = run_trial(cfg, seed=2, executor=pool)
+    assert serial.returns == parallel.returns
+    assert serial.test_mean == parallel.test_mean
+
+
+def test_resume_from_checkpoint_is_identical(tmp_path):
+    cfg = ddpg_cfg(episodes=3 + 4 * 6, checkpoint_every=1)
+    full = run_trial(cfg, seed=3)
+    ckpt = tmp_path / "c.npz"
+    t = Trial(cfg, seed=3)  # interrupted after two generations
+    t.run_drl()
+    t.run_generation()
+    t.run_generation()
+    t.save(ckpt, 0.0)
+    resumed = run_trial(cfg, seed=3, checkpoint=ckpt, resume=True)
+    assert resumed.returns == full.returns
+    assert resumed.best_return == full.best_return and resumed.test_mean == full.test_mean
+    with pytest.raises(ValueError, match="another configuration"):
+        Trial.load(ckpt, ddpg_cfg(episodes=99))
+    (tmp_path / "bad.npz").write_bytes(b"not a checkpoint")
+    with pytest.raises(ValueError, match="cannot read"):
+        Trial.load(tmp_path / "bad.npz", cfg)
+
+
+def test_worker_errors_name_the_candidate():
+    cfg = ddpg_cfg()
+    t = Trial(cfg, seed=0)
+    t.run_drl()
+    t.policy = t.policy.with_head(t.policy.head_vector())
+    t.policy.action_low = np.full(4, np.nan)  # every action becomes NaN: the env raises
+    with pytest.raises(RuntimeError, match="candidate 0"):
+        t.run_generation()
+
+
+def test_config_errors():
+    for kw, word in ((dict(episodes=0), "episodes"), (dict(switch_episode=-1), "switch"),
+                     (dict(exploration=0), "exploration"), (dict(rollouts=0), "rollouts"),
+                     (dict(algo="ppo"), "algo")):
+        with pytest.raises(ValueError, match=word):
+            FinetuneConfig(**kw)
+    cfg = FinetuneConfig.from_json(ddpg_cfg().to_json())
+    assert cfg == ddpg_cfg()
+
+
+# --- the command line --------------------------------------------------------------
+
+CLI = ["--env", "CartPole-v1", "--episodes", "25", "--switch-episode", "2",
+       "--test-episodes", "2", "--trials", "2", "--workers", "1", "--quiet"]
+
+
+def test_cli_writes_documented_files(tmp_path, capsys):
+    assert main(CLI + ["--out", str(tmp_path / "a")]) == 0
+    with open(tmp_path / "a" / "episodes.csv") as f:
+        rows = list(csv.DictReader(f))
+    assert list(rows[0]) == ["trial", "episode", "phase", "return"]
+    assert {r["phase"] for r in rows} == {"drl", "cmaes"}
+    assert {r["trial"] for r in rows} == {"0", "1"}
+    summary = json.loads((tmp_path / "a" / "summary.json").read_text())
+    assert set(summary["trials"][0]) >= {"best_training_return", "test_mean", "test_std",
+                                         "episodes", "wall_seconds"}
+    assert "test mean" in capsys.readouterr().out
+    # same seed, same numbers
+    assert main(CLI + ["--out", str(tmp_path / "b")]) == 0
+    assert (tmp_path / "a" / "episodes.csv").read_text() == \
+        (tmp_path / "b" / "episodes.csv").read_text()
+
+
+@pytest.mark.parametrize("extra, message", [
+    (["--env", "NoSuchEnv-v0"], "unknown environment"),
+    (["--algo", "ddpg"], "does not fit"),
+    (["--episodes", "-1"], "episodes"),
+    (["--exploration", "0"], "exploration"),
+    (["--rollouts", "0"], "rollouts"),
+    (["--workers", "0"], "workers"),
+])
+def test_cli_bad_input(tmp_path, capsys, extra, message):
+    assert main(CLI + extra + ["--out", str(tmp_path / "x")]) == 2
+    assert message in capsys.readouterr().err
+    assert not (tmp_path / "x").exists()  # nothing half-written
+
+
+def test_cli_refuses_other_runs_folder_and_missing_resume(tmp_path, capsys):
+    assert main(CLI + ["--out", str(tmp_path / "a")]) == 0
+    assert main(CLI + ["--episodes", "26", "--out", str(tmp_path / "a")]) == 2
+    assert "another run" in capsys.readouterr().err
+    assert main(["--resume", str(tmp_path / "none")]) == 2
+    assert "no config.json" in capsys.readouterr().err
+    assert main(["--resume", str(tmp_path / "a"), "--quiet"]) == 0  # a finished run re-runs to the same files
