@@ -110,6 +110,25 @@ def write_results(out, cfg, results, seed) -> dict:
     return summary
 
 
+def draw_curves(ax, runs: dict) -> None:
+    """Mean return per episode with 95 % bootstrapped bounds, one line per entry of ``runs``.
+
+    ``runs`` maps a label to a list of TrialResult. Curves are smoothed with a
+    moving average over 1 % of the episodes before the bootstrap.
+    """
+    for label, results in runs.items():
+        length = min(len(r.returns) for r in results)
+        window = max(1, length // 100)
+        curves = np.array([np.convolve(r.returns[:length], np.ones(window) / window, "valid")
+                           for r in results])                        # (T, episodes − window + 1)
+        lo, hi = bootstrap_ci(curves, np.random.default_rng(0))
+        x = np.arange(curves.shape[1]) + window
+        ax.plot(x, curves.mean(axis=0), lw=1, label=f"{label} ({len(results)} trials)")
+        ax.fill_between(x, lo, hi, alpha=0.25)
+    ax.set(xlabel="episode", ylabel="return (moving mean, 1 % of episodes)")
+    ax.legend(loc="lower right", fontsize=8)
+
+
 def plot_learning_curve(out, results, title) -> str:
     """learning_curve.png: mean return per episode with 95 % bootstrapped bounds."""
     try:
@@ -118,15 +137,9 @@ def plot_learning_curve(out, results, title) -> str:
         import matplotlib.pyplot as plt
     except ImportError:
         return "matplotlib is not installed: no plot (pip install '.[plot]')"
-    length = min(len(r.returns) for r in results)
-    returns = np.array([r.returns[:length] for r in results])          # (T, episodes)
-    lo, hi = bootstrap_ci(returns, np.random.default_rng(0))
-    x = np.arange(1, length + 1)
     fig, ax = plt.subplots(figsize=(7, 4))
-    ax.fill_between(x, lo, hi, alpha=0.3, label="95 % bootstrapped CI of the mean")
-    ax.plot(x, returns.mean(axis=0), lw=1, label=f"mean over {len(results)} trials")
-    ax.set(xlabel="episode", ylabel="undiscounted return", title=title)
-    ax.legend(loc="lower right")
+    draw_curves(ax, {"mean, 95 % bootstrapped CI": results})
+    ax.set_title(title, fontsize=10)
     fig.tight_layout()
     path = os.path.join(out, "learning_curve.png")
     fig.savefig(path, dpi=120)

@@ -1,0 +1,40 @@
+"""Tutorial 4 — DDPG with adaptive parameter-space noise on Magman.
+
+Goal: see the gradient-based phase of [dB20]: every episode the actor is
+perturbed, θ_ā ~ N(θ_a, σ² I) (eq. 1), and σ is adapted so that the RMS
+action distance d(π, π̃) stays near δ = σ_a = 0.2 (eq. 2). We print σ and d
+per episode next to the return, and keep θ*, the perturbed parameters of
+the best episode.
+
+Paper: [dB20] secs. 4.2–4.3; supplement settings (DDPGConfig defaults).
+Runtime: ~8 s for 50 episodes (``--fast``: 5 episodes, ~1 s). Output to
+expect: σ drifting around a few hundredths while d hovers around 0.2; the
+best training return around −1.5 after 50 episodes.
+"""
+
+import argparse
+
+import gymnasium as gym
+import numpy as np
+
+import mini_drlcma  # noqa: F401
+from mini_drlcma.ddpg import DDPGConfig, train_ddpg
+from mini_drlcma.evaluate import evaluate
+
+if __name__ == "__main__":
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--fast", action="store_true")
+    fast = parser.parse_args().fast
+    env = gym.make("mini_drlcma/Magman-v0")
+    cfg = DDPGConfig(episodes=5 if fast else 50, warmup_steps=100 if fast else 500)
+    policy, history = train_ddpg(env, cfg, seed=0)
+    print(f"{'episode':>7} {'return':>8} {'sigma':>8} {'distance':>9}")
+    for i, (r, s, d) in enumerate(zip(history.returns, history.sigmas, history.distances), 1):
+        if fast or i % 5 == 0:
+            print(f"{i:>7} {r:>8.3f} {s:>8.4f} {d:>9.3f}")
+    print(f"{history.updates} gradient updates in {history.steps} env steps")
+    print(f"best training return (θ*): {history.best_return:.4f}")
+    final = evaluate(env, policy.act, episodes=5)
+    best = evaluate(env, history.best_policy.act, episodes=5)
+    print(f"greedy test: final actor {final.mean:.4f}, θ* {best.mean:.4f}")
+    print(f"mean action distance δ target {cfg.sigma_a}: measured {np.mean(history.distances):.3f}")

@@ -1,0 +1,40 @@
+"""Tutorial 5 — DQN with an explicit policy head on CartPole-v1.
+
+Goal: see the discrete-action learner of [dB20]: a shared encoder s̄ = g(o),
+a linear Q head and a linear policy head trained with cross-entropy to
+predict argmax Q (its gradient stops at the encoder). The TD target uses the
+target network's Q at the target *policy head's* action. Parameter noise
+perturbs the policy head; σ adapts so that a fraction ε = 0.1 of the
+episode's actions change (eq. 2).
+
+Paper: [dB20] secs. 4.2–4.3, after Plappert et al. (2018). Runtime: ~15 s
+(``--fast``: ~1 s). Output to expect: returns climbing from ~20 towards a
+few hundred; the fraction of changed actions near 0.1.
+"""
+
+import argparse
+
+import gymnasium as gym
+import numpy as np
+
+from mini_drlcma.dqn import DQNConfig, train_dqn
+from mini_drlcma.evaluate import evaluate
+
+if __name__ == "__main__":
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--fast", action="store_true")
+    fast = parser.parse_args().fast
+    env = gym.make("CartPole-v1")
+    # settings for CartPole (the paper's defaults are tuned for Atari-size budgets)
+    cfg = DQNConfig(episodes=10**6, max_steps=3000 if fast else 30_000, lr=1e-3, batch_size=64,
+                    train_every=1, target_every=500, warmup_steps=1000, l2=1e-4)
+    policy, history = train_dqn(env, cfg, seed=1)
+    chunks = np.array_split(np.arange(len(history.returns)), 10)
+    print(f"{'episodes':>12} {'mean return':>12} {'sigma':>8} {'changed actions':>16}")
+    for c in chunks:
+        if len(c):
+            print(f"{c[0] + 1:>5}-{c[-1] + 1:<6} {np.mean(np.array(history.returns)[c]):>12.1f} "
+                  f"{np.array(history.sigmas)[c].mean():>8.4f} "
+                  f"{np.array(history.distances)[c].mean():>16.3f}")
+    print(f"{history.updates} updates; best training return {history.best_return:.0f}")
+    print(f"greedy test of the final policy head: {evaluate(env, policy.act, 10).mean:.1f}")

@@ -1,0 +1,55 @@
+"""Tutorial 6 — the whole method: DDPG → switch → CMA-ES fine-tuning → test.
+
+Goal: the paper's claim in miniature. DDPG learns for 50 episodes; we restore
+θ* (the perturbed parameters of the best episode), calibrate σ₀ so that
+CMA-ES's first samples move the actions by ε₀ = 0.5 (eq. 2 loop), and let
+CMA-ES fine-tune all actor parameters on the undiscounted return. A
+before/after test table shows what the gradient-free phase added.
+
+Paper: [dB20] sec. 4.4 and sec. 5 (Magman). Runtime: ~40 s for 1000
+episodes (``--fast``: ~5 s). Output to expect: the test return of θ*
+(around −1.3) and of the fine-tuned policy (better, around −0.7 after
+1000 episodes), and ``tutorial6_curve.png`` when matplotlib is installed.
+"""
+
+import argparse
+
+import numpy as np
+
+from mini_drlcma.ddpg import DDPGConfig
+from mini_drlcma.evaluate import evaluate
+from mini_drlcma.finetune import FinetuneConfig, Trial
+
+if __name__ == "__main__":
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--fast", action="store_true")
+    fast = parser.parse_args().fast
+    cfg = FinetuneConfig(episodes=120 if fast else 1000, switch_episode=10 if fast else 50,
+                         ddpg=DDPGConfig(warmup_steps=100 if fast else 500), test_episodes=10)
+    trial = Trial(cfg, seed=0, log=lambda line: print(line) if "switch" in line else None)
+    trial.run_drl()
+    theta_star = trial.policy
+    while trial.generation_fits():
+        trial.run_generation()
+        if trial.generation % 5 == 0:
+            print(f"generation {trial.generation:3d}: best return {trial.result.best_return:.4f}, "
+                  f"sigma {trial.es.sigma:.4f}")
+    before = evaluate(trial.env, theta_star.act, 10)
+    after = evaluate(trial.env, trial.result.best_policy.act, 10)
+    print(f"\n{'policy':<28} {'test return (10 episodes)':>26}")
+    print(f"{'DDPG θ* (before CMA-ES)':<28} {before.mean:>18.4f} ± {before.std:.4f}")
+    print(f"{'after CMA-ES fine-tuning':<28} {after.mean:>18.4f} ± {after.std:.4f}")
+    try:
+        import matplotlib
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+        r = np.array(trial.result.returns)
+        plt.plot(r, lw=0.5, label="episode return")
+        plt.axvline(cfg.switch_episode, color="gray", ls="--", label="switch to CMA-ES")
+        plt.xlabel("episode")
+        plt.ylabel("undiscounted return")
+        plt.legend()
+        plt.savefig("tutorial6_curve.png", dpi=100)
+        print("learning curve saved to tutorial6_curve.png")
+    except ImportError:
+        print("matplotlib not installed: no plot")

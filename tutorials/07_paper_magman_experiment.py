@@ -1,0 +1,137 @@
+"""The paper's Magman experiment ([dB20] sec. 5, Figs. 3 and 4), with the main job's code.
+
+Goal: compare, on Magman with a 2000-episode budget per trial,
+
+    DDPG(50) → CMA-ES(σ_a0 = 0.5),  DDPG(50) → CMA-ES(σ_a0 = 0.25),
+    DDPG alone,                      CMA-ES alone,
+
+reporting the mean return per episode with 95 % bootstrapped bounds (Fig. 3)
+and the maximum return per trial, mean and 95 % CI (Fig. 4), and the gap to
+the best Magman return known (−0.3229).
+
+With ``--discrete`` it runs the discrete-action version instead: DQN alone vs
+DQN → CMA-ES on the on/off Magman and on CartPole-v1, tested on 100 episodes.
+
+Expected runtime: ``--trials 5`` about 20–25 minutes on 2 cores (DDPG alone
+is the slow one: 200,000 gradient updates per trial); ``--fast`` a few seconds.
+
+Run:  python tutorials/07_paper_magman_experiment.py --trials 5 --workers 2 --out runs/paper
+"""
+
+import argparse
+import json
+import os
+import time
+
+import numpy as np
+
+from mini_drlcma import MAGMAN_DISCRETE_ID, MAGMAN_ID
+from mini_drlcma.__main__ import draw_curves, write_results
+from mini_drlcma.evaluate import bootstrap_ci
+from mini_drlcma.finetune import FinetuneConfig, run_trials
+
+BEST_KNOWN = -0.3229  # the best Magman return known (101 steps)
+
+
+def methods(episodes, switch, fast):
+    """(name, config) of each method compared."""
+    cma = lambda **kw: FinetuneConfig(episodes=episodes, switch_episode=switch,  # noqa: E731
+                                      test_episodes=3 if fast else 100, **kw)
+    return [
+        (f"DDPG({switch}) -> CMA-ES(0.5)", cma(exploration=0.5)),
+        (f"DDPG({switch}) -> CMA-ES(0.25)", cma(exploration=0.25)),
+        ("DDPG alone", cma(switch_episode=episodes)),
+        ("CMA-ES alone", cma(switch_episode=0, exploration=0.5)),
+    ]
+
+
+def discrete_methods(fast):
+    test = 3 if fast else 100
+    magman = dict(env_id=MAGMAN_DISCRETE_ID, algo="dqn", test_episodes=test)
+    cartpole = dict(env_id="CartPole-v1", algo="dqn", test_episodes=test)
+    e_m, s_m, e_c, s_c = (40, 20, 40, 20) if fast else (1500, 500, 600, 300)
+    return [
+        ("Magman on/off: DQN alone", FinetuneConfig(episodes=e_m, switch_episode=e_m, **magman)),
+        (f"Magman on/off: DQN({s_m}) -> CMA-ES(0.1)",
+         FinetuneConfig(episodes=e_m, switch_episode=s_m, exploration=0.1, **magman)),
+        ("CartPole: DQN alone", FinetuneConfig(episodes=e_c, switch_episode=e_c, **cartpole)),
+        (f"CartPole: DQN({s_c}) -> CMA-ES(0.1)",
+         FinetuneConfig(episodes=e_c, switch_episode=s_c, exploration=0.1, **cartpole)),
+    ]
+
+
+def report(rows):
+    print(f"\n{'method':<32} {'max return per trial (95 % CI)':>34} {'gap to best':>12} "
+          f"{'test mean ± SD':>20} {'wall s':>8}")
+    for name, results, wall in rows:
+        best = np.array([max(r.returns) for r in results])
+        lo, hi = bootstrap_ci(best, np.random.default_rng(0))
+        test = np.array([r.test_mean for r in results])
+        sd = np.array([r.test_std for r in results])
+        print(f"{name:<32} {best.mean():>10.4f} [{lo:.4f}, {hi:.4f}] {'':>5}"
+              f"{best.mean() - BEST_KNOWN:>12.4f} {test.mean():>10.4f} ± {sd.mean():<7.4f} "
+              f"{wall:>8.0f}")
+
+
+def plot(rows, out, discrete):
+    try:
+        import matplotlib
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+    except ImportError:
+        print("matplotlib is not installed: no plot")
+        return
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4))
+    draw_curves(axes[0], {name: results for name, results, _ in rows})
+    for name, results, _ in rows:
+        best = np.array([max(r.returns) for r in results])
+        blo, bhi = bootstrap_ci(best, np.random.default_rng(0))
+        axes[1].errorbar([name], [best.mean()], yerr=[[best.mean() - blo], [bhi - best.mean()]],
+                         fmt="o", capsize=4)
+    axes[0].set_title("mean return per episode, 95 % bootstrapped CI", fontsize=10)
+    if not discrete:
+        axes[0].set_ylim(-4, 0)
+        axes[1].axhline(BEST_KNOWN, ls="--", color="gray", lw=1, label="best known")
+        axes[1].legend(fontsize=7)
+    axes[1].set(ylabel="maximum return per trial", title="max return per trial, 95 % CI")
+    axes[1].tick_params(axis="x", labelrotation=20, labelsize=7)
+    fig.tight_layout()
+    path = os.path.join(out, "paper_discrete.png" if discrete else "paper_magman.png")
+    fig.savefig(path, dpi=120)
+    print(f"plot: {path}")
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--trials", type=int, default=5)
+    parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--episodes", type=int, default=2000)
+    parser.add_argument("--switch", type=int, default=50)
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--out", default="runs/paper")
+    parser.add_argument("--discrete", action="store_true", help="the DQN experiment instead")
+    parser.add_argument("--fast", action="store_true", help="tiny budgets (seconds)")
+    args = parser.parse_args()
+    if args.fast:
+        args.trials, args.episodes, args.switch = min(args.trials, 2), 40, 5
+    chosen = discrete_methods(args.fast) if args.discrete else methods(args.episodes, args.switch,
+                                                                     args.fast)
+    rows = []
+    for name, cfg in chosen:
+        out = os.path.join(args.out, name.replace(" ", "_").replace(">", "").replace("/", "_"))
+        os.makedirs(out, exist_ok=True)
+        start = time.perf_counter()
+        results = run_trials(cfg, args.trials, args.seed, args.workers, out, quiet=True)
+        wall = time.perf_counter() - start
+        write_results(out, cfg, results, args.seed)
+        rows.append((name, results, wall))
+        print(f"{name}: {args.trials} trials in {wall:.0f} s", flush=True)
+    report(rows)
+    plot(rows, args.out, args.discrete)
+    with open(os.path.join(args.out, "experiment.json"), "w") as f:
+        json.dump({name: [max(r.returns) for r in results] for name, results, _ in rows}, f)
+
+
+if __name__ == "__main__":
+    main()
