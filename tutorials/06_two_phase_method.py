@@ -7,12 +7,13 @@ CMA-ES fine-tune all actor parameters on the undiscounted return. A
 before/after test table shows what the gradient-free phase added.
 
 Paper: [dB20] sec. 4.4 and sec. 5 (Magman). Runtime: ~40 s for 1000
-episodes (``--fast``: ~5 s). Output to expect: the test return of θ*
+episodes (``--fast``: a 16×16 actor, ~2 s). Output to expect: the test return of θ*
 (around −1.3) and of the fine-tuned policy (better, around −0.7 after
 1000 episodes), and ``tutorial6_curve.png`` when matplotlib is installed.
 """
 
 import argparse
+from dataclasses import replace
 
 import numpy as np
 
@@ -24,8 +25,10 @@ if __name__ == "__main__":
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--fast", action="store_true")
     fast = parser.parse_args().fast
-    cfg = FinetuneConfig(episodes=120 if fast else 1000, switch_episode=10 if fast else 50,
-                         ddpg=DDPGConfig(warmup_steps=100 if fast else 500), test_episodes=10)
+    cfg = FinetuneConfig(episodes=1000, switch_episode=50, test_episodes=10)
+    if fast:  # a 16x16 actor, 120 episodes of 0.4 s: seconds instead of a minute
+        cfg = replace(cfg, episodes=120, switch_episode=10, env_kwargs=(("max_seconds", 0.4),),
+                      ddpg=DDPGConfig(hidden=(16, 16), warmup_steps=40))
     trial = Trial(cfg, seed=0, log=lambda line: print(line) if "switch" in line else None)
     trial.run_drl()
     theta_star = trial.policy

@@ -13,7 +13,8 @@ With ``--discrete`` it runs the discrete-action version instead: DQN alone vs
 DQN → CMA-ES on the on/off Magman and on CartPole-v1, tested on 100 episodes.
 
 Expected runtime: ``--trials 5`` about 20–25 minutes on 2 cores (DDPG alone
-is the slow one: 200,000 gradient updates per trial); ``--fast`` a few seconds.
+is the slow one: 200,000 gradient updates per trial); ``--fast`` (smaller
+actor, 40 short episodes) a few seconds.
 
 Run:  python tutorials/07_paper_magman_experiment.py --trials 5 --workers 2 --out runs/paper
 """
@@ -22,11 +23,14 @@ import argparse
 import json
 import os
 import time
+from dataclasses import replace
 
 import numpy as np
 
 from mini_drlcma import MAGMAN_DISCRETE_ID, MAGMAN_ID
 from mini_drlcma.__main__ import draw_curves, write_results
+from mini_drlcma.ddpg import DDPGConfig
+from mini_drlcma.dqn import DQNConfig
 from mini_drlcma.evaluate import bootstrap_ci
 from mini_drlcma.finetune import FinetuneConfig, run_trials
 
@@ -35,20 +39,24 @@ BEST_KNOWN = -0.3229  # the best Magman return known (101 steps)
 
 def methods(episodes, switch, fast):
     """(name, config) of each method compared."""
-    cma = lambda **kw: FinetuneConfig(episodes=episodes, switch_episode=switch,  # noqa: E731
-                                      test_episodes=3 if fast else 100, **kw)
+    base = FinetuneConfig(episodes=episodes, switch_episode=switch, test_episodes=100)
+    if fast:  # a 16x16 actor on 0.4 s episodes
+        base = replace(base, ddpg=DDPGConfig(hidden=(16, 16), warmup_steps=40),
+                       env_kwargs=(("max_seconds", 0.4),), test_episodes=3)
     return [
-        (f"DDPG({switch}) -> CMA-ES(0.5)", cma(exploration=0.5)),
-        (f"DDPG({switch}) -> CMA-ES(0.25)", cma(exploration=0.25)),
-        ("DDPG alone", cma(switch_episode=episodes)),
-        ("CMA-ES alone", cma(switch_episode=0, exploration=0.5)),
+        (f"DDPG({switch}) -> CMA-ES(0.5)", replace(base, exploration=0.5)),
+        (f"DDPG({switch}) -> CMA-ES(0.25)", replace(base, exploration=0.25)),
+        ("DDPG alone", replace(base, switch_episode=episodes)),
+        ("CMA-ES alone", replace(base, switch_episode=0, exploration=0.5)),
     ]
 
 
 def discrete_methods(fast):
     test = 3 if fast else 100
+    cartpole_dqn = DQNConfig(lr=1e-3, batch_size=64, train_every=1, target_every=500,
+                             warmup_steps=1000, l2=1e-4)  # as in tests/benchmarks/bench_agents.py
     magman = dict(env_id=MAGMAN_DISCRETE_ID, algo="dqn", test_episodes=test)
-    cartpole = dict(env_id="CartPole-v1", algo="dqn", test_episodes=test)
+    cartpole = dict(env_id="CartPole-v1", algo="dqn", test_episodes=test, dqn=cartpole_dqn)
     e_m, s_m, e_c, s_c = (40, 20, 40, 20) if fast else (1500, 500, 600, 300)
     return [
         ("Magman on/off: DQN alone", FinetuneConfig(episodes=e_m, switch_episode=e_m, **magman)),

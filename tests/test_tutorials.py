@@ -1,0 +1,103 @@
+"""Every tutorial's fast mode runs; every exercise fails as shipped and passes when solved."""
+
+import importlib
+import math
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from mini_drlcma import ddpg, dqn, mlp
+from mini_drlcma.param_noise import AdaptiveSigma
+
+ROOT = Path(__file__).resolve().parent.parent
+TUTORIALS = sorted((ROOT / "tutorials").glob("0[1-6]_*.py"))
+EXERCISES = ROOT / "tutorials" / "exercises"
+
+
+@pytest.mark.parametrize("script", TUTORIALS, ids=lambda p: p.name)
+def test_tutorial_fast_mode_runs(script, tmp_path):
+    env = dict(os.environ, MPLBACKEND="Agg")
+    done = subprocess.run([sys.executable, str(script), "--fast"], cwd=tmp_path, env=env,
+                          capture_output=True, text=True, timeout=60)
+    assert done.returncode == 0, done.stderr[-2000:]
+    assert done.stdout.strip()
+
+
+def test_paper_experiment_fast_mode_runs(tmp_path):
+    script = ROOT / "tutorials" / "07_paper_magman_experiment.py"
+    done = subprocess.run([sys.executable, str(script), "--fast", "--trials", "2", "--workers", "1",
+                           "--out", str(tmp_path)], capture_output=True, text=True, timeout=120,
+                          env=dict(os.environ, MPLBACKEND="Agg"))
+    assert done.returncode == 0, done.stderr[-2000:]
+    assert "CMA-ES alone" in done.stdout and "gap to best" in done.stdout
+
+
+# --- reference answers: the package's own functions, adapted to each blank ------
+
+def dense_backward(x, W, dz):
+    net = mlp.MLP([W.shape[0], W.shape[1]], activation="identity", layer_norm=False)
+    params = {"W0": W, "b0": np.zeros(W.shape[1])}
+    _, cache = net.forward(params, x)
+    grads, dx = net.backward(params, cache, dz)
+    return grads["W0"], grads["b0"], dx
+
+
+def mean_and_path(mean, sigma, p_sigma, Y_sorted, s, B, D):
+    y_w = s.weights[:s.mu] @ Y_sorted[:s.mu]
+    c_inv_half_yw = B @ ((B.T @ y_w) / D)
+    path = (1 - s.c_sigma) * p_sigma + math.sqrt(s.c_sigma * (2 - s.c_sigma) * s.mu_eff) * c_inv_half_yw
+    return mean + s.c_m * sigma * y_w, path
+
+
+def csa_step_size(sigma, p_sigma, s):
+    return sigma * math.exp(s.c_sigma / s.d_sigma * (np.linalg.norm(p_sigma) / s.chi_n - 1))
+
+
+def adapt_sigma(sigma, distance, delta, alpha=1.01):
+    return AdaptiveSigma(sigma, delta, alpha).update(distance)
+
+
+SOLUTIONS = {
+    "ex01_dense_backward": (dense_backward,),
+    "ex02_layer_norm_backward": (mlp.layer_norm_backward,),
+    "ex03_td_target": (dqn.td_target,),
+    "ex04_soft_update": (ddpg.soft_update,),
+    "ex05_actor_gradient": (ddpg.actor_gradient,),
+    "ex06_cmaes_mean_and_path": (mean_and_path,),
+    "ex07_csa_step_size": (csa_step_size,),
+    "ex08_adaptive_sigma": (adapt_sigma,),
+    "ex09_flatten_head": (mlp.flatten, lambda vec, like: mlp.unflatten(vec, like=like)),
+}
+
+
+def load(name):
+    sys.path.insert(0, str(EXERCISES))
+    try:
+        return importlib.import_module(name)
+    finally:
+        sys.path.remove(str(EXERCISES))
+
+
+def test_every_exercise_has_a_solution():
+    assert {p.stem for p in EXERCISES.glob("ex*.py")} == set(SOLUTIONS)
+    assert len(SOLUTIONS) >= 7
+
+
+@pytest.mark.parametrize("name", sorted(SOLUTIONS))
+def test_exercise_fails_on_stub_and_passes_when_solved(name, capsys):
+    module = load(name)
+    assert module.check() is False            # shipped unsolved
+    assert "FAIL" in capsys.readouterr().out
+    assert module.check(*SOLUTIONS[name]) is True
+    assert "PASS" in capsys.readouterr().out
+
+
+def test_check_catches_a_wrong_answer(capsys):
+    module = load("ex03_td_target")
+    wrong = lambda r, t, g, q, logits: r + g * q.max(axis=1)  # noqa: E731  (ignores T and π⁻)
+    assert module.check(wrong) is False
+    assert "FAIL" in capsys.readouterr().out

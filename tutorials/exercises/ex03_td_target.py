@@ -1,0 +1,35 @@
+"""Exercise 3 — the DQN training target, terminal vs truncated.
+
+Task: return y = r + (1 − T) γ Q⁻(s̄', argmax_a π⁻(s̄')) ([dB20] sec. 4.2):
+the target network's Q value at the action its *policy head* prefers.
+rewards (B,), terminated (B,) of 0/1 floats, q_next_target and
+logits_next_target (B, n_actions). A time-limit truncation is stored as
+terminated = 0: it must still bootstrap.
+
+Run ``python ex03_td_target.py`` to check against ``mini_drlcma.dqn.td_target``.
+"""
+
+import numpy as np
+
+from checking import assert_close, run_check
+
+
+def td_target(rewards, terminated, gamma, q_next_target, logits_next_target):
+    # ---- your code here ----
+    raise NotImplementedError
+
+
+def check(fn=td_target) -> bool:
+    from mini_drlcma import dqn
+
+    def compare():
+        rng = np.random.default_rng(2)
+        for batch, n_act in ((6, 3), (1, 2), (20, 7)):
+            args = (rng.standard_normal(batch), (rng.random(batch) < 0.4).astype(float), 0.97,
+                    rng.standard_normal((batch, n_act)), rng.standard_normal((batch, n_act)))
+            assert_close(fn(*args), dqn.td_target(*args), "y")
+    return run_check("TD target", compare)
+
+
+if __name__ == "__main__":
+    check()
