@@ -18,7 +18,8 @@ Reading order (the order in which data flows):
 9. ``cmaes``       CMA-ES (ask/tell) from scratch
 10. ``evaluate``   rollouts and test evaluation
 11. ``finetune``   the two-phase pipeline: DRL → switch → CMA-ES → test
-12. ``__main__``   ``python -m mini_drlcma``: the main job and the experiments
+12. ``experiment`` trials in parallel, their CSV/JSON files and plots
+13. ``__main__``   ``python -m mini_drlcma``: the main job and the experiments
 
 References (the keys cited in comments throughout the code):
 

@@ -15,7 +15,6 @@ calibrated to ε₀ = 0.5, 2000 episodes per trial, 2 trials on 2 workers
 from __future__ import annotations
 
 import argparse
-import csv
 import json
 import os
 import sys
@@ -25,8 +24,8 @@ import gymnasium as gym
 import numpy as np
 
 from . import MAGMAN_ID
-from .evaluate import bootstrap_ci
-from .finetune import FinetuneConfig, make_env, run_trials
+from .experiment import plot_learning_curve, run_trials, write_json_atomic, write_results
+from .finetune import FinetuneConfig, make_env
 
 RESULT_FILES = ("episodes.csv", "summary.json", "config.json")
 
@@ -83,68 +82,6 @@ def prepare_out(out: str, cfg: FinetuneConfig, resume: bool) -> None:
     elif os.path.isdir(out) and any(os.path.exists(os.path.join(out, f)) for f in RESULT_FILES):
         raise ValueError(f"{out} holds another run's files; choose another --out")
     os.makedirs(out, exist_ok=True)
-
-
-def write_json_atomic(path, obj) -> None:
-    tmp = f"{path}.tmp"
-    with open(tmp, "w") as f:
-        json.dump(obj, f, indent=2)
-    os.replace(tmp, path)
-
-
-def write_results(out, cfg, results, seed) -> dict:
-    """episodes.csv and summary.json for the finished trials."""
-    with open(os.path.join(out, "episodes.csv.tmp"), "w", newline="") as f:
-        w = csv.writer(f)
-        w.writerow(["trial", "episode", "phase", "return"])
-        for t, res in enumerate(results):
-            for e, (phase, ret) in enumerate(zip(res.phases, res.returns), start=1):
-                w.writerow([t, e, phase, repr(float(ret))])
-    os.replace(os.path.join(out, "episodes.csv.tmp"), os.path.join(out, "episodes.csv"))
-    summary = {"config": json.loads(cfg.to_json()), "trials": [
-        {"trial": t, "seed": seed + t, "best_training_return": max(res.returns),
-         "test_mean": res.test_mean, "test_std": res.test_std, "episodes": len(res.returns),
-         "sigma0": res.sigma0, "wall_seconds": res.wall_seconds}
-        for t, res in enumerate(results)]}
-    write_json_atomic(os.path.join(out, "summary.json"), summary)
-    return summary
-
-
-def draw_curves(ax, runs: dict) -> None:
-    """Mean return per episode with 95 % bootstrapped bounds, one line per entry of ``runs``.
-
-    ``runs`` maps a label to a list of TrialResult. Curves are smoothed with a
-    moving average over 1 % of the episodes before the bootstrap.
-    """
-    for label, results in runs.items():
-        length = min(len(r.returns) for r in results)
-        window = max(1, length // 100)
-        curves = np.array([np.convolve(r.returns[:length], np.ones(window) / window, "valid")
-                           for r in results])                        # (T, episodes − window + 1)
-        lo, hi = bootstrap_ci(curves, np.random.default_rng(0))
-        x = np.arange(curves.shape[1]) + window
-        ax.plot(x, curves.mean(axis=0), lw=1, label=f"{label} ({len(results)} trials)")
-        ax.fill_between(x, lo, hi, alpha=0.25)
-    ax.set(xlabel="episode", ylabel="return (moving mean, 1 % of episodes)")
-    ax.legend(loc="lower right", fontsize=8)
-
-
-def plot_learning_curve(out, results, title) -> str:
-    """learning_curve.png: mean return per episode with 95 % bootstrapped bounds."""
-    try:
-        import matplotlib
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-    except ImportError:
-        return "matplotlib is not installed: no plot (pip install '.[plot]')"
-    fig, ax = plt.subplots(figsize=(7, 4))
-    draw_curves(ax, {"mean, 95 % bootstrapped CI": results})
-    ax.set_title(title, fontsize=10)
-    fig.tight_layout()
-    path = os.path.join(out, "learning_curve.png")
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
-    return f"plot: {path}"
 
 
 def print_table(summary, wall) -> None:

@@ -33,10 +33,8 @@ from __future__ import annotations
 
 import dataclasses
 import json
-import multiprocessing
 import os
 import time
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
 
 import gymnasium as gym
@@ -327,39 +325,3 @@ def run_trial(cfg: FinetuneConfig, seed: int = 0, executor=None, trial: int = 0,
     t.test()
     t.result.wall_seconds = time.perf_counter() - start
     return t.result
-
-
-def trial_job(cfg_json, seed, trial, out, resume, quiet) -> TrialResult:
-    """One trial in a worker process (top level, so that it pickles)."""
-    log = None if quiet else (lambda line: print(line, flush=True))
-    checkpoint = os.path.join(out, f"trial_{trial}.checkpoint.npz")
-    return run_trial(FinetuneConfig.from_json(cfg_json), seed, trial=trial, log=log,
-                     checkpoint=checkpoint, resume=resume)
-
-
-def run_trials(cfg, trials, seed, workers, out, resume=False, quiet=False) -> list:
-    """All trials, in parallel when ``workers`` > 1 (one trial per process)."""
-    jobs = [(cfg.to_json(), seed + t, t, out, resume, quiet) for t in range(trials)]
-    if workers == 1 or trials == 1:
-        if workers > 1:  # one trial: parallelise its CMA-ES candidates instead
-            with make_pool(workers) as pool:
-                log = None if quiet else (lambda line: print(line, flush=True))
-                return [run_trial(cfg, seed, pool, 0, log,
-                                  os.path.join(out, "trial_0.checkpoint.npz"), resume)]
-        return [trial_job(*job) for job in jobs]
-    with make_pool(min(workers, trials)) as pool:
-        futures = [pool.submit(trial_job, *job) for job in jobs]
-        results = []
-        for t, fut in enumerate(futures):
-            try:
-                results.append(fut.result())
-            except Exception as err:
-                raise RuntimeError(f"trial {t} failed: {err!r}") from err
-        return results
-
-
-def make_pool(workers: int) -> ProcessPoolExecutor:
-    """Worker processes with one BLAS thread each (so that they do not fight for the cores)."""
-    for var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
-        os.environ.setdefault(var, "1")
-    return ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn"))

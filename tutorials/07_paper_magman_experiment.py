@@ -27,12 +27,12 @@ from dataclasses import replace
 
 import numpy as np
 
-from mini_drlcma import MAGMAN_DISCRETE_ID, MAGMAN_ID
-from mini_drlcma.__main__ import draw_curves, write_results
+from mini_drlcma import MAGMAN_DISCRETE_ID
 from mini_drlcma.ddpg import DDPGConfig
 from mini_drlcma.dqn import DQNConfig
 from mini_drlcma.evaluate import bootstrap_ci
-from mini_drlcma.finetune import FinetuneConfig, run_trials
+from mini_drlcma.experiment import draw_curves, run_trials, write_results
+from mini_drlcma.finetune import FinetuneConfig
 
 BEST_KNOWN = -0.3229  # the best Magman return known (101 steps)
 
