@@ -209,8 +209,11 @@ class Trial:
             return
         if len(agent.buffer) == 0:  # CMA-ES alone: observe one greedy episode first
             obs = []
-            ret = rollout(self.env, lambda o: (obs.append(o), self.policy.act(o))[1],
-                          int(episode_seeds.integers(0, 2**31 - 1)))
+
+            def act_and_record(o):
+                obs.append(o)
+                return self.policy.act(o)
+            ret = rollout(self.env, act_and_record, int(episode_seeds.integers(0, 2**31 - 1)))
             res.returns.append(ret)
             res.phases.append("cmaes")
             if ret > res.best_return:
@@ -218,8 +221,8 @@ class Trial:
             calib_obs = np.array(obs, dtype=np.float64)
         else:
             calib_obs = agent.buffer.sample(cfg.calibration_obs, rng).obs
-        delta = cfg.exploration
-        res.sigma0 = cfg.sigma0 or calibrate_sigma(self.policy, calib_obs, delta, rng)
+        # σ₀: the eq. 2 loop against the desired initial exploration ε₀   [dB20 sec. 4.4]
+        res.sigma0 = cfg.sigma0 or calibrate_sigma(self.policy, calib_obs, cfg.exploration, rng)
         self.es = CMAES(self.policy.head_vector(), res.sigma0, popsize=cfg.popsize,
                         seed=int(np.random.default_rng([self.seed, 3]).integers(2**31)),
                         tolfun=None, tolx=None, tolconditioncov=None)
