@@ -68,17 +68,18 @@ def discrete_methods(fast):
     ]
 
 
-def report(rows):
-    print(f"\n{'method':<32} {'max return per trial (95 % CI)':>34} {'gap to best':>12} "
-          f"{'test mean ± SD':>20} {'wall s':>8}")
+def report(rows, discrete):
+    """Max return per trial (mean, 95 % CI), its gap to the best known, and the test returns."""
+    print(f"\n{'method':<40} {'max return per trial (95 % CI)':>32} {'gap to best':>12} "
+          f"{'test mean ± SD':>20} {'wall s':>7}")
     for name, results, wall in rows:
         best = np.array([max(r.returns) for r in results])
         lo, hi = bootstrap_ci(best, np.random.default_rng(0))
+        gap = "-" if discrete else f"{best.mean() - BEST_KNOWN:.4f}"
         test = np.array([r.test_mean for r in results])
         sd = np.array([r.test_std for r in results])
-        print(f"{name:<32} {best.mean():>10.4f} [{lo:.4f}, {hi:.4f}] {'':>5}"
-              f"{best.mean() - BEST_KNOWN:>12.4f} {test.mean():>10.4f} ± {sd.mean():<7.4f} "
-              f"{wall:>8.0f}")
+        print(f"{name:<40} {best.mean():>12.4f} [{lo:.4f}, {hi:.4f}] {gap:>12} "
+              f"{test.mean():>10.4f} ± {sd.mean():<7.4f} {wall:>7.0f}")
 
 
 def plot(rows, out, discrete):
@@ -135,7 +136,7 @@ def main():
         write_results(out, cfg, results, args.seed)
         rows.append((name, results, wall))
         print(f"{name}: {args.trials} trials in {wall:.0f} s", flush=True)
-    report(rows)
+    report(rows, args.discrete)
     plot(rows, args.out, args.discrete)
     with open(os.path.join(args.out, "experiment.json"), "w") as f:
         json.dump({name: [max(r.returns) for r in results] for name, results, _ in rows}, f)
