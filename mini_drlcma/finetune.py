@@ -9,7 +9,8 @@
    σ₀ from the eq. 2 loop run to the desired initial action-space exploration
    ε₀ on replay observations ([dB20] sec. 4.4). A candidate's fitness is the
    mean undiscounted return of K rollouts; CMA-ES minimises −fitness.
-4. **Test.** The best policy seen (by training return) is evaluated greedily
+4. **Test.** The best policy seen (by training return; a tie goes to the CMA-ES
+   candidate, whose return is a mean of K rollouts) is evaluated greedily
    on ``test_episodes`` episodes.
 
 Every episode of either phase counts towards the ``episodes`` budget. CMA-ES
@@ -245,7 +246,7 @@ class Trial:
         res.returns.extend(returns.ravel().tolist())
         res.phases.extend(["cmaes"] * returns.size)
         means = returns.mean(axis=1)
-        if means.max() > res.best_return:
+        if means.max() >= res.best_return:  # a tie goes to the candidate (a mean of K rollouts)
             res.best_return = float(means.max())
             res.best_policy = self.policy.with_head(X[int(np.argmax(means))])
         self.generation += 1

@@ -57,14 +57,14 @@ def discrete_methods(fast):
                              warmup_steps=1000, l2=1e-4)  # as in tests/benchmarks/bench_agents.py
     magman = dict(env_id=MAGMAN_DISCRETE_ID, algo="dqn", test_episodes=test)
     cartpole = dict(env_id="CartPole-v1", algo="dqn", test_episodes=test, dqn=cartpole_dqn)
-    e_m, s_m, e_c, s_c = (40, 20, 40, 20) if fast else (1500, 500, 600, 300)
+    e_m, s_m, e_c, s_c = (40, 20, 110, 20) if fast else (1500, 500, 600, 300)
     return [
         ("Magman on/off: DQN alone", FinetuneConfig(episodes=e_m, switch_episode=e_m, **magman)),
         (f"Magman on/off: DQN({s_m}) -> CMA-ES(0.1)",
          FinetuneConfig(episodes=e_m, switch_episode=s_m, exploration=0.1, **magman)),
         ("CartPole: DQN alone", FinetuneConfig(episodes=e_c, switch_episode=e_c, **cartpole)),
-        (f"CartPole: DQN({s_c}) -> CMA-ES(0.1)",
-         FinetuneConfig(episodes=e_c, switch_episode=s_c, exploration=0.1, **cartpole)),
+        (f"CartPole: DQN({s_c}) -> CMA-ES(0.1), K = 5",  # random starts: average 5 rollouts
+         FinetuneConfig(episodes=e_c, switch_episode=s_c, exploration=0.1, rollouts=5, **cartpole)),
     ]
 
 
