@@ -94,6 +94,12 @@ class DDPGConfig:
                 raise ValueError(f"{name} must be positive, got {getattr(self, name)}")
 
 
+# Settings for Pendulum-v1 (the defaults above are the paper's Magman ones):
+# used by tests/benchmarks/bench_agents.py.
+PENDULUM = DDPGConfig(episodes=10**6, max_steps=20_000, gamma=0.99, tau=0.005, actor_lr=1e-3,
+                      critic_l2=1e-4, warmup_steps=1000, sigma_a=0.2)
+
+
 @dataclass
 class History:
     """What happened during training, one entry per completed episode."""

@@ -13,11 +13,12 @@ few hundred; the fraction of changed actions near 0.1.
 """
 
 import argparse
+from dataclasses import replace
 
 import gymnasium as gym
 import numpy as np
 
-from mini_drlcma.dqn import DQNConfig, train_dqn
+from mini_drlcma.dqn import CARTPOLE, train_dqn
 from mini_drlcma.evaluate import evaluate
 
 if __name__ == "__main__":
@@ -25,9 +26,8 @@ if __name__ == "__main__":
     parser.add_argument("--fast", action="store_true")
     fast = parser.parse_args().fast
     env = gym.make("CartPole-v1")
-    # settings for CartPole (the paper's defaults are tuned for Atari-size budgets)
-    cfg = DQNConfig(episodes=10**6, max_steps=3000 if fast else 30_000, lr=1e-3, batch_size=64,
-                    train_every=1, target_every=500, warmup_steps=1000, l2=1e-4)
+    # settings for CartPole (the paper's defaults are meant for Atari-size budgets)
+    cfg = replace(CARTPOLE, max_steps=3000 if fast else 30_000)
     policy, history = train_dqn(env, cfg, seed=1)
     chunks = np.array_split(np.arange(len(history.returns)), 10)
     print(f"{'episodes':>12} {'mean return':>12} {'sigma':>8} {'changed actions':>16}")

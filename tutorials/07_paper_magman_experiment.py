@@ -29,7 +29,7 @@ import numpy as np
 
 from mini_drlcma import MAGMAN_DISCRETE_ID
 from mini_drlcma.ddpg import DDPGConfig
-from mini_drlcma.dqn import DQNConfig
+from mini_drlcma.dqn import CARTPOLE
 from mini_drlcma.evaluate import bootstrap_ci
 from mini_drlcma.experiment import draw_curves, run_trials, write_results
 from mini_drlcma.finetune import FinetuneConfig
@@ -53,8 +53,7 @@ def methods(episodes, switch, fast):
 
 def discrete_methods(fast):
     test = 3 if fast else 100
-    cartpole_dqn = DQNConfig(lr=1e-3, batch_size=64, train_every=1, target_every=500,
-                             warmup_steps=1000, l2=1e-4)  # as in tests/benchmarks/bench_agents.py
+    cartpole_dqn = replace(CARTPOLE, max_steps=None)
     magman = dict(env_id=MAGMAN_DISCRETE_ID, algo="dqn", test_episodes=test)
     cartpole = dict(env_id="CartPole-v1", algo="dqn", test_episodes=test, dqn=cartpole_dqn)
     e_m, s_m, e_c, s_c = (40, 20, 110, 20) if fast else (1500, 500, 600, 300)

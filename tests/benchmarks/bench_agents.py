@@ -17,16 +17,9 @@ import gymnasium as gym
 import numpy as np
 
 import mini_drlcma  # noqa: F401
-from mini_drlcma.ddpg import DDPG, DDPGConfig, episode_seed
-from mini_drlcma.dqn import DQN, DQNConfig
+from mini_drlcma.ddpg import DDPG, PENDULUM, DDPGConfig, episode_seed
+from mini_drlcma.dqn import CARTPOLE, DQN
 from mini_drlcma.evaluate import evaluate
-
-# per-env settings (the paper's are the DDPGConfig/DQNConfig defaults)
-CARTPOLE = DQNConfig(episodes=10**6, max_steps=50_000, lr=1e-3, batch_size=64, train_every=1,
-                     target_every=500, warmup_steps=1000, buffer_size=50_000, l2=1e-4)
-PENDULUM = DDPGConfig(episodes=10**6, max_steps=20_000, gamma=0.99, tau=0.005, actor_lr=1e-3,
-                      critic_l2=1e-4, warmup_steps=1000, sigma_a=0.2)
-
 
 def train_with_evals(agent, env, eval_every, seed):
     seeds, evals = np.random.default_rng([seed, 1]), []
