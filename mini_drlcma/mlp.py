@@ -62,10 +62,12 @@ def layer_norm(z: np.ndarray, gain: np.ndarray, shift: np.ndarray):
     than ``mean(axis=1)`` at these sizes).
     """
     row_mean = np.full(z.shape[1], 1.0 / z.shape[1])
-    centred = z - (z @ row_mean)[:, None]                          # (B, n)
-    inv_std = 1.0 / np.sqrt((centred * centred) @ row_mean + LN_EPS)[:, None]  # (B, 1)
-    z_hat = centred * inv_std
-    return z_hat * gain + shift, z_hat, inv_std
+    z_hat = z - (z @ row_mean)[:, None]                            # centred rows (B, n)
+    inv_std = 1.0 / np.sqrt((z_hat * z_hat) @ row_mean + LN_EPS)[:, None]  # (B, 1)
+    z_hat *= inv_std                                               # in place: fewer temporaries
+    h = z_hat * gain
+    h += shift
+    return h, z_hat, inv_std
 
 
 def layer_norm_backward(dh, z_hat, inv_std, gain):
@@ -76,8 +78,9 @@ def layer_norm_backward(dh, z_hat, inv_std, gain):
     dz_hat = dh * gain                                             # (B, n)
     row_mean = np.full(z_hat.shape[1], 1.0 / z_hat.shape[1])
     # dz = (1/σ) (dẑ − mean(dẑ) − ẑ · mean(dẑ · ẑ)), means over the row
-    dz = inv_std * (dz_hat - (dz_hat @ row_mean)[:, None]
-                    - z_hat * ((dz_hat * z_hat) @ row_mean)[:, None])
+    dz = dz_hat - (dz_hat @ row_mean)[:, None]
+    dz -= z_hat * ((dz_hat * z_hat) @ row_mean)[:, None]
+    dz *= inv_std
     return dz, dgain, dshift
 
 
@@ -159,7 +162,8 @@ class MLP:
         cache = []
         for i in range(self.n_layers):
             last = i == self.n_layers - 1
-            z = x @ params[f"W{i}"] + params[f"b{i}"]  # (B, n_i) @ (n_i, n_i+1)
+            z = x @ params[f"W{i}"]  # (B, n_i) @ (n_i, n_i+1)
+            z += params[f"b{i}"]
             z_hat = inv_std = None
             if self.layer_norm and not last:
                 z, z_hat, inv_std = layer_norm(z, params[f"gain{i}"], params[f"shift{i}"])
