@@ -182,7 +182,7 @@ class MLP:
             last = i == self.n_layers - 1
             z = x @ params[f"W{i}"] + params[f"b{i}"]
             if self.layer_norm and not last:
-                c = z - z.mean()
+                c = z - z.sum() / z.size                 # (sum/n is faster than mean here)
                 z = c * (params[f"gain{i}"] / np.sqrt(c @ c / c.size + LN_EPS)) + params[f"shift{i}"]
             x = activate(self.out_activation if last else self.activation, z)
         return x

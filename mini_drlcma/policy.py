@@ -40,6 +40,9 @@ class Policy:
         self.discrete = action_low is None
         self.action_low = None if self.discrete else np.asarray(action_low, np.float64)
         self.action_high = None if self.discrete else np.asarray(action_high, np.float64)
+        if not self.discrete:  # [−1, 1] → [low, high] as mid + half_range · out
+            self._mid = (self.action_high + self.action_low) / 2
+            self._half_range = (self.action_high - self.action_low) / 2
 
     # --- evaluation ---------------------------------------------------------
 
@@ -58,7 +61,7 @@ class Policy:
         """One head output (n_out,) → an env action (rescaled, or the argmax index)."""
         if self.discrete:
             return int(np.argmax(out))
-        return self.action_low + (out + 1.0) * 0.5 * (self.action_high - self.action_low)
+        return self._mid + self._half_range * out
 
     def act(self, obs):
         """The greedy action for one observation (obs_dim,), no exploration noise."""
