@@ -43,7 +43,7 @@ import numpy as np
 
 from . import MAGMAN_ID
 from .cmaes import CMAES
-from .ddpg import DDPG, DDPGConfig
+from .ddpg import DDPG, DDPGConfig, episode_seed
 from .dqn import DQN, DQNConfig
 from .evaluate import evaluate, rollout
 from .param_noise import calibrate_sigma
@@ -195,9 +195,9 @@ class Trial:
             agent = DDPG(self.env, cfg.ddpg, rng)
         else:
             agent = DQN(self.env, cfg.dqn, rng)
-        episode_seeds = np.random.default_rng([self.seed, 2])
+        seed_rng = np.random.default_rng([self.seed, 2])
         for episode in range(min(cfg.switch_episode, cfg.episodes)):
-            ret = agent.run_episode(int(episode_seeds.integers(0, 2**31 - 1)))
+            ret = agent.run_episode(episode_seed(seed_rng))
             res.returns.append(ret)
             res.phases.append("drl")
             self.log(f"trial {self.trial} | episode {episode + 1} | drl | return {ret:.4f} | "
@@ -214,7 +214,7 @@ class Trial:
             def act_and_record(o):
                 obs.append(o)
                 return self.policy.act(o)
-            ret = rollout(self.env, act_and_record, int(episode_seeds.integers(0, 2**31 - 1)))
+            ret = rollout(self.env, act_and_record, episode_seed(seed_rng))
             res.returns.append(ret)
             res.phases.append("cmaes")
             if ret > res.best_return:
