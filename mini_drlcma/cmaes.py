@@ -109,6 +109,7 @@ class CMAES:
             return
         self.C += self.C.T
         self.C *= 0.5
+        self.B = None  # release the old eigenvectors before eigh allocates the new ones
         eigvals, self.B = np.linalg.eigh(self.C)
         self.D = np.sqrt(np.maximum(eigvals, 1e-300))
         self.eigen_generation = self.generation
