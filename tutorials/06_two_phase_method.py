@@ -8,7 +8,7 @@ before/after test table shows what the gradient-free phase added.
 
 Paper: [dB20] sec. 4.4 and sec. 5 (Magman). Runtime: ~40 s for 1000
 episodes (``--fast``: a 16×16 actor, ~2 s). Output to expect: the test return of θ*
-(around −1.3) and of the fine-tuned policy (better, around −0.7 after
+(around −1.3) and of the fine-tuned policy (better, around −0.9 after
 1000 episodes), and ``tutorial6_curve.png`` when matplotlib is installed.
 """
 
