@@ -8,7 +8,7 @@ the best episode.
 
 Paper: [dB20] secs. 4.2–4.3; supplement settings (DDPGConfig defaults).
 Runtime: ~8 s for 50 episodes (``--fast``: 5 episodes, ~1 s). Output to
-expect: σ drifting around a few hundredths while d hovers around 0.2; the
+expect: σ drifting around a few hundredths while d hovers around 0.2–0.3; the
 best training return around −1.5 after 50 episodes.
 """
 
