@@ -78,20 +78,27 @@ class DDPGConfig:
     """replay observations used to measure the action distance"""
 
     def __post_init__(self):
-        for name in ("episodes", "batch_size", "buffer_size", "distance_batch"):
-            if getattr(self, name) < 1:
-                raise ValueError(f"{name} must be at least 1, got {getattr(self, name)}")
-        if self.max_steps is not None and self.max_steps < 1:
-            raise ValueError(f"max_steps must be at least 1 or None, got {self.max_steps}")
-        if self.warmup_steps < 0:
-            raise ValueError(f"warmup_steps must be non-negative, got {self.warmup_steps}")
-        if not 0 <= self.gamma <= 1:
-            raise ValueError(f"gamma must lie in [0, 1], got {self.gamma}")
+        check_config(self, counts=("episodes", "batch_size", "buffer_size", "distance_batch"),
+                     positive=("actor_lr", "critic_lr", "clip_norm", "sigma_a", "sigma_init"))
         if not 0 < self.tau <= 1:
             raise ValueError(f"tau must lie in (0, 1], got {self.tau}")
-        for name in ("actor_lr", "critic_lr", "clip_norm", "sigma_a", "sigma_init"):
-            if not getattr(self, name) > 0:
-                raise ValueError(f"{name} must be positive, got {getattr(self, name)}")
+
+
+def check_config(cfg, counts, positive) -> None:
+    """The checks DDPGConfig and DQNConfig share: ``counts`` ≥ 1, ``positive`` > 0,
+    max_steps ≥ 1 or None, warmup_steps ≥ 0, γ in [0, 1]. Raises ValueError naming the field."""
+    for name in counts:
+        if getattr(cfg, name) < 1:
+            raise ValueError(f"{name} must be at least 1, got {getattr(cfg, name)}")
+    for name in positive:
+        if not getattr(cfg, name) > 0:
+            raise ValueError(f"{name} must be positive, got {getattr(cfg, name)}")
+    if cfg.max_steps is not None and cfg.max_steps < 1:
+        raise ValueError(f"max_steps must be at least 1 or None, got {cfg.max_steps}")
+    if cfg.warmup_steps < 0:
+        raise ValueError(f"warmup_steps must be non-negative, got {cfg.warmup_steps}")
+    if not 0 <= cfg.gamma <= 1:
+        raise ValueError(f"gamma must lie in [0, 1], got {cfg.gamma}")
 
 
 # Settings for Pendulum-v1 (the defaults above are the paper's Magman ones):

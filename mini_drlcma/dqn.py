@@ -35,7 +35,7 @@ from dataclasses import dataclass
 import gymnasium as gym
 import numpy as np
 
-from .ddpg import History, check_box, episode_seed
+from .ddpg import History, check_box, check_config, episode_seed
 from .mlp import MLP, huber, l2_penalty, softmax_cross_entropy
 from .optim import Adam, clip_by_norm
 from .param_noise import AdaptiveSigma, perturb
@@ -82,21 +82,12 @@ class DQNConfig:
     """eq. 2 multiplier α"""
 
     def __post_init__(self):
-        for name in ("episodes", "batch_size", "buffer_size", "train_every", "target_every"):
-            if getattr(self, name) < 1:
-                raise ValueError(f"{name} must be at least 1, got {getattr(self, name)}")
-        if self.max_steps is not None and self.max_steps < 1:
-            raise ValueError(f"max_steps must be at least 1 or None, got {self.max_steps}")
-        if self.warmup_steps < 0:
-            raise ValueError(f"warmup_steps must be non-negative, got {self.warmup_steps}")
-        if not 0 <= self.gamma <= 1:
-            raise ValueError(f"gamma must lie in [0, 1], got {self.gamma}")
+        check_config(self, counts=("episodes", "batch_size", "buffer_size", "train_every",
+                                   "target_every"),
+                     positive=("lr", "clip_norm", "sigma_init"))
         if not (0 < self.epsilon < 1 and 0 <= self.epsilon_floor < 1):
             raise ValueError(f"epsilon must lie in (0, 1) and epsilon_floor in [0, 1), "
                              f"got {self.epsilon}, {self.epsilon_floor}")
-        for name in ("lr", "clip_norm", "sigma_init"):
-            if not getattr(self, name) > 0:
-                raise ValueError(f"{name} must be positive, got {getattr(self, name)}")
 
 
 # Settings for CartPole-v1 (the defaults above are the paper's, for long

@@ -18,19 +18,17 @@ class EvalResult(NamedTuple):
     returns: np.ndarray  # (episodes,)
 
 
-def rollout(env, act: Callable, seed=None, max_steps=None) -> float:
+def rollout(env, act: Callable, seed=None) -> float:
     """Play one episode with ``act(obs) -> action``; return its undiscounted return.
 
-    The episode ends when the env says terminated or truncated, or after
-    ``max_steps`` steps if given.
+    The episode ends when the env says terminated or truncated.
     """
     obs, _ = env.reset(seed=seed)
-    total, steps, done = 0.0, 0, False
+    total, done = 0.0, False
     while not done:
         obs, reward, terminated, truncated, _ = env.step(act(obs))
         total += float(reward)
-        steps += 1
-        done = terminated or truncated or (max_steps is not None and steps >= max_steps)
+        done = terminated or truncated
     return total
 
 

@@ -21,24 +21,22 @@ from .evaluate import bootstrap_ci
 from .finetune import FinetuneConfig, TrialResult, run_trial
 
 
-def trial_job(cfg_json, seed, trial, out, resume, quiet) -> TrialResult:
-    """One trial in a worker process (top level, so that it pickles)."""
+def trial_job(cfg_json, seed, trial, out, resume, quiet, executor=None) -> TrialResult:
+    """One trial (top level, so that it pickles into a worker process)."""
     log = None if quiet else (lambda line: print(line, flush=True))
     checkpoint = os.path.join(out, f"trial_{trial}.checkpoint.npz")
-    return run_trial(FinetuneConfig.from_json(cfg_json), seed, trial=trial, log=log,
-                     checkpoint=checkpoint, resume=resume)
+    return run_trial(FinetuneConfig.from_json(cfg_json), seed, executor, trial, log,
+                     checkpoint, resume)
 
 
 def run_trials(cfg, trials, seed, workers, out, resume=False, quiet=False) -> list:
-    """All trials, in parallel when ``workers`` > 1 (one trial per process)."""
+    """All trials: one per worker process, or, for a single trial, its candidates in parallel."""
     jobs = [(cfg.to_json(), seed + t, t, out, resume, quiet) for t in range(trials)]
-    if workers == 1 or trials == 1:
-        if workers > 1:  # one trial: parallelise its CMA-ES candidates instead
-            with make_pool(workers) as pool:
-                log = None if quiet else (lambda line: print(line, flush=True))
-                return [run_trial(cfg, seed, pool, 0, log,
-                                  os.path.join(out, "trial_0.checkpoint.npz"), resume)]
+    if workers == 1:
         return [trial_job(*job) for job in jobs]
+    if trials == 1:
+        with make_pool(workers) as pool:
+            return [trial_job(*jobs[0], executor=pool)]
     with make_pool(min(workers, trials)) as pool:
         futures = [pool.submit(trial_job, *job) for job in jobs]
         results = []

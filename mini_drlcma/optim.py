@@ -80,11 +80,3 @@ class Adam:
         for p in params.values():
             p -= update[start:start + p.size].reshape(p.shape)
             start += p.size
-
-    def state_dict(self) -> dict:
-        """Moments and step count as plain arrays (for checkpoints)."""
-        return {"m": self.m.copy(), "v": self.v.copy(), "t": np.array(self.t)}
-
-    def load_state_dict(self, state: dict) -> None:
-        """Restore what :meth:`state_dict` returned."""
-        self.m[...], self.v[...], self.t = state["m"], state["v"], int(state["t"])

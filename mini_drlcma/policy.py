@@ -83,12 +83,6 @@ class Policy:
         return Policy(self.encoder, self.encoder_params, self.head,
                       unflatten(vec, like=self.head_params), self.action_low, self.action_high)
 
-    def copy(self) -> "Policy":
-        """A deep copy of all parameters."""
-        return Policy(self.encoder, {k: v.copy() for k, v in self.encoder_params.items()},
-                      self.head, {k: v.copy() for k, v in self.head_params.items()},
-                      self.action_low, self.action_high)
-
     # --- saving ---------------------------------------------------------------
 
     def to_arrays(self) -> dict:
