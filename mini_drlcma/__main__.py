@@ -8,6 +8,7 @@ calibrated to ε₀ = 0.5, 2000 episodes per trial, 2 trials on 2 workers
 
     python -m mini_drlcma --switch-episode 0        # CMA-ES alone
     python -m mini_drlcma --switch-episode 2000     # DDPG alone
+    python -m mini_drlcma --head-layers 1           # CMA-ES on the actor's last layer only
     python -m mini_drlcma --env CartPole-v1 --algo dqn --episodes 600 --switch-episode 300
     python -m mini_drlcma --resume runs/default     # continue an interrupted run
 """
@@ -41,6 +42,9 @@ def parse_args(argv=None):
     p.add_argument("--exploration", type=float, default=0.5,
                    help="initial action-space exploration ε₀ / σ_a0 for σ₀")
     p.add_argument("--rollouts", type=int, default=1, help="K: episodes per CMA-ES candidate")
+    p.add_argument("--head-layers", type=int, default=None,
+                   help="DDPG: CMA-ES tunes only the actor's last N layers (default: all, "
+                        "as the paper does on Magman)")
     p.add_argument("--trials", type=int, default=2, help="independent trials (seeds)")
     p.add_argument("--seed", type=int, default=0, help="seed of the first trial")
     p.add_argument("--workers", type=int, default=2, help="worker processes")
@@ -65,7 +69,8 @@ def config_from_args(args) -> FinetuneConfig:
                          f"got {args.trials} and {args.workers}")
     cfg = FinetuneConfig(env_id=args.env, algo=algo, episodes=args.episodes,
                          switch_episode=args.switch_episode, exploration=args.exploration,
-                         rollouts=args.rollouts, test_episodes=args.test_episodes)
+                         rollouts=args.rollouts, head_layers=args.head_layers,
+                         test_episodes=args.test_episodes)
     make_env(cfg)  # checks that the algorithm fits the action space
     return cfg
 

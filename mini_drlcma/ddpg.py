@@ -32,7 +32,7 @@ from dataclasses import dataclass, field
 import gymnasium as gym
 import numpy as np
 
-from .mlp import MLP, huber, l2_penalty
+from .mlp import MLP, flatten, huber, l2_penalty, unflatten
 from .optim import Adam, clip_by_norm
 from .param_noise import AdaptiveSigma, ddpg_distance, perturb
 from .policy import Policy
@@ -167,11 +167,18 @@ class DDPG:
         self.actor = MLP([n_obs, *cfg.hidden, self.n_act], "tanh", True, "tanh", out_init=3e-3)
         self.critic = MLP([n_obs + self.n_act, *cfg.hidden, 1], "tanh", True, "identity",
                           out_init=3e-3)
-        self.actor_params, self.critic_params = self.actor.init(rng), self.critic.init(rng)
-        self.actor_target = {k: v.copy() for k, v in self.actor_params.items()}
-        self.critic_target = {k: v.copy() for k, v in self.critic_params.items()}
-        self.actor_opt = Adam(self.actor_params, cfg.actor_lr, eps=cfg.adam_eps)
-        self.critic_opt = Adam(self.critic_params, cfg.critic_lr, eps=cfg.adam_eps)
+        # Each network's parameters live in one flat vector; the dicts the MLP
+        # reads are named views into it. Adam and the soft target update then
+        # take one NumPy operation per network instead of one per tensor.
+        actor_init, critic_init = self.actor.init(rng), self.critic.init(rng)
+        self.online = {"actor": flatten(actor_init), "critic": flatten(critic_init)}
+        self.target = {k: v.copy() for k, v in self.online.items()}
+        self.actor_params = unflatten(self.online["actor"], actor_init, copy=False)
+        self.critic_params = unflatten(self.online["critic"], critic_init, copy=False)
+        self.actor_target = unflatten(self.target["actor"], actor_init, copy=False)
+        self.critic_target = unflatten(self.target["critic"], critic_init, copy=False)
+        self.actor_opt = Adam(self.online["actor"], cfg.actor_lr, eps=cfg.adam_eps)
+        self.critic_opt = Adam(self.online["critic"], cfg.critic_lr, eps=cfg.adam_eps)
         self.buffer = ReplayBuffer(cfg.buffer_size, n_obs, (self.n_act,))
         self.noise = AdaptiveSigma(cfg.sigma_init, cfg.sigma_a, cfg.noise_alpha)
         self.history = History()
@@ -200,15 +207,14 @@ class DDPG:
         l2_loss, l2_grads = l2_penalty(self.critic_params, cfg.critic_l2)
         for k, g in l2_grads.items():
             grads[k] += g
-        self.critic_opt.step(self.critic_params, clip_by_norm(grads, cfg.clip_norm))
+        self.critic_opt.step(self.online["critic"], flatten(clip_by_norm(grads, cfg.clip_norm)))
         # actor: ascend Q(o, π(o)) through the critic's input gradient ∂Q/∂a   [L16]
         actor_loss, grads = actor_gradient(actor, critic, self.actor_params,
                                            self.critic_params, b.obs)
         _check_finite("actor", actor_loss, self.history.updates + 1)
-        self.actor_opt.step(self.actor_params, clip_by_norm(grads, cfg.clip_norm))
-        # targets: θ⁻ ← τ θ + (1 − τ) θ⁻
-        soft_update(self.actor_target, self.actor_params, cfg.tau)
-        soft_update(self.critic_target, self.critic_params, cfg.tau)
+        self.actor_opt.step(self.online["actor"], flatten(clip_by_norm(grads, cfg.clip_norm)))
+        # targets: θ⁻ ← τ θ + (1 − τ) θ⁻, both networks at once
+        soft_update(self.target, self.online, cfg.tau)
         self.history.updates += 1
         return critic_loss + l2_loss, actor_loss
 

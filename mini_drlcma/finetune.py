@@ -47,7 +47,7 @@ from .ddpg import DDPG, DDPGConfig, episode_seed
 from .dqn import DQN, DQNConfig
 from .evaluate import evaluate, rollout
 from .param_noise import calibrate_sigma
-from .policy import Policy, save_npz_atomic
+from .policy import Policy, save_npz_atomic, split_head
 
 
 @dataclass(frozen=True)
@@ -71,6 +71,9 @@ class FinetuneConfig:
     """CMA-ES λ; None is 4 + ⌊3 ln n⌋"""
     sigma0: float | None = None
     """a fixed CMA-ES σ₀ instead of the calibrated one"""
+    head_layers: int | None = None
+    """DDPG: CMA-ES tunes only the actor's last N layers, the first ones become the
+    frozen encoder (None: all layers, as the paper does on Magman)"""
     calibration_obs: int = 256
     """replay observations used to calibrate σ₀"""
     test_episodes: int = 100
@@ -95,6 +98,9 @@ class FinetuneConfig:
             raise ValueError(f"rollouts (K) must be at least 1, got {self.rollouts}")
         if self.sigma0 is not None and not self.sigma0 > 0:
             raise ValueError(f"sigma0 must be positive or None, got {self.sigma0}")
+        if self.head_layers is not None and (self.head_layers < 1 or self.algo != "ddpg"):
+            raise ValueError(f"head_layers must be None or at least 1, and only with algo "
+                             f"'ddpg' (DQN's head is its policy layer), got {self.head_layers}")
         if self.popsize is not None and self.popsize < 2:
             raise ValueError(f"popsize must be at least 2 or None, got {self.popsize}")
         if self.test_episodes < 1 or self.calibration_obs < 1 or self.checkpoint_every < 1:
@@ -205,6 +211,8 @@ class Trial:
         h = agent.history
         # switch: restore θ* (the perturbed parameters of the best episode)
         self.policy = h.best_policy if h.best_policy is not None else agent.policy()
+        if cfg.head_layers is not None:  # freeze the first layers as the encoder θ_s
+            self.policy = split_head(self.policy, cfg.head_layers)
         res.best_return, res.best_policy = h.best_return, self.policy
         if len(res.returns) >= cfg.episodes:
             return

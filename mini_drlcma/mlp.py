@@ -12,7 +12,8 @@ Layer order for every hidden layer ``i``::
     h = ẑ · gain{i} + shift{i}   ... with learned gain and shift
     x = act(h)                   tanh | relu | identity
 
-and for the output layer: ``y = out_act(x @ W{L} + b{L})``.
+and for the output layer: ``y = out_act(x @ W{L} + b{L})`` (with layer norm
+before ``out_act`` only when ``out_layer_norm`` is set).
 
 Shapes: B is the batch size; every array argument is 2-D ``(B, width)``.
 """
@@ -99,6 +100,9 @@ class MLP:
         Layer norm between each hidden dense layer and its activation.
     out_activation : str
         Output activation, one of the same three names.
+    out_layer_norm : bool
+        Layer norm on the output layer too (before ``out_activation``): for
+        an encoder cut from a deeper network (see ``policy.split_head``).
     out_init : float or None
         If given, the output layer's weights and biases are drawn from
         uniform(±out_init) (DDPG [L16] uses 3e-3); otherwise like a hidden
@@ -106,7 +110,7 @@ class MLP:
     """
 
     def __init__(self, sizes, activation="tanh", layer_norm=True,
-                 out_activation="identity", out_init=None):
+                 out_activation="identity", out_init=None, out_layer_norm=False):
         sizes = [int(s) for s in sizes]
         if len(sizes) < 2:
             raise ValueError(f"sizes needs at least 2 entries (in, out), got {sizes}")
@@ -121,7 +125,12 @@ class MLP:
         self.layer_norm = bool(layer_norm)
         self.out_activation = out_activation
         self.out_init = out_init
+        self.out_layer_norm = bool(out_layer_norm)
         self.n_layers = len(sizes) - 1
+
+    def normed(self, i: int) -> bool:
+        """Whether layer ``i`` has layer norm."""
+        return self.layer_norm and (i < self.n_layers - 1 or self.out_layer_norm)
 
     def init(self, rng: np.random.Generator) -> dict:
         """Fresh parameters drawn from ``rng``: a dict of float64 arrays."""
@@ -135,7 +144,7 @@ class MLP:
                 bound = np.sqrt(1.0 / fan_in)
                 params[f"W{i}"] = rng.uniform(-bound, bound, (fan_in, fan_out))
                 params[f"b{i}"] = np.zeros(fan_out)
-            if self.layer_norm and not last:
+            if self.normed(i):
                 params[f"gain{i}"] = np.ones(fan_out)
                 params[f"shift{i}"] = np.zeros(fan_out)
         return params
@@ -165,7 +174,7 @@ class MLP:
             z = x @ params[f"W{i}"]  # (B, n_i) @ (n_i, n_i+1)
             z += params[f"b{i}"]
             z_hat = inv_std = None
-            if self.layer_norm and not last:
+            if self.normed(i):
                 z, z_hat, inv_std = layer_norm(z, params[f"gain{i}"], params[f"shift{i}"])
             a = activate(self.out_activation if last else self.activation, z)
             cache.append((x, z_hat, inv_std, a))
@@ -181,7 +190,7 @@ class MLP:
         for i in range(self.n_layers):
             last = i == self.n_layers - 1
             z = x @ params[f"W{i}"] + params[f"b{i}"]
-            if self.layer_norm and not last:
+            if self.normed(i):
                 c = z - z.sum() / z.size                 # (sum/n is faster than mean here)
                 z = c * (params[f"gain{i}"] / np.sqrt(c @ c / c.size + LN_EPS)) + params[f"shift{i}"]
             x = activate(self.out_activation if last else self.activation, z)
@@ -232,15 +241,22 @@ def flatten(params: dict) -> np.ndarray:
     return np.concatenate([np.ravel(v) for v in params.values()])
 
 
-def unflatten(vec: np.ndarray, like: dict) -> dict:
-    """Inverse of :func:`flatten`: a new dict shaped like ``like`` from ``vec``."""
+def unflatten(vec: np.ndarray, like: dict, copy: bool = True) -> dict:
+    """Inverse of :func:`flatten`: a new dict shaped like ``like`` from ``vec``.
+
+    ``copy=False`` returns views into ``vec`` instead (``vec`` must then be a
+    float64 array): writing to the dict's arrays writes to ``vec`` and back.
+    """
+    if not copy and not (isinstance(vec, np.ndarray) and vec.dtype == np.float64):
+        raise TypeError(f"vec must be a float64 array when copy=False, got {type(vec).__name__}")
     vec = np.asarray(vec, dtype=np.float64)
     total = sum(v.size for v in like.values())
     if vec.ndim != 1 or vec.size != total:
         raise ValueError(f"vec must be 1-D with {total} entries, got shape {vec.shape}")
     out, start = {}, 0
     for key, v in like.items():
-        out[key] = vec[start:start + v.size].reshape(v.shape).copy()
+        view = vec[start:start + v.size].reshape(v.shape)
+        out[key] = view.copy() if copy else view
         start += v.size
     return out
 

@@ -41,13 +41,13 @@ class Adam:
 
     Parameters
     ----------
-    params : dict of arrays, the parameters to be optimised (for shapes)
+    params : dict of arrays, or one flat vector: the parameters to be optimised (for sizes)
     lr : float, learning rate
     betas : (β₁, β₂), decay rates of the moment estimates, each in [0, 1)
     eps : float, added to the denominator
     """
 
-    def __init__(self, params: dict, lr=1e-3, betas=(0.9, 0.999), eps=1e-8):
+    def __init__(self, params, lr=1e-3, betas=(0.9, 0.999), eps=1e-8):
         if not lr > 0:
             raise ValueError(f"lr must be positive, got {lr}")
         if not (0 <= betas[0] < 1 and 0 <= betas[1] < 1):
@@ -55,18 +55,35 @@ class Adam:
         if not eps > 0:
             raise ValueError(f"eps must be positive, got {eps}")
         self.lr, self.betas, self.eps = float(lr), tuple(betas), float(eps)
-        size = sum(v.size for v in params.values())
+        size = params.size if isinstance(params, np.ndarray) else sum(v.size for v in params.values())
         # the moments of all tensors as two flat vectors: a handful of large
         # NumPy operations per step instead of many small ones
         self.m, self.v = np.zeros(size), np.zeros(size)
         self.t = 0
 
-    def step(self, params: dict, grads: dict) -> None:
-        """One Adam update of ``params`` (in place) with ``grads`` (same keys/shapes)."""
+    def step(self, params, grads) -> None:
+        """One Adam update of ``params`` (in place) with ``grads``.
+
+        ``params`` is a dict of arrays (``grads``: same keys and shapes) or one
+        flat float64 vector (``grads``: a vector of the same shape) — the
+        fast form, one NumPy operation for the whole network.
+        """
+        if isinstance(params, np.ndarray):
+            if np.shape(grads) != params.shape:
+                raise ValueError(f"grads has shape {np.shape(grads)}, params has {params.shape}")
+            params -= self._update(grads)
+            return
         check_like(grads, params)
+        update = self._update(np.concatenate([np.ravel(grads[k]) for k in params]))
+        start = 0
+        for p in params.values():
+            p -= update[start:start + p.size].reshape(p.shape)
+            start += p.size
+
+    def _update(self, g: np.ndarray) -> np.ndarray:
+        """Advance the moments with the flat gradient ``g``; return the step to subtract."""
         b1, b2 = self.betas
         self.t += 1
-        g = np.concatenate([np.ravel(grads[k]) for k in params])
         self.m *= b1
         self.m += (1 - b1) * g                    # m ← β₁ m + (1 − β₁) g
         self.v *= b2
@@ -76,7 +93,4 @@ class Adam:
         step = self.lr * np.sqrt(1 - b2 ** self.t) / (1 - b1 ** self.t)
         update = self.m / (np.sqrt(self.v) + self.eps * np.sqrt(1 - b2 ** self.t))
         update *= step
-        start = 0
-        for p in params.values():
-            p -= update[start:start + p.size].reshape(p.shape)
-            start += p.size
+        return update

@@ -117,11 +117,40 @@ class Policy:
             return cls.from_arrays({k: data[k] for k in data.files})
 
 
+def split_head(policy: Policy, head_layers: int) -> Policy:
+    """The same function π with only its last ``head_layers`` layers as the head θ_a.
+
+    For a policy without an encoder (DDPG's actor, where the whole network is
+    the head): its first layers become a frozen encoder g (θ_s), the rest the
+    head h that CMA-ES tunes. ``policy.act`` and the new policy's agree exactly.
+    """
+    net, params = policy.head, policy.head_params
+    if policy.encoder is not None:
+        raise ValueError("split_head needs a policy without an encoder (the whole network as head)")
+    if not 1 <= head_layers <= net.n_layers:
+        raise ValueError(f"head_layers must lie in 1..{net.n_layers}, got {head_layers}")
+    if head_layers == net.n_layers:
+        return policy
+    cut = net.n_layers - head_layers  # layers 0..cut-1 form the encoder
+    encoder = MLP(net.sizes[:cut + 1], net.activation, net.layer_norm,
+                  out_activation=net.activation, out_layer_norm=net.layer_norm)
+    head = MLP(net.sizes[cut:], net.activation, net.layer_norm, net.out_activation, net.out_init)
+    enc_params, head_params = {}, {}
+    for key, value in params.items():
+        name, layer = key.rstrip("0123456789"), int(key[len(key.rstrip("0123456789")):])
+        if layer < cut:
+            enc_params[key] = value.copy()
+        else:
+            head_params[f"{name}{layer - cut}"] = value.copy()
+    return Policy(encoder, enc_params, head, head_params, policy.action_low, policy.action_high)
+
+
 def _describe(net):
     if net is None:
         return None
     return dict(sizes=net.sizes, activation=net.activation, layer_norm=net.layer_norm,
-                out_activation=net.out_activation, out_init=net.out_init)
+                out_activation=net.out_activation, out_init=net.out_init,
+                out_layer_norm=net.out_layer_norm)
 
 
 def save_npz_atomic(path, arrays: dict) -> None:

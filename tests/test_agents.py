@@ -11,7 +11,7 @@ from mini_drlcma.evaluate import evaluate, rollout
 from mini_drlcma.mlp import MLP, softmax_cross_entropy
 from mini_drlcma.param_noise import (AdaptiveSigma, calibrate_sigma, ddpg_distance,
                                      dqn_distance, head_distance, perturb)
-from mini_drlcma.policy import Policy
+from mini_drlcma.policy import Policy, split_head
 from mini_drlcma.replay import Batch
 
 from test_mlp import numeric_grad, rel_err
@@ -145,6 +145,30 @@ def test_policy_head_vector_and_save_load(tmp_path):
     ddpg_policy.save(tmp_path / "d.npz")
     np.testing.assert_array_equal(Policy.load(tmp_path / "d.npz").act(obs), ddpg_policy.act(obs))
     assert ddpg_policy.act(obs).shape == (4,)
+
+
+def test_split_head_keeps_the_policy_and_shrinks_the_head(tmp_path):
+    policy = DDPG(magman(), DDPGConfig(), np.random.default_rng(0)).policy()
+    for v in policy.head_params.values():  # away from the init values (gain 1, shift 0)
+        v += 0.1 * np.random.default_rng(1).standard_normal(v.shape)
+    obs = np.random.default_rng(2).uniform(-1, 1, (5, 2))
+    assert split_head(policy, 3) is policy  # all three layers: nothing to split
+    for layers, n in ((1, 64 * 4 + 4), (2, 64 * 64 + 64 + 2 * 64 + 64 * 4 + 4)):
+        split = split_head(policy, layers)
+        assert split.head_vector().size == n
+        np.testing.assert_array_equal(split.head_vector(),  # θ_a = the actor's last layers
+                                      np.concatenate([policy.head_params[k].ravel()
+                                                      for k in list(policy.head_params)[-len(split.head_params):]]))
+        for o in obs:
+            np.testing.assert_array_equal(split.act(o), policy.act(o))
+        split.save(tmp_path / f"s{layers}.npz")
+        np.testing.assert_array_equal(Policy.load(tmp_path / f"s{layers}.npz").act(obs[0]),
+                                      policy.act(obs[0]))
+    for bad in (0, 4):
+        with pytest.raises(ValueError, match="head_layers"):
+            split_head(policy, bad)
+    with pytest.raises(ValueError, match="encoder"):
+        split_head(split, 1)
 
 
 # --- smoke runs ---------------------------------------------------------------------

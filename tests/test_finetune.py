@@ -46,6 +46,20 @@ def test_encoder_is_frozen_and_best_is_tracked():
     assert t.es.best_f == pytest.approx(-cmaes_returns.max())  # K = 1: fitness = −return
 
 
+def test_head_layers_freezes_the_first_actor_layers():
+    t = Trial(ddpg_cfg(head_layers=1), seed=0)
+    t.run_drl()
+    assert t.es.mean.size == 8 * 4 + 4  # CMA-ES sees the last layer (8 → 4) only
+    encoder_before = {k: v.copy() for k, v in t.policy.encoder_params.items()}
+    while t.generation_fits():
+        t.run_generation()
+    assert t.generation == 2
+    for k, v in encoder_before.items():
+        np.testing.assert_array_equal(t.result.best_policy.encoder_params[k], v)
+    drl_only = run_trial(ddpg_cfg(), seed=0)  # the same DDPG phase without the split
+    assert drl_only.returns[:3] == t.result.returns[:3]
+
+
 def test_episode_accounting_and_phases():
     res = run_trial(ddpg_cfg(episodes=3 + 2 * 6 + 4), seed=1)  # 4 episodes too few for a generation
     assert len(res.returns) == 3 + 2 * 6
@@ -107,7 +121,8 @@ def test_worker_errors_name_the_candidate():
 def test_config_errors():
     for kw, word in ((dict(episodes=0), "episodes"), (dict(switch_episode=-1), "switch"),
                      (dict(exploration=0), "exploration"), (dict(rollouts=0), "rollouts"),
-                     (dict(algo="ppo"), "algo")):
+                     (dict(algo="ppo"), "algo"), (dict(head_layers=0), "head_layers"),
+                     (dict(algo="dqn", head_layers=1), "head_layers")):
         with pytest.raises(ValueError, match=word):
             FinetuneConfig(**kw)
     cfg = FinetuneConfig.from_json(ddpg_cfg().to_json())

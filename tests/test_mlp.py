@@ -56,6 +56,25 @@ def test_backward_matches_finite_differences(sizes, activation, layer_norm, out_
     assert rel_err(dx, numeric_grad(loss, x)) < 1e-6
 
 
+def test_output_layer_norm_gradients_match_finite_differences():
+    rng = np.random.default_rng(11)
+    net = MLP([3, 6, 5], activation="tanh", layer_norm=True, out_activation="tanh",
+              out_layer_norm=True)
+    params = net.init(rng)
+    assert "gain1" in params and "shift1" in params  # the output layer is normalised too
+    for v in params.values():
+        v += 0.3 * rng.standard_normal(v.shape)
+    x, w = rng.standard_normal((4, 3)), rng.standard_normal((4, 5))
+    grads, dx = net.backward(params, net.forward(params, x)[1], w)
+    loss = lambda: float(np.sum(net.forward(params, x)[0] * w))  # noqa: E731
+    for key in params:
+        assert rel_err(grads[key], numeric_grad(loss, params[key])) < 1e-6, key
+    assert rel_err(dx, numeric_grad(loss, x)) < 1e-6
+    for row in x:  # the acting path agrees with the batch path
+        np.testing.assert_allclose(net.predict_one(params, row), net.forward(params, row[None])[0][0],
+                                   rtol=1e-12, atol=1e-14)
+
+
 def test_layer_norm_normalises_rows():
     net = MLP([3, 8, 1], activation="identity", layer_norm=True)
     params = net.init(np.random.default_rng(0))
@@ -93,6 +112,11 @@ def test_flatten_unflatten_round_trip():
         np.testing.assert_array_equal(back[k], params[k])
     back["W0"][0, 0] += 1  # a copy, not a view of vec
     assert vec[0] == params["W0"][0, 0]
+    views = unflatten(vec, like=params, copy=False)  # views: writes reach vec
+    views["b1"] += 2.0
+    np.testing.assert_array_equal(unflatten(vec, like=params)["b1"], params["b1"] + 2.0)
+    with pytest.raises(TypeError, match="float64"):
+        unflatten(vec.tolist(), like=params, copy=False)
 
 
 @pytest.mark.parametrize("loss_fn", [huber, squared_error])

@@ -23,6 +23,20 @@ def test_adam_matches_kingma_ba():
         np.testing.assert_allclose(p["w"], ref, rtol=1e-12, atol=1e-14)
 
 
+def test_adam_on_a_flat_vector_equals_adam_on_the_dict():
+    rng = np.random.default_rng(1)
+    p = {"w": rng.standard_normal((3, 2)), "b": rng.standard_normal(4)}
+    vec = np.concatenate([p["w"].ravel(), p["b"]])
+    dict_opt, flat_opt = Adam(p, lr=1e-2), Adam(vec, lr=1e-2)
+    for _ in range(4):
+        g = {"w": rng.standard_normal((3, 2)), "b": rng.standard_normal(4)}
+        dict_opt.step(p, g)
+        flat_opt.step(vec, np.concatenate([g["w"].ravel(), g["b"]]))
+    np.testing.assert_array_equal(vec, np.concatenate([p["w"].ravel(), p["b"]]))
+    with pytest.raises(ValueError, match="shape"):
+        flat_opt.step(vec, np.zeros(3))
+
+
 def test_adam_minimises_quadratic():
     p = {"x": np.array([3.0, -2.0])}
     opt = Adam(p, lr=0.1)
