@@ -30,10 +30,11 @@ def test_tutorial_fast_mode_runs(script, tmp_path):
 def test_paper_experiment_fast_mode_runs(tmp_path):
     script = ROOT / "tutorials" / "07_paper_magman_experiment.py"
     done = subprocess.run([sys.executable, str(script), "--fast", "--trials", "2", "--workers", "1",
-                           "--out", str(tmp_path)], capture_output=True, text=True, timeout=120,
+                           "--head-layers", "1", "--out", str(tmp_path)],
+                          capture_output=True, text=True, timeout=120,
                           env=dict(os.environ, MPLBACKEND="Agg"))
     assert done.returncode == 0, done.stderr[-2000:]
-    assert "CMA-ES alone" in done.stdout and "gap to best" in done.stdout
+    assert "CMA-ES alone last 1 layer(s)" in done.stdout and "gap to best" in done.stdout
 
 
 # --- reference answers: the package's own functions, adapted to each blank ------

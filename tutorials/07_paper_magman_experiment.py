@@ -37,17 +37,20 @@ from mini_drlcma.finetune import FinetuneConfig
 BEST_KNOWN = -0.3229  # the best Magman return known (101 steps)
 
 
-def methods(episodes, switch, fast):
-    """(name, config) of each method compared."""
-    base = FinetuneConfig(episodes=episodes, switch_episode=switch, test_episodes=100)
+def methods(episodes, switch, fast, head_layers=None):
+    """(name, config) of each method compared; CMA-ES tunes the actor's last
+    ``head_layers`` layers (None: all of them, as in the paper)."""
+    base = FinetuneConfig(episodes=episodes, switch_episode=switch, test_episodes=100,
+                          head_layers=head_layers)
     if fast:  # a 16x16 actor on 0.4 s episodes
         base = replace(base, ddpg=DDPGConfig(hidden=(16, 16), warmup_steps=40),
                        env_kwargs=(("max_seconds", 0.4),), test_episodes=3)
+    head = "" if head_layers is None else f", last {head_layers} layer(s)"
     return [
-        (f"DDPG({switch}) -> CMA-ES(0.5)", replace(base, exploration=0.5)),
-        (f"DDPG({switch}) -> CMA-ES(0.25)", replace(base, exploration=0.25)),
-        ("DDPG alone", replace(base, switch_episode=episodes)),
-        ("CMA-ES alone", replace(base, switch_episode=0, exploration=0.5)),
+        (f"DDPG({switch}) -> CMA-ES(0.5{head})", replace(base, exploration=0.5)),
+        (f"DDPG({switch}) -> CMA-ES(0.25{head})", replace(base, exploration=0.25)),
+        ("DDPG alone", replace(base, switch_episode=episodes, head_layers=None)),
+        (f"CMA-ES alone{head.replace(',', '')}", replace(base, switch_episode=0, exploration=0.5)),
     ]
 
 
@@ -118,16 +121,18 @@ def main():
     parser.add_argument("--switch", type=int, default=50)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--out", default="runs/paper")
+    parser.add_argument("--head-layers", type=int, default=None,
+                        help="CMA-ES tunes only the actor's last N layers (default: all)")
     parser.add_argument("--discrete", action="store_true", help="the DQN experiment instead")
     parser.add_argument("--fast", action="store_true", help="tiny budgets (seconds)")
     args = parser.parse_args()
     if args.fast:
         args.trials, args.episodes, args.switch = min(args.trials, 2), 40, 5
-    chosen = discrete_methods(args.fast) if args.discrete else methods(args.episodes, args.switch,
-                                                                     args.fast)
+    chosen = (discrete_methods(args.fast) if args.discrete
+              else methods(args.episodes, args.switch, args.fast, args.head_layers))
     rows = []
     for name, cfg in chosen:
-        out = os.path.join(args.out, name.replace(" ", "_").replace(">", "").replace("/", "_"))
+        out = os.path.join(args.out, "".join(c if c.isalnum() or c in "-.()" else "_" for c in name))
         os.makedirs(out, exist_ok=True)
         start = time.perf_counter()
         results = run_trials(cfg, args.trials, args.seed, args.workers, out, quiet=True)
