@@ -28,6 +28,9 @@ Differences from the paper
 1. The paper does not say how an episode budget is split at its end; here
    a partial CMA-ES generation is never started.
 2. CMA-ES runs on a budget only: its convergence criteria are switched off.
+3. ``head_layers`` (off by default) is an addition: the paper tunes every
+   actor parameter on Magman; with it CMA-ES tunes only the actor's last
+   layers, the first ones frozen as the encoder θ_s.
 """
 
 from __future__ import annotations
