@@ -137,7 +137,8 @@ def split_head(policy: Policy, head_layers: int) -> Policy:
     head = MLP(net.sizes[cut:], net.activation, net.layer_norm, net.out_activation, net.out_init)
     enc_params, head_params = {}, {}
     for key, value in params.items():
-        name, layer = key.rstrip("0123456789"), int(key[len(key.rstrip("0123456789")):])
+        name = key.rstrip("0123456789")  # "W", "b", "gain" or "shift"
+        layer = int(key[len(name):])
         if layer < cut:
             enc_params[key] = value.copy()
         else:
