@@ -59,15 +59,18 @@ def magman(seeds, episodes):
 
 def speed():
     env = gym.make("Pendulum-v1")
-    agent = DDPG(env, DDPGConfig(warmup_steps=64, episodes=10), np.random.default_rng(0))
+    agent = DDPG(env, DDPGConfig(warmup_steps=64, episodes=26), np.random.default_rng(0))
     agent.run_episode(0)  # warm-up episode
-    start, steps = time.perf_counter(), agent.history.steps
-    for i in range(5):
-        agent.run_episode(i + 1)
-    rate = (agent.history.steps - steps) / (time.perf_counter() - start)
+    rates = []
+    for block in range(5):  # 5 blocks of 5 episodes (1000 steps each): the median is reported
+        start, steps = time.perf_counter(), agent.history.steps
+        for i in range(5):
+            agent.run_episode(5 * block + i + 1)
+        rates.append((agent.history.steps - steps) / (time.perf_counter() - start))
+    rate = float(np.median(rates))
     print(f"DDPG on Pendulum-v1 while learning (64x64 networks, batch 64, one update per "
-          f"step): {rate:.0f} env steps/s; SB3 DDPG measured here: 413 steps/s "
-          f"-> {rate / 413:.2f}x")
+          f"step): {rate:.0f} env steps/s (median of {', '.join(f'{r:.0f}' for r in rates)}); "
+          f"SB3 DDPG measured here: 413 steps/s -> {rate / 413:.2f}x")
 
 
 if __name__ == "__main__":
