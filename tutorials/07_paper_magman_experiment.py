@@ -12,9 +12,13 @@ the best Magman return known (−0.3229).
 With ``--discrete`` it runs the discrete-action version instead: DQN alone vs
 DQN → CMA-ES on the on/off Magman and on CartPole-v1, tested on 100 episodes.
 
+With ``--head-layers 1`` (not in the paper) the CMA-ES arms tune only the
+actor's last layer (260 parameters), the first two frozen as the encoder.
+
 Expected runtime: ``--trials 5`` about 20–25 minutes on 2 cores (DDPG alone
-is the slow one: 200,000 gradient updates per trial); ``--fast`` (smaller
-actor, 40 short episodes) a few seconds.
+is the slow one: 200,000 gradient updates per trial); ``--trials 10
+--head-layers 1`` about 31 minutes; ``--fast`` (smaller actor, 40 short
+episodes) a few seconds.
 
 Run:  python tutorials/07_paper_magman_experiment.py --trials 5 --workers 2 --out runs/paper
 """
