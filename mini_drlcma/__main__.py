@@ -41,6 +41,8 @@ def parse_args(argv=None):
     p.add_argument("--switch-episode", type=int, default=50, help="DRL episodes before CMA-ES")
     p.add_argument("--exploration", type=float, default=0.5,
                    help="initial action-space exploration ε₀ / σ_a0 for σ₀")
+    p.add_argument("--sigma0", type=float, default=None,
+                   help="a fixed CMA-ES σ₀ instead of the one calibrated to --exploration")
     p.add_argument("--rollouts", type=int, default=1, help="K: episodes per CMA-ES candidate")
     p.add_argument("--head-layers", type=int, default=None,
                    help="DDPG: CMA-ES tunes only the actor's last N layers (default: all, "
@@ -69,7 +71,7 @@ def config_from_args(args) -> FinetuneConfig:
                          f"got {args.trials} and {args.workers}")
     cfg = FinetuneConfig(env_id=args.env, algo=algo, episodes=args.episodes,
                          switch_episode=args.switch_episode, exploration=args.exploration,
-                         rollouts=args.rollouts, head_layers=args.head_layers,
+                         sigma0=args.sigma0, rollouts=args.rollouts, head_layers=args.head_layers,
                          test_episodes=args.test_episodes)
     make_env(cfg)  # checks that the algorithm fits the action space
     return cfg

@@ -152,6 +152,12 @@ def test_cli_writes_documented_files(tmp_path, capsys):
         (tmp_path / "b" / "episodes.csv").read_text()
 
 
+def test_cli_fixed_sigma0_replaces_the_calibration(tmp_path):
+    assert main(CLI + ["--sigma0", "0.3", "--out", str(tmp_path / "s")]) == 0
+    with open(tmp_path / "s" / "summary.json") as f:
+        assert [t["sigma0"] for t in json.load(f)["trials"]] == [0.3, 0.3]
+
+
 @pytest.mark.parametrize("extra, message", [
     (["--env", "NoSuchEnv-v0"], "unknown environment"),
     (["--algo", "ddpg"], "does not fit"),
@@ -159,6 +165,8 @@ def test_cli_writes_documented_files(tmp_path, capsys):
     (["--exploration", "0"], "exploration"),
     (["--rollouts", "0"], "rollouts"),
     (["--workers", "0"], "workers"),
+    (["--sigma0", "0"], "sigma0"),
+    (["--head-layers", "1"], "head_layers"),  # CartPole: DQN, whose head is one layer
 ])
 def test_cli_bad_input(tmp_path, capsys, extra, message):
     assert main(CLI + extra + ["--out", str(tmp_path / "x")]) == 2
