@@ -125,7 +125,9 @@ def main(argv=None) -> int:
     write_json_atomic(os.path.join(args.out, "config.json"),
                       {"config": json.loads(cfg.to_json()), "trials": args.trials,
                        "seed": args.seed})
-    print(f"{cfg.algo.upper()}({cfg.switch_episode}) -> CMA-ES(eps0 = {cfg.exploration}) on "
+    start_cmaes = f"sigma0 = {cfg.sigma0}" if cfg.sigma0 else f"eps0 = {cfg.exploration}"
+    method = f"{cfg.algo.upper()}({cfg.switch_episode}) -> CMA-ES({start_cmaes})"
+    print(f"{method} on "
           f"{cfg.env_id}: {cfg.episodes} episodes x {args.trials} trials, "
           f"{args.workers} workers, output in {args.out}", flush=True)
     start = time.perf_counter()
@@ -137,8 +139,7 @@ def main(argv=None) -> int:
         return 1
     summary = write_results(args.out, cfg, results, args.seed)
     print_table(summary, time.perf_counter() - start)
-    print(plot_learning_curve(args.out, results, f"{cfg.algo.upper()}({cfg.switch_episode}) → "
-                              f"CMA-ES(ε₀ = {cfg.exploration}) on {cfg.env_id}"))
+    print(plot_learning_curve(args.out, results, f"{method} on {cfg.env_id}"))
     return 0
 
 
