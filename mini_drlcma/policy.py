@@ -118,7 +118,8 @@ class Policy:
 
 
 def split_head(policy: Policy, head_layers: int) -> Policy:
-    """The same function π with only its last ``head_layers`` layers as the head θ_a.
+    """The same function π with only its last ``head_layers`` layers as the head θ_a
+    (the split π(o) = h(g(o; θ_s); θ_a) of [dB20] sec. 4.1, moved).
 
     For a policy without an encoder (DDPG's actor, where the whole network is
     the head): its first layers become a frozen encoder g (θ_s), the rest the

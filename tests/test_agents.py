@@ -156,9 +156,8 @@ def test_split_head_keeps_the_policy_and_shrinks_the_head(tmp_path):
     for layers, n in ((1, 64 * 4 + 4), (2, 64 * 64 + 64 + 2 * 64 + 64 * 4 + 4)):
         split = split_head(policy, layers)
         assert split.head_vector().size == n
-        np.testing.assert_array_equal(split.head_vector(),  # θ_a = the actor's last layers
-                                      np.concatenate([policy.head_params[k].ravel()
-                                                      for k in list(policy.head_params)[-len(split.head_params):]]))
+        # θ_a = the actor's last layers: the tail of its flat parameter vector
+        np.testing.assert_array_equal(split.head_vector(), policy.head_vector()[-n:])
         for o in obs:
             np.testing.assert_array_equal(split.act(o), policy.act(o))
         split.save(tmp_path / f"s{layers}.npz")

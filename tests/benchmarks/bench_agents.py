@@ -59,7 +59,7 @@ def magman(seeds, episodes):
 
 def speed():
     env = gym.make("Pendulum-v1")
-    agent = DDPG(env, DDPGConfig(warmup_steps=64, episodes=26), np.random.default_rng(0))
+    agent = DDPG(env, DDPGConfig(warmup_steps=64), np.random.default_rng(0))
     agent.run_episode(0)  # warm-up episode
     rates = []
     for block in range(5):  # 5 blocks of 5 episodes (1000 steps each): the median is reported
