@@ -23,6 +23,12 @@ Differences from the paper
    actor (as [P18]'s code does), not on the episode's own one.
 3. Episode returns for θ* are of whole episodes only; an episode cut short by
    ``max_steps`` is not recorded.
+4. The critic's L2 coefficient is 1e-4, not the supplement's 0.01. The paper
+   does not say what its 0.01 is relative to; added to our batch-mean Huber
+   loss, 0.01 holds the critic near zero on Magman's small rewards
+   (|r| ≤ 0.07 per step) and DDPG barely learns: best training return after
+   2000 episodes −1.04 on average over 10 seeds, against −0.35 and −0.34 on
+   seeds 0 and 1 with 1e-4 (README, "Differences from the paper").
 """
 
 from __future__ import annotations
@@ -41,7 +47,8 @@ from .replay import ReplayBuffer
 
 @dataclass(frozen=True)
 class DDPGConfig:
-    """DDPG hyper-parameters; defaults are the paper's Magman settings ([dB20] supplement)."""
+    """DDPG hyper-parameters; defaults are the paper's Magman settings ([dB20] supplement)
+    except ``critic_l2`` (difference 4 above)."""
     episodes: int = 50
     """number of training episodes"""
     max_steps: int | None = None
@@ -64,8 +71,8 @@ class DDPGConfig:
     """Adam learning rate of the critic"""
     adam_eps: float = 1e-8
     """Adam ε"""
-    critic_l2: float = 0.01
-    """L2 coefficient on the critic's weights"""
+    critic_l2: float = 1e-4
+    """L2 coefficient on the critic's weights (the paper: 0.01; see difference 4 above)"""
     clip_norm: float = 10.0
     """per-tensor gradient norm limit"""
     sigma_a: float = 0.2
@@ -104,7 +111,7 @@ def check_config(cfg, counts, positive) -> None:
 # Settings for Pendulum-v1 (the defaults above are the paper's Magman ones):
 # used by tests/benchmarks/bench_agents.py.
 PENDULUM = DDPGConfig(episodes=10**6, max_steps=20_000, gamma=0.99, tau=0.005, actor_lr=1e-3,
-                      critic_l2=1e-4, warmup_steps=1000, sigma_a=0.2)
+                      warmup_steps=1000, sigma_a=0.2)
 
 
 @dataclass
