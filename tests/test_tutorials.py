@@ -37,6 +37,17 @@ def test_paper_experiment_fast_mode_runs(tmp_path):
     assert "CMA-ES alone last 1 layer(s)" in done.stdout and "gap to best" in done.stdout
 
 
+def test_paper_experiment_runs_one_arm_per_switch_and_exploration(tmp_path):
+    script = ROOT / "tutorials" / "07_paper_magman_experiment.py"
+    done = subprocess.run([sys.executable, str(script), "--fast", "--trials", "1", "--workers", "1",
+                           "--switch", "3", "6", "--exploration", "0.5", "--out", str(tmp_path)],
+                          capture_output=True, text=True, timeout=120,
+                          env=dict(os.environ, MPLBACKEND="Agg"))
+    assert done.returncode == 0, done.stderr[-2000:]
+    arms = [line.split(":")[0] for line in done.stdout.splitlines() if " trials in " in line]
+    assert arms == ["DDPG(3) -> CMA-ES(0.5)", "DDPG(6) -> CMA-ES(0.5)", "DDPG alone", "CMA-ES alone"]
+
+
 # --- reference answers: the package's own functions, adapted to each blank ------
 
 def dense_backward(x, W, dz):

@@ -41,18 +41,18 @@ from mini_drlcma.finetune import FinetuneConfig
 BEST_KNOWN = -0.3229  # the best Magman return known (101 steps)
 
 
-def methods(episodes, switch, fast, head_layers=None):
-    """(name, config) of each method compared; CMA-ES tunes the actor's last
-    ``head_layers`` layers (None: all of them, as in the paper)."""
-    base = FinetuneConfig(episodes=episodes, switch_episode=switch, test_episodes=100,
-                          head_layers=head_layers)
+def methods(episodes, switches, explorations, fast, head_layers=None):
+    """(name, config) of each method compared: DDPG(s) → CMA-ES(σ_a0) for each
+    switch episode s and each exploration σ_a0, then DDPG alone and CMA-ES alone. CMA-ES tunes the
+    actor's last ``head_layers`` layers (None: all of them, as in the paper)."""
+    base = FinetuneConfig(episodes=episodes, test_episodes=100, head_layers=head_layers)
     if fast:  # a 16x16 actor on 0.4 s episodes
         base = replace(base, ddpg=DDPGConfig(hidden=(16, 16), warmup_steps=40),
                        env_kwargs=(("max_seconds", 0.4),), test_episodes=3)
     head = "" if head_layers is None else f", last {head_layers} layer(s)"
-    return [
-        (f"DDPG({switch}) -> CMA-ES(0.5{head})", replace(base, exploration=0.5)),
-        (f"DDPG({switch}) -> CMA-ES(0.25{head})", replace(base, exploration=0.25)),
+    fine_tuned = [(f"DDPG({s}) -> CMA-ES({e}{head})", replace(base, switch_episode=s, exploration=e))
+                  for s in switches for e in explorations]
+    return fine_tuned + [
         ("DDPG alone", replace(base, switch_episode=episodes, head_layers=None)),
         (f"CMA-ES alone{head.replace(',', '')}", replace(base, switch_episode=0, exploration=0.5)),
     ]
@@ -122,7 +122,11 @@ def main():
     parser.add_argument("--trials", type=int, default=5)
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--episodes", type=int, default=2000)
-    parser.add_argument("--switch", type=int, default=50)
+    parser.add_argument("--switch", type=int, nargs="+", default=None,
+                        help="switch episode(s) of the fine-tuned arms (default 50; "
+                             "the paper's Fig. 3 shows several)")
+    parser.add_argument("--exploration", type=float, nargs="+", default=[0.5, 0.25],
+                        help="initial exploration(s) σ_a0 of the fine-tuned arms")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--out", default="runs/paper")
     parser.add_argument("--head-layers", type=int, default=None,
@@ -131,9 +135,11 @@ def main():
     parser.add_argument("--fast", action="store_true", help="tiny budgets (seconds)")
     args = parser.parse_args()
     if args.fast:
-        args.trials, args.episodes, args.switch = min(args.trials, 2), 40, 5
+        args.trials, args.episodes = min(args.trials, 2), 40
+    args.switch = args.switch or ([5] if args.fast else [50])
     chosen = (discrete_methods(args.fast) if args.discrete
-              else methods(args.episodes, args.switch, args.fast, args.head_layers))
+              else methods(args.episodes, args.switch, args.exploration, args.fast,
+                           args.head_layers))
     rows = []
     for name, cfg in chosen:
         out = os.path.join(args.out, "".join(c if c.isalnum() or c in "-.()" else "_" for c in name))
