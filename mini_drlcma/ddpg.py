@@ -26,9 +26,9 @@ Differences from the paper
 4. The critic's L2 coefficient is 1e-4, not the supplement's 0.01. The paper
    does not say what its 0.01 is relative to; added to our batch-mean Huber
    loss, 0.01 holds the critic near zero on Magman's small rewards
-   (|r| ≤ 0.07 per step) and DDPG barely learns: best training return after
-   2000 episodes −1.04 on average over 10 seeds, against −0.35 and −0.34 on
-   seeds 0 and 1 with 1e-4 (README, "Differences from the paper").
+   (|r| ≤ 0.07 per step) and DDPG barely learns: mean best training return
+   per trial after 2000 episodes, seeds 0–9, −1.0364 with 0.01 and −0.3424
+   with 1e-4 (README, "Differences from the paper").
 """
 
 from __future__ import annotations

@@ -14,13 +14,15 @@ DQN → CMA-ES on the on/off Magman and on CartPole-v1, tested on 100 episodes.
 
 With ``--head-layers 1`` (not in the paper) the CMA-ES arms tune only the
 actor's last layer (260 parameters), the first two frozen as the encoder.
+``--switch 50 200`` runs one fine-tuned arm per switch episode (the paper's
+Fig. 3 compares several), ``--exploration 0.5`` keeps only that σ_a0.
 
-Expected runtime: ``--trials 5`` about 20–25 minutes on 2 cores (DDPG alone
-is the slow one: 200,000 gradient updates per trial); ``--trials 10
---head-layers 1`` about 31 minutes; ``--fast`` (smaller actor, 40 short
+Expected runtime on 2 cores: ``--trials 10 --head-layers 1 --switch 50 200
+--exploration 0.5`` 31 minutes (DDPG alone is the slow arm, 200,000 gradient
+updates per trial: 22 of the 31); ``--fast`` (smaller actor, 40 short
 episodes) a few seconds.
 
-Run:  python tutorials/07_paper_magman_experiment.py --trials 5 --workers 2 --out runs/paper
+Run:  python tutorials/07_paper_magman_experiment.py --trials 10 --workers 2 --head-layers 1 --switch 50 200 --exploration 0.5
 """
 
 import argparse
