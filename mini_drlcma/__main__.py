@@ -127,8 +127,7 @@ def main(argv=None) -> int:
                        "seed": args.seed})
     start_cmaes = f"sigma0 = {cfg.sigma0}" if cfg.sigma0 else f"eps0 = {cfg.exploration}"
     method = f"{cfg.algo.upper()}({cfg.switch_episode}) -> CMA-ES({start_cmaes})"
-    print(f"{method} on "
-          f"{cfg.env_id}: {cfg.episodes} episodes x {args.trials} trials, "
+    print(f"{method} on {cfg.env_id}: {cfg.episodes} episodes x {args.trials} trials, "
           f"{args.workers} workers, output in {args.out}", flush=True)
     start = time.perf_counter()
     try:

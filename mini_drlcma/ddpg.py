@@ -108,7 +108,7 @@ def check_config(cfg, counts, positive) -> None:
         raise ValueError(f"gamma must lie in [0, 1], got {cfg.gamma}")
 
 
-# Settings for Pendulum-v1 (the defaults above are the paper's Magman ones):
+# Settings for Pendulum-v1 (the defaults above are the Magman ones):
 # used by tests/benchmarks/bench_agents.py.
 PENDULUM = DDPGConfig(episodes=10**6, max_steps=20_000, gamma=0.99, tau=0.005, actor_lr=1e-3,
                       warmup_steps=1000, sigma_a=0.2)
@@ -142,7 +142,7 @@ def _check_finite(name: str, loss: float, update: int) -> None:
 
 
 def soft_update(target: dict, online: dict, tau: float) -> None:
-    """θ⁻ ← τ θ + (1 − τ) θ⁻, in place."""
+    """The soft target update θ⁻ ← τ θ + (1 − τ) θ⁻ of [L16], in place."""
     for k, t in target.items():
         t *= 1.0 - tau
         t += tau * online[k]

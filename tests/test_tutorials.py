@@ -27,24 +27,24 @@ def test_tutorial_fast_mode_runs(script, tmp_path):
     assert done.stdout.strip()
 
 
-def test_paper_experiment_fast_mode_runs(tmp_path):
+def run_paper_experiment(tmp_path, *args):
+    """Tutorial 07 in fast mode with ``args``; returns its stdout (after checking it exited 0)."""
     script = ROOT / "tutorials" / "07_paper_magman_experiment.py"
-    done = subprocess.run([sys.executable, str(script), "--fast", "--trials", "2", "--workers", "1",
-                           "--head-layers", "1", "--out", str(tmp_path)],
-                          capture_output=True, text=True, timeout=120,
+    done = subprocess.run([sys.executable, str(script), "--fast", "--workers", "1", *args,
+                           "--out", str(tmp_path)], capture_output=True, text=True, timeout=120,
                           env=dict(os.environ, MPLBACKEND="Agg"))
     assert done.returncode == 0, done.stderr[-2000:]
-    assert "CMA-ES alone last 1 layer(s)" in done.stdout and "gap to best" in done.stdout
+    return done.stdout
+
+
+def test_paper_experiment_fast_mode_runs(tmp_path):
+    out = run_paper_experiment(tmp_path, "--trials", "2", "--head-layers", "1")
+    assert "CMA-ES alone last 1 layer(s)" in out and "gap to best" in out
 
 
 def test_paper_experiment_runs_one_arm_per_switch_and_exploration(tmp_path):
-    script = ROOT / "tutorials" / "07_paper_magman_experiment.py"
-    done = subprocess.run([sys.executable, str(script), "--fast", "--trials", "1", "--workers", "1",
-                           "--switch", "3", "6", "--exploration", "0.5", "--out", str(tmp_path)],
-                          capture_output=True, text=True, timeout=120,
-                          env=dict(os.environ, MPLBACKEND="Agg"))
-    assert done.returncode == 0, done.stderr[-2000:]
-    arms = [line.split(":")[0] for line in done.stdout.splitlines() if " trials in " in line]
+    out = run_paper_experiment(tmp_path, "--trials", "1", "--switch", "3", "6", "--exploration", "0.5")
+    arms = [line.split(":")[0] for line in out.splitlines() if " trials in " in line]
     assert arms == ["DDPG(3) -> CMA-ES(0.5)", "DDPG(6) -> CMA-ES(0.5)", "DDPG alone", "CMA-ES alone"]
 
 

@@ -45,18 +45,20 @@ BEST_KNOWN = -0.3229  # the best Magman return known (101 steps)
 
 def methods(episodes, switches, explorations, fast, head_layers=None):
     """(name, config) of each method compared: DDPG(s) → CMA-ES(σ_a0) for each
-    switch episode s and each exploration σ_a0, then DDPG alone and CMA-ES alone. CMA-ES tunes the
-    actor's last ``head_layers`` layers (None: all of them, as in the paper)."""
+    switch episode s and each exploration σ_a0, then DDPG alone and CMA-ES
+    alone. CMA-ES tunes the actor's last ``head_layers`` layers (None: all of
+    them, as in the paper)."""
     base = FinetuneConfig(episodes=episodes, test_episodes=100, head_layers=head_layers)
     if fast:  # a 16x16 actor on 0.4 s episodes
         base = replace(base, ddpg=DDPGConfig(hidden=(16, 16), warmup_steps=40),
                        env_kwargs=(("max_seconds", 0.4),), test_episodes=3)
-    head = "" if head_layers is None else f", last {head_layers} layer(s)"
-    fine_tuned = [(f"DDPG({s}) -> CMA-ES({e}{head})", replace(base, switch_episode=s, exploration=e))
+    layers = "" if head_layers is None else f"last {head_layers} layer(s)"
+    fine_tuned = [(f"DDPG({s}) -> CMA-ES({e}{', ' + layers if layers else ''})",
+                   replace(base, switch_episode=s, exploration=e))
                   for s in switches for e in explorations]
     return fine_tuned + [
         ("DDPG alone", replace(base, switch_episode=episodes, head_layers=None)),
-        (f"CMA-ES alone{head.replace(',', '')}", replace(base, switch_episode=0, exploration=0.5)),
+        (f"CMA-ES alone {layers}".rstrip(), replace(base, switch_episode=0, exploration=0.5)),
     ]
 
 
