@@ -1,7 +1,7 @@
 """DDPG [L16] explored with adaptive parameter-space noise [P18] ([dB20] secs. 4.2–4.3).
 
-Order of this module, as the algorithm runs: config → networks → one update
-→ one training episode → the training loop.
+Order of this module, as the algorithm runs: config → targets and losses →
+networks → one update → one training episode → the training loop.
 
 Per step: act with the perturbed actor, store (o, a, r, o', T), then one
 update from a uniform minibatch:
@@ -28,21 +28,27 @@ Differences from the paper
    loss, 0.01 holds the critic near zero on Magman's small rewards
    (|r| ≤ 0.07 per step) and DDPG barely learns: mean best training return
    per trial after 2000 episodes, seeds 0–9, −1.0364 with 0.01 and −0.3424
-   with 1e-4 (README, "Differences from the paper").
+   with 1e-4 (float64 training; README, "Differences from the paper").
+5. The options ``td_target``, ``normalize_reward``, ``train_every``,
+   ``update_after_episodes`` and ``epsilon_floor`` reproduce what the
+   authors' released code does where it differs from the paper's text
+   (``finetune.RELEASED_CODE`` turns them all on); they are off by default.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
-import gymnasium as gym
 import numpy as np
 
-from .mlp import MLP, flatten, huber, l2_penalty, unflatten
+from .learner import History, check_box, check_config, episode_seed
+from .mlp import MLP, ParamVector, huber, l2_penalty
 from .optim import Adam, clip_by_norm
 from .param_noise import AdaptiveSigma, ddpg_distance, perturb
-from .policy import Policy
+from .policy import Policy, scale_action
 from .replay import ReplayBuffer
+
+TD_TARGETS = ("per-sample", "broadcast")
 
 
 @dataclass(frozen=True)
@@ -72,40 +78,48 @@ class DDPGConfig:
     adam_eps: float = 1e-8
     """Adam ε"""
     critic_l2: float = 1e-4
-    """L2 coefficient on the critic's weights (the paper: 0.01; see difference 4 above)"""
+    """L2 coefficient on the critic's weights (the paper: 0.01; see difference 4 above;
+    the authors' code: 0, ``training_run.py`` default block ``l2_param_penalty = 0.00``)"""
     clip_norm: float = 10.0
     """per-tensor gradient norm limit"""
     sigma_a: float = 0.2
     """desired action-space exploration δ = σ_a of eq. 2"""
     sigma_init: float = 0.05
-    """initial parameter-noise scale σ"""
+    """initial parameter-noise scale σ (the authors' code: 0.2, ``ddpg_policy.py`` 191–192)"""
     noise_alpha: float = 1.01
     """eq. 2 multiplier α"""
     distance_batch: int = 128
     """replay observations used to measure the action distance"""
+    dtype: str = "float32"
+    """precision of networks, Adam state, replay buffer and policies (float32 or float64)"""
+    td_target: str = "per-sample"
+    """"per-sample" (the default): y_i = r_i + γ(1 − T_i) Q⁻_i, shape (B,). "broadcast":
+    the authors' code, where r and T are (B,) and Q⁻ is (B, 1), so y_ij = r_j + γ(1 − T_j) Q⁻_i
+    and the Huber loss is the mean over B² pairs (``ddpg_policy.py`` 64–67, 114–145)"""
+    normalize_reward: bool = False
+    """divide every reward by the largest |r| in the buffer at the first update, fixed
+    from then on (the authors' code: True, ``common/experience_buffer.py`` 30–35, 70–106)"""
+    train_every: int = 1
+    """env steps between updates (the authors' code: 4, ``training_run.py``
+    ``steps_between_updates = 4`` and the step loop's ``step % steps_between_updates``)"""
+    update_after_episodes: int = 0
+    """updates start only after this many episodes (the authors' code: 1,
+    ``sgd_warm_start_duration=1`` in its README's Magman command)"""
+    epsilon_floor: float = 0.0
+    """probability of a uniform random action on top of the parameter noise in training
+    (the authors' code: 0.01, ``training_run.py`` ``get_action_space_exploration``)"""
 
     def __post_init__(self):
-        check_config(self, counts=("episodes", "batch_size", "buffer_size", "distance_batch"),
+        check_config(self, counts=("episodes", "batch_size", "buffer_size", "distance_batch",
+                                   "train_every"),
                      positive=("actor_lr", "critic_lr", "clip_norm", "sigma_a", "sigma_init"))
         if not 0 < self.tau <= 1:
             raise ValueError(f"tau must lie in (0, 1], got {self.tau}")
-
-
-def check_config(cfg, counts, positive) -> None:
-    """The checks DDPGConfig and DQNConfig share: ``counts`` ≥ 1, ``positive`` > 0,
-    max_steps ≥ 1 or None, warmup_steps ≥ 0, γ in [0, 1]. Raises ValueError naming the field."""
-    for name in counts:
-        if getattr(cfg, name) < 1:
-            raise ValueError(f"{name} must be at least 1, got {getattr(cfg, name)}")
-    for name in positive:
-        if not getattr(cfg, name) > 0:
-            raise ValueError(f"{name} must be positive, got {getattr(cfg, name)}")
-    if cfg.max_steps is not None and cfg.max_steps < 1:
-        raise ValueError(f"max_steps must be at least 1 or None, got {cfg.max_steps}")
-    if cfg.warmup_steps < 0:
-        raise ValueError(f"warmup_steps must be non-negative, got {cfg.warmup_steps}")
-    if not 0 <= cfg.gamma <= 1:
-        raise ValueError(f"gamma must lie in [0, 1], got {cfg.gamma}")
+        if self.td_target not in TD_TARGETS:
+            raise ValueError(f"td_target must be one of {TD_TARGETS}, got {self.td_target!r}")
+        if self.update_after_episodes < 0:
+            raise ValueError(f"update_after_episodes must be non-negative, "
+                             f"got {self.update_after_episodes}")
 
 
 # Settings for Pendulum-v1 (the defaults above are the Magman ones):
@@ -114,38 +128,36 @@ PENDULUM = DDPGConfig(episodes=10**6, max_steps=20_000, gamma=0.99, tau=0.005, a
                       warmup_steps=1000, sigma_a=0.2)
 
 
-@dataclass
-class History:
-    """What happened during training, one entry per completed episode."""
-    returns: list = field(default_factory=list)    # undiscounted return per episode
-    sigmas: list = field(default_factory=list)     # σ used in each episode (0 in warm-up)
-    distances: list = field(default_factory=list)  # action distance measured after it
-    updates: int = 0                               # gradient updates performed
-    steps: int = 0                                 # env steps taken
-    best_return: float = -np.inf                   # highest undiscounted episode return
-    best_policy: Policy | None = None              # θ*: the (perturbed) parameters that scored it
+# --- targets and losses ---------------------------------------------------------
+
+def td_targets(rewards, terminated, gamma, q_next, form="per-sample") -> np.ndarray:
+    """The training target y = r + (1 − T) γ Q⁻(o', π⁻(o')) [dB20 sec. 4.2].
+
+    ``rewards``, ``terminated``, ``q_next``: (B,). Returns (B,) for
+    ``form="per-sample"``; for ``"broadcast"`` (the authors' code) (B, B) with
+    y[i, j] = r_j + γ(1 − T_j) Q⁻_i: row i holds every sample's reward.
+    """
+    if form == "broadcast":
+        return rewards[None, :] + (1 - terminated[None, :]) * gamma * q_next[:, None]
+    return rewards + (1 - terminated) * gamma * q_next
 
 
-def check_box(space, name="action space") -> None:
-    """Raise unless ``space`` is a 1-D Box (with finite bounds for actions)."""
-    if not isinstance(space, gym.spaces.Box) or len(space.shape) != 1:
-        raise TypeError(f"{name} must be a 1-D gymnasium Box, got {space}")
-    if name == "action space" and not (np.all(np.isfinite(space.low))
-                                       and np.all(np.isfinite(space.high))):
-        raise ValueError(f"DDPG needs a bounded action space, got {space}")
+def critic_loss(q: np.ndarray, y: np.ndarray):
+    """Huber(Q − y), mean over the elements of y; returns ``(loss, dq)`` with dq (B,).
+
+    ``y`` is (B,), or (B, B) for the broadcast target: Q_i is then compared with
+    every y[i, j] and its gradient is the sum over j.
+    """
+    if y.ndim == 2:
+        loss, dpred = huber(np.broadcast_to(q[:, None], y.shape), y)
+        return loss, dpred.sum(axis=1)
+    return huber(q, y)
 
 
-def _check_finite(name: str, loss: float, update: int) -> None:
-    """Stop training, before any parameter changes, when a loss is NaN or inf."""
-    if not np.isfinite(loss):
-        raise FloatingPointError(f"non-finite {name} loss {loss} at update {update}")
-
-
-def soft_update(target: dict, online: dict, tau: float) -> None:
-    """The soft target update θ⁻ ← τ θ + (1 − τ) θ⁻ of [L16], in place."""
-    for k, t in target.items():
-        t *= 1.0 - tau
-        t += tau * online[k]
+def soft_update(target: ParamVector, online: ParamVector, tau: float) -> None:
+    """The soft target update θ⁻ ← τ θ + (1 − τ) θ⁻ of [L16], in place, whole network at once."""
+    target.vector *= 1 - tau
+    target.vector += tau * online.vector
 
 
 def actor_gradient(actor, critic, actor_params, critic_params, obs):
@@ -163,122 +175,161 @@ def actor_gradient(actor, critic, actor_params, critic_params, obs):
     return -float(q.mean()), grads
 
 
+def _check_finite(name: str, loss: float, update: int) -> None:
+    """Stop training, before any parameter changes, when a loss is NaN or inf."""
+    if not np.isfinite(loss):
+        raise FloatingPointError(f"non-finite {name} loss {loss} at update {update}")
+
+
 class DDPG:
-    """A DDPG learner on one env; :meth:`run_episode` plays and learns one episode."""
+    """A DDPG learner on one env; :meth:`run_episode` plays and learns one episode.
+
+    ``actor``, ``critic`` and their targets are :class:`~mini_drlcma.mlp.ParamVector`
+    s: ``.views`` is the parameter dict the MLP reads, ``.vector`` the same
+    numbers as one flat array, which Adam and the soft update work on.
+    """
 
     def __init__(self, env, cfg: DDPGConfig, rng: np.random.Generator):
         check_box(env.observation_space, "observation space")
         check_box(env.action_space)
         self.env, self.cfg, self.rng = env, cfg, rng
         n_obs, self.n_act = env.observation_space.shape[0], env.action_space.shape[0]
-        self.actor = MLP([n_obs, *cfg.hidden, self.n_act], "tanh", True, "tanh", out_init=3e-3)
-        self.critic = MLP([n_obs + self.n_act, *cfg.hidden, 1], "tanh", True, "identity",
-                          out_init=3e-3)
-        # Each network's parameters live in one flat vector; the dicts the MLP
-        # reads are named views into it. Adam and the soft target update then
-        # take one NumPy operation per network instead of one per tensor.
-        actor_init, critic_init = self.actor.init(rng), self.critic.init(rng)
-        self.online = {"actor": flatten(actor_init), "critic": flatten(critic_init)}
-        self.target = {k: v.copy() for k, v in self.online.items()}
-        self.actor_params = unflatten(self.online["actor"], actor_init, copy=False)
-        self.critic_params = unflatten(self.online["critic"], critic_init, copy=False)
-        self.actor_target = unflatten(self.target["actor"], actor_init, copy=False)
-        self.critic_target = unflatten(self.target["critic"], critic_init, copy=False)
-        self.actor_opt = Adam(self.online["actor"], cfg.actor_lr, eps=cfg.adam_eps)
-        self.critic_opt = Adam(self.online["critic"], cfg.critic_lr, eps=cfg.adam_eps)
-        self.buffer = ReplayBuffer(cfg.buffer_size, n_obs, (self.n_act,))
-        self.noise = AdaptiveSigma(cfg.sigma_init, cfg.sigma_a, cfg.noise_alpha)
+        self.actor_net = MLP([n_obs, *cfg.hidden, self.n_act], "tanh", True, "tanh", out_init=3e-3)
+        self.critic_net = MLP([n_obs + self.n_act, *cfg.hidden, 1], "tanh", True, "identity",
+                              out_init=3e-3)
+        self.actor = ParamVector(self.actor_net.init(rng), cfg.dtype)
+        self.critic = ParamVector(self.critic_net.init(rng), cfg.dtype)
+        self.actor_target, self.critic_target = self.actor.copy(), self.critic.copy()
+        self.actor_opt = Adam(self.actor.vector, cfg.actor_lr, eps=cfg.adam_eps)
+        self.critic_opt = Adam(self.critic.vector, cfg.critic_lr, eps=cfg.adam_eps)
+        self.buffer = ReplayBuffer(cfg.buffer_size, n_obs, (self.n_act,), dtype=cfg.dtype)
+        self.adaptive_sigma = AdaptiveSigma(cfg.sigma_init, cfg.sigma_a, cfg.noise_alpha)
+        self.reward_scale = None if cfg.normalize_reward else 1.0  # fixed at the first update
         self.history = History()
 
     def policy(self, actor_params=None) -> Policy:
         """The greedy policy: no encoder, the whole actor is the head θ_a."""
-        params = self.actor_params if actor_params is None else actor_params
-        return Policy(None, {}, self.actor, {k: v.copy() for k, v in params.items()},
+        params = self.actor.views if actor_params is None else actor_params
+        return Policy(None, {}, self.actor_net, {k: v.copy() for k, v in params.items()},
                       self.env.action_space.low, self.env.action_space.high)
 
     # --- one gradient update ----------------------------------------------
 
     def update(self) -> tuple:
         """One critic and one actor step on a minibatch; returns (critic loss, actor loss)."""
-        cfg, actor, critic = self.cfg, self.actor, self.critic
+        cfg, actor_net, critic_net = self.cfg, self.actor_net, self.critic_net
         b = self.buffer.sample(cfg.batch_size, self.rng)
+        if self.reward_scale is None:  # the authors' reward normalisation, fixed once
+            self.reward_scale = float(np.abs(self.buffer.rewards[:len(self.buffer)]).max()) or 1.0
         # training target y = r + (1 − T) γ Q⁻(o', π⁻(o'))   [dB20 sec. 4.2]
-        next_a = actor.forward(self.actor_target, b.next_obs)[0]
-        q_next = critic.forward(self.critic_target, np.hstack([b.next_obs, next_a]))[0][:, 0]
-        y = b.rewards + (1.0 - b.terminated) * cfg.gamma * q_next           # (B,)
+        next_a = actor_net.predict(self.actor_target.views, b.next_obs)
+        q_next = critic_net.predict(self.critic_target.views, np.hstack([b.next_obs, next_a]))
+        y = td_targets(b.rewards / self.reward_scale, b.terminated, cfg.gamma, q_next[:, 0],
+                       cfg.td_target)
         # critic: Huber(Q(o, a) − y) + c‖θ_Q‖²
-        q, cache = critic.forward(self.critic_params, np.hstack([b.obs, b.actions]))
-        critic_loss, dq = huber(q[:, 0], y)
-        _check_finite("critic", critic_loss, self.history.updates + 1)
-        grads, _ = critic.backward(self.critic_params, cache, dq[:, None])
-        l2_loss, l2_grads = l2_penalty(self.critic_params, cfg.critic_l2)
+        q, cache = critic_net.forward(self.critic.views, np.hstack([b.obs, b.actions]))
+        loss_q, dq = critic_loss(q[:, 0], y)
+        _check_finite("critic", loss_q, self.history.updates + 1)
+        grads, _ = critic_net.backward(self.critic.views, cache, dq[:, None])
+        loss_l2, l2_grads = l2_penalty(self.critic.views, cfg.critic_l2)
         for k, g in l2_grads.items():
             grads[k] += g
-        self.critic_opt.step(self.online["critic"], flatten(clip_by_norm(grads, cfg.clip_norm)))
+        self.critic_opt.step(self.critic.vector, self.critic.flat(clip_by_norm(grads, cfg.clip_norm)))
         # actor: ascend Q(o, π(o)) through the critic's input gradient ∂Q/∂a   [L16]
-        actor_loss, grads = actor_gradient(actor, critic, self.actor_params,
-                                           self.critic_params, b.obs)
-        _check_finite("actor", actor_loss, self.history.updates + 1)
-        self.actor_opt.step(self.online["actor"], flatten(clip_by_norm(grads, cfg.clip_norm)))
-        # targets: θ⁻ ← τ θ + (1 − τ) θ⁻, both networks at once
-        soft_update(self.target, self.online, cfg.tau)
+        loss_pi, grads = actor_gradient(actor_net, critic_net, self.actor.views,
+                                        self.critic.views, b.obs)
+        _check_finite("actor", loss_pi, self.history.updates + 1)
+        self.actor_opt.step(self.actor.vector, self.actor.flat(clip_by_norm(grads, cfg.clip_norm)))
+        # targets: θ⁻ ← τ θ + (1 − τ) θ⁻
+        soft_update(self.actor_target, self.actor, cfg.tau)
+        soft_update(self.critic_target, self.critic, cfg.tau)
         self.history.updates += 1
-        return critic_loss + l2_loss, actor_loss
+        return loss_q + loss_l2, loss_pi
 
     # --- one episode ------------------------------------------------------------
 
+    def in_warmup(self) -> bool:
+        """Whether the next env step is a uniform-random warm-up step."""
+        return self.history.steps < self.cfg.warmup_steps
+
+    def _should_update(self) -> bool:
+        cfg, history = self.cfg, self.history
+        return (history.steps > cfg.warmup_steps and len(self.buffer) >= cfg.batch_size
+                and len(history.returns) >= cfg.update_after_episodes
+                and history.steps % cfg.train_every == 0)
+
+    def explore(self, actor_params: dict, obs) -> np.ndarray:
+        """The training action in [−1, 1]: uniform random in warm-up (and with
+        probability ``epsilon_floor``), else the actor ``actor_params``'s."""
+        if self.in_warmup() or (self.cfg.epsilon_floor > 0
+                                and self.rng.random() < self.cfg.epsilon_floor):
+            return self.rng.uniform(-1.0, 1.0, self.n_act)
+        return self.actor_net.predict(actor_params, np.asarray(obs, self.cfg.dtype))
+
     def run_episode(self, seed=None):
         """Play one training episode (learning as it goes); returns its return, or None if cut short."""
-        cfg, h = self.cfg, self.history
-        warmup = h.steps < cfg.warmup_steps
-        noisy = perturb(self.actor_params, self.noise.sigma, self.rng)  # eq. 1
+        cfg, history = self.cfg, self.history
+        started_in_warmup = self.in_warmup()
+        noisy = perturb(self.actor.views, self.adaptive_sigma.sigma, self.rng)  # eq. 1
         low, high = self.env.action_space.low, self.env.action_space.high
         obs, _ = self.env.reset(seed=seed)
         total, done = 0.0, False
         while not done:
-            if cfg.max_steps is not None and h.steps >= cfg.max_steps:
+            if cfg.max_steps is not None and history.steps >= cfg.max_steps:
                 return None
-            if h.steps < cfg.warmup_steps:
-                a = self.rng.uniform(-1.0, 1.0, self.n_act)
-            else:
-                a = self.actor.predict_one(noisy, np.asarray(obs, np.float64))
-            next_obs, r, terminated, truncated, _ = self.env.step(low + (a + 1) * 0.5 * (high - low))
+            a = self.explore(noisy, obs)
+            next_obs, r, terminated, truncated, _ = self.env.step(scale_action(a, low, high))
             self.buffer.add(obs, a, r, next_obs, terminated)  # bootstrap on terminated only
-            h.steps += 1
+            history.steps += 1
             total += float(r)
-            if h.steps > cfg.warmup_steps and len(self.buffer) >= cfg.batch_size:
+            if self._should_update():
                 self.update()
             obs, done = next_obs, terminated or truncated
-        self._end_episode(total, None if warmup else noisy)
+        self._end_episode(total, noisy, counts=not started_in_warmup)
         return total
 
-    def _end_episode(self, total: float, noisy) -> None:
-        """Record the return, keep θ* if best, adapt σ by eq. 2."""
-        h = self.history
-        h.returns.append(total)
-        h.sigmas.append(0.0 if noisy is None else self.noise.sigma)
-        if noisy is not None and total > h.best_return and all(
-                np.all(np.isfinite(v)) for v in noisy.values()):
-            h.best_return, h.best_policy = total, self.policy(noisy)  # θ*: the perturbed θ_ā
+    def _end_episode(self, total: float, noisy: dict, counts: bool) -> None:
+        """Record the return; for an episode that ``counts`` (not begun in warm-up),
+        keep θ* if best and adapt σ by eq. 2."""
+        history = self.history
+        history.returns.append(total)
+        history.sigmas.append(self.adaptive_sigma.sigma if counts else 0.0)
+        if counts:
+            history.keep_if_best(total, lambda: self.policy(noisy))  # θ*: the perturbed θ_ā
         obs = self.buffer.sample(self.cfg.distance_batch, self.rng).obs
-        fresh = perturb(self.actor_params, self.noise.sigma, self.rng)
-        d = ddpg_distance(self.actor.forward(self.actor_params, obs)[0],
-                          self.actor.forward(fresh, obs)[0])
-        h.distances.append(d)
-        if noisy is not None:
-            self.noise.update(d)  # eq. 2 with δ = σ_a
+        fresh = perturb(self.actor.views, self.adaptive_sigma.sigma, self.rng)
+        d = ddpg_distance(self.actor_net.predict(self.actor.views, obs),
+                          self.actor_net.predict(fresh, obs))
+        history.distances.append(d)
+        if counts:
+            self.adaptive_sigma.update(d)  # eq. 2 with δ = σ_a
 
 
-def episode_seed(rng: np.random.Generator) -> int:
-    """An integer env seed drawn from ``rng``."""
-    return int(rng.integers(0, 2**31 - 1))
+def top_up(agent: DDPG, actor_params: dict, size: int, seed_rng) -> int:
+    """Play ``actor_params`` (with the ε floor, no perturbation, no updates) until the
+    buffer holds ``size`` transitions (or is full), stopping mid-episode if need be.
+
+    The authors' code does this before calibrating CMA-ES's σ₀, with θ*
+    (``training_run.py`` ``start_cmaes``). Returns the number of episodes begun.
+    """
+    low, high = agent.env.action_space.low, agent.env.action_space.high
+    target, episodes = min(size, agent.cfg.buffer_size), 0
+    while len(agent.buffer) < target:
+        obs, _ = agent.env.reset(seed=episode_seed(seed_rng))
+        episodes, done = episodes + 1, False
+        while not done and len(agent.buffer) < target:
+            a = agent.explore(actor_params, obs)
+            next_obs, r, terminated, truncated, _ = agent.env.step(scale_action(a, low, high))
+            agent.buffer.add(obs, a, r, next_obs, terminated)
+            obs, done = next_obs, terminated or truncated
+    return episodes
 
 
 def train_ddpg(env, cfg: DDPGConfig = DDPGConfig(), seed: int = 0):
     """Train DDPG for ``cfg.episodes`` episodes (or ``cfg.max_steps`` steps).
 
     Returns ``(policy, history)``: the greedy policy of the final actor and a
-    :class:`History` (``history.best_policy`` is θ*).
+    :class:`~mini_drlcma.learner.History` (``history.best_policy`` is θ*).
     """
     agent = DDPG(env, cfg, np.random.default_rng(seed))
     seeds = np.random.default_rng([seed, 1])

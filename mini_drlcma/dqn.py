@@ -35,8 +35,8 @@ from dataclasses import dataclass
 import gymnasium as gym
 import numpy as np
 
-from .ddpg import History, check_box, check_config, episode_seed
-from .mlp import MLP, huber, l2_penalty, softmax_cross_entropy
+from .learner import History, check_box, check_config, episode_seed
+from .mlp import MLP, ParamVector, huber, l2_penalty, softmax_cross_entropy
 from .optim import Adam, clip_by_norm
 from .param_noise import AdaptiveSigma, perturb
 from .policy import Policy
@@ -80,14 +80,15 @@ class DQNConfig:
     """initial parameter-noise scale σ"""
     noise_alpha: float = 1.01
     """eq. 2 multiplier α"""
+    dtype: str = "float32"
+    """precision of networks, Adam state, replay buffer and policies (float32 or float64)"""
 
     def __post_init__(self):
         check_config(self, counts=("episodes", "batch_size", "buffer_size", "train_every",
                                    "target_every"),
                      positive=("lr", "clip_norm", "sigma_init"))
-        if not (0 < self.epsilon < 1 and 0 <= self.epsilon_floor < 1):
-            raise ValueError(f"epsilon must lie in (0, 1) and epsilon_floor in [0, 1), "
-                             f"got {self.epsilon}, {self.epsilon_floor}")
+        if not 0 < self.epsilon < 1:
+            raise ValueError(f"epsilon must lie in (0, 1), got {self.epsilon}")
 
 
 # Settings for CartPole-v1 (the defaults above are the paper's, for long
@@ -121,19 +122,21 @@ class DQN:
         self.encoder = MLP([n_obs, *cfg.hidden], "tanh", True, "tanh")
         self.q_head = MLP([cfg.hidden[-1], self.n_act], out_activation="identity")
         self.pi_head = MLP([cfg.hidden[-1], self.n_act], out_activation="identity")
-        # one dict per part: θ_s (encoder), θ_Q (Q head), θ_a (policy head)
-        self.params = {"enc": self.encoder.init(rng), "q": self.q_head.init(rng),
-                       "pi": self.pi_head.init(rng)}
-        self.target = {part: {k: v.copy() for k, v in p.items()} for part, p in self.params.items()}
-        self.opts = {part: Adam(p, cfg.lr, eps=cfg.adam_eps) for part, p in self.params.items()}
-        self.buffer = ReplayBuffer(cfg.buffer_size, n_obs, (), discrete=True)
-        self.noise = AdaptiveSigma(cfg.sigma_init, cfg.epsilon, cfg.noise_alpha)
+        # one ParamVector per part: θ_s (encoder), θ_Q (Q head), θ_a (policy head);
+        # ``.views`` is the dict the MLP reads, ``.vector`` what Adam steps
+        self.params = {part: ParamVector(net.init(rng), cfg.dtype) for part, net in
+                       (("enc", self.encoder), ("q", self.q_head), ("pi", self.pi_head))}
+        self.target = {part: p.copy() for part, p in self.params.items()}
+        self.opts = {part: Adam(p.vector, cfg.lr, eps=cfg.adam_eps)
+                     for part, p in self.params.items()}
+        self.buffer = ReplayBuffer(cfg.buffer_size, n_obs, (), discrete=True, dtype=cfg.dtype)
+        self.adaptive_sigma = AdaptiveSigma(cfg.sigma_init, cfg.epsilon, cfg.noise_alpha)
         self.history = History()
 
     def policy(self, pi_params=None, enc_params=None) -> Policy:
         """The greedy policy argmax π(g(o)) with copies of the given (default: current) parameters."""
-        enc = self.params["enc"] if enc_params is None else enc_params
-        pi = self.params["pi"] if pi_params is None else pi_params
+        enc = self.params["enc"].views if enc_params is None else enc_params
+        pi = self.params["pi"].views if pi_params is None else pi_params
         return Policy(self.encoder, {k: v.copy() for k, v in enc.items()},
                       self.pi_head, {k: v.copy() for k, v in pi.items()})
 
@@ -144,7 +147,9 @@ class DQN:
 
         ``grads`` has one dict per part ("enc", "q", "pi"), L2 included.
         """
-        cfg, p, t = self.cfg, self.params, self.target
+        cfg = self.cfg
+        p = {part: v.views for part, v in self.params.items()}
+        t = {part: v.views for part, v in self.target.items()}
         # target: y = r + (1 − T) γ Q⁻(s̄', argmax π⁻(s̄'))
         feat_next = self.encoder.forward(t["enc"], b.next_obs)[0]
         y = td_target(b.rewards, b.terminated, cfg.gamma,
@@ -178,51 +183,56 @@ class DQN:
             raise FloatingPointError(f"non-finite loss at update {self.history.updates + 1}: "
                                      f"TD {td_loss}, cross-entropy {ce_loss}")
         for part, g in grads.items():
-            self.opts[part].step(self.params[part], clip_by_norm(g, self.cfg.clip_norm))
+            params = self.params[part]
+            self.opts[part].step(params.vector, params.flat(clip_by_norm(g, self.cfg.clip_norm)))
         self.history.updates += 1
         return td_loss, ce_loss
 
     def _copy_targets(self) -> None:
+        """θ⁻ ← θ, every part at once."""
         for part, params in self.params.items():
-            for k, v in params.items():
-                self.target[part][k][...] = v
+            self.target[part].vector[...] = params.vector
 
     # --- one episode ------------------------------------------------------------
 
+    def in_warmup(self) -> bool:
+        """Whether the next env step is a uniform-random warm-up step."""
+        return self.history.steps < self.cfg.warmup_steps
+
     def run_episode(self, seed=None):
         """Play one training episode (learning as it goes); returns its return, or None if cut short."""
-        cfg, h, p = self.cfg, self.history, self.params
-        warmup = h.steps < cfg.warmup_steps
-        noisy = perturb(p["pi"], self.noise.sigma, self.rng)              # eq. 1, on θ_a
+        cfg, history = self.cfg, self.history
+        enc, pi = self.params["enc"].views, self.params["pi"].views
+        started_in_warmup = self.in_warmup()
+        noisy = perturb(pi, self.adaptive_sigma.sigma, self.rng)          # eq. 1, on θ_a
         obs, _ = self.env.reset(seed=seed)
         total, done, differing, seen = 0.0, False, 0, 0
         while not done:
-            if cfg.max_steps is not None and h.steps >= cfg.max_steps:
+            if cfg.max_steps is not None and history.steps >= cfg.max_steps:
                 return None
-            feat = self.encoder.predict_one(p["enc"], np.asarray(obs, np.float64))
-            greedy_noisy = int(np.argmax(self.pi_head.predict_one(noisy, feat)))
-            differing += greedy_noisy != int(np.argmax(self.pi_head.predict_one(p["pi"], feat)))
+            feat = self.encoder.predict(enc, np.asarray(obs, cfg.dtype))
+            greedy_noisy = int(np.argmax(self.pi_head.predict(noisy, feat)))
+            differing += greedy_noisy != int(np.argmax(self.pi_head.predict(pi, feat)))
             seen += 1
-            if h.steps < cfg.warmup_steps or self.rng.random() < cfg.epsilon_floor:
+            if self.in_warmup() or self.rng.random() < cfg.epsilon_floor:
                 a = int(self.rng.integers(self.n_act))
             else:
                 a = greedy_noisy
             next_obs, r, terminated, truncated, _ = self.env.step(a)
             self.buffer.add(obs, a, r, next_obs, terminated)  # bootstrap on terminated only
-            h.steps += 1
+            history.steps += 1
             total += float(r)
-            if h.steps > cfg.warmup_steps and h.steps % cfg.train_every == 0:
+            if history.steps > cfg.warmup_steps and history.steps % cfg.train_every == 0:
                 self.update()
-            if h.steps % cfg.target_every == 0:
+            if history.steps % cfg.target_every == 0:
                 self._copy_targets()
             obs, done = next_obs, terminated or truncated
-        h.returns.append(total)
-        h.sigmas.append(0.0 if warmup else self.noise.sigma)
-        h.distances.append(differing / seen)  # the paper's d: fraction of this episode's obs
-        if not warmup:
-            if total > h.best_return and all(np.all(np.isfinite(v)) for v in noisy.values()):
-                h.best_return, h.best_policy = total, self.policy(noisy)  # θ*: perturbed θ_ā
-            self.noise.update(differing / seen)                           # eq. 2, δ = ε
+        history.returns.append(total)
+        history.sigmas.append(0.0 if started_in_warmup else self.adaptive_sigma.sigma)
+        history.distances.append(differing / seen)  # the paper's d: fraction of this episode's obs
+        if not started_in_warmup:
+            history.keep_if_best(total, lambda: self.policy(noisy))    # θ*: the perturbed θ_ā
+            self.adaptive_sigma.update(differing / seen)                # eq. 2, δ = ε
         return total
 
 
@@ -230,7 +240,7 @@ def train_dqn(env, cfg: DQNConfig = DQNConfig(), seed: int = 0):
     """Train DQN for ``cfg.episodes`` episodes (or ``cfg.max_steps`` steps).
 
     Returns ``(policy, history)``: the greedy policy-head policy of the final
-    networks and a :class:`~mini_drlcma.ddpg.History` (``best_policy`` is θ*).
+    networks and a :class:`~mini_drlcma.learner.History` (``best_policy`` is θ*).
     """
     agent = DQN(env, cfg, np.random.default_rng(seed))
     seeds = np.random.default_rng([seed, 1])

@@ -27,10 +27,15 @@ Differences from the paper
 --------------------------
 1. The paper does not say how an episode budget is split at its end; here
    a partial CMA-ES generation is never started.
-2. CMA-ES runs on a budget only: its convergence criteria are switched off.
+2. CMA-ES runs on a budget only: when one of its stopping criteria fires
+   the progress output says so once, and the run goes on.
 3. ``head_layers`` (off by default) is an addition: the paper tunes every
    actor parameter on Magman; with it CMA-ES tunes only the actor's last
    layers, the first ones frozen as the encoder θ_s.
+4. ``cmaes_x0``, ``calibration_sigma``, ``buffer_topup`` and
+   ``cmaes_alone_start`` reproduce what the authors' released code does at
+   the switch; :data:`PRESETS` ``"released-code"`` turns them on together
+   with the DDPG options of the same kind (``ddpg.py`` difference 5).
 """
 
 from __future__ import annotations
@@ -46,11 +51,25 @@ import numpy as np
 
 from . import MAGMAN_ID
 from .cmaes import CMAES
-from .ddpg import DDPG, DDPGConfig, episode_seed
+from .ddpg import DDPG, DDPGConfig, top_up
 from .dqn import DQN, DQNConfig
 from .evaluate import evaluate, rollout
+from .learner import episode_seed
+from .mlp import flatten
 from .param_noise import calibrate_sigma
 from .policy import Policy, save_npz_atomic, split_head
+
+# The seed streams of a trial: np.random.default_rng([seed, STREAM]). Each kind
+# of randomness has its own, so changing one part of the method leaves the
+# numbers of the others alone.
+AGENT_STREAM = 1         # the DRL agent: initial weights, minibatches, parameter noise, σ₀
+EPISODE_SEED_STREAM = 2  # env seeds of the DRL-phase episodes
+CMAES_STREAM = 3         # CMA-ES's own sampling
+TEST_STREAM = 4          # env seeds of the test episodes
+ROLLOUT_STREAM = 7       # env seeds of a generation's rollouts: SeedSequence([seed, 7, generation])
+
+CMAES_X0 = ("theta*", "perturbation")
+CMAES_ALONE_STARTS = ("initial", "zero")
 
 
 @dataclass(frozen=True)
@@ -83,6 +102,21 @@ class FinetuneConfig:
     """greedy test episodes at the end"""
     checkpoint_every: int = 10
     """CMA-ES generations between checkpoints (with an output folder)"""
+    cmaes_x0: str = "theta*"
+    """CMA-ES's initial mean: "theta*" (θ*, as the paper says) or "perturbation": the
+    last perturbation θ* + σξ of the σ₀ calibration loop, as the authors' code does
+    (``ddpg_policy.py`` 320–330, 411–432)"""
+    calibration_sigma: float = 0.01
+    """σ where the σ₀ calibration loop starts (the authors' code: 0.1, ``training_run.py``
+    ``start_cmaes``)"""
+    buffer_topup: int = 0
+    """DDPG: before calibrating σ₀, play θ* (with the DRL phase's ε floor, no updates) until
+    the buffer holds this many transitions (the authors' code: 10,000, ``training_run.py``
+    ``start_cmaes``). These episodes are not counted in the budget or in episodes.csv"""
+    cmaes_alone_start: str = "initial"
+    """CMA-ES alone (switch_episode 0) starts from "initial": the initial actor with σ₀
+    calibrated to ``exploration``; or "zero": x0 = 0 and σ₀ = ``exploration``, no
+    calibration, as the authors' ``cma_es_start_from="zero"`` (``ddpg_policy.py`` 323–324)"""
     ddpg: DDPGConfig = DDPGConfig()
     """settings of the DDPG phase (its episodes field is ignored)"""
     dqn: DQNConfig = DQNConfig()
@@ -108,6 +142,16 @@ class FinetuneConfig:
             raise ValueError(f"popsize must be at least 2 or None, got {self.popsize}")
         if self.test_episodes < 1 or self.calibration_obs < 1 or self.checkpoint_every < 1:
             raise ValueError("test_episodes, calibration_obs and checkpoint_every must be >= 1")
+        if self.cmaes_x0 not in CMAES_X0:
+            raise ValueError(f"cmaes_x0 must be one of {CMAES_X0}, got {self.cmaes_x0!r}")
+        if self.cmaes_alone_start not in CMAES_ALONE_STARTS:
+            raise ValueError(f"cmaes_alone_start must be one of {CMAES_ALONE_STARTS}, "
+                             f"got {self.cmaes_alone_start!r}")
+        if not self.calibration_sigma > 0:
+            raise ValueError(f"calibration_sigma must be positive, got {self.calibration_sigma}")
+        if self.buffer_topup < 0 or (self.buffer_topup and self.algo != "ddpg"):
+            raise ValueError(f"buffer_topup must be 0, or positive with algo 'ddpg', "
+                             f"got {self.buffer_topup} with {self.algo!r}")
 
     def to_json(self) -> str:
         """The config as JSON (for checkpoints, summaries and worker processes)."""
@@ -121,6 +165,27 @@ class FinetuneConfig:
         for name, sub in (("ddpg", DDPGConfig), ("dqn", DQNConfig)):
             d[name] = sub(**{k: tuple(v) if k == "hidden" else v for k, v in d[name].items()})
         return cls(**d)
+
+
+# The authors' released code on Magman (shared/RELEASED_CODE.md, rows 1–8, 10, 11), every
+# behaviour where it differs from the paper's text, in one place:
+RELEASED_CODE = FinetuneConfig(
+    ddpg=DDPGConfig(td_target="broadcast",     # row 1: (B, B) TD target
+                    critic_l2=0.0,             # row 2: no L2 in effect
+                    normalize_reward=True,     # row 3: rewards / max |r| at the first sample
+                    train_every=4,             # row 4: one update every 4 env steps
+                    warmup_steps=0,            # row 5: no random warm-up ...
+                    update_after_episodes=1,   # ... updates from the second episode
+                    epsilon_floor=0.01,        # row 6: 1 % uniform actions during DRL
+                    sigma_init=0.2),           # row 7: initial parameter-noise σ
+    buffer_topup=10_000,                       # row 8: top the buffer up with θ* ...
+    calibration_sigma=0.1,                     # ... start the σ₀ loop at 0.1 ...
+    cmaes_x0="perturbation",                   # ... and CMA-ES at its last perturbation
+    cmaes_alone_start="zero",                  # row 10: CMA-ES alone from x0 = 0, σ₀ = ε₀
+    env_kwargs=(("max_seconds", 2.02), ("max_episode_steps", 101)))  # row 11: 101 steps
+
+# Named starting configurations for `python -m mini_drlcma --preset` and tutorial 07.
+PRESETS = {"paper": FinetuneConfig(), "released-code": RELEASED_CODE}
 
 
 @dataclass
@@ -153,7 +218,7 @@ def fitness(returns) -> float:
 
 def rollout_seeds(seed: int, generation: int, n: int) -> np.ndarray:
     """The env seeds of one generation's rollouts, fixed before dispatch."""
-    return np.random.SeedSequence([seed, 7, generation]).generate_state(n) % (2**31 - 1)
+    return np.random.SeedSequence([seed, ROLLOUT_STREAM, generation]).generate_state(n) % (2**31 - 1)
 
 
 _ENVS = {}  # one env per (id, kwargs) in each worker process
@@ -193,53 +258,72 @@ class Trial:
         self.env = make_env(cfg)
         self.result = TrialResult()
         self.es, self.policy, self.generation = None, None, 0
+        self.stop_reported = False
 
     # --- phase 1: DRL -------------------------------------------------------
 
     def run_drl(self) -> None:
-        """Play the DRL episodes, then restore θ* and calibrate σ₀ (the switch)."""
+        """Play the DRL episodes (at most ``switch_episode``), then :meth:`switch`."""
         cfg, res = self.cfg, self.result
-        rng = np.random.default_rng([self.seed, 1])
-        if cfg.algo == "ddpg":
-            agent = DDPG(self.env, cfg.ddpg, rng)
-        else:
-            agent = DQN(self.env, cfg.dqn, rng)
-        seed_rng = np.random.default_rng([self.seed, 2])
+        self.rng = np.random.default_rng([self.seed, AGENT_STREAM])
+        self.episode_seeds = np.random.default_rng([self.seed, EPISODE_SEED_STREAM])
+        agent_cls, agent_cfg = (DDPG, cfg.ddpg) if cfg.algo == "ddpg" else (DQN, cfg.dqn)
+        agent = agent_cls(self.env, agent_cfg, self.rng)
         for episode in range(min(cfg.switch_episode, cfg.episodes)):
-            ret = agent.run_episode(episode_seed(seed_rng))
+            ret = agent.run_episode(episode_seed(self.episode_seeds))
             res.returns.append(ret)
             res.phases.append("drl")
+            best = agent.history.best_return
             self.log(f"trial {self.trial} | episode {episode + 1} | drl | return {ret:.4f} | "
-                     f"best {agent.history.best_return:.4f} | sigma {agent.noise.sigma:.4g}")
-        h = agent.history
-        # switch: restore θ* (the perturbed parameters of the best episode)
-        self.policy = h.best_policy if h.best_policy is not None else agent.policy()
+                     + (f"best {best:.4f}" if np.isfinite(best) else "warm-up")
+                     + f" | noise sigma {agent.adaptive_sigma.sigma:.4g}")
+        self.switch(agent)
+
+    # --- the switch ------------------------------------------------------------------
+
+    def switch(self, agent) -> None:
+        """The switch of [dB20] sec. 4.4: restore θ*, freeze the encoder θ_s, find σ₀,
+        start CMA-ES at θ* (or at the calibration's last perturbation)."""
+        cfg, res, h = self.cfg, self.result, agent.history
+        self.policy = h.best_policy if h.best_policy is not None else agent.policy()  # θ*
+        if cfg.buffer_topup:
+            top_up(agent, self.policy.head_params, cfg.buffer_topup, self.episode_seeds)
         if cfg.head_layers is not None:  # freeze the first layers as the encoder θ_s
             self.policy = split_head(self.policy, cfg.head_layers)
         res.best_return, res.best_policy = h.best_return, self.policy
         if len(res.returns) >= cfg.episodes:
-            return
-        if len(agent.buffer) == 0:  # CMA-ES alone: observe one greedy episode first
-            obs = []
-
-            def act_and_record(o):
-                obs.append(o)
-                return self.policy.act(o)
-            ret = rollout(self.env, act_and_record, episode_seed(seed_rng))
-            res.returns.append(ret)
-            res.phases.append("cmaes")
-            if ret > res.best_return:
-                res.best_return = ret
-            calib_obs = np.array(obs, dtype=np.float64)
+            return  # DRL alone
+        x0 = self.policy.head_vector()
+        if len(res.returns) == 0 and cfg.cmaes_alone_start == "zero":
+            x0, res.sigma0 = np.zeros_like(x0, dtype=np.float64), cfg.exploration
         else:
-            calib_obs = agent.buffer.sample(cfg.calibration_obs, rng).obs
-        # σ₀: the eq. 2 loop against the desired initial exploration ε₀   [dB20 sec. 4.4]
-        res.sigma0 = cfg.sigma0 or calibrate_sigma(self.policy, calib_obs, cfg.exploration, rng)
-        self.es = CMAES(self.policy.head_vector(), res.sigma0, popsize=cfg.popsize,
-                        seed=int(np.random.default_rng([self.seed, 3]).integers(2**31)),
-                        tolfun=None, tolx=None, tolconditioncov=None)
+            # σ₀: the eq. 2 loop against the desired initial exploration ε₀   [dB20 sec. 4.4]
+            calib = calibrate_sigma(self.policy, self._calibration_observations(agent),
+                                    cfg.exploration, self.rng, sigma=cfg.calibration_sigma)
+            res.sigma0 = cfg.sigma0 or calib.sigma
+            if cfg.cmaes_x0 == "perturbation":
+                x0 = flatten(calib.last_perturbation)
+        self.es = CMAES(x0, res.sigma0, popsize=cfg.popsize,
+                        seed=int(np.random.default_rng([self.seed, CMAES_STREAM]).integers(2**31)))
         self.log(f"trial {self.trial} | switch after {len(res.returns)} episodes | "
                  f"n = {self.es.mean.size} | lambda = {self.es.popsize} | sigma0 = {res.sigma0:.4g}")
+
+    def _calibration_observations(self, agent) -> np.ndarray:
+        """Replay observations for σ₀; for CMA-ES alone (an empty buffer) those of one
+        greedy episode of the initial policy, which counts as a CMA-ES-phase episode."""
+        res = self.result
+        if len(agent.buffer) > 0:
+            return agent.buffer.sample(self.cfg.calibration_obs, self.rng).obs
+        observations = []
+
+        def act_and_record(obs):
+            observations.append(obs)
+            return self.policy.act(obs)
+        ret = rollout(self.env, act_and_record, episode_seed(self.episode_seeds))
+        res.returns.append(ret)
+        res.phases.append("cmaes")
+        res.best_return = max(res.best_return, ret)
+        return np.array(observations)
 
     # --- phase 2: CMA-ES ----------------------------------------------------------
 
@@ -262,7 +346,13 @@ class Trial:
             res.best_policy = self.policy.with_head(X[int(np.argmax(means))])
         self.generation += 1
         self.log(f"trial {self.trial} | episode {len(res.returns)} | cmaes | gen {self.generation} "
-                 f"| return {means.mean():.4f} | best {res.best_return:.4f} | sigma {es.sigma:.4g}")
+                 f"| return {means.mean():.4f} | best {res.best_return:.4f} "
+                 f"| step size {es.sigma:.4g}")
+        fired = es.stop()
+        if fired and not self.stop_reported:
+            self.stop_reported = True
+            self.log(f"trial {self.trial} | CMA-ES stopping criteria fired at generation "
+                     f"{self.generation}: {', '.join(fired)} (the run goes on to its budget)")
 
     # --- checkpoints ---------------------------------------------------------------------
 
@@ -309,7 +399,7 @@ class Trial:
         """Greedy evaluation of the best policy on ``test_episodes`` episodes."""
         res = self.result
         ev = evaluate(self.env, res.best_policy.act, self.cfg.test_episodes,
-                      seed=int(np.random.default_rng([self.seed, 4]).integers(2**31)))
+                      seed=int(np.random.default_rng([self.seed, TEST_STREAM]).integers(2**31)))
         res.test_mean, res.test_std = ev.mean, ev.std
         self.log(f"trial {self.trial} | test over {self.cfg.test_episodes} episodes: "
                  f"{ev.mean:.4f} ± {ev.std:.4f}")

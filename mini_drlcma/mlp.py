@@ -1,9 +1,11 @@
 """A multi-layer perceptron with hand-written backpropagation.
 
-Parameters live in a plain ``dict`` of float64 arrays, never inside the
-network object; ``forward`` returns a cache and ``backward`` takes it, so
-nothing is hidden between calls. Each building block (dense layer, layer
-norm, activation, loss) has its forward and backward rules side by side.
+Parameters live in a plain ``dict`` of arrays, never inside the network
+object; ``forward`` returns a cache and ``backward`` takes it, so nothing is
+hidden between calls. Each building block (dense layer, layer norm,
+activation, loss) has its forward and backward rules side by side. The
+maths runs in the dtype of the parameters: float64 for gradient checks and
+the exercises, float32 for training (the agents' ``dtype`` field).
 
 Layer order for every hidden layer ``i``::
 
@@ -16,9 +18,17 @@ and for the output layer: ``y = out_act(x @ W{L} + b{L})`` (with layer norm
 before ``out_act`` only when ``out_layer_norm`` is set).
 
 Shapes: B is the batch size; every array argument is 2-D ``(B, width)``.
+
+Speed: the networks here are small (64 units), so the time goes into the
+number of NumPy calls, not the arithmetic. Two things keep that number low:
+the training code keeps each network's parameters in one flat vector
+(:class:`ParamVector`), so that an optimiser step is a few operations for the
+whole network; and batch sums are ``.sum(axis=0)`` on contiguous arrays.
 """
 
 from __future__ import annotations
+
+from typing import NamedTuple
 
 import numpy as np
 
@@ -32,16 +42,16 @@ def activate(name: str, h: np.ndarray) -> np.ndarray:
     if name == "tanh":
         return np.tanh(h)
     if name == "relu":
-        return np.maximum(h, 0.0)
+        return np.maximum(h, 0)
     return h  # identity
 
 
 def activate_backward(name: str, a: np.ndarray, da: np.ndarray) -> np.ndarray:
     """Gradient w.r.t. the activation's input, given its output ``a``."""
     if name == "tanh":
-        return da * (1.0 - a * a)  # d tanh(h)/dh = 1 − tanh²
+        return da * (1 - a * a)  # d tanh(h)/dh = 1 − tanh²
     if name == "relu":
-        return da * (a > 0.0)
+        return da * (a > 0)
     return da
 
 
@@ -56,31 +66,33 @@ def _check_activation(name: str, arg: str) -> None:
 # --- layer norm: forward and backward side by side --------------------------
 
 def layer_norm(z: np.ndarray, gain: np.ndarray, shift: np.ndarray):
-    """Normalise each row of ``z`` (B, n) to zero mean and unit variance.
+    """Normalise each row of ``z`` (B, n), or one vector (n,), to zero mean and unit variance.
 
-    Returns ``(h, z_hat, inv_std)`` with ``h = z_hat · gain + shift``.
-    Row means are taken as ``z @ (1/n)`` (a matrix-vector product is faster
-    than ``mean(axis=1)`` at these sizes).
+    Returns ``(h, z_hat, inv_std)``: ``h = z_hat · gain + shift``, the
+    normalised rows ``z_hat`` (same shape as ``z``) and ``inv_std = 1 / std``
+    per row (B, 1). Means are sums over the last axis divided by n.
     """
-    row_mean = np.full(z.shape[1], 1.0 / z.shape[1])
-    z_hat = z - (z @ row_mean)[:, None]                            # centred rows (B, n)
-    inv_std = 1.0 / np.sqrt((z_hat * z_hat) @ row_mean + LN_EPS)[:, None]  # (B, 1)
-    z_hat *= inv_std                                               # in place: fewer temporaries
+    n = z.shape[-1]
+    z_hat = z - z.sum(axis=-1, keepdims=True) / n                                # centred
+    inv_std = ((z_hat * z_hat).sum(axis=-1, keepdims=True) / n + LN_EPS) ** -0.5
+    z_hat *= inv_std                                                            # normalised
     h = z_hat * gain
     h += shift
     return h, z_hat, inv_std
 
 
 def layer_norm_backward(dh, z_hat, inv_std, gain):
-    """Backward of :func:`layer_norm`: returns ``(dz, dgain, dshift)``."""
-    col_sum = np.ones(dh.shape[0])
-    dgain = col_sum @ (dh * z_hat)                                 # Σ over the batch
-    dshift = col_sum @ dh
-    dz_hat = dh * gain                                             # (B, n)
-    row_mean = np.full(z_hat.shape[1], 1.0 / z_hat.shape[1])
-    # dz = (1/σ) (dẑ − mean(dẑ) − ẑ · mean(dẑ · ẑ)), means over the row
-    dz = dz_hat - (dz_hat @ row_mean)[:, None]
-    dz -= z_hat * ((dz_hat * z_hat) @ row_mean)[:, None]
+    """Backward of :func:`layer_norm` for (B, n) arrays: returns ``(dz, dgain, dshift)``.
+
+    With ``g = ∂loss/∂ẑ = dh · gain``, means taken over each row:
+    ``dz = (g − mean g − ẑ · mean(g · ẑ)) / std``.
+    """
+    n = z_hat.shape[1]
+    dgain = (dh * z_hat).sum(axis=0)   # Σ over the batch
+    dshift = dh.sum(axis=0)
+    dz_hat = dh * gain                 # (B, n)
+    dz = dz_hat - dz_hat.sum(axis=1, keepdims=True) / n
+    dz -= z_hat * ((dz_hat * z_hat).sum(axis=1, keepdims=True) / n)
     dz *= inv_std
     return dz, dgain, dshift
 
@@ -127,6 +139,9 @@ class MLP:
         self.out_init = out_init
         self.out_layer_norm = bool(out_layer_norm)
         self.n_layers = len(sizes) - 1
+        self.layers = [Layer(f"W{i}", f"b{i}", f"gain{i}", f"shift{i}", self.normed(i),
+                             self.out_activation if i == self.n_layers - 1 else self.activation)
+                       for i in range(self.n_layers)]
 
     def normed(self, i: int) -> bool:
         """Whether layer ``i`` has layer norm."""
@@ -165,35 +180,28 @@ class MLP:
         Returns
         -------
         y : (B, n_out) array
-        cache : list, one tuple per layer, for :meth:`backward`
+        cache : list of :class:`LayerCache`, one per layer, for :meth:`backward`
         """
         self._check_input(x, "x", self.sizes[0])
         cache = []
-        for i in range(self.n_layers):
-            last = i == self.n_layers - 1
-            z = x @ params[f"W{i}"]  # (B, n_i) @ (n_i, n_i+1)
-            z += params[f"b{i}"]
+        for layer in self.layers:
+            h = x @ params[layer.W] + params[layer.b]   # (B, n_i) @ (n_i, n_i+1): z
             z_hat = inv_std = None
-            if self.normed(i):
-                z, z_hat, inv_std = layer_norm(z, params[f"gain{i}"], params[f"shift{i}"])
-            a = activate(self.out_activation if last else self.activation, z)
-            cache.append((x, z_hat, inv_std, a))
-            x = a
+            if layer.normed:
+                h, z_hat, inv_std = layer_norm(h, params[layer.gain], params[layer.shift])
+            out = activate(layer.activation, h)
+            cache.append(LayerCache(x, z_hat, inv_std, out))
+            x = out
         return x, cache
 
-    def predict_one(self, params: dict, x: np.ndarray) -> np.ndarray:
-        """The forward pass for one observation (n_in,) → (n_out,), without a cache.
-
-        The same maths as :meth:`forward`, written for 1-D vectors: acting
-        happens once per env step, so this path is kept short.
-        """
-        for i in range(self.n_layers):
-            last = i == self.n_layers - 1
-            z = x @ params[f"W{i}"] + params[f"b{i}"]
-            if self.normed(i):
-                c = z - z.sum() / z.size                 # (sum/n is faster than mean here)
-                z = c * (params[f"gain{i}"] / np.sqrt(c @ c / c.size + LN_EPS)) + params[f"shift{i}"]
-            x = activate(self.out_activation if last else self.activation, z)
+    def predict(self, params: dict, x: np.ndarray) -> np.ndarray:
+        """The output of :meth:`forward` without a cache, for (B, n_in) or one (n_in,)
+        observation (the acting path, once per env step: kept short)."""
+        for layer in self.layers:
+            h = x @ params[layer.W] + params[layer.b]
+            if layer.normed:
+                h = layer_norm(h, params[layer.gain], params[layer.shift])[0]
+            x = activate(layer.activation, h)
         return x
 
     def backward(self, params: dict, cache: list, dy: np.ndarray, param_grads: bool = True):
@@ -213,25 +221,42 @@ class MLP:
         grads : dict with the same keys and shapes as ``params`` (or empty)
         dx : (B, n_in) array, ∂loss/∂x
         """
-        batch = cache[-1][3].shape[0]
-        if not isinstance(dy, np.ndarray) or dy.shape != (batch, self.sizes[-1]):
-            raise ValueError(f"dy must have shape {(batch, self.sizes[-1])}, "
+        expected = (cache[-1].out.shape[0], self.sizes[-1])
+        if not isinstance(dy, np.ndarray) or dy.shape != expected:
+            raise ValueError(f"dy must have shape {expected}, "
                              f"got {getattr(dy, 'shape', type(dy).__name__)}")
         grads = {}
-        da = dy
-        for i in reversed(range(self.n_layers)):
-            last = i == self.n_layers - 1
-            x, z_hat, inv_std, a = cache[i]
-            dz = activate_backward(self.out_activation if last else self.activation, a, da)
-            if z_hat is not None:
-                dz, dgain, dshift = layer_norm_backward(dz, z_hat, inv_std, params[f"gain{i}"])
+        d_out = dy
+        for layer, saved in zip(reversed(self.layers), reversed(cache)):
+            dz = activate_backward(layer.activation, saved.out, d_out)   # ∂loss/∂h
+            if layer.normed:
+                dz, dgain, dshift = layer_norm_backward(dz, saved.z_hat, saved.inv_std,
+                                                        params[layer.gain])
                 if param_grads:
-                    grads[f"gain{i}"], grads[f"shift{i}"] = dgain, dshift
+                    grads[layer.gain], grads[layer.shift] = dgain, dshift
             if param_grads:
-                grads[f"W{i}"] = x.T @ dz  # (n_i, B) @ (B, n_i+1)
-                grads[f"b{i}"] = np.ones(len(dz)) @ dz  # Σ over the batch
-            da = dz @ params[f"W{i}"].T  # (B, n_i+1) @ (n_i+1, n_i)
-        return ({k: grads[k] for k in params} if param_grads else {}), da
+                grads[layer.W] = saved.x.T @ dz   # (n_i, B) @ (B, n_i+1)
+                grads[layer.b] = dz.sum(axis=0)   # Σ over the batch
+            d_out = dz @ params[layer.W].T        # (B, n_i+1) @ (n_i+1, n_i): ∂loss/∂x
+        return ({k: grads[k] for k in params} if param_grads else {}), d_out
+
+
+class Layer(NamedTuple):
+    """Layer i of an MLP: the names of its parameters and what it computes."""
+    W: str           # "W{i}", weights (n_i, n_i+1)
+    b: str           # "b{i}", biases (n_i+1,)
+    gain: str        # "gain{i}", layer-norm gain (only if normed)
+    shift: str       # "shift{i}", layer-norm shift (only if normed)
+    normed: bool     # layer norm before the activation
+    activation: str  # "tanh", "relu" or "identity"
+
+
+class LayerCache(NamedTuple):
+    """What :meth:`MLP.backward` needs of one layer's forward pass."""
+    x: np.ndarray             # the layer's input (B, n_i)
+    z_hat: np.ndarray | None  # layer norm's normalised rows (B, n_i+1), None without it
+    inv_std: np.ndarray | None  # layer norm's 1 / std per row (B, 1)
+    out: np.ndarray           # the activation's output (B, n_i+1)
 
 
 # --- flat vectors (what CMA-ES and parameter noise work on) -----------------
@@ -244,12 +269,15 @@ def flatten(params: dict) -> np.ndarray:
 def unflatten(vec: np.ndarray, like: dict, copy: bool = True) -> dict:
     """Inverse of :func:`flatten`: a new dict shaped like ``like`` from ``vec``.
 
+    The arrays take ``vec``'s dtype if it is a float array, else float64.
     ``copy=False`` returns views into ``vec`` instead (``vec`` must then be a
-    float64 array): writing to the dict's arrays writes to ``vec`` and back.
+    float NumPy array): writing to the dict's arrays writes to ``vec``.
     """
-    if not copy and not (isinstance(vec, np.ndarray) and vec.dtype == np.float64):
-        raise TypeError(f"vec must be a float64 array when copy=False, got {type(vec).__name__}")
-    vec = np.asarray(vec, dtype=np.float64)
+    if not copy and not (isinstance(vec, np.ndarray) and vec.dtype.kind == "f"):
+        raise TypeError(f"vec must be a float NumPy array when copy=False, "
+                        f"got {type(vec).__name__}")
+    if not (isinstance(vec, np.ndarray) and vec.dtype.kind == "f"):
+        vec = np.asarray(vec, dtype=np.float64)
     total = sum(v.size for v in like.values())
     if vec.ndim != 1 or vec.size != total:
         raise ValueError(f"vec must be 1-D with {total} entries, got shape {vec.shape}")
@@ -259,6 +287,36 @@ def unflatten(vec: np.ndarray, like: dict, copy: bool = True) -> dict:
         out[key] = view.copy() if copy else view
         start += v.size
     return out
+
+
+class ParamVector:
+    """A network's parameters kept in one flat vector and read through named views.
+
+    ``vector`` is one 1-D array holding every parameter of the network;
+    ``views`` is the usual parameter dict (``W0``, ``b0``, ``gain0``, …) whose
+    arrays are reshaped windows into ``vector``, so writing to either changes
+    both. The MLP reads ``views``; whole-network operations — an Adam step,
+    the soft target update θ⁻ ← τ θ + (1 − τ) θ⁻, a hard target copy — are then
+    one NumPy operation on ``vector`` instead of one per tensor. With small
+    networks the number of NumPy calls, not the arithmetic, is what costs time.
+
+    Parameters
+    ----------
+    params : dict of arrays, e.g. from :meth:`MLP.init` (copied, not kept)
+    dtype : the dtype of the vector (float32 for training, float64 for checks)
+    """
+
+    def __init__(self, params: dict, dtype=np.float64):
+        self.vector = flatten(params).astype(dtype)
+        self.views = unflatten(self.vector, like=params, copy=False)
+
+    def copy(self) -> "ParamVector":
+        """An independent copy (for a target network)."""
+        return ParamVector(self.views, self.vector.dtype)
+
+    def flat(self, grads: dict) -> np.ndarray:
+        """``grads`` (keyed like ``views``) as one vector in the order of ``vector``."""
+        return np.concatenate([grads[k].ravel() for k in self.views])
 
 
 # --- losses: value and gradient w.r.t. the prediction, mean over the batch ---

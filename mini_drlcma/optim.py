@@ -1,11 +1,16 @@
 """Adam (Kingma & Ba, 2015) and per-tensor gradient clipping.
 
-Both work on the plain parameter dicts of :mod:`mini_drlcma.mlp`.
+Both work on the plain parameter dicts of :mod:`mini_drlcma.mlp`; Adam also on one
+flat parameter vector (:class:`mini_drlcma.mlp.ParamVector`).
 """
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
+
+from .mlp import flatten
 
 
 def check_like(grads: dict, params: dict, name: str = "grads") -> None:
@@ -55,18 +60,17 @@ class Adam:
         if not eps > 0:
             raise ValueError(f"eps must be positive, got {eps}")
         self.lr, self.betas, self.eps = float(lr), tuple(betas), float(eps)
-        size = params.size if isinstance(params, np.ndarray) else sum(v.size for v in params.values())
-        # the moments of all tensors as two flat vectors: a handful of large
-        # NumPy operations per step instead of many small ones
-        self.m, self.v = np.zeros(size), np.zeros(size)
+        flat = params if isinstance(params, np.ndarray) else flatten(params)
+        # the moments of all tensors as two flat vectors, in the parameters' dtype
+        self.m, self.v = np.zeros_like(flat), np.zeros_like(flat)
         self.t = 0
 
     def step(self, params, grads) -> None:
         """One Adam update of ``params`` (in place) with ``grads``.
 
         ``params`` is a dict of arrays (``grads``: same keys and shapes) or one
-        flat float64 vector (``grads``: a vector of the same shape) — the
-        fast form, one NumPy operation for the whole network.
+        flat vector such as :attr:`mlp.ParamVector.vector` (``grads``: a vector
+        of the same shape): one NumPy operation for the whole network.
         """
         if isinstance(params, np.ndarray):
             if np.shape(grads) != params.shape:
@@ -88,9 +92,10 @@ class Adam:
         self.m += (1 - b1) * g                    # m ← β₁ m + (1 − β₁) g
         self.v *= b2
         self.v += (1 - b2) * (g * g)              # v ← β₂ v + (1 − β₂) g²
-        # both bias corrections folded into one step size and ε:
+        # both bias corrections folded into one step size and ε (Python floats,
+        # so that a float32 network stays float32):
         # lr m̂ / (sqrt(v̂) + ε) = step · m / (sqrt(v) + ε sqrt(1 − β₂ᵗ))
-        step = self.lr * np.sqrt(1 - b2 ** self.t) / (1 - b1 ** self.t)
-        update = self.m / (np.sqrt(self.v) + self.eps * np.sqrt(1 - b2 ** self.t))
+        step = self.lr * math.sqrt(1 - b2 ** self.t) / (1 - b1 ** self.t)
+        update = self.m / (np.sqrt(self.v) + self.eps * math.sqrt(1 - b2 ** self.t))
         update *= step
         return update

@@ -15,6 +15,8 @@ until σ settles; the fine-tuning phase uses it to pick CMA-ES's σ₀.
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numpy as np
 
 
@@ -22,7 +24,7 @@ def perturb(head: dict, sigma: float, rng: np.random.Generator) -> dict:
     """θ_ā = θ_a + σ ε, ε ~ N(0, I) ([dB20] eq. 1). Returns a new dict; ``head`` is untouched."""
     if not sigma >= 0:
         raise ValueError(f"sigma must be non-negative, got {sigma}")
-    return {k: v + sigma * rng.standard_normal(v.shape) for k, v in head.items()}
+    return {k: v + sigma * rng.standard_normal(v.shape, dtype=v.dtype) for k, v in head.items()}
 
 
 def ddpg_distance(actions: np.ndarray, perturbed_actions: np.ndarray) -> float:
@@ -73,20 +75,27 @@ def head_distance(policy, features, head_params, discrete: bool) -> float:
     return dqn_distance(clean, noisy) if discrete else ddpg_distance(clean, noisy)
 
 
+class Calibration(NamedTuple):
+    """What :func:`calibrate_sigma` found."""
+    sigma: float              # the final σ
+    last_perturbation: dict   # the loop's last perturbed head θ_a + σ_prev ξ (σ_prev = σ · α^±1)
+
+
 def calibrate_sigma(policy, observations, delta, rng, sigma=1e-2, alpha=1.01,
-                    max_steps=3000, window=10, min_moves=4) -> float:
+                    max_steps=3000, window=10, min_moves=4) -> Calibration:
     """σ whose perturbations of the head move the actions by about ``delta``.
 
     Repeats: perturb θ_a with σ, measure d on ``observations`` (B, obs_dim),
     apply eq. 2 — until the last ``window`` moves hold at least ``min_moves``
     increases and ``min_moves`` decreases (σ oscillates around its target) or
     ``max_steps`` is reached. The distance is the DQN one for a discrete
-    policy, the DDPG one otherwise.
+    policy, the DDPG one otherwise. ``sigma`` is where σ starts.
 
-    Returns the final σ.
+    Returns a :class:`Calibration`: the final σ and the last perturbed head
+    (the authors' code starts CMA-ES there, see ``FinetuneConfig.cmaes_x0``).
     """
     adaptive = AdaptiveSigma(sigma, delta, alpha)
-    features = policy.features(np.asarray(observations, dtype=np.float64))
+    features = policy.features(np.asarray(observations, dtype=policy.dtype))
     moves = []
     for _ in range(max_steps):
         noisy = perturb(policy.head_params, adaptive.sigma, rng)
@@ -96,4 +105,4 @@ def calibrate_sigma(policy, observations, delta, rng, sigma=1e-2, alpha=1.01,
         recent = moves[-window:]
         if len(recent) == window and sum(recent) >= min_moves and window - sum(recent) >= min_moves:
             break
-    return adaptive.sigma
+    return Calibration(adaptive.sigma, noisy)

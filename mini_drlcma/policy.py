@@ -31,6 +31,10 @@ class Policy:
     action_low, action_high : (n_out,) arrays or None
         Bounds of a continuous action space: the head's output in [−1, 1] is
         rescaled to them. None for a discrete policy (``act`` returns argmax).
+
+    The policy computes in the dtype of its head parameters (:attr:`dtype`):
+    observations are cast to it, and a head vector from CMA-ES (float64) is
+    cast to it by :meth:`with_head`.
     """
 
     def __init__(self, encoder, encoder_params, head, head_params,
@@ -40,7 +44,8 @@ class Policy:
         self.discrete = action_low is None
         self.action_low = None if self.discrete else np.asarray(action_low, np.float64)
         self.action_high = None if self.discrete else np.asarray(action_high, np.float64)
-        if not self.discrete:  # [−1, 1] → [low, high] as mid + half_range · out
+        self.dtype = next(iter(head_params.values())).dtype
+        if not self.discrete:  # the env action is mid + half_range · out, out in [−1, 1]
             self._mid = (self.action_high + self.action_low) / 2
             self._half_range = (self.action_high - self.action_low) / 2
 
@@ -61,16 +66,16 @@ class Policy:
         """One head output (n_out,) → an env action (rescaled, or the argmax index)."""
         if self.discrete:
             return int(np.argmax(out))
-        return self._mid + self._half_range * out
+        return self._mid + self._half_range * out  # = scale_action(out, low, high)
 
     def act(self, obs):
         """The greedy action for one observation (obs_dim,), no exploration noise."""
-        x = np.asarray(obs, dtype=np.float64)
+        x = np.asarray(obs, dtype=self.dtype)
         if x.ndim != 1:
             raise ValueError(f"obs must be one 1-D observation, got shape {x.shape}")
         if self.encoder is not None:
-            x = self.encoder.predict_one(self.encoder_params, x)
-        return self.to_env(self.head.predict_one(self.head_params, x))
+            x = self.encoder.predict(self.encoder_params, x)
+        return self.to_env(self.head.predict(self.head_params, x))
 
     # --- the head as a flat vector (for CMA-ES) ------------------------------
 
@@ -79,9 +84,11 @@ class Policy:
         return flatten(self.head_params)
 
     def with_head(self, vec: np.ndarray) -> "Policy":
-        """A new policy with head θ_a = ``vec``; the encoder θ_s is shared, untouched."""
-        return Policy(self.encoder, self.encoder_params, self.head,
-                      unflatten(vec, like=self.head_params), self.action_low, self.action_high)
+        """A new policy with head θ_a = ``vec`` (cast to :attr:`dtype`); the encoder θ_s
+        is shared, untouched."""
+        head = unflatten(np.asarray(vec, dtype=self.dtype), like=self.head_params)
+        return Policy(self.encoder, self.encoder_params, self.head, head,
+                      self.action_low, self.action_high)
 
     # --- saving ---------------------------------------------------------------
 
@@ -92,15 +99,17 @@ class Policy:
         if not self.discrete:
             arrays["action_low"], arrays["action_high"] = self.action_low, self.action_high
         arrays["architecture"] = np.array(json.dumps(
-            {"encoder": _describe(self.encoder), "head": _describe(self.head)}))
+            {"encoder": _describe(self.encoder), "head": _describe(self.head),
+             "dtype": str(self.dtype)}))
         return arrays
 
     @classmethod
     def from_arrays(cls, arrays) -> "Policy":
         """Inverse of :meth:`to_arrays` (any mapping of names to arrays)."""
         arch = json.loads(str(arrays["architecture"]))
-        enc = {k[8:]: np.array(arrays[k]) for k in arrays if k.startswith("encoder/")}
-        head = {k[5:]: np.array(arrays[k]) for k in arrays if k.startswith("head/")}
+        dtype = arch.get("dtype", "float64")
+        enc = {k[8:]: np.array(arrays[k], dtype) for k in arrays if k.startswith("encoder/")}
+        head = {k[5:]: np.array(arrays[k], dtype) for k in arrays if k.startswith("head/")}
         low = np.array(arrays["action_low"]) if "action_low" in arrays else None
         high = np.array(arrays["action_high"]) if "action_high" in arrays else None
         encoder = None if arch["encoder"] is None else MLP(**arch["encoder"])
@@ -145,6 +154,11 @@ def split_head(policy: Policy, head_layers: int) -> Policy:
         else:
             head_params[f"{name}{layer - cut}"] = value.copy()
     return Policy(encoder, enc_params, head, head_params, policy.action_low, policy.action_high)
+
+
+def scale_action(out: np.ndarray, low: np.ndarray, high: np.ndarray) -> np.ndarray:
+    """A head output in [−1, 1] (n_out,) → an env action in [low, high] (linear)."""
+    return (high + low) / 2 + (high - low) / 2 * out
 
 
 def _describe(net):

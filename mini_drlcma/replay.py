@@ -9,11 +9,11 @@ import numpy as np
 
 class Batch(NamedTuple):
     """A minibatch of transitions (B is the batch size)."""
-    obs: np.ndarray         # (B, obs_dim) float64
-    actions: np.ndarray     # (B, *action_shape) float64, or (B,) int64 for discrete
-    rewards: np.ndarray     # (B,) float64
-    next_obs: np.ndarray    # (B, obs_dim) float64
-    terminated: np.ndarray  # (B,) float64: 1.0 for a true terminal, never for truncation
+    obs: np.ndarray         # (B, obs_dim), the buffer's dtype
+    actions: np.ndarray     # (B, *action_shape) the buffer's dtype, or (B,) int64 for discrete
+    rewards: np.ndarray     # (B,)
+    next_obs: np.ndarray    # (B, obs_dim)
+    terminated: np.ndarray  # (B,) 1.0 for a true terminal, never for truncation
 
 
 class ReplayBuffer:
@@ -28,18 +28,20 @@ class ReplayBuffer:
     capacity : int, maximum number of transitions kept
     obs_dim : int, length of an observation vector
     action_shape : tuple, shape of one action; ``()`` for a discrete action
-    discrete : bool, store actions as int64 (DQN) instead of float64
+    discrete : bool, store actions as int64 (DQN) instead of floats
+    dtype : float dtype of everything else (the agent's training dtype)
     """
 
-    def __init__(self, capacity: int, obs_dim: int, action_shape=(), discrete=False):
+    def __init__(self, capacity: int, obs_dim: int, action_shape=(), discrete=False,
+                 dtype=np.float64):
         if capacity < 1:
             raise ValueError(f"capacity must be at least 1, got {capacity}")
         self.capacity = int(capacity)
-        self.obs = np.zeros((capacity, obs_dim))
-        self.actions = np.zeros((capacity, *action_shape), np.int64 if discrete else np.float64)
-        self.rewards = np.zeros(capacity)
-        self.next_obs = np.zeros((capacity, obs_dim))
-        self.terminated = np.zeros(capacity)
+        self.obs = np.zeros((capacity, obs_dim), dtype)
+        self.actions = np.zeros((capacity, *action_shape), np.int64 if discrete else dtype)
+        self.rewards = np.zeros(capacity, dtype)
+        self.next_obs = np.zeros((capacity, obs_dim), dtype)
+        self.terminated = np.zeros(capacity, dtype)
         self.size = 0   # number of stored transitions
         self.next = 0   # index the next transition is written to
 

@@ -47,7 +47,8 @@ def test_actor_gradient_through_critic_matches_finite_differences():
 
 def dqn_agent(seed=0, **kw):
     env = magman(continuous=False)
-    return DQN(env, DQNConfig(warmup_steps=50, **kw), np.random.default_rng(seed))
+    return DQN(env, DQNConfig(warmup_steps=50, **{"dtype": "float64", **kw}),
+               np.random.default_rng(seed))
 
 
 def random_batch(rng, n_obs=2, n_act=16, size=8):
@@ -60,7 +61,7 @@ def test_policy_head_cross_entropy_gradient_matches_finite_differences():
     agent = dqn_agent()
     batch = random_batch(np.random.default_rng(1))
     _, _, grads = agent.gradients(batch)
-    p = agent.params
+    p = {part: v.views for part, v in agent.params.items()}
     feat = agent.encoder.forward(p["enc"], batch.obs)[0]
     labels = np.argmax(agent.q_head.forward(p["q"], feat)[0], axis=1)
 
@@ -74,8 +75,7 @@ def test_policy_head_cross_entropy_gradient_matches_finite_differences():
 
 def test_policy_head_gradient_does_not_reach_encoder():
     a, b = dqn_agent(), dqn_agent()
-    for v in b.params["pi"].values():
-        v += 5.0  # a very different policy head
+    b.params["pi"].vector += 5.0  # a very different policy head
     batch = random_batch(np.random.default_rng(2))
     ga, gb = a.gradients(batch)[2], b.gradients(batch)[2]
     for key in ga["enc"]:
@@ -120,7 +120,7 @@ def test_calibrate_sigma_reaches_target_distance(discrete):
                     None if discrete else -np.ones(4), None if discrete else np.ones(4))
     obs = rng.uniform(-1, 1, (256, 2))
     target = 0.3
-    sigma = calibrate_sigma(policy, obs, target, rng)
+    sigma = calibrate_sigma(policy, obs, target, rng).sigma
     d = np.mean([head_distance(policy, obs, perturb(policy.head_params, sigma, rng), discrete)
                  for _ in range(100)])
     assert d == pytest.approx(target, rel=0.3)

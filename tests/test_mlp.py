@@ -71,7 +71,7 @@ def test_output_layer_norm_gradients_match_finite_differences():
         assert rel_err(grads[key], numeric_grad(loss, params[key])) < 1e-6, key
     assert rel_err(dx, numeric_grad(loss, x)) < 1e-6
     for row in x:  # the acting path agrees with the batch path
-        np.testing.assert_allclose(net.predict_one(params, row), net.forward(params, row[None])[0][0],
+        np.testing.assert_allclose(net.predict(params, row), net.forward(params, row[None])[0][0],
                                    rtol=1e-12, atol=1e-14)
 
 
@@ -79,7 +79,7 @@ def test_layer_norm_normalises_rows():
     net = MLP([3, 8, 1], activation="identity", layer_norm=True)
     params = net.init(np.random.default_rng(0))
     _, cache = net.forward(params, np.random.default_rng(1).standard_normal((4, 3)) * 5)
-    h = cache[0][3]  # identity activation: output is the normalised row
+    h = cache[0].out  # identity activation: output is the normalised row
     np.testing.assert_allclose(h.mean(axis=1), 0, atol=1e-12)
     np.testing.assert_allclose(h.std(axis=1), 1, atol=1e-4)
 
@@ -115,7 +115,7 @@ def test_flatten_unflatten_round_trip():
     views = unflatten(vec, like=params, copy=False)  # views: writes reach vec
     views["b1"] += 2.0
     np.testing.assert_array_equal(unflatten(vec, like=params)["b1"], params["b1"] + 2.0)
-    with pytest.raises(TypeError, match="float64"):
+    with pytest.raises(TypeError, match="float NumPy array"):
         unflatten(vec.tolist(), like=params, copy=False)
 
 

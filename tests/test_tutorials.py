@@ -69,6 +69,12 @@ def csa_step_size(sigma, p_sigma, s):
     return sigma * math.exp(s.c_sigma / s.d_sigma * (np.linalg.norm(p_sigma) / s.chi_n - 1))
 
 
+def soft_update(target, online, tau):
+    for k, t in target.items():
+        t *= 1 - tau
+        t += tau * online[k]
+
+
 def adapt_sigma(sigma, distance, delta, alpha=1.01):
     return AdaptiveSigma(sigma, delta, alpha).update(distance)
 
@@ -77,7 +83,7 @@ SOLUTIONS = {
     "ex01_dense_backward": (dense_backward,),
     "ex02_layer_norm_backward": (mlp.layer_norm_backward,),
     "ex03_td_target": (dqn.td_target,),
-    "ex04_soft_update": (ddpg.soft_update,),
+    "ex04_soft_update": (soft_update,),
     "ex05_actor_gradient": (ddpg.actor_gradient,),
     "ex06_cmaes_mean_and_path": (mean_and_path,),
     "ex07_csa_step_size": (csa_step_size,),

@@ -3,7 +3,9 @@
 Task: update every array of ``target`` **in place**: θ⁻ ← τ θ + (1 − τ) θ⁻,
 where ``online`` holds θ (same keys and shapes). Return nothing.
 
-Run ``python ex04_soft_update.py`` to check against ``mini_drlcma.ddpg.soft_update``.
+Run ``python ex04_soft_update.py`` to check it against the formula, written out in
+``check`` (``mini_drlcma.ddpg.soft_update`` does the same on a whole network's
+flat parameter vector).
 """
 
 import numpy as np
@@ -17,8 +19,6 @@ def soft_update(target, online, tau):
 
 
 def check(fn=soft_update) -> bool:
-    from mini_drlcma import ddpg
-
     def compare():
         rng = np.random.default_rng(3)
         for tau in (0.001, 0.5, 1.0):
@@ -27,10 +27,9 @@ def check(fn=soft_update) -> bool:
             mine = {k: v.copy() for k, v in target.items()}
             arrays = dict(mine)
             fn(mine, online, tau)
-            ddpg.soft_update(target, online, tau)
             for k in online:
                 assert mine[k] is arrays[k], "update the arrays in place"
-                assert_close(mine[k], target[k], k)
+                assert_close(mine[k], tau * online[k] + (1 - tau) * target[k], k)
     return run_check("soft target update", compare)
 
 
