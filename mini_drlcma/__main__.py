@@ -16,6 +16,7 @@ calibrated to ε₀ = 0.5, 2000 episodes per trial, 2 trials on 2 workers
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import os
 import sys
@@ -26,7 +27,7 @@ import numpy as np
 
 from . import MAGMAN_ID
 from .experiment import plot_learning_curve, run_trials, write_json_atomic, write_results
-from .finetune import FinetuneConfig, make_env
+from .finetune import PRESETS, FinetuneConfig, make_env
 
 RESULT_FILES = ("episodes.csv", "summary.json", "config.json")
 
@@ -34,6 +35,10 @@ RESULT_FILES = ("episodes.csv", "summary.json", "config.json")
 def parse_args(argv=None):
     p = argparse.ArgumentParser(prog="python -m mini_drlcma", description=__doc__,
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--preset", default="paper", metavar="NAME",
+                   help=f"configuration to start from, one of {', '.join(PRESETS)} "
+                        f"(default: %(default)s; released-code: the authors' released code, "
+                        f"Magman only)")
     p.add_argument("--env", default=MAGMAN_ID, help="gymnasium id (default: %(default)s)")
     p.add_argument("--algo", choices=["ddpg", "dqn"], default=None,
                    help="DRL algorithm (default: ddpg for Box actions, dqn for Discrete)")
@@ -47,6 +52,10 @@ def parse_args(argv=None):
     p.add_argument("--head-layers", type=int, default=None,
                    help="DDPG: CMA-ES tunes only the actor's last N layers (default: all, "
                         "as the paper does on Magman)")
+    p.add_argument("--sep", action="store_true",
+                   help="sep-CMA-ES (diagonal covariance) instead of full CMA-ES (not in the paper)")
+    p.add_argument("--dtype", choices=["float32", "float64"], default="float32",
+                   help="training precision of the DRL agent (default: %(default)s)")
     p.add_argument("--trials", type=int, default=2, help="independent trials (seeds)")
     p.add_argument("--seed", type=int, default=0, help="seed of the first trial")
     p.add_argument("--workers", type=int, default=2, help="worker processes")
@@ -69,10 +78,17 @@ def config_from_args(args) -> FinetuneConfig:
     if args.trials < 1 or args.workers < 1:
         raise ValueError(f"--trials and --workers must be at least 1, "
                          f"got {args.trials} and {args.workers}")
-    cfg = FinetuneConfig(env_id=args.env, algo=algo, episodes=args.episodes,
-                         switch_episode=args.switch_episode, exploration=args.exploration,
-                         sigma0=args.sigma0, rollouts=args.rollouts, head_layers=args.head_layers,
-                         test_episodes=args.test_episodes)
+    if args.preset not in PRESETS:
+        raise ValueError(f"--preset must be one of {', '.join(PRESETS)}, got {args.preset!r}")
+    base = PRESETS[args.preset]
+    if base.env_kwargs and (args.env != MAGMAN_ID or algo != "ddpg"):
+        raise ValueError(f"--preset {args.preset} is for {MAGMAN_ID} with ddpg")
+    cfg = dataclasses.replace(
+        base, env_id=args.env, algo=algo, episodes=args.episodes,
+        switch_episode=args.switch_episode, exploration=args.exploration, sigma0=args.sigma0,
+        rollouts=args.rollouts, head_layers=args.head_layers, test_episodes=args.test_episodes,
+        sep=args.sep, ddpg=dataclasses.replace(base.ddpg, dtype=args.dtype),
+        dqn=dataclasses.replace(base.dqn, dtype=args.dtype))
     make_env(cfg)  # checks that the algorithm fits the action space
     return cfg
 

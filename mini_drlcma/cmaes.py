@@ -22,6 +22,12 @@ Differences from the paper's pycma
    noise handling, no TPA step-size rule (pycma uses CSA below n = 300 and,
    since version 4, TPA above it; we use CSA at every n).
 2. Fewer stopping criteria (those listed in :meth:`CMAES.stop`).
+3. ``diagonal=True`` is sep-CMA-ES (Ros & Hansen, PPSN 2008): C is kept
+   diagonal, c₁ and c_μ are multiplied by (n + 2)/3, and a generation costs
+   O(n) time and memory, as pycma's ``CMA_diagonal=True``.
+4. The step-size change of one generation is capped at a factor e (as
+   Hansen's ``purecma``), so σ stays finite when CMA-ES runs long past
+   convergence.
 """
 
 from __future__ import annotations
@@ -35,7 +41,7 @@ import numpy as np
 class Strategy:
     """The static constants of [H16] Table 1 / eqs. 48–58, for dimension n and population λ."""
 
-    def __init__(self, n: int, popsize: int | None = None):
+    def __init__(self, n: int, popsize: int | None = None, diagonal: bool = False):
         self.n = n
         self.popsize = lam = popsize if popsize is not None else 4 + int(3 * math.log(n))  # eq. 48
         self.mu = mu = lam // 2                                                # eq. 48
@@ -52,6 +58,9 @@ class Strategy:
         self.c_1 = alpha_cov / ((n + 1.3) ** 2 + self.mu_eff)                  # eq. 57
         self.c_mu = min(1 - self.c_1, alpha_cov * (self.mu_eff - 2 + 1 / self.mu_eff)
                         / ((n + 2) ** 2 + alpha_cov * self.mu_eff / 2))        # eq. 58
+        if diagonal:  # sep-CMA-ES [Ros & Hansen 2008]: faster rates for the n variances
+            self.c_1 *= (n + 2) / 3
+            self.c_mu = min(1 - self.c_1, self.c_mu * (n + 2) / 3)
         alpha_neg = min(1 + self.c_1 / self.c_mu,                              # eq. 50
                         1 + 2 * mu_eff_neg / (self.mu_eff + 2),                # eq. 51
                         (1 - self.c_1 - self.c_mu) / (n * self.c_mu))          # eq. 52
@@ -71,12 +80,13 @@ class CMAES:
     sigma0 : float > 0, initial step size σ₀
     popsize : int ≥ 2 or None, population λ; None gives 4 + ⌊3 ln n⌋ [H16 eq. 48]
     seed : int, seed of the generator that draws all samples
+    diagonal : bool, sep-CMA-ES: a diagonal C (difference 3 above)
     ftarget, maxfevals, tolfun, tolx, tolconditioncov : float or None
         Stopping thresholds (see :meth:`stop`); None switches a criterion off.
     """
 
-    def __init__(self, x0, sigma0, popsize=None, seed=0, *, ftarget=None, maxfevals=None,
-                 tolfun=1e-11, tolx=1e-11, tolconditioncov=1e14):
+    def __init__(self, x0, sigma0, popsize=None, seed=0, *, diagonal=False, ftarget=None,
+                 maxfevals=None, tolfun=1e-11, tolx=1e-11, tolconditioncov=1e14):
         x0 = np.array(x0, dtype=np.float64)
         if x0.ndim != 1 or x0.size < 1 or not np.all(np.isfinite(x0)):
             raise ValueError(f"x0 must be a finite, non-empty 1-D array, got shape {x0.shape}")
@@ -85,12 +95,16 @@ class CMAES:
         if popsize is not None and popsize < 2:
             raise ValueError(f"popsize must be at least 2 (or None), got {popsize}")
         n = x0.size
-        self.strategy = Strategy(n, popsize)
+        self.strategy = Strategy(n, popsize, diagonal)
+        self.diagonal = bool(diagonal)
         self.options = dict(ftarget=ftarget, maxfevals=maxfevals, tolfun=tolfun, tolx=tolx,
                             tolconditioncov=tolconditioncov)
         self.rng = np.random.default_rng(seed)
         self.mean, self.sigma = x0, float(sigma0)
-        self.C, self.B, self.D = np.eye(n), np.eye(n), np.ones(n)  # C₀ = I
+        if self.diagonal:  # C₀ = I kept as its diagonal; B = I is never needed
+            self.C, self.B, self.D = np.ones(n), None, np.ones(n)
+        else:
+            self.C, self.B, self.D = np.eye(n), np.eye(n), np.ones(n)  # C₀ = I
         self.p_sigma, self.p_c = np.zeros(n), np.zeros(n)           # evolution paths
         self.generation, self.evaluations, self.eigen_generation = 0, 0, 0
         self.best_x, self.best_f = x0.copy(), math.inf
@@ -104,7 +118,11 @@ class CMAES:
     # --- sampling ---------------------------------------------------------
 
     def _update_eigen(self) -> None:
-        """B, D from the symmetrised C (lazy: only every ``eigen_every`` generations)."""
+        """B, D from the symmetrised C (lazy: only every ``eigen_every`` generations).
+        A diagonal C is its own eigendecomposition: D = sqrt(C)."""
+        if self.diagonal:
+            self.D = np.sqrt(self.C)
+            return
         if self.generation - self.eigen_generation < self.strategy.eigen_every:
             return
         self.C += self.C.T
@@ -118,7 +136,7 @@ class CMAES:
         """Sample λ candidates x_k = m + σ B D z_k, z_k ~ N(0, I). Returns (λ, n)."""
         self._update_eigen()
         Z = self.rng.standard_normal((self.popsize, self.mean.size))  # eq. 38
-        Y = (Z * self.D) @ self.B.T                                  # eq. 39: (λ, n) @ (n, n)
+        Y = Z * self.D if self.diagonal else (Z * self.D) @ self.B.T  # eq. 39: (λ, n) @ (n, n)
         X = self.mean + self.sigma * Y                               # eq. 40
         self._asked = (X, Y)
         return X.copy()
@@ -162,8 +180,12 @@ class CMAES:
 
         # 3. cumulation: evolution paths. C^{-1/2} y = B D⁻¹ Bᵀ y, for all rows at once
         # C^{-1/2} = B D⁻¹ Bᵀ is never formed: rotate all rows once, z_i = D⁻¹ Bᵀ y_i
-        Z = (Y @ self.B) / self.D                               # (λ, n) @ (n, n)
-        Cinv_half_yw = self.B @ (w[:mu] @ Z[:mu])               # C^{-1/2} ⟨y⟩_w = B z_w
+        if self.diagonal:                                       # B = I
+            Z = Y / self.D
+            Cinv_half_yw = w[:mu] @ Z[:mu]
+        else:
+            Z = (Y @ self.B) / self.D                           # (λ, n) @ (n, n)
+            Cinv_half_yw = self.B @ (w[:mu] @ Z[:mu])           # C^{-1/2} ⟨y⟩_w = B z_w
         self.p_sigma = ((1 - s.c_sigma) * self.p_sigma
                         + math.sqrt(s.c_sigma * (2 - s.c_sigma) * s.mu_eff) * Cinv_half_yw)  # eq. 43
         norm_ps = np.linalg.norm(self.p_sigma)
@@ -179,10 +201,24 @@ class CMAES:
         self.C *= 1 + s.c_1 * delta_h - s.c_1 - s.c_mu * w.sum()  # eq. 47, decay term
         vectors = np.vstack([Y, self.p_c])                      # (λ+1, n)
         coefs = np.append(s.c_mu * w_circ, s.c_1)               # rank-μ and rank-one weights
-        self.C += (vectors.T * coefs) @ vectors                 # eq. 47: (n, λ+1) @ (λ+1, n)
+        if self.diagonal:
+            self.C += coefs @ (vectors * vectors)               # eq. 47, its diagonal only
+        else:
+            self.C += (vectors.T * coefs) @ vectors             # eq. 47: (n, λ+1) @ (λ+1, n)
 
-        # 5. step-size update (CSA)
-        self.sigma *= math.exp(s.c_sigma / s.d_sigma * (norm_ps / s.chi_n - 1))  # eq. 44
+        # 5. step-size update (CSA), its change capped at a factor e as in purecma
+        self.sigma *= math.exp(min(1.0, s.c_sigma / s.d_sigma * (norm_ps / s.chi_n - 1)))  # eq. 44
+        self._check_state()
+
+    def _check_state(self) -> None:
+        """Raise FloatingPointError, naming what, if σ, C or the mean stopped being finite."""
+        for name in ("sigma", "mean", "C"):
+            if not np.all(np.isfinite(getattr(self, name))):
+                raise FloatingPointError(f"CMA-ES {name} became non-finite at generation "
+                                         f"{self.generation}")
+        if not self.sigma > 0:
+            raise FloatingPointError(f"CMA-ES sigma fell to {self.sigma} at generation "
+                                     f"{self.generation}")
 
     # --- termination --------------------------------------------------------
 
@@ -204,7 +240,8 @@ class CMAES:
                 and max(recent) - min(recent) < o["tolfun"]):
             fired["tolfun"] = o["tolfun"]
         if o["tolx"] is not None and self.generation > 0:
-            scale = max(np.sqrt(np.diag(self.C)).max(), np.abs(self.p_c).max())
+            variances = self.C if self.diagonal else np.diag(self.C)
+            scale = max(np.sqrt(variances).max(), np.abs(self.p_c).max())
             if self.sigma * scale < o["tolx"]:
                 fired["tolx"] = o["tolx"]
         if o["tolconditioncov"] is not None and (self.D.max() / self.D.min()) ** 2 > o["tolconditioncov"]:
@@ -217,8 +254,9 @@ class CMAES:
 
     def state_dict(self) -> dict:
         """All changing state as arrays and plain numbers/strings (no pickle needed)."""
-        d = {k: getattr(self, k).copy() for k in self._ARRAYS}
+        d = {k: getattr(self, k).copy() for k in self._ARRAYS if getattr(self, k) is not None}
         d.update(sigma=self.sigma, generation=self.generation, evaluations=self.evaluations,
+                 diagonal=self.diagonal,
                  eigen_generation=self.eigen_generation, best_f=self.best_f,
                  popsize=self.popsize, f_history=np.array(self.f_history),
                  options=json.dumps(self.options),
@@ -231,9 +269,10 @@ class CMAES:
     def from_state_dict(cls, d: dict) -> "CMAES":
         """An optimiser whose next ask/tell are bit-identical to the saved one's."""
         es = cls(np.asarray(d["mean"]), float(d["sigma"]), popsize=int(d["popsize"]),
-                 **json.loads(str(d["options"])))
+                 diagonal=bool(d.get("diagonal", False)), **json.loads(str(d["options"])))
         for k in cls._ARRAYS:
-            setattr(es, k, np.array(d[k], dtype=np.float64))
+            if k in d:
+                setattr(es, k, np.array(d[k], dtype=np.float64))
         es.sigma, es.best_f = float(d["sigma"]), float(d["best_f"])
         es.generation, es.evaluations = int(d["generation"]), int(d["evaluations"])
         es.eigen_generation = int(d["eigen_generation"])

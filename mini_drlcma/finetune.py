@@ -91,6 +91,9 @@ class FinetuneConfig:
     """K: episodes averaged into one candidate's fitness"""
     popsize: int | None = None
     """CMA-ES λ; None is 4 + ⌊3 ln n⌋"""
+    sep: bool = False
+    """sep-CMA-ES (diagonal covariance, Ros & Hansen 2008) instead of full CMA-ES: not in
+    the paper; its rates can adapt n = 4868 variances within a 2000-episode budget"""
     sigma0: float | None = None
     """a fixed CMA-ES σ₀ instead of the calibrated one"""
     head_layers: int | None = None
@@ -303,7 +306,7 @@ class Trial:
             res.sigma0 = cfg.sigma0 or calib.sigma
             if cfg.cmaes_x0 == "perturbation":
                 x0 = flatten(calib.last_perturbation)
-        self.es = CMAES(x0, res.sigma0, popsize=cfg.popsize,
+        self.es = CMAES(x0, res.sigma0, popsize=cfg.popsize, diagonal=cfg.sep,
                         seed=int(np.random.default_rng([self.seed, CMAES_STREAM]).integers(2**31)))
         self.log(f"trial {self.trial} | switch after {len(res.returns)} episodes | "
                  f"n = {self.es.mean.size} | lambda = {self.es.popsize} | sigma0 = {res.sigma0:.4g}")

@@ -38,28 +38,44 @@ from mini_drlcma.ddpg import DDPGConfig
 from mini_drlcma.dqn import CARTPOLE
 from mini_drlcma.evaluate import bootstrap_ci
 from mini_drlcma.experiment import draw_curves, run_trials, write_results
-from mini_drlcma.finetune import FinetuneConfig
+from mini_drlcma.finetune import PRESETS, FinetuneConfig
 
 BEST_KNOWN = -0.3229  # the best Magman return known (101 steps)
 
 
-def methods(episodes, switches, explorations, fast, head_layers=None):
-    """(name, config) of each method compared: DDPG(s) → CMA-ES(σ_a0) for each
-    switch episode s and each exploration σ_a0, then DDPG alone and CMA-ES
-    alone. CMA-ES tunes the actor's last ``head_layers`` layers (None: all of
-    them, as in the paper)."""
-    base = FinetuneConfig(episodes=episodes, test_episodes=100, head_layers=head_layers)
+ARMS = ("fine-tuned", "ddpg-alone", "cmaes-initial", "cmaes-zero", "sep")
+
+
+def methods(episodes, switches, explorations, fast, head_layers=None, preset="paper",
+            arms=ARMS[:4], td_target=None):
+    """(name, config) of each method compared, all from the ``preset`` config:
+    DDPG(s) → CMA-ES(σ_a0) for each switch episode s and exploration σ_a0
+    ("fine-tuned"), DDPG alone, CMA-ES alone from the initial actor (σ₀
+    calibrated to 0.5) and from zero (σ₀ = 0.5), DDPG(s) → sep-CMA-ES(σ_a0)
+    ("sep"). CMA-ES tunes the actor's last ``head_layers`` layers (None: all of
+    them, as in the paper). ``td_target`` overrides the preset's DDPG target."""
+    base = replace(PRESETS[preset], episodes=episodes, test_episodes=100, head_layers=head_layers)
+    if td_target is not None:
+        base = replace(base, ddpg=replace(base.ddpg, td_target=td_target))
     if fast:  # a 16x16 actor on 0.4 s episodes
-        base = replace(base, ddpg=DDPGConfig(hidden=(16, 16), warmup_steps=40),
-                       env_kwargs=(("max_seconds", 0.4),), test_episodes=3)
-    layers = "" if head_layers is None else f"last {head_layers} layer(s)"
-    fine_tuned = [(f"DDPG({s}) -> CMA-ES({e}{', ' + layers if layers else ''})",
-                   replace(base, switch_episode=s, exploration=e))
-                  for s in switches for e in explorations]
-    return fine_tuned + [
-        ("DDPG alone", replace(base, switch_episode=episodes, head_layers=None)),
-        (f"CMA-ES alone {layers}".rstrip(), replace(base, switch_episode=0, exploration=0.5)),
-    ]
+        base = replace(base, ddpg=replace(base.ddpg, hidden=(16, 16), warmup_steps=40),
+                       env_kwargs=(("max_seconds", 0.4),), test_episodes=3, buffer_topup=0)
+    layers = "" if head_layers is None else f", last {head_layers} layer(s)"
+    chosen = []
+    for arm in arms:
+        if arm in ("fine-tuned", "sep"):
+            es = "sep-CMA-ES" if arm == "sep" else "CMA-ES"
+            chosen += [(f"DDPG({s}) -> {es}({e}{layers})",
+                        replace(base, switch_episode=s, exploration=e, sep=arm == "sep"))
+                       for s in switches for e in explorations]
+        elif arm == "ddpg-alone":
+            chosen.append(("DDPG alone", replace(base, switch_episode=episodes, head_layers=None)))
+        else:
+            start = arm.split("-")[1]  # "initial" or "zero"
+            chosen.append((f"CMA-ES alone ({start}{layers})",
+                           replace(base, switch_episode=0, exploration=0.5,
+                                   cmaes_alone_start=start)))
+    return chosen
 
 
 def discrete_methods(fast):
@@ -135,6 +151,12 @@ def main():
     parser.add_argument("--out", default="runs/paper")
     parser.add_argument("--head-layers", type=int, default=None,
                         help="CMA-ES tunes only the actor's last N layers (default: all)")
+    parser.add_argument("--preset", choices=sorted(PRESETS), default="paper",
+                        help="the configuration the arms start from (default: %(default)s)")
+    parser.add_argument("--arms", nargs="+", choices=ARMS, default=list(ARMS[:4]),
+                        help="which arms to run (default: %(default)s)")
+    parser.add_argument("--td-target", choices=["per-sample", "broadcast"], default=None,
+                        help="override the preset's DDPG TD target (for the ablations)")
     parser.add_argument("--discrete", action="store_true", help="the DQN experiment instead")
     parser.add_argument("--fast", action="store_true", help="tiny budgets (seconds)")
     args = parser.parse_args()
@@ -143,7 +165,7 @@ def main():
     args.switch = args.switch or ([5] if args.fast else [50])
     chosen = (discrete_methods(args.fast) if args.discrete
               else methods(args.episodes, args.switch, args.exploration, args.fast,
-                           args.head_layers))
+                           args.head_layers, args.preset, args.arms, args.td_target))
     rows = []
     for name, cfg in chosen:
         out = os.path.join(args.out, "".join(c if c.isalnum() or c in "-.()" else "_" for c in name))
