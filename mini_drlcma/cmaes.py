@@ -25,9 +25,10 @@ Differences from the paper's pycma
 3. ``diagonal=True`` is sep-CMA-ES (Ros & Hansen, PPSN 2008): C is kept
    diagonal, c₁ and c_μ are multiplied by (n + 2)/3, and a generation costs
    O(n) time and memory, as pycma's ``CMA_diagonal=True``.
-4. The step-size change of one generation is capped at a factor e (as
-   Hansen's ``purecma``), so σ stays finite when CMA-ES runs long past
-   convergence.
+4. So that CMA-ES can run long past convergence (the fine-tuning runs on
+   a budget, whatever ``stop`` says): the step-size change of one generation
+   is capped at a factor e (as Hansen's ``purecma``), and C's eigenvalues
+   are floored at λ_max / 10¹⁴ when it is decomposed.
 """
 
 from __future__ import annotations
@@ -36,6 +37,8 @@ import json
 import math
 
 import numpy as np
+
+MAX_CONDITION = 1e14  # the largest axis ratio² of C that sampling uses (see _update_eigen)
 
 
 class Strategy:
@@ -129,7 +132,9 @@ class CMAES:
         self.C *= 0.5
         self.B = None  # release the old eigenvectors before eigh allocates the new ones
         eigvals, self.B = np.linalg.eigh(self.C)
-        self.D = np.sqrt(np.maximum(eigvals, 1e-300))
+        # floor the eigenvalues at λ_max / MAX_CONDITION: past that, eigh's small
+        # eigenvalues are rounding noise and C^{-1/2} y would blow p_σ and σ up
+        self.D = np.sqrt(np.maximum(eigvals, eigvals.max() / MAX_CONDITION))
         self.eigen_generation = self.generation
 
     def ask(self) -> np.ndarray:
@@ -227,7 +232,7 @@ class CMAES:
 
         ftarget: best f ≤ ftarget. maxfevals: evaluations ≥ maxfevals.
         tolfun: the best f of the last 10 + ⌈30n/λ⌉ generations spans < tolfun.
-        tolx: σ·max(sqrt(diag C), |p_c|) < tolx. tolconditioncov: cond(C) > threshold.
+        tolx: σ·max(sqrt(diag C), |p_c|) < tolx. tolconditioncov: cond(C) ≥ threshold (C is floored at MAX_CONDITION).
         """
         o, fired = self.options, {}
         if o["ftarget"] is not None and self.best_f <= o["ftarget"]:
@@ -244,7 +249,7 @@ class CMAES:
             scale = max(np.sqrt(variances).max(), np.abs(self.p_c).max())
             if self.sigma * scale < o["tolx"]:
                 fired["tolx"] = o["tolx"]
-        if o["tolconditioncov"] is not None and (self.D.max() / self.D.min()) ** 2 > o["tolconditioncov"]:
+        if o["tolconditioncov"] is not None and (self.D.max() / self.D.min()) ** 2 >= o["tolconditioncov"]:
             fired["tolconditioncov"] = o["tolconditioncov"]
         return fired
 

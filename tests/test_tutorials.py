@@ -39,13 +39,14 @@ def run_paper_experiment(tmp_path, *args):
 
 def test_paper_experiment_fast_mode_runs(tmp_path):
     out = run_paper_experiment(tmp_path, "--trials", "2", "--head-layers", "1")
-    assert "CMA-ES alone last 1 layer(s)" in out and "gap to best" in out
+    assert "CMA-ES alone (initial, last 1 layer(s))" in out and "gap to best" in out
 
 
 def test_paper_experiment_runs_one_arm_per_switch_and_exploration(tmp_path):
     out = run_paper_experiment(tmp_path, "--trials", "1", "--switch", "3", "6", "--exploration", "0.5")
     arms = [line.split(":")[0] for line in out.splitlines() if " trials in " in line]
-    assert arms == ["DDPG(3) -> CMA-ES(0.5)", "DDPG(6) -> CMA-ES(0.5)", "DDPG alone", "CMA-ES alone"]
+    assert arms == ["DDPG(3) -> CMA-ES(0.5)", "DDPG(6) -> CMA-ES(0.5)", "DDPG alone",
+                    "CMA-ES alone (initial)", "CMA-ES alone (zero)"]
 
 
 # --- reference answers: the package's own functions, adapted to each blank ------

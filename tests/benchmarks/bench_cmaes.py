@@ -1,12 +1,18 @@
 """CMA-ES benchmark: evaluations to f < 1e-8, and seconds per generation at large n.
 
 Run:  python tests/benchmarks/bench_cmaes.py [--seeds 7] [--big-n 4868] [--generations 70]
+      python tests/benchmarks/bench_cmaes.py --sep --pycma-python PATH/TO/venv/bin/python
 Set OPENBLAS_NUM_THREADS=1 for the one-thread timing the issue asks for.
-Reference medians measured with pycma (21 seeds) are printed beside ours.
+Reference medians measured with pycma (21 seeds) are printed beside ours. ``--sep``
+compares sep-CMA-ES (``diagonal=True``) with pycma's ``CMA_diagonal=True`` on the
+separable ellipsoid, pycma run in the given interpreter in the same run.
 """
 
 import argparse
+import json
+import os
 import resource
+import subprocess
 import time
 
 import numpy as np
@@ -45,6 +51,23 @@ def convergence(seeds):
                   f"{int(np.isnan(evals).sum())}/{seeds}")
 
 
+def sep_against_pycma(seeds, python):
+    print(f"sep-CMA-ES, separable ellipsoid, x0 = 3·1, σ0 = 1, f < 1e-8 ({seeds} seeds)")
+    script = os.path.join(os.path.dirname(os.path.abspath(__file__)), "pycma_reference.py")
+    for n in (10, 40):
+        f = problems(n)["ellipsoid"]
+        evals = [fmin(f, 3 * np.ones(n), 1.0, seed=s, diagonal=True, ftarget=1e-8,
+                      maxfevals=300_000).evaluations for s in range(seeds)]
+        line = f"n = {n}: ours {np.median(evals):.0f}"
+        if python:
+            out = subprocess.run([python, script, "--n", str(n), "--seeds", str(seeds)],
+                                 check=True, capture_output=True, text=True).stdout
+            ref = json.loads(out.strip().splitlines()[-1])
+            line += (f", pycma {ref['pycma']} {ref['median_evaluations']:.0f}, "
+                     f"ratio {np.median(evals) / ref['median_evaluations']:.3f}")
+        print(line)
+
+
 def generation_time(n, generations):
     es = CMAES(np.zeros(n), 0.1, seed=0)
     print(f"\nn = {n}: λ = {es.popsize}, eigendecomposition every "
@@ -70,7 +93,12 @@ if __name__ == "__main__":
     parser.add_argument("--big-n", type=int, default=4868)
     parser.add_argument("--generations", type=int, default=70)
     parser.add_argument("--skip-convergence", action="store_true")
+    parser.add_argument("--sep", action="store_true", help="sep-CMA-ES against pycma's only")
+    parser.add_argument("--pycma-python", help="an interpreter with pycma installed")
     args = parser.parse_args()
+    if args.sep:
+        sep_against_pycma(args.seeds, args.pycma_python)
+        raise SystemExit
     if not args.skip_convergence:
         convergence(args.seeds)
     generation_time(args.big_n, args.generations)
