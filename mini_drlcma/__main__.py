@@ -1,14 +1,16 @@
 """``python -m mini_drlcma``: the main job — DRL → CMA-ES fine-tuning, with a report.
 
 With no arguments: Magman, DDPG for 50 episodes, then CMA-ES with σ₀
-calibrated to ε₀ = 0.5, 2000 episodes per trial, 2 trials on 2 workers
-(about two minutes on 2 cores). Writes ``episodes.csv``, ``summary.json``,
-``config.json`` and, when matplotlib is installed, ``learning_curve.png`` to
-``--out``.
+calibrated to an initial action-space exploration σ_a0 = 0.5, 2000 episodes
+per trial, 2 trials on 2 workers (a few minutes on 2 cores). Writes
+``episodes.csv``, ``summary.json``, ``config.json``, per trial
+``trial_N.json`` and ``trial_N.policy.npz`` (its best policy) and, when
+matplotlib is installed, ``learning_curve.png`` to ``--out``.
 
     python -m mini_drlcma --switch-episode 0        # CMA-ES alone
     python -m mini_drlcma --switch-episode 2000     # DDPG alone
     python -m mini_drlcma --head-layers 1           # CMA-ES on the actor's last layer only
+    python -m mini_drlcma --preset released-code    # as the authors' released code does
     python -m mini_drlcma --env CartPole-v1 --algo dqn --episodes 600 --switch-episode 300
     python -m mini_drlcma --resume runs/default     # continue an interrupted run
 """
@@ -17,6 +19,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import difflib
 import json
 import os
 import sys
@@ -26,52 +29,69 @@ import gymnasium as gym
 import numpy as np
 
 from . import MAGMAN_ID
-from .experiment import plot_learning_curve, run_trials, write_json_atomic, write_results
+from .experiment import (plot_learning_curve, run_trials, trial_files, write_json_atomic,
+                         write_results)
 from .finetune import PRESETS, FinetuneConfig, make_env
 
 RESULT_FILES = ("episodes.csv", "summary.json", "config.json")
 
 
+class _Formatter(argparse.RawDescriptionHelpFormatter, argparse.ArgumentDefaultsHelpFormatter):
+    """Keeps the description's layout and shows every option's default."""
+
+
 def parse_args(argv=None):
-    p = argparse.ArgumentParser(prog="python -m mini_drlcma", description=__doc__,
-                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p = argparse.ArgumentParser(prog="python -m mini_drlcma", formatter_class=_Formatter,
+                                description=__doc__.replace("``", ""))
     p.add_argument("--preset", default="paper", metavar="NAME",
-                   help=f"configuration to start from, one of {', '.join(PRESETS)} "
-                        f"(default: %(default)s; released-code: the authors' released code, "
-                        f"Magman only)")
-    p.add_argument("--env", default=MAGMAN_ID, help="gymnasium id (default: %(default)s)")
+                   help=f"configuration to start from, one of: {', '.join(PRESETS)} "
+                        f"(released-code: what the authors' released code does; Magman only)")
+    p.add_argument("--env", default=MAGMAN_ID, help="gymnasium environment id")
     p.add_argument("--algo", choices=["ddpg", "dqn"], default=None,
-                   help="DRL algorithm (default: ddpg for Box actions, dqn for Discrete)")
+                   help="DRL algorithm (None: ddpg for Box actions, dqn for Discrete)")
     p.add_argument("--episodes", type=int, default=2000, help="episode budget per trial")
-    p.add_argument("--switch-episode", type=int, default=50, help="DRL episodes before CMA-ES")
+    p.add_argument("--switch-episode", type=int, default=50,
+                   help="DRL episodes before CMA-ES (0: CMA-ES alone; >= --episodes: DRL alone)")
     p.add_argument("--exploration", type=float, default=0.5,
-                   help="initial action-space exploration ε₀ / σ_a0 for σ₀")
+                   help="initial action-space exploration σ_a0 (DDPG) or ε₀ (DQN) that "
+                        "CMA-ES's σ₀ is calibrated to")
     p.add_argument("--sigma0", type=float, default=None,
                    help="a fixed CMA-ES σ₀ instead of the one calibrated to --exploration")
     p.add_argument("--rollouts", type=int, default=1, help="K: episodes per CMA-ES candidate")
     p.add_argument("--head-layers", type=int, default=None,
-                   help="DDPG: CMA-ES tunes only the actor's last N layers (default: all, "
-                        "as the paper does on Magman)")
+                   help="DDPG: CMA-ES tunes only the actor's last N layers (None: all of "
+                        "them, as the paper does on Magman)")
     p.add_argument("--sep", action="store_true",
                    help="sep-CMA-ES (diagonal covariance) instead of full CMA-ES (not in the paper)")
     p.add_argument("--dtype", choices=["float32", "float64"], default="float32",
-                   help="training precision of the DRL agent (default: %(default)s)")
+                   help="training precision of the DRL agent")
     p.add_argument("--trials", type=int, default=2, help="independent trials (seeds)")
     p.add_argument("--seed", type=int, default=0, help="seed of the first trial")
     p.add_argument("--workers", type=int, default=2, help="worker processes")
-    p.add_argument("--test-episodes", type=int, default=100)
+    p.add_argument("--test-episodes", type=int, default=100,
+                   help="greedy test episodes of each trial's best policy")
     p.add_argument("--out", default="runs/default", help="output folder")
-    p.add_argument("--resume", metavar="DIR", help="continue the run stored in DIR")
+    p.add_argument("--resume", metavar="DIR", default=None,
+                   help="continue the run stored in DIR (its finished trials are kept)")
     p.add_argument("--quiet", action="store_true", help="no per-episode progress lines")
     return p.parse_args(argv)
 
 
+def check_env_id(env_id: str) -> gym.envs.registration.EnvSpec:
+    """The registered spec of ``env_id``; an unknown id is an error naming close ids."""
+    try:
+        return gym.spec(env_id)
+    except Exception:
+        ids = list(gym.envs.registry)
+        close = [i for i in ids if i.split("/")[-1] == env_id.split("/")[-1]]
+        close += [i for i in difflib.get_close_matches(env_id, ids, n=3) if i not in close]
+        hint = f"; did you mean {' or '.join(repr(i) for i in close)}?" if close else ""
+        raise ValueError(f"unknown environment id {env_id!r}{hint}") from None
+
+
 def config_from_args(args) -> FinetuneConfig:
     """The run's config; raises ValueError/TypeError with a clear message on bad input."""
-    try:
-        spec = gym.spec(args.env)
-    except Exception:
-        raise ValueError(f"unknown environment id {args.env!r}") from None
+    spec = check_env_id(args.env)
     algo = args.algo
     if algo is None:
         algo = "dqn" if isinstance(gym.make(spec.id).action_space, gym.spaces.Discrete) else "ddpg"
@@ -94,7 +114,9 @@ def config_from_args(args) -> FinetuneConfig:
 
 
 def prepare_out(out: str, cfg: FinetuneConfig, resume: bool) -> None:
-    """Create ``out``; refuse a folder that holds another run's files."""
+    """Create ``out``; refuse a file, or a folder that holds another run's files."""
+    if os.path.exists(out) and not os.path.isdir(out):
+        raise ValueError(f"--out {out} is a file, not a folder: choose another --out")
     config_path = os.path.join(out, "config.json")
     if os.path.exists(config_path):
         with open(config_path) as f:
@@ -105,6 +127,20 @@ def prepare_out(out: str, cfg: FinetuneConfig, resume: bool) -> None:
     elif os.path.isdir(out) and any(os.path.exists(os.path.join(out, f)) for f in RESULT_FILES):
         raise ValueError(f"{out} holds another run's files; choose another --out")
     os.makedirs(out, exist_ok=True)
+
+
+def describe(cfg: FinetuneConfig) -> str:
+    """What will run, e.g. "DDPG(50) -> CMA-ES(sigma_a0 = 0.5)" or "DDPG alone"."""
+    drl = cfg.algo.upper()
+    if cfg.switch_episode >= cfg.episodes:
+        return f"{drl} alone"
+    es = "sep-CMA-ES" if cfg.sep else "CMA-ES"
+    start = (f"sigma0 = {cfg.sigma0}" if cfg.sigma0 else
+             f"{'sigma_a0' if cfg.algo == 'ddpg' else 'eps0'} = {cfg.exploration}")
+    if cfg.switch_episode == 0:
+        return f"{es} alone ({start})" if cfg.cmaes_alone_start == "initial" else \
+            f"{es} alone from zero (sigma0 = {cfg.exploration})"
+    return f"{drl}({cfg.switch_episode}) -> {es}({start})"
 
 
 def print_table(summary, wall) -> None:
@@ -119,6 +155,16 @@ def print_table(summary, wall) -> None:
     test = np.array([r["test_mean"] for r in rows])
     print(f"{'mean':>5} {best.mean():>21.4f} {test.mean():>12.4f} {'':>9} {'':>9} "
           f"(total wall time {wall:.1f} s)")
+
+
+def report_interrupt(out: str, trials: int, elapsed: float) -> None:
+    """After Ctrl-C: which trials finished, which can resume, and the command."""
+    done = [t for t in range(trials) if os.path.exists(trial_files(out, t)["result"])]
+    saved = [t for t in range(trials) if os.path.exists(trial_files(out, t)["checkpoint"])]
+    print(f"\ninterrupted after {elapsed:.0f} s: {len(done)} of {trials} trials finished"
+          + (f", trials {saved} have a checkpoint (CMA-ES phase)" if saved else "")
+          + "; the others start again from the beginning.\n"
+          f"continue with:  python -m mini_drlcma --resume {out}", file=sys.stderr)
 
 
 def main(argv=None) -> int:
@@ -141,20 +187,22 @@ def main(argv=None) -> int:
     write_json_atomic(os.path.join(args.out, "config.json"),
                       {"config": json.loads(cfg.to_json()), "trials": args.trials,
                        "seed": args.seed})
-    start_cmaes = f"sigma0 = {cfg.sigma0}" if cfg.sigma0 else f"eps0 = {cfg.exploration}"
-    method = f"{cfg.algo.upper()}({cfg.switch_episode}) -> CMA-ES({start_cmaes})"
+    method = describe(cfg)
     print(f"{method} on {cfg.env_id}: {cfg.episodes} episodes x {args.trials} trials, "
           f"{args.workers} workers, output in {args.out}", flush=True)
     start = time.perf_counter()
     try:
         results = run_trials(cfg, args.trials, args.seed, args.workers, args.out,
                              resume=bool(args.resume), quiet=args.quiet)
+    except KeyboardInterrupt:
+        report_interrupt(args.out, args.trials, time.perf_counter() - start)
+        return 130
     except (ValueError, RuntimeError) as err:
         print(f"error: {err}", file=sys.stderr)
         return 1
     summary = write_results(args.out, cfg, results, args.seed)
     print_table(summary, time.perf_counter() - start)
-    print(plot_learning_curve(args.out, results, f"{method} on {cfg.env_id}"))
+    print(plot_learning_curve(args.out, results, cfg, f"{method} on {cfg.env_id}"))
     return 0
 
 

@@ -1,10 +1,15 @@
-"""Experiments: independent trials in parallel, and their files and plots.
+"""Experiments: independent trials in worker processes, and their files and plots.
 
-``run_trials`` runs T trials of :func:`mini_drlcma.finetune.run_trial` — one
-trial per worker process, or, for a single trial, its CMA-ES candidates in
-parallel. ``write_results`` writes ``episodes.csv`` (``trial,episode,phase,return``)
-and ``summary.json``; ``draw_curves`` plots the mean return per episode with
-95 % bootstrapped bounds, as in [dB20] Fig. 3.
+``run_trials`` runs T trials of :func:`mini_drlcma.finetune.run_trial`, each
+in a worker process with one BLAS thread, so that a trial's numbers do not
+depend on how it was launched: BLAS libraries round large matrix products
+(CMA-ES's n × n covariance at n = 4868) differently with different thread
+counts. A single trial with several workers scores its CMA-ES candidates in
+a pool of its own. Each finished trial leaves ``trial_N.json`` (its returns
+and results) and ``trial_N.policy.npz`` (its best policy); an unfinished one
+leaves ``trial_N.checkpoint.npz`` to resume from. ``write_results`` writes
+``episodes.csv`` (``trial,episode,phase,return``) and ``summary.json``;
+``plot_learning_curve`` draws [dB20] Figs. 3 and 4 for one method.
 """
 
 from __future__ import annotations
@@ -13,46 +18,84 @@ import csv
 import json
 import multiprocessing
 import os
+import signal
 from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
 
+from . import MAGMAN_ID
 from .evaluate import bootstrap_ci
 from .finetune import FinetuneConfig, TrialResult, run_trial
 
+BEST_KNOWN_MAGMAN = -0.3229  # the best Magman return known (de Bruin et al.; 101 steps)
+BLAS_THREAD_VARS = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
 
-def trial_job(cfg_json, seed, trial, out, resume, quiet, executor=None) -> TrialResult:
-    """One trial (top level, so that it pickles into a worker process)."""
+
+def trial_files(out, trial) -> dict:
+    """The files of trial ``trial`` in folder ``out``."""
+    stem = os.path.join(out, f"trial_{trial}")
+    return {"stem": stem, "result": f"{stem}.json", "checkpoint": f"{stem}.checkpoint.npz"}
+
+
+def trial_job(cfg_json, seed, trial, out, resume, quiet, candidate_workers=1) -> TrialResult:
+    """One trial, run in a worker process: loaded if it finished before (``resume``),
+    else run (from its checkpoint if there is one); then its result files are written
+    and its checkpoint removed."""
+    files = trial_files(out, trial)
+    if resume and os.path.exists(files["result"]):
+        return TrialResult.load(files["stem"])
     log = None if quiet else (lambda line: print(line, flush=True))
-    checkpoint = os.path.join(out, f"trial_{trial}.checkpoint.npz")
-    return run_trial(FinetuneConfig.from_json(cfg_json), seed, executor, trial, log,
-                     checkpoint, resume)
+    cfg = FinetuneConfig.from_json(cfg_json)
+    if candidate_workers > 1:
+        with make_pool(candidate_workers) as pool:
+            result = run_trial(cfg, seed, pool, trial, log, files["checkpoint"], resume)
+    else:
+        result = run_trial(cfg, seed, None, trial, log, files["checkpoint"], resume)
+    result.save(files["stem"])
+    if os.path.exists(files["checkpoint"]):
+        os.remove(files["checkpoint"])
+    return result
 
 
 def run_trials(cfg, trials, seed, workers, out, resume=False, quiet=False) -> list:
-    """All trials: one per worker process, or, for a single trial, its candidates in parallel."""
+    """All trials, each in a worker process: ``min(workers, trials)`` at a time, or, for a
+    single trial, its candidates over ``workers`` processes. Returns the TrialResults."""
     jobs = [(cfg.to_json(), seed + t, t, out, resume, quiet) for t in range(trials)]
-    if workers == 1:
-        return [trial_job(*job) for job in jobs]
-    if trials == 1:
-        with make_pool(workers) as pool:
-            return [trial_job(*jobs[0], executor=pool)]
+    candidate_workers = workers if trials == 1 else 1
     with make_pool(min(workers, trials)) as pool:
-        futures = [pool.submit(trial_job, *job) for job in jobs]
-        results = []
-        for t, fut in enumerate(futures):
-            try:
-                results.append(fut.result())
-            except Exception as err:
-                raise RuntimeError(f"trial {t} failed: {err!r}") from err
-        return results
+        futures = [pool.submit(trial_job, *job, candidate_workers) for job in jobs]
+        try:
+            results = []
+            for t, fut in enumerate(futures):
+                try:
+                    results.append(fut.result())
+                except Exception as err:
+                    raise RuntimeError(f"trial {t} failed: {err!r}") from err
+            return results
+        except BaseException:  # Ctrl-C or a failed trial: stop the other trials now
+            stop_workers(pool)
+            raise
+
+
+def _ignore_sigint() -> None:
+    """Workers leave Ctrl-C to the main process, which stops them (no tracebacks)."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
 def make_pool(workers: int) -> ProcessPoolExecutor:
-    """Worker processes with one BLAS thread each (so that they do not fight for the cores)."""
-    for var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
-        os.environ.setdefault(var, "1")
-    return ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn"))
+    """Worker processes with one BLAS thread each (set before they import NumPy)."""
+    for var in BLAS_THREAD_VARS:
+        os.environ[var] = "1"
+    return ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn"),
+                               initializer=_ignore_sigint)
+
+
+def stop_workers(pool: ProcessPoolExecutor) -> None:
+    """Cancel what has not started and end the running worker processes."""
+    processes = list((getattr(pool, "_processes", None) or {}).values())
+    for process in processes:
+        process.terminate()
+    pool.shutdown(wait=False, cancel_futures=True)
 
 
 def write_json_atomic(path, obj) -> None:
@@ -74,18 +117,18 @@ def write_results(out, cfg, results, seed) -> dict:
     summary = {"config": json.loads(cfg.to_json()), "trials": [
         {"trial": t, "seed": seed + t, "best_training_return": max(res.returns),
          "test_mean": res.test_mean, "test_std": res.test_std, "episodes": len(res.returns),
-         "sigma0": res.sigma0, "wall_seconds": res.wall_seconds}
+         "sigma0": res.sigma0, "wall_seconds": res.wall_seconds,
+         "cmaes_sha256": res.cmaes_sha256}
         for t, res in enumerate(results)]}
     write_json_atomic(os.path.join(out, "summary.json"), summary)
     return summary
 
 
-def draw_curves(ax, runs: dict) -> None:
-    """Mean return per episode with 95 % bootstrapped bounds, one line per entry of ``runs``.
-
-    ``runs`` maps a label to a list of TrialResult. Curves are smoothed with a
-    moving average over 1 % of the episodes before the bootstrap.
-    """
+def draw_curves(ax, runs: dict, switches=(), best_known=None) -> None:
+    """[dB20] Fig. 3: mean return per episode with 95 % bootstrapped bounds, one line per
+    entry of ``runs`` (a label → a list of TrialResult); ``switches`` episodes are marked
+    with dotted lines, ``best_known`` with a dashed one. Curves are smoothed with a moving
+    average over 1 % of the episodes before the bootstrap."""
     for label, results in runs.items():
         length = min(len(r.returns) for r in results)
         window = max(1, length // 100)
@@ -95,21 +138,62 @@ def draw_curves(ax, runs: dict) -> None:
         x = np.arange(curves.shape[1]) + window
         ax.plot(x, curves.mean(axis=0), lw=1, label=f"{label} ({len(results)} trials)")
         ax.fill_between(x, lo, hi, alpha=0.25)
-    ax.set(xlabel="episode", ylabel="return (moving mean, 1 % of episodes)")
-    ax.legend(loc="lower right", fontsize=8)
+    for episode in sorted(set(switches)):
+        ax.axvline(episode, ls=":", color="k", lw=1)
+    if best_known is not None:
+        ax.axhline(best_known, ls="--", color="gray", lw=1, label=f"best known ({best_known})")
+    ax.set(xlabel="episode (dotted: switch to CMA-ES)",
+           ylabel="return (moving mean, 1 % of episodes)")
+    ax.legend(loc="lower right", fontsize=7)
 
 
-def plot_learning_curve(out, results, title) -> str:
-    """learning_curve.png: mean return per episode with 95 % bootstrapped bounds."""
+def draw_max_returns(ax, runs: dict, best_known=None) -> None:
+    """[dB20] Fig. 4: each trial's maximum return (points) and their mean with a 95 %
+    bootstrapped confidence interval, one column per entry of ``runs``."""
+    for column, (label, results) in enumerate(runs.items()):
+        best = np.array([max(r.returns) for r in results])
+        lo, hi = bootstrap_ci(best, np.random.default_rng(0))
+        jitter = np.linspace(-0.15, 0.15, len(best))
+        ax.plot(column + jitter, best, ".", color="gray", ms=4)
+        ax.errorbar([column], [best.mean()], yerr=[[best.mean() - lo], [hi - best.mean()]],
+                    fmt="o", capsize=4)
+    if best_known is not None:
+        ax.axhline(best_known, ls="--", color="gray", lw=1, label=f"best known ({best_known})")
+        ax.legend(fontsize=7)
+    ax.set_xticks(range(len(runs)), list(runs), rotation=20, fontsize=7, ha="right")
+    ax.set(ylabel="maximum return per trial", title="max return per trial: trials and mean, 95 % CI")
+
+
+def running_max_curves(ax, results, switch=None) -> None:
+    """Each trial's best return so far per episode (the quantity of [dB20] Fig. 4)."""
+    for t, r in enumerate(results):
+        ax.plot(np.arange(1, len(r.returns) + 1), np.maximum.accumulate(r.returns), lw=1,
+                label=f"trial {t}")
+    if switch:
+        ax.axvline(switch, ls=":", color="k", lw=1)
+    ax.set(xlabel="episode", ylabel="best return so far", title="running maximum per trial")
+    ax.legend(fontsize=7)
+
+
+def plot_learning_curve(out, results, cfg, title) -> str:
+    """learning_curve.png: the mean return per episode with 95 % bootstrapped bounds, the
+    switch marked, and beside it each trial's running maximum."""
     try:
         import matplotlib
         matplotlib.use("Agg")
         import matplotlib.pyplot as plt
     except ImportError:
         return "matplotlib is not installed: no plot (pip install '.[plot]')"
-    fig, ax = plt.subplots(figsize=(7, 4))
-    draw_curves(ax, {"mean, 95 % bootstrapped CI": results})
-    ax.set_title(title, fontsize=10)
+    switch = cfg.switch_episode if 0 < cfg.switch_episode < cfg.episodes else None
+    best_known = BEST_KNOWN_MAGMAN if cfg.env_id == MAGMAN_ID else None
+    fig, (ax, ax_max) = plt.subplots(1, 2, figsize=(11, 4))
+    draw_curves(ax, {"mean, 95 % bootstrapped CI": results}, [switch] if switch else (),
+                best_known)
+    running_max_curves(ax_max, results, switch)
+    if best_known is not None:
+        ax.set_ylim(-4, 0)
+        ax_max.axhline(best_known, ls="--", color="gray", lw=1)
+    fig.suptitle(title, fontsize=10)
     fig.tight_layout()
     path = os.path.join(out, "learning_curve.png")
     fig.savefig(path, dpi=120)

@@ -41,6 +41,7 @@ Differences from the paper
 from __future__ import annotations
 
 import dataclasses
+import hashlib
 import json
 import os
 import time
@@ -138,9 +139,12 @@ class FinetuneConfig:
             raise ValueError(f"rollouts (K) must be at least 1, got {self.rollouts}")
         if self.sigma0 is not None and not self.sigma0 > 0:
             raise ValueError(f"sigma0 must be positive or None, got {self.sigma0}")
-        if self.head_layers is not None and (self.head_layers < 1 or self.algo != "ddpg"):
-            raise ValueError(f"head_layers must be None or at least 1, and only with algo "
-                             f"'ddpg' (DQN's head is its policy layer), got {self.head_layers}")
+        actor_layers = len(self.ddpg.hidden) + 1
+        if self.head_layers is not None and (not 1 <= self.head_layers <= actor_layers
+                                             or self.algo != "ddpg"):
+            raise ValueError(f"head_layers must be None or 1..{actor_layers} (the actor's "
+                             f"layers), and only with algo 'ddpg' (DQN's head is its policy "
+                             f"layer), got {self.head_layers}")
         if self.popsize is not None and self.popsize < 2:
             raise ValueError(f"popsize must be at least 2 or None, got {self.popsize}")
         if self.test_episodes < 1 or self.calibration_obs < 1 or self.checkpoint_every < 1:
@@ -202,6 +206,27 @@ class TrialResult:
     test_mean: float = float("nan")
     test_std: float = float("nan")
     wall_seconds: float = 0.0
+    cmaes_sha256: str = ""                       # digest of CMA-ES's final state ("" without CMA-ES)
+
+    _SCALARS = ("best_return", "sigma0", "test_mean", "test_std", "wall_seconds", "cmaes_sha256")
+
+    def save(self, stem) -> None:
+        """``stem.json`` (returns, phases, the scalars) and ``stem.policy.npz`` (the best
+        policy, :meth:`Policy.load` reads it), each written atomically."""
+        self.best_policy.save(f"{stem}.policy.npz")
+        record = {"returns": self.returns, "phases": self.phases,
+                  **{k: getattr(self, k) for k in self._SCALARS}}
+        tmp = f"{stem}.json.tmp"
+        with open(tmp, "w") as f:
+            json.dump(record, f)
+        os.replace(tmp, f"{stem}.json")
+
+    @classmethod
+    def load(cls, stem) -> "TrialResult":
+        """Inverse of :meth:`save`."""
+        with open(f"{stem}.json") as f:
+            record = json.load(f)
+        return cls(best_policy=Policy.load(f"{stem}.policy.npz"), **record)
 
 
 def make_env(cfg: FinetuneConfig):
@@ -432,4 +457,15 @@ def run_trial(cfg: FinetuneConfig, seed: int = 0, executor=None, trial: int = 0,
             t.save(checkpoint, time.perf_counter() - start)
     t.test()
     t.result.wall_seconds = time.perf_counter() - start
+    if t.es is not None:
+        t.result.cmaes_sha256 = cmaes_digest(t.es)
     return t.result
+
+
+def cmaes_digest(es: CMAES) -> str:
+    """SHA-256 of CMA-ES's state (mean, σ, C, paths): two runs that agree on it agree
+    bit for bit, beyond the returns they printed."""
+    h = hashlib.sha256()
+    for array in (es.mean, np.array(es.sigma), es.C, es.p_sigma, es.p_c):
+        h.update(np.ascontiguousarray(array).tobytes())
+    return h.hexdigest()
