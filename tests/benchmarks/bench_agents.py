@@ -4,13 +4,16 @@ Run one of:
     python tests/benchmarks/bench_agents.py cartpole [--seeds 3]
     python tests/benchmarks/bench_agents.py pendulum [--seeds 3]
     python tests/benchmarks/bench_agents.py magman   [--seeds 3] [--episodes 2000]
-    python tests/benchmarks/bench_agents.py speed
+    python tests/benchmarks/bench_agents.py speed [--torch-python PATH/TO/venv/bin/python]
 
 Training is interrupted every ``--eval-every`` env steps for a greedy
 evaluation (10 episodes); the best and the final evaluation are printed.
 """
 
 import argparse
+import json
+import os
+import subprocess
 import time
 
 import gymnasium as gym
@@ -57,20 +60,34 @@ def magman(seeds, episodes):
               f"tenth of training: {curve}; best training return {r.max():.4f}", flush=True)
 
 
-def speed():
+def our_pendulum_rate(steps, dtype="float32"):
+    """Env steps per second of DDPG on Pendulum-v1 while learning: 64×64 networks, batch 64,
+    one update per step after 1,000 uniform-random steps; timed over ``steps`` after those."""
     env = gym.make("Pendulum-v1")
-    agent = DDPG(env, DDPGConfig(warmup_steps=64), np.random.default_rng(0))
-    agent.run_episode(0)  # warm-up episode
-    rates = []
-    for block in range(5):  # 5 blocks of 5 episodes (1000 steps each): the median is reported
-        start, steps = time.perf_counter(), agent.history.steps
-        for i in range(5):
-            agent.run_episode(5 * block + i + 1)
-        rates.append((agent.history.steps - steps) / (time.perf_counter() - start))
-    rate = float(np.median(rates))
-    print(f"DDPG on Pendulum-v1 while learning (64x64 networks, batch 64, one update per "
-          f"step): {rate:.0f} env steps/s (median of {', '.join(f'{r:.0f}' for r in rates)}); "
-          f"SB3 DDPG measured here: 413 steps/s -> {rate / 413:.2f}x")
+    agent = DDPG(env, DDPGConfig(warmup_steps=1000, max_steps=1000 + steps, dtype=dtype),
+                 np.random.default_rng(0))
+    seeds = np.random.default_rng(1)
+    while agent.history.steps < 1000:
+        agent.run_episode(episode_seed(seeds))
+    start, first = time.perf_counter(), agent.history.steps
+    while agent.run_episode(episode_seed(seeds)) is not None:
+        pass
+    return (agent.history.steps - first) / (time.perf_counter() - start)
+
+
+def speed(steps, torch_python):
+    """Ours, SB3's DDPG (in ``torch_python``, a venv with torch and SB3), ours again."""
+    ours = [our_pendulum_rate(steps)]
+    line = f"DDPG on Pendulum-v1 while learning: mini_drlcma {ours[0]:.0f} env steps/s"
+    if torch_python:
+        script = os.path.join(os.path.dirname(os.path.abspath(__file__)), "torch_reference.py")
+        out = subprocess.run([torch_python, script, "sb3", "--steps", str(steps)], check=True,
+                             capture_output=True, text=True).stdout
+        sb3 = json.loads(out.strip().splitlines()[-1])["sb3_steps_per_s"]
+        ours.append(our_pendulum_rate(steps))
+        line += (f", SB3 {sb3:.0f}, mini_drlcma again {ours[1]:.0f}; "
+                 f"ratio {np.mean(ours) / sb3:.2f}x")
+    print(line)
 
 
 if __name__ == "__main__":
@@ -79,6 +96,8 @@ if __name__ == "__main__":
     parser.add_argument("--seeds", type=int, default=3)
     parser.add_argument("--episodes", type=int, default=2000)
     parser.add_argument("--eval-every", type=int, default=5000)
+    parser.add_argument("--steps", type=int, default=5000, help="speed: timed env steps")
+    parser.add_argument("--torch-python", help="speed: an interpreter with torch and SB3")
     args = parser.parse_args()
     if args.what == "cartpole":
         run("CartPole DQN", lambda env, rng: DQN(env, CARTPOLE, rng), "CartPole-v1",
@@ -89,4 +108,4 @@ if __name__ == "__main__":
     elif args.what == "magman":
         magman(args.seeds, args.episodes)
     else:
-        speed()
+        speed(args.steps, args.torch_python)

@@ -1,4 +1,5 @@
-"""The self-check shared by the exercises: compare a student's function with the package's."""
+"""The self-check shared by the exercises: compare a student's function with a reference
+written in the exercise (a formula, a loop, or central finite differences)."""
 
 import numpy as np
 
@@ -22,3 +23,23 @@ def run_check(name: str, compare) -> bool:
 
 def assert_close(mine, expected, what):
     np.testing.assert_allclose(mine, expected, rtol=1e-9, atol=1e-12, err_msg=what)
+
+
+def numeric_gradient(loss, array, eps=1e-6):
+    """Central finite differences of the scalar ``loss()`` w.r.t. ``array`` (changed in
+    place and restored)."""
+    grad = np.zeros_like(array)
+    for i in np.ndindex(array.shape):
+        keep = array[i]
+        array[i] = keep + eps
+        up = loss()
+        array[i] = keep - eps
+        down = loss()
+        array[i] = keep
+        grad[i] = (up - down) / (2 * eps)
+    return grad
+
+
+def assert_close_fd(mine, numeric, what):
+    """Agreement with a finite-difference gradient (float64, step 1e-6)."""
+    np.testing.assert_allclose(mine, numeric, rtol=1e-5, atol=1e-7, err_msg=what)

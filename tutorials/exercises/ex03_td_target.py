@@ -6,8 +6,11 @@ rewards (B,), terminated (B,) of 0/1 floats, q_next_target and
 logits_next_target (B, n_actions). A time-limit truncation is stored as
 terminated = 0: it must still bootstrap.
 
-Run ``python ex03_td_target.py`` to check against ``mini_drlcma.dqn.td_target``.
+Run ``python ex03_td_target.py`` to check against the target computed sample by
+sample in ``check`` (exit code 0 on PASS, 1 on FAIL).
 """
+
+import sys
 
 import numpy as np
 
@@ -20,16 +23,21 @@ def td_target(rewards, terminated, gamma, q_next_target, logits_next_target):
 
 
 def check(fn=td_target) -> bool:
-    from mini_drlcma import dqn
+    def reference(r, terminated, gamma, q_next, logits_next):
+        y = np.empty(len(r))
+        for i in range(len(r)):
+            chosen = max(range(q_next.shape[1]), key=lambda a: logits_next[i, a])  # argmax π⁻
+            y[i] = r[i] + (1 - terminated[i]) * gamma * q_next[i, chosen]
+        return y
 
     def compare():
         rng = np.random.default_rng(2)
         for batch, n_act in ((6, 3), (1, 2), (20, 7)):
             args = (rng.standard_normal(batch), (rng.random(batch) < 0.4).astype(float), 0.97,
                     rng.standard_normal((batch, n_act)), rng.standard_normal((batch, n_act)))
-            assert_close(fn(*args), dqn.td_target(*args), "y")
+            assert_close(fn(*args), reference(*args), "y")
     return run_check("TD target", compare)
 
 
 if __name__ == "__main__":
-    check()
+    sys.exit(0 if check() else 1)

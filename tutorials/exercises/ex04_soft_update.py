@@ -8,6 +8,8 @@ Run ``python ex04_soft_update.py`` to check it against the formula, written out 
 flat parameter vector).
 """
 
+import sys
+
 import numpy as np
 
 from checking import assert_close, run_check
@@ -34,4 +36,4 @@ def check(fn=soft_update) -> bool:
 
 
 if __name__ == "__main__":
-    check()
+    sys.exit(0 if check() else 1)

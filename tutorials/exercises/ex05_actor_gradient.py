@@ -6,12 +6,16 @@ Use ``critic.backward`` to get ∂Q/∂(o, a) — the critic's *input* gradient 
 and backpropagate its action part through the actor with ``actor.backward``.
 The critic takes ``np.hstack([obs, actions])``; obs is (B, n_obs).
 
-Run ``python ex05_actor_gradient.py`` to check against ``mini_drlcma.ddpg.actor_gradient``.
+Run ``python ex05_actor_gradient.py`` to check the loss against its definition and
+the gradients against central finite differences of it (exit code 0 on PASS,
+1 on FAIL).
 """
+
+import sys
 
 import numpy as np
 
-from checking import assert_close, run_check
+from checking import assert_close, assert_close_fd, numeric_gradient, run_check
 
 
 def actor_gradient(actor, critic, actor_params, critic_params, obs):
@@ -20,7 +24,6 @@ def actor_gradient(actor, critic, actor_params, critic_params, obs):
 
 
 def check(fn=actor_gradient) -> bool:
-    from mini_drlcma import ddpg
     from mini_drlcma.mlp import MLP
 
     def compare():
@@ -30,13 +33,16 @@ def check(fn=actor_gradient) -> bool:
             critic = MLP([n_obs + n_act, 8, 1], "tanh", True, "identity")
             ap, cp = actor.init(rng), critic.init(rng)
             obs = rng.standard_normal((10, n_obs))
-            loss, grads = fn(actor, critic, ap, cp, obs)
-            ref_loss, ref_grads = ddpg.actor_gradient(actor, critic, ap, cp, obs)
-            assert_close(loss, ref_loss, "loss")
+
+            def loss():  # −mean Q(o, π(o)), by two forward passes
+                a = actor.forward(ap, obs)[0]
+                return -float(critic.forward(cp, np.hstack([obs, a]))[0].mean())
+            mine, grads = fn(actor, critic, ap, cp, obs)
+            assert_close(mine, loss(), "loss")
             for k in ap:
-                assert_close(grads[k], ref_grads[k], k)
+                assert_close_fd(grads[k], numeric_gradient(loss, ap[k]), k)
     return run_check("actor gradient through the critic", compare)
 
 
 if __name__ == "__main__":
-    check()
+    sys.exit(0 if check() else 1)

@@ -14,6 +14,8 @@ s.c_m, s.c_sigma, s.mu_eff).
 Run ``python ex06_cmaes_mean_and_path.py`` to check against ``CMAES.tell``.
 """
 
+import sys
+
 import numpy as np
 
 from checking import assert_close, run_check
@@ -44,4 +46,4 @@ def check(fn=mean_and_path) -> bool:
 
 
 if __name__ == "__main__":
-    check()
+    sys.exit(0 if check() else 1)

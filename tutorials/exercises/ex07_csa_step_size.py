@@ -10,6 +10,8 @@ s.d_sigma, s.chi_n). Why does a long path mean "take bigger steps"?
 Run ``python ex07_csa_step_size.py`` to check against ``CMAES.tell``.
 """
 
+import sys
+
 import numpy as np
 
 from checking import assert_close, run_check
@@ -34,4 +36,4 @@ def check(fn=csa_step_size) -> bool:
 
 
 if __name__ == "__main__":
-    check()
+    sys.exit(0 if check() else 1)

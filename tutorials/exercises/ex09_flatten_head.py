@@ -5,9 +5,11 @@ CMA-ES searches over one vector; the network wants a dict of arrays. Task:
 order, into one 1-D vector; ``unflatten_head(vec, like)`` cuts a vector back
 into a new dict with the keys and shapes of ``like``.
 
-Run ``python ex09_flatten_head.py`` to check against
-``mini_drlcma.mlp.flatten`` / ``unflatten``.
+Run ``python ex09_flatten_head.py`` to check against the layout written out in
+``check`` (exit code 0 on PASS, 1 on FAIL).
 """
+
+import sys
 
 import numpy as np
 
@@ -25,20 +27,24 @@ def unflatten_head(vec, like):
 
 
 def check(flatten=flatten_head, unflatten=unflatten_head) -> bool:
-    from mini_drlcma import mlp
-
     def compare():
         rng = np.random.default_rng(9)
-        for sizes in ([2, 64, 64, 4], [3, 5]):
-            params = mlp.MLP(sizes).init(rng)
-            assert_close(flatten(params), mlp.flatten(params), "flat vector")
-            vec = rng.standard_normal(mlp.flatten(params).size)
-            mine, ref = unflatten(vec, params), mlp.unflatten(vec, like=params)
-            assert list(mine) == list(ref), "same keys, same order"
-            for k in ref:
-                assert_close(mine[k], ref[k], k)
+        for shapes in ({"W0": (2, 3), "b0": (3,), "gain0": (3,), "W1": (3, 4), "b1": (4,)},
+                       {"W0": (3, 5), "b0": (5,)}):
+            params = {k: rng.standard_normal(shape) for k, shape in shapes.items()}
+            expected = []
+            for k in shapes:  # key order, each array row by row
+                expected.extend(params[k].ravel().tolist())
+            assert_close(flatten(params), np.array(expected), "flat vector")
+            vec = rng.standard_normal(len(expected))
+            mine, start = unflatten(vec, params), 0
+            assert list(mine) == list(shapes), "same keys, same order"
+            for k, shape in shapes.items():
+                size = int(np.prod(shape))
+                assert_close(mine[k], vec[start:start + size].reshape(shape), k)
+                start += size
     return run_check("flatten and unflatten the head", compare)
 
 
 if __name__ == "__main__":
-    check()
+    sys.exit(0 if check() else 1)
