@@ -23,8 +23,25 @@ def test_tutorial_fast_mode_runs(script, tmp_path):
     env = dict(os.environ, MPLBACKEND="Agg")
     done = subprocess.run([sys.executable, str(script), "--fast"], cwd=tmp_path, env=env,
                           capture_output=True, text=True, timeout=60)
-    assert done.returncode == 0, done.stderr[-2000:]
+    assert done.returncode == 0, done.stderr[-2000:]   # the tutorials assert what they teach
     assert done.stdout.strip()
+    assert not list(tmp_path.glob("*.png"))            # pictures go under runs/tutorials/
+
+
+def test_tutorials_write_their_pictures_under_runs_tutorials(tmp_path):
+    for script in TUTORIALS[0], TUTORIALS[2]:
+        done = subprocess.run([sys.executable, str(script), "--fast"], cwd=tmp_path,
+                              env=dict(os.environ, MPLBACKEND="Agg"), capture_output=True,
+                              text=True, timeout=60)
+        assert "runs/tutorials/" in done.stdout
+    assert {p.name for p in (tmp_path / "runs" / "tutorials").iterdir()} == {"magman.png",
+                                                                            "cmaes.png"}
+
+
+def test_an_unsolved_exercise_exits_1_for_graders():
+    done = subprocess.run([sys.executable, "ex08_adaptive_sigma.py"], cwd=EXERCISES,
+                          capture_output=True, text=True, timeout=60)
+    assert done.returncode == 1 and "FAIL" in done.stdout
 
 
 def run_paper_experiment(tmp_path, *args):

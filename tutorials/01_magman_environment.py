@@ -6,11 +6,14 @@ simple PD-like controller, and save the rgb_array picture.
 
 Paper: [dB20] sec. 5 (Magman, de Bruin et al. JMLR 2018). Runtime: ~2 s
 (``--fast``: under a second). Output to expect: the spaces, three returns
-(random ≈ −4.3, off = −3.5, PD ≈ −1.9) and ``magman.png`` (if matplotlib is
-installed).
+(random ≈ −4.3, off = −3.5, PD ≈ −1.9) and ``runs/tutorials/magman.png`` (if
+matplotlib is installed; ``--out`` chooses the folder). The script checks what
+it teaches: all magnets off scores exactly −3.5 (the ball stays 0.035 m from
+the target for 100 steps), and the PD controller beats both others by far.
 """
 
 import argparse
+import os
 
 import gymnasium as gym
 import numpy as np
@@ -26,17 +29,41 @@ def pd_controller(obs):
     return a
 
 
-def main(fast=False):
+def save_picture(picture, path):
+    """The rendered frame with a key: magnets (darker blue = more current), ball, target."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib.patches import Patch
+    fig, ax = plt.subplots(figsize=(8, 2.6))
+    ax.imshow(picture)
+    ax.set_axis_off()
+    ax.legend(handles=[Patch(color=(0.1, 0.1, 1.0), label="magnet (darker: more current)"),
+                       Patch(color=(0.78, 0.12, 0.12), label="ball"),
+                       Patch(color=(0.12, 0.63, 0.12), label="target x* = 0.035 m"),
+                       Patch(color=(0.35, 0.35, 0.35), label="track")],
+              loc="upper center", bbox_to_anchor=(0.5, -0.02), ncol=4, fontsize=7, frameon=False)
+    fig.savefig(path, dpi=120, bbox_inches="tight")
+    plt.close(fig)
+
+
+def main(fast=False, out="runs/tutorials"):
     env = gym.make("mini_drlcma/Magman-v0", render_mode="rgb_array")
     print("observation space:", env.observation_space)
     print("action space:     ", env.action_space)
     episodes = 3 if fast else 20
     rng = np.random.default_rng(0)
+    returns = {}
     for name, act in (("uniform random", lambda obs: rng.uniform(-1, 1, 4)),
                       ("all magnets off", lambda obs: -np.ones(4)),
                       ("PD-like controller", pd_controller)):
         res = evaluate(env, act, episodes=episodes, seed=0)
+        returns[name] = res.mean
         print(f"{name:<20} return {res.mean:8.3f} ± {res.std:.3f} over {episodes} episodes")
+    # what this tutorial teaches, checked: the scale of Magman's returns
+    assert abs(returns["all magnets off"] - (-0.035 * 100)) < 1e-9, returns
+    assert returns["PD-like controller"] > max(returns["uniform random"],
+                                               returns["all magnets off"]) + 1.0, returns
     obs, _ = env.reset()
     for _ in range(40):
         obs, *_ = env.step(pd_controller(obs))
@@ -44,11 +71,9 @@ def main(fast=False):
     print(f"after 0.8 s of PD control: x = {x:.4f} m (target 0.035), v = {v:.4f} m/s")
     picture = env.render()
     try:
-        import matplotlib
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-        plt.imsave("magman.png", picture)
-        print("picture saved to magman.png", picture.shape)
+        os.makedirs(out, exist_ok=True)
+        save_picture(picture, os.path.join(out, "magman.png"))
+        print("picture saved to", os.path.join(out, "magman.png"), picture.shape)
     except ImportError:
         print("matplotlib not installed; picture shape", picture.shape)
 
@@ -56,4 +81,6 @@ def main(fast=False):
 if __name__ == "__main__":
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--fast", action="store_true")
-    main(parser.parse_args().fast)
+    parser.add_argument("--out", default="runs/tutorials", help="folder for the picture")
+    args = parser.parse_args()
+    main(args.fast, args.out)

@@ -6,7 +6,8 @@ y = sin(3x) with a tanh + layer-norm network and Adam.
 
 Paper: the networks of [dB20] supplement (tanh, layer norm, Adam).
 Runtime: ~3 s (``--fast``: ~1 s). Output to expect: relative errors around
-1e-9 for every parameter, then a mean squared error falling below 0.01.
+1e-9 for every parameter, then a mean squared error falling below 0.01. The
+script checks both (an error above 1e-6 means a backward rule is wrong).
 """
 
 import argparse
@@ -38,6 +39,7 @@ def gradient_check():
             numeric[i] = (up - down) / 2e-6
         err = np.max(np.abs(grads[key] - numeric) / np.maximum(1e-8, np.abs(grads[key]) + np.abs(numeric)))
         print(f"{key:<9}  {err:.2e}")
+        assert err < 1e-6, f"the gradient of {key} disagrees with finite differences"
 
 
 def regression(steps):
@@ -54,6 +56,7 @@ def regression(steps):
             print(f"step {step:5d}  mean squared error {2 * loss:.5f}")
         grads, _ = net.backward(params, cache, dy)
         opt.step(params, grads)
+    assert 2 * loss < 0.01, f"the fit did not converge: mean squared error {2 * loss:.4f}"
 
 
 if __name__ == "__main__":

@@ -13,6 +13,7 @@ best training return around −1.5 after 50 episodes.
 """
 
 import argparse
+import os
 
 import gymnasium as gym
 import numpy as np
@@ -21,10 +22,30 @@ import mini_drlcma  # noqa: F401
 from mini_drlcma.ddpg import DDPGConfig, train_ddpg
 from mini_drlcma.evaluate import evaluate
 
+def plot(history, delta, path):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    episodes = np.arange(1, len(history.returns) + 1)
+    fig, (ax_sigma, ax_d) = plt.subplots(1, 2, figsize=(10, 3.2))
+    ax_sigma.plot(episodes, history.sigmas, ".-")
+    ax_sigma.set(xlabel="episode", ylabel="σ", title="parameter-noise scale σ (0: warm-up)")
+    ax_d.plot(episodes, history.distances, ".-", label="measured d(π, π̃)")
+    ax_d.axhline(delta, ls="--", color="gray", label=f"target δ = σ_a = {delta}")
+    ax_d.set(xlabel="episode", ylabel="RMS action distance", title="eq. 2 keeps d near δ")
+    ax_d.legend()
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    print("plot saved to", path)
+
+
 if __name__ == "__main__":
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--fast", action="store_true")
-    fast = parser.parse_args().fast
+    parser.add_argument("--out", default="runs/tutorials", help="folder for the plot")
+    args = parser.parse_args()
+    fast = args.fast
     env = gym.make("mini_drlcma/Magman-v0")
     cfg = DDPGConfig(episodes=5 if fast else 50, warmup_steps=100 if fast else 500)
     policy, history = train_ddpg(env, cfg, seed=0)
@@ -38,3 +59,14 @@ if __name__ == "__main__":
     best = evaluate(env, history.best_policy.act, episodes=5)
     print(f"greedy test: final actor {final.mean:.4f}, θ* {best.mean:.4f}")
     print(f"mean action distance δ target {cfg.sigma_a}: measured {np.mean(history.distances):.3f}")
+    # what this tutorial teaches, checked: eq. 2 multiplies σ by α or 1/α once per episode
+    noisy = [s for s in history.sigmas if s > 0]
+    ratios = np.array(noisy[1:]) / np.array(noisy[:-1])
+    assert np.allclose(np.minimum(np.abs(ratios - cfg.noise_alpha),
+                                  np.abs(ratios - 1 / cfg.noise_alpha)), 0), ratios
+    assert history.updates == history.steps - cfg.warmup_steps  # one update per step after it
+    try:
+        os.makedirs(args.out, exist_ok=True)
+        plot(history, cfg.sigma_a, os.path.join(args.out, "ddpg_noise.png"))
+    except ImportError:
+        print("matplotlib not installed: no plot")

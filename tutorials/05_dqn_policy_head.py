@@ -41,3 +41,6 @@ if __name__ == "__main__":
                   f"{np.array(history.distances)[c].mean():>16.3f}")
     print(f"{history.updates} updates; best training return {history.best_return:.0f}")
     print(f"greedy test of the final policy head: {evaluate(env, policy.act, 10).mean:.1f}")
+    # what this tutorial teaches, checked: the TD and policy-head updates ran, and the
+    # changed-action fraction d of eq. 2 is a fraction of the episode's actions
+    assert history.updates > 0 and all(0 <= d <= 1 for d in history.distances)

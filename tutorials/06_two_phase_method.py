@@ -9,10 +9,13 @@ before/after test table shows what the gradient-free phase added.
 Paper: [dB20] sec. 4.4 and sec. 5 (Magman). Runtime: ~40 s for 1000
 episodes (``--fast``: a 16×16 actor, ~2 s). Output to expect: the test return of θ*
 (around −1.3) and of the fine-tuned policy (better, around −0.9 after
-1000 episodes), and ``tutorial6_curve.png`` when matplotlib is installed.
+1000 episodes), and ``runs/tutorials/tutorial6_curve.png`` when matplotlib is
+installed. The script checks that fine-tuning never ends below θ* (the best
+policy seen includes θ* itself).
 """
 
 import argparse
+import os
 from dataclasses import replace
 
 import numpy as np
@@ -24,7 +27,9 @@ from mini_drlcma.finetune import FinetuneConfig, Trial
 if __name__ == "__main__":
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--fast", action="store_true")
-    fast = parser.parse_args().fast
+    parser.add_argument("--out", default="runs/tutorials", help="folder for the plot")
+    args = parser.parse_args()
+    fast = args.fast
     cfg = FinetuneConfig(episodes=1000, switch_episode=50, test_episodes=10)
     if fast:  # a 16x16 actor, 120 episodes of 0.4 s: seconds instead of a minute
         cfg = replace(cfg, episodes=120, switch_episode=10, env_kwargs=(("max_seconds", 0.4),),
@@ -42,6 +47,7 @@ if __name__ == "__main__":
     print(f"\n{'policy':<28} {'test return (10 episodes)':>26}")
     print(f"{'DDPG θ* (before CMA-ES)':<28} {before.mean:>18.4f} ± {before.std:.4f}")
     print(f"{'after CMA-ES fine-tuning':<28} {after.mean:>18.4f} ± {after.std:.4f}")
+    assert after.mean >= before.mean - 1e-9, "the fine-tuned policy tests below θ*"
     try:
         import matplotlib
         matplotlib.use("Agg")
@@ -52,7 +58,9 @@ if __name__ == "__main__":
         plt.xlabel("episode")
         plt.ylabel("undiscounted return")
         plt.legend()
-        plt.savefig("tutorial6_curve.png", dpi=100)
-        print("learning curve saved to tutorial6_curve.png")
+        os.makedirs(args.out, exist_ok=True)
+        path = os.path.join(args.out, "tutorial6_curve.png")
+        plt.savefig(path, dpi=100)
+        print("learning curve saved to", path)
     except ImportError:
         print("matplotlib not installed: no plot")
