@@ -13,13 +13,14 @@ Reading order (the order in which data flows):
 4. ``policy``      the split π = h(g(o)): encoder θ_s and head θ_a
 5. ``replay``      the experience replay buffer
 6. ``param_noise`` parameter-space noise and the adaptive σ of [dB20 eq. 2]
-7. ``dqn``         DQN with an explicit policy head
-8. ``ddpg``        DDPG
-9. ``cmaes``       CMA-ES (ask/tell) from scratch
-10. ``evaluate``   rollouts and test evaluation
-11. ``finetune``   the two-phase pipeline: DRL → switch → CMA-ES → test
-12. ``experiment`` trials in parallel, their CSV/JSON files and plots
-13. ``__main__``   ``python -m mini_drlcma``: the main job and the experiments
+7. ``learner``     what DQN and DDPG share: History (θ*), config checks, env seeds
+8. ``dqn``         DQN with an explicit policy head
+9. ``ddpg``        DDPG
+10. ``cmaes``      CMA-ES (ask/tell) from scratch, and sep-CMA-ES
+11. ``evaluate``   rollouts and test evaluation
+12. ``finetune``   the two-phase pipeline: DRL → switch → CMA-ES → test; presets
+13. ``experiment`` trials in worker processes, their files and plots
+14. ``__main__``   ``python -m mini_drlcma``: the main job and the experiments
 
 References (the keys cited in comments throughout the code):
 

@@ -68,6 +68,9 @@ def parse_args(argv=None):
     p.add_argument("--trials", type=int, default=2, help="independent trials (seeds)")
     p.add_argument("--seed", type=int, default=0, help="seed of the first trial")
     p.add_argument("--workers", type=int, default=2, help="worker processes")
+    p.add_argument("--dask", metavar="ADDRESS", default=None,
+                   help="run the trials on the dask.distributed scheduler at ADDRESS "
+                        "(pip install '.[dask]'; its workers need the --out folder)")
     p.add_argument("--test-episodes", type=int, default=100,
                    help="greedy test episodes of each trial's best policy")
     p.add_argument("--out", default="runs/default", help="output folder")
@@ -188,12 +191,13 @@ def main(argv=None) -> int:
                       {"config": json.loads(cfg.to_json()), "trials": args.trials,
                        "seed": args.seed})
     method = describe(cfg)
+    where = f"dask cluster {args.dask}" if args.dask else f"{args.workers} workers"
     print(f"{method} on {cfg.env_id}: {cfg.episodes} episodes x {args.trials} trials, "
-          f"{args.workers} workers, output in {args.out}", flush=True)
+          f"{where}, output in {args.out}", flush=True)
     start = time.perf_counter()
     try:
         results = run_trials(cfg, args.trials, args.seed, args.workers, args.out,
-                             resume=bool(args.resume), quiet=args.quiet)
+                             resume=bool(args.resume), quiet=args.quiet, dask_address=args.dask)
     except KeyboardInterrupt:
         report_interrupt(args.out, args.trials, time.perf_counter() - start)
         return 130

@@ -57,10 +57,15 @@ def trial_job(cfg_json, seed, trial, out, resume, quiet, candidate_workers=1) ->
     return result
 
 
-def run_trials(cfg, trials, seed, workers, out, resume=False, quiet=False) -> list:
+def run_trials(cfg, trials, seed, workers, out, resume=False, quiet=False,
+               dask_address=None) -> list:
     """All trials, each in a worker process: ``min(workers, trials)`` at a time, or, for a
-    single trial, its candidates over ``workers`` processes. Returns the TrialResults."""
+    single trial, its candidates over ``workers`` processes. With ``dask_address`` the
+    trials run on that dask.distributed cluster instead (one task per trial).
+    Returns the TrialResults."""
     jobs = [(cfg.to_json(), seed + t, t, out, resume, quiet) for t in range(trials)]
+    if dask_address is not None:
+        return run_on_dask(jobs, dask_address)
     candidate_workers = workers if trials == 1 else 1
     with make_pool(min(workers, trials)) as pool:
         futures = [pool.submit(trial_job, *job, candidate_workers) for job in jobs]
@@ -75,6 +80,27 @@ def run_trials(cfg, trials, seed, workers, out, resume=False, quiet=False) -> li
         except BaseException:  # Ctrl-C or a failed trial: stop the other trials now
             stop_workers(pool)
             raise
+
+
+def run_on_dask(jobs, address) -> list:
+    """The trials as tasks of a dask.distributed cluster, through its
+    ``concurrent.futures`` executor. Its workers must see ``out`` (a shared folder)
+    and should run with one BLAS thread each (``OPENBLAS_NUM_THREADS=1``, as
+    ``make_pool`` sets for local workers) for the same numbers as a local run."""
+    try:
+        from distributed import Client
+    except ImportError:
+        raise ValueError("--dask needs the dask extra: pip install '.[dask]'") from None
+    with Client(address) as client:
+        executor = client.get_executor(pure=False)
+        futures = [executor.submit(trial_job, *job) for job in jobs]
+        results = []
+        for t, fut in enumerate(futures):
+            try:
+                results.append(fut.result())
+            except Exception as err:
+                raise RuntimeError(f"trial {t} failed on the dask cluster: {err!r}") from err
+        return results
 
 
 def _ignore_sigint() -> None:

@@ -135,3 +135,18 @@ def test_same_seed_same_digest_and_another_seed_differs():
     a, b, c = run_trial(cfg, 0), run_trial(cfg, 0), run_trial(cfg, 1)
     assert a.cmaes_sha256 == b.cmaes_sha256 != c.cmaes_sha256
     assert np.isfinite(a.test_mean)
+
+
+def test_a_run_on_a_dask_local_cluster_writes_the_process_pools_csv(tmp_path):
+    distributed = pytest.importorskip("distributed")
+    from mini_drlcma.experiment import make_pool
+    args = ["--episodes", "30", "--switch-episode", "3", "--test-episodes", "1", "--trials", "2",
+            "--quiet", "--head-layers", "1"]
+    assert main(args + ["--workers", "2", "--out", str(tmp_path / "pool")]) == 0
+    make_pool(1).shutdown()  # sets one BLAS thread in the environment the workers inherit
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                  dashboard_address=None) as cluster:
+        assert main(args + ["--dask", cluster.scheduler_address,
+                            "--out", str(tmp_path / "dask")]) == 0
+    assert (tmp_path / "dask" / "episodes.csv").read_text() == \
+        (tmp_path / "pool" / "episodes.csv").read_text()

@@ -6,6 +6,9 @@ of ``mini_drlcma/``, ``tests/`` and ``tutorials/`` in a temporary folder), then
 
     python tests/benchmarks/student_bugs.py            # the 11 bugs of issue 15
     python tests/benchmarks/student_bugs.py --further  # a further set across all modules
+
+The suite's files run quick unit tests first (``FAST_FIRST``), so a caught bug
+stops the run early; ``FAST_FIRST`` must list every test file.
 """
 
 import argparse
@@ -113,6 +116,12 @@ FURTHER = [
 ]
 
 
+# the whole suite, its quick unit tests first so that a caught bug stops the run early
+FAST_FIRST = [f"tests/{name}.py" for name in (
+    "test_mlp", "test_optim_replay", "test_cmaes", "test_student_bugs", "test_released_code",
+    "test_agents", "test_magman", "test_finetune", "test_tutorials", "test_cli")]
+
+
 def plant(bug, workdir) -> None:
     name, module, good, bad = bug
     path = os.path.join(workdir, "mini_drlcma", module)
@@ -135,8 +144,8 @@ def run(bugs) -> None:
             plant(bug, tmp)
             start = time.perf_counter()
             done = subprocess.run([sys.executable, "-m", "pytest", "-x", "-q", "-p",
-                                   "no:cacheprovider"], cwd=tmp, capture_output=True, text=True,
-                                  env=dict(os.environ, PYTHONPATH=tmp, MPLBACKEND="Agg"))
+                                   "no:cacheprovider", *FAST_FIRST], cwd=tmp, capture_output=True,
+                                  text=True, env=dict(os.environ, PYTHONPATH=tmp, MPLBACKEND="Agg"))
             failed = done.returncode != 0
             caught += failed
             print(f"{'caught ' if failed else 'MISSED '} {time.perf_counter() - start:5.0f} s  "
