@@ -5,7 +5,7 @@ import zlib
 import numpy as np
 import pytest
 
-from mini_drlcma.mlp import (MLP, flatten, huber, l2_penalty, softmax_cross_entropy,
+from mini_drlcma.mlp import (MLP, flatten, huber, l2_penalty, layer_norm, softmax_cross_entropy,
                              squared_error, unflatten)
 
 
@@ -185,3 +185,11 @@ def test_unflatten_wrong_length():
 def test_loss_shape_mismatch():
     with pytest.raises(ValueError, match="same shape"):
         huber(np.zeros((4, 1)), np.zeros(4))
+
+
+def test_layer_norm_of_a_constant_row_stays_finite():
+    # the ε inside the square root is what keeps a zero-variance row finite
+    gain, shift = np.full(4, 2.0), np.arange(4.0)
+    h, z_hat, inv_std = layer_norm(np.full((2, 4), 3.0), gain, shift)
+    np.testing.assert_array_equal(h, np.tile(shift, (2, 1)))
+    assert np.all(np.isfinite(inv_std)) and inv_std[0, 0] == pytest.approx(1 / np.sqrt(1e-5))

@@ -26,7 +26,9 @@ Run:  python tutorials/07_paper_magman_experiment.py --trials 10 --workers 2 --h
 """
 
 import argparse
+import csv
 import json
+import math
 import os
 import time
 from dataclasses import replace
@@ -37,10 +39,11 @@ from mini_drlcma import MAGMAN_DISCRETE_ID
 from mini_drlcma.ddpg import DDPGConfig
 from mini_drlcma.dqn import CARTPOLE
 from mini_drlcma.evaluate import bootstrap_ci
-from mini_drlcma.experiment import draw_curves, run_trials, write_results
-from mini_drlcma.finetune import PRESETS, FinetuneConfig
+from mini_drlcma.experiment import (BEST_KNOWN_MAGMAN, draw_curves, draw_max_returns, run_trials,
+                                    write_results)
+from mini_drlcma.finetune import PRESETS, FinetuneConfig, TrialResult
 
-BEST_KNOWN = -0.3229  # the best Magman return known (101 steps)
+BEST_KNOWN = BEST_KNOWN_MAGMAN  # the best Magman return known (101 steps)
 
 
 ARMS = ("fine-tuned", "ddpg-alone", "cmaes-initial", "cmaes-zero", "sep")
@@ -94,21 +97,37 @@ def discrete_methods(fast):
     ]
 
 
+def theta_star_returns(results, cfg):
+    """θ*'s return at the switch: the best DRL-phase episode that began after the warm-up."""
+    steps = dict(cfg.env_kwargs).get("max_episode_steps", 100)
+    first = math.ceil(cfg.ddpg.warmup_steps / steps)
+    return [max(r.returns[first:cfg.switch_episode]) for r in results]
+
+
 def report(rows, discrete):
-    """Max return per trial (mean, 95 % CI), its gap to the best known, and the test returns."""
+    """Max return per trial (mean, 95 % CI, per trial), its gap to the best known, the test
+    returns, θ* at the switch and the wall time of each arm."""
     print(f"\n{'method':<40} {'max return per trial (95 % CI)':>32} {'gap to best':>12} "
           f"{'test mean ± SD':>20} {'wall s':>7}")
-    for name, results, wall in rows:
+    for name, results, wall, cfg in rows:
         best = np.array([max(r.returns) for r in results])
         lo, hi = bootstrap_ci(best, np.random.default_rng(0))
         gap = "-" if discrete else f"{best.mean() - BEST_KNOWN:.4f}"
         test = np.array([r.test_mean for r in results])
         sd = np.array([r.test_std for r in results])
+        wall = "-" if wall is None else f"{wall:.0f}"
         print(f"{name:<40} {best.mean():>12.4f} [{lo:.4f}, {hi:.4f}] {gap:>12} "
-              f"{test.mean():>10.4f} ± {sd.mean():<7.4f} {wall:>7.0f}")
+              f"{test.mean():>10.4f} ± {sd.mean():<7.4f} {wall:>7}")
+    for name, results, _, cfg in rows:
+        print(f"{name}: per trial " + ", ".join(f"{max(r.returns):.4f}" for r in results))
+        if not discrete and 0 < cfg.switch_episode < cfg.episodes:
+            print(f"{name}: θ* at the switch " + ", ".join(
+                f"{v:.4f}" for v in theta_star_returns(results, cfg)))
 
 
 def plot(rows, out, discrete):
+    """[dB20] Fig. 3 (fig3_*.png: mean return per episode, 95 % bands, switches marked) and
+    Fig. 4 (fig4_*.png: each trial's maximum return, and their mean with a 95 % CI)."""
     try:
         import matplotlib
         matplotlib.use("Agg")
@@ -116,24 +135,45 @@ def plot(rows, out, discrete):
     except ImportError:
         print("matplotlib is not installed: no plot")
         return
-    fig, axes = plt.subplots(1, 2, figsize=(11, 4))
-    draw_curves(axes[0], {name: results for name, results, _ in rows})
-    for name, results, _ in rows:
-        best = np.array([max(r.returns) for r in results])
-        blo, bhi = bootstrap_ci(best, np.random.default_rng(0))
-        axes[1].errorbar([name], [best.mean()], yerr=[[best.mean() - blo], [bhi - best.mean()]],
-                         fmt="o", capsize=4)
-    axes[0].set_title("mean return per episode, 95 % bootstrapped CI", fontsize=10)
+    runs = {name: results for name, results, _, _ in rows}
+    switches = [cfg.switch_episode for _, _, _, cfg in rows
+                if 0 < cfg.switch_episode < cfg.episodes]
+    best_known = None if discrete else BEST_KNOWN
+    tag = "discrete" if discrete else "magman"
+    fig, ax = plt.subplots(figsize=(8, 4.5))
+    draw_curves(ax, runs, switches, best_known)
     if not discrete:
-        axes[0].set_ylim(-4, 0)
-        axes[1].axhline(BEST_KNOWN, ls="--", color="gray", lw=1, label="best known")
-        axes[1].legend(fontsize=7)
-    axes[1].set(ylabel="maximum return per trial", title="max return per trial, 95 % CI")
-    axes[1].tick_params(axis="x", labelrotation=20, labelsize=7)
+        ax.set_ylim(-4, 0)
+    ax.set_title(f"{os.path.basename(os.path.normpath(out))}: mean return per episode, "
+                 f"95 % bootstrapped CI", fontsize=10)
     fig.tight_layout()
-    path = os.path.join(out, "paper_discrete.png" if discrete else "paper_magman.png")
-    fig.savefig(path, dpi=120)
-    print(f"plot: {path}")
+    fig.savefig(os.path.join(out, f"fig3_{tag}.png"), dpi=120)
+    plt.close(fig)
+    fig, ax = plt.subplots(figsize=(8, 4.5))
+    draw_max_returns(ax, runs, best_known)
+    fig.tight_layout()
+    fig.savefig(os.path.join(out, f"fig4_{tag}.png"), dpi=120)
+    plt.close(fig)
+    print(f"plots: {os.path.join(out, f'fig3_{tag}.png')}, {os.path.join(out, f'fig4_{tag}.png')}")
+
+
+def folder_of(out, name):
+    return os.path.join(out, "".join(c if c.isalnum() or c in "-.()" else "_" for c in name))
+
+
+def read_arm(folder):
+    """The results of an arm run before, from its summary.json and episodes.csv."""
+    with open(os.path.join(folder, "summary.json")) as f:
+        summary = json.load(f)
+    with open(os.path.join(folder, "episodes.csv")) as f:
+        rows = list(csv.DictReader(f))
+    results = []
+    for t in summary["trials"]:
+        mine = [r for r in rows if int(r["trial"]) == t["trial"]]
+        results.append(TrialResult(returns=[float(r["return"]) for r in mine],
+                                   phases=[r["phase"] for r in mine],
+                                   test_mean=t["test_mean"], test_std=t["test_std"]))
+    return results, FinetuneConfig.from_json(json.dumps(summary["config"]))
 
 
 def main():
@@ -159,6 +199,8 @@ def main():
                         help="override the preset's DDPG TD target (for the ablations)")
     parser.add_argument("--discrete", action="store_true", help="the DQN experiment instead")
     parser.add_argument("--fast", action="store_true", help="tiny budgets (seconds)")
+    parser.add_argument("--replot", action="store_true",
+                        help="run nothing: redraw the table and figures from the arms' files in --out")
     args = parser.parse_args()
     if args.fast:
         args.trials, args.episodes = min(args.trials, 2), 40
@@ -168,18 +210,25 @@ def main():
                            args.head_layers, args.preset, args.arms, args.td_target))
     rows = []
     for name, cfg in chosen:
-        out = os.path.join(args.out, "".join(c if c.isalnum() or c in "-.()" else "_" for c in name))
+        out = folder_of(args.out, name)
+        if args.replot:
+            if os.path.exists(os.path.join(out, "summary.json")):
+                results, cfg = read_arm(out)
+                rows.append((name, results, None, cfg))
+            continue
         os.makedirs(out, exist_ok=True)
         start = time.perf_counter()
         results = run_trials(cfg, args.trials, args.seed, args.workers, out, quiet=True)
         wall = time.perf_counter() - start
         write_results(out, cfg, results, args.seed)
-        rows.append((name, results, wall))
+        rows.append((name, results, wall, cfg))
         print(f"{name}: {args.trials} trials in {wall:.0f} s", flush=True)
     report(rows, args.discrete)
     plot(rows, args.out, args.discrete)
-    with open(os.path.join(args.out, "experiment.json"), "w") as f:
-        json.dump({name: [max(r.returns) for r in results] for name, results, _ in rows}, f)
+    if not args.replot:
+        with open(os.path.join(args.out, "experiment.json"), "w") as f:
+            json.dump({name: {"max_returns": [max(r.returns) for r in results], "wall_seconds": wall}
+                       for name, results, wall, _ in rows}, f)
 
 
 if __name__ == "__main__":
