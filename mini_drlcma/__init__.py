@@ -18,9 +18,10 @@ Reading order (the order in which data flows):
 9. ``ddpg``        DDPG
 10. ``cmaes``      CMA-ES (ask/tell) from scratch, and sep-CMA-ES
 11. ``evaluate``   rollouts and test evaluation
-12. ``finetune``   the two-phase pipeline: DRL → switch → CMA-ES → test; presets
-13. ``experiment`` trials in worker processes, their files and plots
-14. ``__main__``   ``python -m mini_drlcma``: the main job and the experiments
+12. ``config``     the configuration of one run, and the presets ("paper", "released-code")
+13. ``finetune``   the two-phase pipeline: DRL → switch → CMA-ES → test
+14. ``experiment`` trials in worker processes, their files and plots
+15. ``__main__``   ``python -m mini_drlcma``: the main job and the experiments
 
 References (the keys cited in comments throughout the code):
 

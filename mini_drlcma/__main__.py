@@ -31,7 +31,8 @@ import numpy as np
 from . import MAGMAN_ID
 from .experiment import (plot_learning_curve, run_trials, trial_files, write_json_atomic,
                          write_results)
-from .finetune import PRESETS, FinetuneConfig, make_env
+from .config import PRESETS, FinetuneConfig
+from .finetune import make_env
 
 RESULT_FILES = ("episodes.csv", "summary.json", "config.json")
 

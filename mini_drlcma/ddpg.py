@@ -32,7 +32,7 @@ Differences from the paper
 5. The options ``td_target``, ``normalize_reward``, ``train_every``,
    ``update_after_episodes`` and ``epsilon_floor`` reproduce what the
    authors' released code does where it differs from the paper's text
-   (``finetune.RELEASED_CODE`` turns them all on); they are off by default.
+   (``config.RELEASED_CODE`` turns them all on); they are off by default.
 """
 
 from __future__ import annotations

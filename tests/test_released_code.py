@@ -10,7 +10,8 @@ import pytest
 import mini_drlcma  # noqa: F401
 from mini_drlcma.__main__ import main
 from mini_drlcma.ddpg import DDPG, DDPGConfig, critic_loss, td_targets
-from mini_drlcma.finetune import PRESETS, RELEASED_CODE, FinetuneConfig, Trial
+from mini_drlcma.config import PRESETS, RELEASED_CODE, FinetuneConfig
+from mini_drlcma.finetune import Trial
 
 SMALL = dict(hidden=(8, 8), batch_size=8, dtype="float64")
 

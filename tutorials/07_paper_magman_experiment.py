@@ -36,12 +36,12 @@ from dataclasses import replace
 import numpy as np
 
 from mini_drlcma import MAGMAN_DISCRETE_ID
-from mini_drlcma.ddpg import DDPGConfig
 from mini_drlcma.dqn import CARTPOLE
 from mini_drlcma.evaluate import bootstrap_ci
 from mini_drlcma.experiment import (BEST_KNOWN_MAGMAN, draw_curves, draw_max_returns, run_trials,
                                     write_results)
-from mini_drlcma.finetune import PRESETS, FinetuneConfig, TrialResult
+from mini_drlcma.config import PRESETS, FinetuneConfig
+from mini_drlcma.finetune import TrialResult
 
 BEST_KNOWN = BEST_KNOWN_MAGMAN  # the best Magman return known (101 steps)
 
