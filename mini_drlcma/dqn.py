@@ -62,9 +62,6 @@ class DQNConfig:
     """discount γ"""
     lr: float = 1e-4
     """Adam learning rate"""
-    lr_final: float | None = None
-    """if set (with ``max_steps``), the learning rate falls linearly from ``lr`` to this
-    over ``max_steps`` env steps (not in the paper; keeps a small task's final policy)"""
     adam_eps: float = 1e-4
     """Adam ε"""
     l2: float = 0.01
@@ -90,8 +87,6 @@ class DQNConfig:
         check_config(self, counts=("episodes", "batch_size", "buffer_size", "train_every",
                                    "target_every"),
                      positive=("lr", "clip_norm", "sigma_init"))
-        if self.lr_final is not None and not (self.lr_final > 0 and self.max_steps):
-            raise ValueError(f"lr_final needs max_steps and must be positive, got {self.lr_final}")
         if not 0 < self.epsilon < 1:
             raise ValueError(f"epsilon must lie in (0, 1), got {self.epsilon}")
 
@@ -187,10 +182,6 @@ class DQN:
         if not (np.isfinite(td_loss) and np.isfinite(ce_loss)):  # stop before it spreads
             raise FloatingPointError(f"non-finite loss at update {self.history.updates + 1}: "
                                      f"TD {td_loss}, cross-entropy {ce_loss}")
-        if self.cfg.lr_final is not None:  # linear decay over the step budget
-            done = min(1.0, self.history.steps / self.cfg.max_steps)
-            for opt in self.opts.values():
-                opt.lr = self.cfg.lr + done * (self.cfg.lr_final - self.cfg.lr)
         for part, g in grads.items():
             params = self.params[part]
             self.opts[part].step(params.vector, params.flat(clip_by_norm(g, self.cfg.clip_norm)))
