@@ -171,3 +171,22 @@ def test_mlp_keeps_float64_for_gradient_checks():
     _, dq = huber(y32[:, 0], np.zeros(4, np.float32))
     assert dq.dtype == np.float32
     assert perturb(p32, 0.1, np.random.default_rng(0))["W0"].dtype == np.float32
+
+
+def test_dqn_copies_its_targets_every_target_every_steps_only():
+    def after_one_episode(target_every):
+        cfg = DQNConfig(hidden=(8, 8), warmup_steps=10, batch_size=8, train_every=1,
+                        target_every=target_every, dtype="float64")
+        env = magman(continuous=False, max_seconds=1.2)       # 60-step episodes
+        agent = DQN(env, cfg, np.random.default_rng(0))
+        agent.run_episode(seed=0)
+        return agent
+    copied_at_60 = after_one_episode(60)         # copy after the update of step 60
+    for part in ("enc", "q", "pi"):
+        np.testing.assert_array_equal(copied_at_60.target[part].vector,
+                                      copied_at_60.params[part].vector)
+    copied_at_50 = after_one_episode(50)         # 10 updates since the copy at step 50
+    assert not np.array_equal(copied_at_50.target["q"].vector, copied_at_50.params["q"].vector)
+    initial = DQN(magman(continuous=False), DQNConfig(hidden=(8, 8), dtype="float64"),
+                  np.random.default_rng(0))
+    assert not np.array_equal(copied_at_50.target["q"].vector, initial.params["q"].vector)

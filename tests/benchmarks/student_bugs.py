@@ -156,4 +156,6 @@ def run(bugs) -> None:
 if __name__ == "__main__":
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--further", action="store_true")
-    run(FURTHER if parser.parse_args().further else LISTED)
+    parser.add_argument("--match", default="", help="only the bugs whose name contains this")
+    args = parser.parse_args()
+    run([b for b in (FURTHER if args.further else LISTED) if args.match in b[0]])
