@@ -11,7 +11,8 @@ from mini_drlcma.ddpg import DDPG, DDPGConfig, soft_update
 from mini_drlcma.dqn import DQN, DQNConfig
 from mini_drlcma.finetune import FinetuneConfig, Trial
 from mini_drlcma.mlp import MLP, ParamVector, huber
-from mini_drlcma.param_noise import calibrate_sigma, head_distance, perturb
+from mini_drlcma.optim import Adam, clip_by_norm
+from mini_drlcma.param_noise import AdaptiveSigma, calibrate_sigma, head_distance, perturb
 from mini_drlcma.policy import Policy
 from mini_drlcma.replay import ReplayBuffer
 
@@ -146,7 +147,8 @@ def test_the_dtype_field_reaches_networks_buffer_adam_and_policies(dtype, tmp_pa
     agent.run_episode(seed=0)
     assert agent.history.updates > 0
     for array in (agent.actor.vector, agent.critic_target.vector, agent.actor_opt.m,
-                  agent.critic_opt.v, agent.buffer.obs, agent.buffer.rewards):
+                  agent.critic_opt.v, agent.buffer.obs, agent.buffer.rewards,
+                  agent.buffer.next_obs, agent.buffer.terminated, agent.buffer.actions):
         assert array.dtype == dtype
     policy = agent.history.best_policy
     assert policy.dtype == dtype and policy.head.predict(policy.head_params, np.zeros(2, dtype)).dtype == dtype
@@ -190,3 +192,69 @@ def test_dqn_copies_its_targets_every_target_every_steps_only():
     initial = DQN(magman(continuous=False), DQNConfig(hidden=(8, 8), dtype="float64"),
                   np.random.default_rng(0))
     assert not np.array_equal(copied_at_50.target["q"].vector, initial.params["q"].vector)
+
+
+def test_a_partly_filled_buffer_samples_only_what_was_written():
+    buf = ReplayBuffer(5, obs_dim=1)
+    for r in (1.0, 2.0):
+        buf.add(np.zeros(1), 0, r, np.zeros(1), False)
+    assert set(buf.sample(500, np.random.default_rng(0)).rewards.tolist()) == {1.0, 2.0}
+    assert buf.next == 2                                    # the ring moves forward
+    tiny = ReplayBuffer(1, obs_dim=1)                      # capacity 1 is allowed
+    tiny.add(np.zeros(1), 0, 3.0, np.zeros(1), False)
+    tiny.add(np.zeros(1), 0, 4.0, np.zeros(1), False)
+    assert tiny.sample(3, np.random.default_rng(0)).rewards.tolist() == [4.0] * 3
+
+
+def test_replay_rejects_non_scalar_rewards_and_terminals():
+    buf = ReplayBuffer(3, obs_dim=1)
+    for reward, terminated in (([1.0, 2.0], False), (1.0, [False, True])):
+        with pytest.raises(ValueError, match="scalars"):
+            buf.add(np.zeros(1), 0, reward, np.zeros(1), terminated)
+    with pytest.raises(ValueError, match="capacity"):
+        ReplayBuffer(0, obs_dim=1)
+
+
+def test_adam_on_a_dict_equals_adam_on_the_flat_vector():
+    rng = np.random.default_rng(0)
+    params = {"W0": rng.standard_normal((3, 2)), "b0": rng.standard_normal(2),
+              "W1": rng.standard_normal((2, 4))}
+    flat = ParamVector(params)
+    as_dict = {k: v.copy() for k, v in params.items()}
+    opt_dict, opt_flat = Adam(as_dict, lr=0.1), Adam(flat.vector, lr=0.1)
+    for _ in range(3):
+        grads = {k: rng.standard_normal(v.shape) for k, v in params.items()}
+        opt_dict.step(as_dict, grads)
+        opt_flat.step(flat.vector, flat.flat(grads))
+    for k in params:
+        np.testing.assert_allclose(as_dict[k], flat.views[k], rtol=1e-12)
+
+
+def test_hyper_parameter_bounds():
+    for kw in ({"betas": (1.0, 0.9)}, {"betas": (0.9, 1.0)}, {"eps": 0.0}, {"lr": 0.0}):
+        with pytest.raises(ValueError):
+            Adam(np.zeros(2), **kw)
+    Adam(np.zeros(2), betas=(0.0, 0.0))                     # the closed ends are allowed
+    with pytest.raises(ValueError, match="max_norm"):
+        clip_by_norm({"W": np.ones(2)}, 0.0)
+    np.testing.assert_allclose(clip_by_norm({"W": np.ones(4)}, 0.5)["W"], 0.25)  # norm 2 → 0.5
+    for sigma, delta in ((0.0, 0.2), (1.0, 0.0)):
+        with pytest.raises(ValueError):
+            AdaptiveSigma(sigma, delta)
+    head = {"W0": np.ones((2, 2))}
+    np.testing.assert_array_equal(perturb(head, 0.0, np.random.default_rng(0))["W0"], head["W0"])
+
+
+def test_calibrated_sigma_changes_the_greedy_action_on_the_target_fraction():
+    rng = np.random.default_rng(0)
+    head = MLP([2, 16, 6], "tanh", True, "identity")
+    params = head.init(rng)
+    params["W1"] *= 20            # large logits: their RMS change says little about argmax
+    policy = Policy(None, {}, head, params)                 # discrete: argmax of 6 logits
+    obs = rng.uniform(-1, 1, (512, 2))
+    sigma = calibrate_sigma(policy, obs, 0.3, rng).sigma
+    clean = np.argmax(head.forward(policy.head_params, obs)[0], axis=1)
+    changed = [np.mean(np.argmax(head.forward({k: v + sigma * rng.standard_normal(v.shape)
+                                               for k, v in policy.head_params.items()}, obs)[0],
+                                 axis=1) != clean) for _ in range(50)]
+    assert 0.15 < np.mean(changed) < 0.45, np.mean(changed)   # the eq. 2 loop stops at the median
