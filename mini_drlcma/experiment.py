@@ -70,16 +70,21 @@ def run_trials(cfg, trials, seed, workers, out, resume=False, quiet=False,
     with make_pool(min(workers, trials)) as pool:
         futures = [pool.submit(trial_job, *job, candidate_workers) for job in jobs]
         try:
-            results = []
-            for t, fut in enumerate(futures):
-                try:
-                    results.append(fut.result())
-                except Exception as err:
-                    raise RuntimeError(f"trial {t} failed: {err!r}") from err
-            return results
+            return collect(futures)
         except BaseException:  # Ctrl-C or a failed trial: stop the other trials now
             stop_workers(pool)
             raise
+
+
+def collect(futures) -> list:
+    """The futures' results in order; a failed trial's error names the trial."""
+    results = []
+    for t, fut in enumerate(futures):
+        try:
+            results.append(fut.result())
+        except Exception as err:
+            raise RuntimeError(f"trial {t} failed: {err!r}") from err
+    return results
 
 
 def run_on_dask(jobs, address) -> list:
@@ -93,14 +98,7 @@ def run_on_dask(jobs, address) -> list:
         raise ValueError("--dask needs the dask extra: pip install '.[dask]'") from None
     with Client(address) as client:
         executor = client.get_executor(pure=False)
-        futures = [executor.submit(trial_job, *job) for job in jobs]
-        results = []
-        for t, fut in enumerate(futures):
-            try:
-                results.append(fut.result())
-            except Exception as err:
-                raise RuntimeError(f"trial {t} failed on the dask cluster: {err!r}") from err
-        return results
+        return collect([executor.submit(trial_job, *job) for job in jobs])
 
 
 def _ignore_sigint() -> None:
