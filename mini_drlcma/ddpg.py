@@ -45,7 +45,7 @@ from .learner import History, check_box, check_config, episode_seed
 from .mlp import MLP, ParamVector, huber, l2_penalty
 from .optim import Adam, clip_by_norm
 from .param_noise import AdaptiveSigma, ddpg_distance, perturb
-from .policy import Policy, scale_action
+from .policy import Policy, action_scale, scale_action
 from .replay import ReplayBuffer
 
 TD_TARGETS = ("per-sample", "broadcast")
@@ -204,6 +204,7 @@ class DDPG:
         self.critic_opt = Adam(self.critic.vector, cfg.critic_lr, eps=cfg.adam_eps)
         self.buffer = ReplayBuffer(cfg.buffer_size, n_obs, (self.n_act,), dtype=cfg.dtype)
         self.adaptive_sigma = AdaptiveSigma(cfg.sigma_init, cfg.sigma_a, cfg.noise_alpha)
+        self.to_env = action_scale(env.action_space.low, env.action_space.high)  # (mid, half)
         self.reward_scale = None if cfg.normalize_reward else 1.0  # fixed at the first update
         self.history = History()
 
@@ -271,14 +272,13 @@ class DDPG:
         cfg, history = self.cfg, self.history
         started_in_warmup = self.in_warmup()
         noisy = perturb(self.actor.views, self.adaptive_sigma.sigma, self.rng)  # eq. 1
-        low, high = self.env.action_space.low, self.env.action_space.high
         obs, _ = self.env.reset(seed=seed)
         total, done = 0.0, False
         while not done:
             if cfg.max_steps is not None and history.steps >= cfg.max_steps:
                 return None
             a = self.explore(noisy, obs)
-            next_obs, r, terminated, truncated, _ = self.env.step(scale_action(a, low, high))
+            next_obs, r, terminated, truncated, _ = self.env.step(scale_action(a, *self.to_env))
             self.buffer.add(obs, a, r, next_obs, terminated)  # bootstrap on terminated only
             history.steps += 1
             total += float(r)
@@ -312,14 +312,13 @@ def top_up(agent: DDPG, actor_params: dict, size: int, seed_rng) -> int:
     The authors' code does this before calibrating CMA-ES's σ₀, with θ*
     (``training_run.py`` ``start_cmaes``). Returns the number of episodes begun.
     """
-    low, high = agent.env.action_space.low, agent.env.action_space.high
     target, episodes = min(size, agent.cfg.buffer_size), 0
     while len(agent.buffer) < target:
         obs, _ = agent.env.reset(seed=episode_seed(seed_rng))
         episodes, done = episodes + 1, False
         while not done and len(agent.buffer) < target:
             a = agent.explore(actor_params, obs)
-            next_obs, r, terminated, truncated, _ = agent.env.step(scale_action(a, low, high))
+            next_obs, r, terminated, truncated, _ = agent.env.step(scale_action(a, *agent.to_env))
             agent.buffer.add(obs, a, r, next_obs, terminated)
             obs, done = next_obs, terminated or truncated
     return episodes

@@ -185,10 +185,10 @@ class MLP:
         self._check_input(x, "x", self.sizes[0])
         cache = []
         for layer in self.layers:
-            h = x @ params[layer.W] + params[layer.b]   # (B, n_i) @ (n_i, n_i+1): z
-            z_hat = inv_std = None
+            z = x @ params[layer.W] + params[layer.b]   # (B, n_i) @ (n_i, n_i+1)
+            h, z_hat, inv_std = z, None, None
             if layer.normed:
-                h, z_hat, inv_std = layer_norm(h, params[layer.gain], params[layer.shift])
+                h, z_hat, inv_std = layer_norm(z, params[layer.gain], params[layer.shift])
             out = activate(layer.activation, h)
             cache.append(LayerCache(x, z_hat, inv_std, out))
             x = out
@@ -198,9 +198,8 @@ class MLP:
         """The output of :meth:`forward` without a cache, for (B, n_in) or one (n_in,)
         observation (the acting path, once per env step: kept short)."""
         for layer in self.layers:
-            h = x @ params[layer.W] + params[layer.b]
-            if layer.normed:
-                h = layer_norm(h, params[layer.gain], params[layer.shift])[0]
+            z = x @ params[layer.W] + params[layer.b]
+            h = layer_norm(z, params[layer.gain], params[layer.shift])[0] if layer.normed else z
             x = activate(layer.activation, h)
         return x
 

@@ -45,9 +45,8 @@ class Policy:
         self.action_low = None if self.discrete else np.asarray(action_low, np.float64)
         self.action_high = None if self.discrete else np.asarray(action_high, np.float64)
         self.dtype = next(iter(head_params.values())).dtype
-        if not self.discrete:  # the env action is mid + half_range · out, out in [−1, 1]
-            self._mid = (self.action_high + self.action_low) / 2
-            self._half_range = (self.action_high - self.action_low) / 2
+        if not self.discrete:
+            self._mid, self._half_range = action_scale(self.action_low, self.action_high)
 
     # --- evaluation ---------------------------------------------------------
 
@@ -66,7 +65,7 @@ class Policy:
         """One head output (n_out,) → an env action (rescaled, or the argmax index)."""
         if self.discrete:
             return int(np.argmax(out))
-        return self._mid + self._half_range * out  # = scale_action(out, low, high)
+        return scale_action(out, self._mid, self._half_range)
 
     def act(self, obs):
         """The greedy action for one observation (obs_dim,), no exploration noise."""
@@ -156,9 +155,14 @@ def split_head(policy: Policy, head_layers: int) -> Policy:
     return Policy(encoder, enc_params, head, head_params, policy.action_low, policy.action_high)
 
 
-def scale_action(out: np.ndarray, low: np.ndarray, high: np.ndarray) -> np.ndarray:
-    """A head output in [−1, 1] (n_out,) → an env action in [low, high] (linear)."""
-    return (high + low) / 2 + (high - low) / 2 * out
+def action_scale(low: np.ndarray, high: np.ndarray) -> tuple:
+    """``(mid, half_range)`` of an action Box [low, high], for :func:`scale_action`."""
+    return (high + low) / 2, (high - low) / 2
+
+
+def scale_action(out: np.ndarray, mid: np.ndarray, half_range: np.ndarray) -> np.ndarray:
+    """A head output in [−1, 1] (n_out,) → the env action mid + half_range · out in [low, high]."""
+    return mid + half_range * out
 
 
 def _describe(net):

@@ -111,8 +111,8 @@ FURTHER = [
      "cut = net.n_layers - head_layers  # layers 0..cut-1 form the encoder",
      "cut = net.n_layers - head_layers + 1"),
     ("action scaling ignores the lower bound", "policy.py",
-     "self._mid = (self.action_high + self.action_low) / 2",
-     "self._mid = self.action_high / 2"),
+     "return (high + low) / 2, (high - low) / 2",
+     "return high / 2, (high - low) / 2"),
 ]
 
 
