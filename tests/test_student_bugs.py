@@ -258,3 +258,8 @@ def test_calibrated_sigma_changes_the_greedy_action_on_the_target_fraction():
                                                for k, v in policy.head_params.items()}, obs)[0],
                                  axis=1) != clean) for _ in range(50)]
     assert 0.15 < np.mean(changed) < 0.45, np.mean(changed)   # the eq. 2 loop stops at the median
+
+
+def test_adam_defaults_are_kingma_and_ba():
+    opt = Adam(np.zeros(2))
+    assert (opt.lr, opt.betas, opt.eps) == (1e-3, (0.9, 0.999), 1e-8)
