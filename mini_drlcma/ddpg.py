@@ -204,7 +204,7 @@ class DDPG:
         self.critic_opt = Adam(self.critic.vector, cfg.critic_lr, eps=cfg.adam_eps)
         self.buffer = ReplayBuffer(cfg.buffer_size, n_obs, (self.n_act,), dtype=cfg.dtype)
         self.adaptive_sigma = AdaptiveSigma(cfg.sigma_init, cfg.sigma_a, cfg.noise_alpha)
-        self.to_env = action_scale(env.action_space.low, env.action_space.high)  # (mid, half)
+        self.action_scale = action_scale(env.action_space.low, env.action_space.high)  # (mid, half)
         self.reward_scale = None if cfg.normalize_reward else 1.0  # fixed at the first update
         self.history = History()
 
@@ -278,7 +278,7 @@ class DDPG:
             if cfg.max_steps is not None and history.steps >= cfg.max_steps:
                 return None
             a = self.explore(noisy, obs)
-            next_obs, r, terminated, truncated, _ = self.env.step(scale_action(a, *self.to_env))
+            next_obs, r, terminated, truncated, _ = self.env.step(scale_action(a, *self.action_scale))
             self.buffer.add(obs, a, r, next_obs, terminated)  # bootstrap on terminated only
             history.steps += 1
             total += float(r)
@@ -318,7 +318,7 @@ def top_up(agent: DDPG, actor_params: dict, size: int, seed_rng) -> int:
         episodes, done = episodes + 1, False
         while not done and len(agent.buffer) < target:
             a = agent.explore(actor_params, obs)
-            next_obs, r, terminated, truncated, _ = agent.env.step(scale_action(a, *agent.to_env))
+            next_obs, r, terminated, truncated, _ = agent.env.step(scale_action(a, *agent.action_scale))
             agent.buffer.add(obs, a, r, next_obs, terminated)
             obs, done = next_obs, terminated or truncated
     return episodes
