@@ -278,7 +278,8 @@ class DDPG:
             if cfg.max_steps is not None and history.steps >= cfg.max_steps:
                 return None
             a = self.explore(noisy, obs)
-            next_obs, r, terminated, truncated, _ = self.env.step(scale_action(a, *self.action_scale))
+            env_action = scale_action(a, *self.action_scale)
+            next_obs, r, terminated, truncated, _ = self.env.step(env_action)
             self.buffer.add(obs, a, r, next_obs, terminated)  # bootstrap on terminated only
             history.steps += 1
             total += float(r)
@@ -318,7 +319,8 @@ def top_up(agent: DDPG, actor_params: dict, size: int, seed_rng) -> int:
         episodes, done = episodes + 1, False
         while not done and len(agent.buffer) < target:
             a = agent.explore(actor_params, obs)
-            next_obs, r, terminated, truncated, _ = agent.env.step(scale_action(a, *agent.action_scale))
+            env_action = scale_action(a, *agent.action_scale)
+            next_obs, r, terminated, truncated, _ = agent.env.step(env_action)
             agent.buffer.add(obs, a, r, next_obs, terminated)
             obs, done = next_obs, terminated or truncated
     return episodes
