@@ -29,6 +29,7 @@ def test_tutorial_fast_mode_runs(script, tmp_path):
 
 
 def test_tutorials_write_their_pictures_under_runs_tutorials(tmp_path):
+    pytest.importorskip("matplotlib")  # the pictures need the plot extra
     for script in TUTORIALS[0], TUTORIALS[2]:
         done = subprocess.run([sys.executable, str(script), "--fast"], cwd=tmp_path,
                               env=dict(os.environ, MPLBACKEND="Agg"), capture_output=True,
