@@ -120,6 +120,10 @@ def report(rows, discrete):
               f"{test.mean():>10.4f} ± {sd.mean():<7.4f} {wall:>7}")
     for name, results, _, cfg in rows:
         print(f"{name}: per trial " + ", ".join(f"{max(r.returns):.4f}" for r in results))
+        length = min(len(r.returns) for r in results)
+        spans = [(50, 500), (500, 1000), (1500, length)] if length > 1500 else [(0, length)]
+        print(f"{name}: mean return per episode over episodes " + " / ".join(
+            f"{a + 1}–{b}: {np.mean([r.returns[a:b] for r in results]):.3f}" for a, b in spans))
         if not discrete and 0 < cfg.switch_episode < cfg.episodes:
             print(f"{name}: θ* at the switch " + ", ".join(
                 f"{v:.4f}" for v in theta_star_returns(results, cfg)))
