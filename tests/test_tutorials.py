@@ -55,16 +55,14 @@ def run_paper_experiment(tmp_path, *args):
     return done.stdout
 
 
-def test_paper_experiment_fast_mode_runs(tmp_path):
-    out = run_paper_experiment(tmp_path, "--trials", "2", "--head-layers", "1")
-    assert "CMA-ES alone (initial, last 1 layer(s))" in out and "gap to best" in out
-
-
 def test_paper_experiment_runs_one_arm_per_switch_and_exploration(tmp_path):
-    out = run_paper_experiment(tmp_path, "--trials", "1", "--switch", "3", "6", "--exploration", "0.5")
+    out = run_paper_experiment(tmp_path, "--trials", "1", "--switch", "3", "6", "--exploration",
+                               "0.5", "--head-layers", "1")
     arms = [line.split(":")[0] for line in out.splitlines() if " trials in " in line]
-    assert arms == ["DDPG(3) -> CMA-ES(0.5)", "DDPG(6) -> CMA-ES(0.5)", "DDPG alone",
-                    "CMA-ES alone (initial)", "CMA-ES alone (zero)"]
+    assert arms == ["DDPG(3) -> CMA-ES(0.5, last 1 layer(s))", "DDPG(6) -> CMA-ES(0.5, last 1 layer(s))",
+                    "DDPG alone", "CMA-ES alone (initial, last 1 layer(s))",
+                    "CMA-ES alone (zero, last 1 layer(s))"]
+    assert "gap to best" in out and "θ* at the switch" in out
 
 
 # --- reference answers: the package's own functions, adapted to each blank ------
