@@ -1,28 +1,41 @@
 """The paper's Magman experiment ([dB20] sec. 5, Figs. 3 and 4), with the main job's code.
 
-Goal: compare, on Magman with a 2000-episode budget per trial,
+Goal: compare, on Magman with a 2000-episode budget per trial (``--arms``),
 
-    DDPG(50) → CMA-ES(σ_a0 = 0.5),  DDPG(50) → CMA-ES(σ_a0 = 0.25),
-    DDPG alone,                      CMA-ES alone,
+    DDPG(50) → CMA-ES(σ_a0 = 0.5),  DDPG(50) → CMA-ES(σ_a0 = 0.25)   "fine-tuned"
+    DDPG alone                                                         "ddpg-alone"
+    CMA-ES alone from the initial actor, σ₀ calibrated to 0.5          "cmaes-initial"
+    CMA-ES alone from zero, σ₀ = 0.5 (the authors' start)              "cmaes-zero"
+    DDPG(50) → sep-CMA-ES(σ_a0) (not in the paper)                     "sep"
 
-reporting the mean return per episode with 95 % bootstrapped bounds (Fig. 3)
-and the maximum return per trial, mean and 95 % CI (Fig. 4), and the gap to
-the best Magman return known (−0.3229).
+reporting the maximum return per trial (mean, 95 % bootstrapped CI, per
+trial; Fig. 4 as ``fig4_magman.png``), the mean return per episode with 95 %
+bands (Fig. 3, ``fig3_magman.png``), θ* at the switch, and the gap to the
+best Magman return known (−0.3229). ``--replot`` redraws both from the files
+of an earlier run.
+
+Each preset (``--preset``):
+
+    python tutorials/07_paper_magman_experiment.py --trials 10 --preset paper --out runs/paper_default
+    python tutorials/07_paper_magman_experiment.py --trials 10 --preset released-code --out runs/paper_released
+
+What to expect (README, "Reproducing the paper"; 10 trials here): with
+``paper`` (this package's DDPG as the paper describes it) DDPG alone is the
+best arm (about −0.35) and DDPG(50) → CMA-ES(0.5) ends near −0.65; with
+``released-code`` (what the authors' code does, the (B, B) TD target first)
+DDPG alone drops to about −0.77 and the fine-tuned arms learn faster than it
+(Fig. 3), but their maximum returns (about −0.69 to −0.78) overlap DDPG
+alone's. ``--td-target`` swaps only the TD target (the ablations).
 
 With ``--discrete`` it runs the discrete-action version instead: DQN alone vs
 DQN → CMA-ES on the on/off Magman and on CartPole-v1, tested on 100 episodes.
-
 With ``--head-layers 1`` (not in the paper) the CMA-ES arms tune only the
-actor's last layer (260 parameters), the first two frozen as the encoder.
-``--switch 50 200`` runs one fine-tuned arm per switch episode (the paper's
-Fig. 3 compares several), ``--exploration 0.5`` keeps only that σ_a0.
+actor's last layer (260 parameters). ``--switch 50 200`` runs one fine-tuned
+arm per switch episode, ``--exploration 0.5`` keeps only that σ_a0.
 
-Expected runtime on 2 cores: ``--trials 10 --head-layers 1 --switch 50 200
---exploration 0.5`` 31 minutes (DDPG alone is the slow arm, 200,000 gradient
-updates per trial: 22 of the 31); ``--fast`` (smaller actor, 40 short
-episodes) a few seconds.
-
-Run:  python tutorials/07_paper_magman_experiment.py --trials 10 --workers 2 --head-layers 1 --switch 50 200 --exploration 0.5
+Runtime on 2 cores: a CMA-ES arm of 10 trials about 7 minutes, DDPG alone
+15 minutes with ``paper`` (200,000 updates per trial) and about 4 with
+``released-code``; ``--fast`` (a 16×16 actor, 40 short episodes) seconds.
 """
 
 import argparse
