@@ -95,8 +95,8 @@ class DQNConfig:
 # Atari/CarRacing budgets): used by tutorial 5, tutorial 7 --discrete and
 # tests/benchmarks/bench_agents.py.
 CARTPOLE = DQNConfig(episodes=10**6, max_steps=50_000, lr=1e-3, batch_size=64, train_every=1,
-                     target_every=200, warmup_steps=1000, buffer_size=50_000, l2=1e-4,
-                     gamma=0.98, epsilon_floor=0.0)
+                     target_every=100, warmup_steps=1000, buffer_size=50_000, l2=1e-4,
+                     gamma=0.99, epsilon_floor=0.0)  # γ 0.99, copies every 100: the final policy holds
 
 
 def td_target(rewards, terminated, gamma, q_next_target, logits_next_target):

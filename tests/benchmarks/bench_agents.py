@@ -31,8 +31,8 @@ def train_with_evals(agent, env, eval_every, seed):
         if agent.history.steps >= next_eval:
             evals.append((agent.history.steps, evaluate(env, agent.policy().act, 10, seed).mean))
             next_eval += eval_every
-    evals.append((agent.history.steps, evaluate(env, agent.policy().act, 10, seed).mean))
-    return evals
+    evals.append((agent.history.steps, evaluate(env, agent.policy().act, 20, seed).mean))
+    return evals  # the last entry: the final policy, 20 greedy episodes
 
 
 def run(name, make_agent, env_id, seeds, eval_every):
