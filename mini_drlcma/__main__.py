@@ -21,6 +21,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import difflib
+import importlib.util
 import json
 import os
 import signal
@@ -31,10 +32,10 @@ import gymnasium as gym
 import numpy as np
 
 from . import MAGMAN_ID, check_minatar
-from .experiment import (plot_learning_curve, run_trials, trial_files, write_json_atomic,
-                         write_results)
+from .experiment import plot_learning_curve, run_trials, trial_files, write_results
 from .config import PRESETS, FinetuneConfig
-from .finetune import make_env
+from .finetune import checkpoint_generation, make_env
+from .results import write_json_atomic
 
 RESULT_FILES = ("episodes.csv", "summary.json", "config.json")
 
@@ -43,7 +44,7 @@ class _Formatter(argparse.RawDescriptionHelpFormatter, argparse.ArgumentDefaults
     """Keeps the description's layout and shows every option's default."""
 
 
-def parse_args(argv=None):
+def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="python -m mini_drlcma", formatter_class=_Formatter,
                                 description=__doc__.replace("``", ""))
     p.add_argument("--preset", default=None, metavar="NAME",
@@ -90,7 +91,47 @@ def parse_args(argv=None):
     p.add_argument("--resume", metavar="DIR", default=None,
                    help="continue the run stored in DIR (its finished trials are kept)")
     p.add_argument("--quiet", action="store_true", help="no per-episode progress lines")
-    return p.parse_args(argv)
+    return p
+
+
+def parse_args(argv=None):
+    return build_parser().parse_args(argv)
+
+
+# The options a resumed run may change: they decide how and where it runs, not its numbers.
+RESUMABLE = ("resume", "workers", "dask", "quiet")
+
+# (flag, the args attribute, the smallest value allowed); None is always allowed (the preset's)
+COUNT_FLAGS = (("--episodes", "episodes", 1), ("--switch-episode", "switch_episode", 0),
+               ("--drl-steps", "drl_steps", 1), ("--cmaes-episodes", "cmaes_episodes", 0),
+               ("--rollouts", "rollouts", 1), ("--trials", "trials", 1),
+               ("--workers", "workers", 1), ("--test-episodes", "test_episodes", 1))
+
+
+def check_flags(args) -> None:
+    """Every numeric flag in its range, and the extras the flags need, before any work;
+    a ValueError names the flag as the user typed it."""
+    for flag, name, low in COUNT_FLAGS:
+        value = getattr(args, name)
+        if value is not None and value < low:
+            raise ValueError(f"{flag} must be at least {low}, got {value}")
+    for flag, value in (("--exploration", args.exploration), ("--sigma0", args.sigma0)):
+        if value is not None and not value > 0:
+            raise ValueError(f"{flag} must be positive, got {value}")
+    if args.dask is not None and importlib.util.find_spec("distributed") is None:
+        raise ValueError("--dask needs the dask extra: pip install 'mini_drlcma[dask]' "
+                         "(from a clone: pip install '.[dask]')")
+
+
+def check_resume_flags(args) -> None:
+    """--resume continues a run as it was configured: a flag that would change its numbers
+    is an error, not silently ignored."""
+    defaults = vars(build_parser().parse_args([]))
+    changed = [f"--{name.replace('_', '-')}" for name, value in vars(args).items()
+               if name not in RESUMABLE and value != defaults[name]]
+    if changed:
+        raise ValueError(f"--resume continues the run with its own configuration: drop "
+                         f"{', '.join(changed)} (only --workers, --dask and --quiet may change)")
 
 
 def check_env_id(env_id: str) -> gym.envs.registration.EnvSpec:
@@ -107,14 +148,12 @@ def check_env_id(env_id: str) -> gym.envs.registration.EnvSpec:
 
 def config_from_args(args) -> FinetuneConfig:
     """The run's config; raises ValueError/TypeError with a clear message on bad input."""
+    check_flags(args)
     check_minatar(args.env)
     spec = check_env_id(args.env)
     algo = args.algo
     if algo is None:
         algo = "dqn" if isinstance(gym.make(spec.id).action_space, gym.spaces.Discrete) else "ddpg"
-    if args.trials < 1 or args.workers < 1:
-        raise ValueError(f"--trials and --workers must be at least 1, "
-                         f"got {args.trials} and {args.workers}")
     preset = args.preset or ("minatar" if args.env.startswith("MinAtar/") else "paper")
     if preset not in PRESETS:
         raise ValueError(f"--preset must be one of {', '.join(PRESETS)}, got {preset!r}")
@@ -123,6 +162,10 @@ def config_from_args(args) -> FinetuneConfig:
         raise ValueError(f"--preset {preset} is for {MAGMAN_ID} with ddpg")
     if preset == "minatar" and not (args.env.startswith("MinAtar/") and algo == "dqn"):
         raise ValueError("--preset minatar is for MinAtar ids (MinAtar/Breakout-v1, ...) with dqn")
+    layers = len(base.ddpg.hidden) + 1
+    if args.head_layers is not None and (algo != "ddpg" or not 1 <= args.head_layers <= layers):
+        raise ValueError(f"--head-layers must be 1..{layers} (the actor's layers), and only "
+                         f"with --algo ddpg, got {args.head_layers}")
     given = lambda value, default: default if value is None else value  # noqa: E731
     agent = {"dtype": args.dtype}
     if args.drl_steps is not None:
@@ -152,7 +195,13 @@ def prepare_out(out: str, cfg: FinetuneConfig, resume: bool) -> None:
                              f"it, or choose another --out")
     elif os.path.isdir(out) and any(os.path.exists(os.path.join(out, f)) for f in RESULT_FILES):
         raise ValueError(f"{out} holds another run's files; choose another --out")
-    os.makedirs(out, exist_ok=True)
+    try:
+        os.makedirs(out, exist_ok=True)
+        probe = os.path.join(out, ".write_test")
+        open(probe, "w").close()
+        os.remove(probe)
+    except OSError as err:
+        raise ValueError(f"--out {out}: cannot write there ({err.strerror})") from None
 
 
 def describe(cfg: FinetuneConfig) -> str:
@@ -189,14 +238,24 @@ def print_table(summary, wall) -> None:
           f"(total wall time {wall:.1f} s)")
 
 
+def trial_status(out: str, trial: int) -> str:
+    """Where trial ``trial`` of the run in ``out`` stands: finished, resumable from a
+    checkpoint's generation, or to start again from the beginning."""
+    files = trial_files(out, trial)
+    if os.path.exists(files["result"]):
+        return f"trial {trial}: finished"
+    if os.path.exists(files["checkpoint"]):
+        return (f"trial {trial}: resumes from its checkpoint at CMA-ES generation "
+                f"{checkpoint_generation(files['checkpoint'])} (later generations run again)")
+    return f"trial {trial}: starts from the beginning (its checkpoint is first written at the switch)"
+
+
 def report_interrupt(out: str, trials: int, elapsed: float) -> None:
-    """After Ctrl-C: which trials finished, which can resume, and the command."""
-    done = [t for t in range(trials) if os.path.exists(trial_files(out, t)["result"])]
-    saved = [t for t in range(trials) if os.path.exists(trial_files(out, t)["checkpoint"])]
-    print(f"\ninterrupted after {elapsed:.0f} s: {len(done)} of {trials} trials finished"
-          + (f", trials {saved} have a checkpoint (CMA-ES phase)" if saved else "")
-          + "; the others start again from the beginning.\n"
-          f"continue with:  python -m mini_drlcma --resume {out}", file=sys.stderr)
+    """After Ctrl-C: where each trial stands, and the command that continues the run."""
+    lines = [f"\ninterrupted after {elapsed:.0f} s:"]
+    lines += [f"  {trial_status(out, t)}" for t in range(trials)]
+    lines.append(f"continue with:  python -m mini_drlcma --resume {out}")
+    print("\n".join(lines), file=sys.stderr)
 
 
 def _interrupt(signum, frame):
@@ -207,6 +266,8 @@ def main(argv=None) -> int:
     args = parse_args(argv)
     try:
         if args.resume:
+            check_resume_flags(args)
+            check_flags(args)
             path = os.path.join(args.resume, "config.json")
             if not os.path.exists(path):
                 raise ValueError(f"--resume {args.resume}: no config.json there to resume")
@@ -228,6 +289,8 @@ def main(argv=None) -> int:
     budget = f"{cfg.episodes} episodes x " if cfg.cmaes_episodes is None else ""
     print(f"{method} on {cfg.env_id}: {budget}{args.trials} trials, "
           f"{where}, output in {args.out}", flush=True)
+    if args.resume:
+        print("\n".join(trial_status(args.out, t) for t in range(args.trials)), flush=True)
     start = time.perf_counter()
     signal.signal(signal.SIGTERM, _interrupt)  # `kill` stops the workers too, as Ctrl-C does
     try:

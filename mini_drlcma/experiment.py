@@ -26,7 +26,7 @@ import numpy as np
 from . import MAGMAN_ID
 from .evaluate import bootstrap_ci
 from .finetune import FinetuneConfig, run_trial
-from .results import TrialResult
+from .results import TrialResult, write_json_atomic
 
 BEST_KNOWN_MAGMAN = -0.3229  # the best Magman return known (de Bruin et al.; 101 steps)
 BLAS_THREAD_VARS = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
@@ -121,13 +121,6 @@ def stop_workers(pool: ProcessPoolExecutor) -> None:
     for process in processes:
         process.terminate()
     pool.shutdown(wait=False, cancel_futures=True)
-
-
-def write_json_atomic(path, obj) -> None:
-    tmp = f"{path}.tmp"
-    with open(tmp, "w") as f:
-        json.dump(obj, f, indent=2)
-    os.replace(tmp, path)
 
 
 def write_results(out, cfg, results, seed) -> dict:

@@ -332,6 +332,12 @@ class Trial:
                  f"{ev.mean:.4f} ± {ev.std:.4f}")
 
 
+def checkpoint_generation(path) -> int:
+    """The CMA-ES generation a checkpoint written by :meth:`Trial.save` resumes from."""
+    with np.load(path, allow_pickle=False) as f:
+        return int(f["generation"])
+
+
 def run_trial(cfg: FinetuneConfig, seed: int = 0, executor=None, trial: int = 0,
               log=None, checkpoint=None, resume: bool = False) -> TrialResult:
     """DRL → switch → CMA-ES → test. Returns the :class:`TrialResult`.

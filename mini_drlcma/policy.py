@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import json
 import os
-import tempfile
 
 import numpy as np
 
@@ -190,14 +189,14 @@ def _build(spec):
 
 
 def save_npz_atomic(path, arrays: dict) -> None:
-    """``np.savez`` to a temporary file in the same folder, then ``os.replace``."""
-    path = os.fspath(path)
-    folder = os.path.dirname(os.path.abspath(path))
-    fd, tmp = tempfile.mkstemp(dir=folder, suffix=".npz")
+    """``np.savez`` to ``path.tmp`` beside it, then ``os.replace``: the file appears whole
+    or not at all, with the mode the umask gives every other file of a run."""
+    tmp = f"{os.fspath(path)}.tmp"
     try:
-        with os.fdopen(fd, "wb") as f:
+        with open(tmp, "wb") as f:
             np.savez(f, **arrays)
         os.replace(tmp, path)
     except BaseException:
-        os.unlink(tmp)
+        if os.path.exists(tmp):
+            os.unlink(tmp)
         raise

@@ -3,8 +3,9 @@
 from __future__ import annotations
 
 import json
+import math
 import os
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 
 import numpy as np
 
@@ -31,15 +32,34 @@ class TrialResult:
         """``stem.json`` (every field but the policy) and ``stem.policy.npz`` (the best
         policy, :meth:`Policy.load` reads it), each written atomically."""
         self.best_policy.save(f"{stem}.policy.npz")
-        record = {k: v for k, v in vars(self).items() if k != "best_policy"}
-        tmp = f"{stem}.json.tmp"
-        with open(tmp, "w") as f:
-            json.dump(record, f)
-        os.replace(tmp, f"{stem}.json")
+        write_json_atomic(f"{stem}.json",
+                          {k: v for k, v in vars(self).items() if k != "best_policy"}, indent=None)
 
     @classmethod
     def load(cls, stem) -> "TrialResult":
-        """Inverse of :meth:`save`."""
+        """Inverse of :meth:`save` (a null number is read back as the field's default)."""
         with open(f"{stem}.json") as f:
             record = json.load(f)
+        defaults = {f.name: f.default for f in fields(cls)}
+        record = {k: defaults[k] if v is None else v for k, v in record.items()}
         return cls(best_policy=Policy.load(f"{stem}.policy.npz"), **record)
+
+
+def strict_json(obj):
+    """``obj`` with every NaN or infinite float replaced by None, so that the file is
+    JSON (which has no NaN) and a strict parser reads it."""
+    if isinstance(obj, float):
+        return obj if math.isfinite(obj) else None
+    if isinstance(obj, dict):
+        return {k: strict_json(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [strict_json(v) for v in obj]
+    return obj
+
+
+def write_json_atomic(path, obj, indent=2) -> None:
+    """``obj`` as strict JSON (NaN written as null) to ``path``, atomically."""
+    tmp = f"{path}.tmp"
+    with open(tmp, "w") as f:
+        json.dump(strict_json(obj), f, indent=indent, allow_nan=False)
+    os.replace(tmp, path)

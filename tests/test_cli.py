@@ -53,14 +53,105 @@ def test_resume_keeps_finished_trials(tmp_path):
 
 
 @pytest.mark.parametrize("extra, message", [
-    (["--head-layers", "7"], "head_layers must be None or 1..3"),
+    (["--head-layers", "7"], "--head-layers must be 1..3"),
     (["--env", "Magman-v0"], "did you mean 'mini_drlcma/Magman-v0'"),
+    (["--test-episodes", "-1"], "--test-episodes must be at least 1, got -1"),
+    (["--episodes", "0"], "--episodes must be at least 1, got 0"),
+    (["--switch-episode", "-2"], "--switch-episode must be at least 0, got -2"),
+    (["--rollouts", "0"], "--rollouts must be at least 1, got 0"),
+    (["--exploration", "-0.5"], "--exploration must be positive, got -0.5"),
+    (["--sigma0", "0"], "--sigma0 must be positive, got 0.0"),
+    (["--cmaes-episodes", "-1"], "--cmaes-episodes must be at least 0, got -1"),
 ])
-def test_options_are_checked_before_any_work(tmp_path, capsys, extra, message):
-    start = time.perf_counter()
-    assert main(QUICK + extra + ["--out", str(tmp_path / "x")]) == 2
-    assert message in capsys.readouterr().err
-    assert time.perf_counter() - start < 5
+def test_options_are_checked_before_any_work_and_name_the_flag(tmp_path, capsys, extra,
+                                                                message):
+    out = tmp_path / "x"
+    assert main(QUICK + extra + ["--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert err == f"error: {err[7:]}" and err.count("\n") == 1   # one line
+    assert message in err
+    assert not out.exists()                                        # nothing written
+
+
+@pytest.mark.parametrize("where", ["below_a_file", "/proc/mini_drlcma_cannot_write_here"])
+def test_out_where_nothing_can_be_written_is_one_line(tmp_path, capsys, where):
+    (tmp_path / "f").write_text("")
+    out = str(tmp_path / "f" / "sub") if where == "below_a_file" else where
+    assert main(QUICK + ["--out", out]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith(f"error: --out {out}: cannot write there") and err.count("\n") == 1
+
+
+def test_dask_without_the_extra_writes_nothing(tmp_path, capsys, monkeypatch):
+    monkeypatch.setitem(sys.modules, "distributed", None)   # as if the extra were missing
+    out = tmp_path / "d"
+    assert main(QUICK + ["--dask", "tcp://127.0.0.1:1", "--out", str(out)]) == 2
+    assert "--dask needs the dask extra: pip install" in capsys.readouterr().err
+    assert not out.exists()
+
+
+def test_resume_refuses_flags_that_would_change_the_run(tmp_path, capsys):
+    out = tmp_path / "r"
+    assert main(QUICK + ["--out", str(out)]) == 0
+    before = (out / "episodes.csv").read_text()
+    assert main(["--resume", str(out), "--trials", "5", "--episodes", "100"]) == 2
+    err = capsys.readouterr().err
+    assert "drop --episodes, --trials" in err and err.count("\n") == 1
+    assert (out / "episodes.csv").read_text() == before
+    assert main(["--resume", str(out), "--quiet", "--workers", "2"]) == 0   # how it runs may change
+
+
+def test_interrupt_and_resume_say_which_generation_each_trial_resumes_from(tmp_path, capsys):
+    from mini_drlcma.__main__ import report_interrupt
+    from mini_drlcma.experiment import trial_files
+    cfg = FinetuneConfig(episodes=2 + 6 * 4, switch_episode=2, popsize=6, test_episodes=1,
+                         checkpoint_every=2, env_kwargs=(("max_seconds", 0.1),),
+                         ddpg=DDPGConfig(hidden=(8, 8)))
+    t = Trial(cfg, seed=0)
+    t.run_drl()
+    for _ in range(3):
+        t.run_generation()
+    t.save(trial_files(tmp_path, 1)["checkpoint"], 1.0)
+    (tmp_path / "trial_0.json").write_text("{}")
+    report_interrupt(str(tmp_path), 3, 12.0)
+    err = capsys.readouterr().err
+    assert "trial 0: finished" in err
+    assert "trial 1: resumes from its checkpoint at CMA-ES generation 3" in err
+    assert "trial 2: starts from the beginning" in err
+    assert "the others" not in err and f"--resume {tmp_path}" in err
+
+
+def strict_json(text):
+    """json.loads that refuses NaN and Infinity (not JSON), as strict parsers do."""
+    def refuse(constant):
+        raise ValueError(f"{constant} is not JSON")
+    return json.loads(text, parse_constant=refuse)
+
+
+def test_result_files_are_strict_json_and_read_back(tmp_path):
+    from mini_drlcma.results import TrialResult
+    out = tmp_path / "j"
+    assert main(QUICK + ["--switch-episode", "50", "--out", str(out)]) == 0  # DRL alone: σ₀ NaN
+    for name in ("summary.json", "trial_0.json", "config.json"):
+        strict_json((out / name).read_text())
+    summary = strict_json((out / "summary.json").read_text())
+    assert summary["trials"][0]["sigma0"] is None and summary["trials"][0]["distill_agreement"] is None
+    back = TrialResult.load(out / "trial_0")
+    assert np.isnan(back.sigma0) and np.isnan(back.distill_agreement)
+
+
+def test_every_file_of_a_run_gets_the_umask_mode(tmp_path):
+    old = os.umask(0o022)
+    try:
+        out = tmp_path / "m"
+        assert main(QUICK + ["--out", str(out)]) == 0
+        cfg = FinetuneConfig(episodes=8, switch_episode=2, popsize=6, test_episodes=1,
+                             env_kwargs=(("max_seconds", 0.1),), ddpg=DDPGConfig(hidden=(8, 8)))
+        run_trial(cfg, 0, checkpoint=str(out / "c.npz"))
+    finally:
+        os.umask(old)
+    modes = {p.name: p.stat().st_mode & 0o777 for p in out.iterdir()}
+    assert modes and set(modes.values()) == {0o644}, modes
 
 
 def test_out_naming_a_file_is_a_clear_error(tmp_path, capsys):

@@ -161,12 +161,12 @@ def test_cli_fixed_sigma0_replaces_the_calibration(tmp_path):
 @pytest.mark.parametrize("extra, message", [
     (["--env", "NoSuchEnv-v0"], "unknown environment"),
     (["--algo", "ddpg"], "does not fit"),
-    (["--episodes", "-1"], "episodes"),
-    (["--exploration", "0"], "exploration"),
-    (["--rollouts", "0"], "rollouts"),
-    (["--workers", "0"], "workers"),
-    (["--sigma0", "0"], "sigma0"),
-    (["--head-layers", "1"], "head_layers"),  # CartPole: DQN, whose head is one layer
+    (["--episodes", "-1"], "--episodes must be at least 1"),
+    (["--exploration", "0"], "--exploration must be positive"),
+    (["--rollouts", "0"], "--rollouts must be at least 1"),
+    (["--workers", "0"], "--workers must be at least 1"),
+    (["--sigma0", "0"], "--sigma0 must be positive"),
+    (["--head-layers", "1"], "only with --algo ddpg"),  # CartPole: DQN, whose head is one layer
 ])
 def test_cli_bad_input(tmp_path, capsys, extra, message):
     assert main(CLI + extra + ["--out", str(tmp_path / "x")]) == 2

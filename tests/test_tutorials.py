@@ -139,6 +139,46 @@ def test_check_catches_a_wrong_answer(capsys):
     assert "FAIL" in capsys.readouterr().out
 
 
+def test_every_batch_of_the_td_target_check_catches_the_classic_mistakes():
+    module = load("ex03_td_target")
+    mistakes = {
+        "max Q⁻ instead of Q⁻ at argmax π⁻":
+            lambda r, t, g, q, logits: r + (1 - t) * g * q.max(axis=1),
+        "bootstraps from terminal states":
+            lambda r, t, g, q, logits: r + g * q[np.arange(len(r)), logits.argmax(axis=1)],
+    }
+    for args in module.check_batches():
+        expected = module.reference(*args)
+        np.testing.assert_allclose(dqn.td_target(*args), expected)
+        for what, wrong in mistakes.items():
+            assert not np.allclose(wrong(*args), expected), (what, len(args[0]))
+
+
+def test_a_fail_message_is_cut_at_a_line_end_not_inside_a_number():
+    checking = load("checking")
+    lines = [f"row {i}: 0.{'7' * 40}" for i in range(20)]       # 20 lines of 48 characters
+    short = checking.shorten("\n".join(lines))
+    kept = short.split("\n")
+    assert len(short) <= 300 + len("\n  [...]") and kept[-1] == "  [...]"
+    assert kept[:-1] == lines[:len(kept) - 1]                     # whole lines only
+    assert checking.shorten("one line") == "one line"
+
+
+def test_without_minatar_the_tutorials_say_how_to_install_it(tmp_path):
+    script = ROOT / "tutorials" / "08_pixel_experiment.py"
+    hide = ("import runpy, sys; sys.modules['minatar'] = None; "
+            f"sys.argv = [{str(script)!r}, '--fast']; runpy.run_path(sys.argv[0], run_name='__main__')")
+    done = subprocess.run([sys.executable, "-c", hide], cwd=tmp_path, capture_output=True,
+                          text=True, timeout=60)
+    assert done.returncode == 2 and "Traceback" not in done.stderr
+    assert done.stderr.startswith("error: MinAtar/Breakout-v1 needs MinAtar") and \
+        "pip install 'mini_drlcma[minatar]'" in done.stderr
+    help_07 = subprocess.run([sys.executable, str(ROOT / "tutorials" /
+                                                  "07_paper_magman_experiment.py"), "--help"],
+                             capture_output=True, text=True, timeout=60).stdout
+    assert "{paper,released-code}" in help_07 and "minatar" not in help_07
+
+
 def test_pixel_experiment_fast_mode_prints_table_2(tmp_path):
     pytest.importorskip("minatar")
     script = ROOT / "tutorials" / "08_pixel_experiment.py"

@@ -80,7 +80,8 @@ def main(fast=False, out="runs/tutorials"):
 
 if __name__ == "__main__":
     parser = argparse.ArgumentParser(description=__doc__)
-    parser.add_argument("--fast", action="store_true")
+    parser.add_argument("--fast", action="store_true",
+                        help="3 episodes per controller instead of 20: seconds")
     parser.add_argument("--out", default="runs/tutorials", help="folder for the picture")
     args = parser.parse_args()
     main(args.fast, args.out)

@@ -61,7 +61,8 @@ def regression(steps):
 
 if __name__ == "__main__":
     parser = argparse.ArgumentParser(description=__doc__)
-    parser.add_argument("--fast", action="store_true")
+    parser.add_argument("--fast", action="store_true",
+                        help="500 Adam steps of the regression instead of 3000: seconds")
     fast = parser.parse_args().fast
     gradient_check()
     regression(500 if fast else 3000)

@@ -63,7 +63,8 @@ def plot(traces, path):
 
 if __name__ == "__main__":
     parser = argparse.ArgumentParser(description=__doc__)
-    parser.add_argument("--fast", action="store_true")
+    parser.add_argument("--fast", action="store_true",
+                        help="60 / 100 generations instead of 1000 / 3000, a looser check: seconds")
     parser.add_argument("--out", default="runs/tutorials", help="folder for the plot")
     args = parser.parse_args()
     sphere_es, sphere_trace = run("sphere", sphere, 3 * np.ones(8), 1.0,

@@ -44,7 +44,8 @@ def plot(history, delta, path):
 
 if __name__ == "__main__":
     parser = argparse.ArgumentParser(description=__doc__)
-    parser.add_argument("--fast", action="store_true")
+    parser.add_argument("--fast", action="store_true",
+                        help="5 episodes instead of 50: seconds, to check it runs; the returns are not comparable")
     parser.add_argument("--out", default="runs/tutorials", help="folder for the plot")
     args = parser.parse_args()
     fast = args.fast

@@ -27,7 +27,9 @@ from mini_drlcma.evaluate import evaluate
 
 if __name__ == "__main__":
     parser = argparse.ArgumentParser(description=__doc__)
-    parser.add_argument("--fast", action="store_true")
+    parser.add_argument("--fast", action="store_true",
+                        help="3000 steps instead of 30,000: seconds, to check it runs; DQN "
+                             "has not learned yet")
     fast = parser.parse_args().fast
     env = gym.make("CartPole-v1")
     # settings for CartPole (the paper's defaults are meant for Atari-size budgets)

@@ -26,7 +26,9 @@ from mini_drlcma.finetune import FinetuneConfig, Trial
 
 if __name__ == "__main__":
     parser = argparse.ArgumentParser(description=__doc__)
-    parser.add_argument("--fast", action="store_true")
+    parser.add_argument("--fast", action="store_true",
+                        help="a 16x16 actor, 120 episodes of 0.4 s: seconds, to check the "
+                             "pipeline runs; its returns are not comparable with a full run's")
     parser.add_argument("--out", default="runs/tutorials", help="folder for the plot")
     args = parser.parse_args()
     fast = args.fast
@@ -47,6 +49,8 @@ if __name__ == "__main__":
     print(f"\n{'policy':<28} {'test return (10 episodes)':>26}")
     print(f"{'DDPG θ* (before CMA-ES)':<28} {before.mean:>18.4f} ± {before.std:.4f}")
     print(f"{'after CMA-ES fine-tuning':<28} {after.mean:>18.4f} ± {after.std:.4f}")
+    if fast:
+        print("fast mode: 0.4 s episodes and a 16x16 actor; these returns compare with nothing")
     assert after.mean >= before.mean - 1e-9, "the fine-tuned policy tests below θ*"
     try:
         import matplotlib

@@ -57,6 +57,7 @@ from mini_drlcma.config import PRESETS, FinetuneConfig
 from mini_drlcma.results import TrialResult
 
 BEST_KNOWN = BEST_KNOWN_MAGMAN  # the best Magman return known (101 steps)
+MAGMAN_PRESETS = ("paper", "released-code")  # the presets for this experiment
 
 
 ARMS = ("fine-tuned", "ddpg-alone", "cmaes-initial", "cmaes-zero", "sep")
@@ -117,7 +118,7 @@ def theta_star_returns(results, cfg):
     return [max(r.returns[first:cfg.switch_episode]) for r in results]
 
 
-def report(rows, discrete):
+def report(rows, discrete, fast=False):
     """Max return per trial (mean, 95 % CI, per trial), its gap to the best known, the test
     returns, θ* at the switch and the wall time of each arm."""
     print(f"\n{'method':<40} {'max return per trial (95 % CI)':>32} {'gap to best':>12} "
@@ -125,7 +126,7 @@ def report(rows, discrete):
     for name, results, wall, cfg in rows:
         best = np.array([max(r.returns) for r in results])
         lo, hi = bootstrap_ci(best, np.random.default_rng(0))
-        gap = "-" if discrete else f"{best.mean() - BEST_KNOWN:.4f}"
+        gap = "-" if discrete or fast else f"{best.mean() - BEST_KNOWN:.4f}"
         test = np.array([r.test_mean for r in results])
         sd = np.array([r.test_std for r in results])
         wall = "-" if wall is None else f"{wall:.0f}"
@@ -142,7 +143,7 @@ def report(rows, discrete):
                 f"{v:.4f}" for v in theta_star_returns(results, cfg)))
 
 
-def plot(rows, out, discrete):
+def plot(rows, out, discrete, fast=False):
     """[dB20] Fig. 3 (fig3_*.png: mean return per episode, 95 % bands, switches marked) and
     Fig. 4 (fig4_*.png: each trial's maximum return, and their mean with a 95 % CI)."""
     try:
@@ -155,7 +156,7 @@ def plot(rows, out, discrete):
     runs = {name: results for name, results, _, _ in rows}
     switches = [cfg.switch_episode for _, _, _, cfg in rows
                 if 0 < cfg.switch_episode < cfg.episodes]
-    best_known = None if discrete else BEST_KNOWN
+    best_known = None if discrete or fast else BEST_KNOWN
     tag = "discrete" if discrete else "magman"
     fig, ax = plt.subplots(figsize=(8, 4.5))
     draw_curves(ax, runs, switches, best_known)
@@ -208,14 +209,17 @@ def main():
     parser.add_argument("--out", default="runs/paper")
     parser.add_argument("--head-layers", type=int, default=None,
                         help="CMA-ES tunes only the actor's last N layers (default: all)")
-    parser.add_argument("--preset", choices=sorted(PRESETS), default="paper",
+    parser.add_argument("--preset", choices=MAGMAN_PRESETS, default="paper",
                         help="the configuration the arms start from (default: %(default)s)")
     parser.add_argument("--arms", nargs="+", choices=ARMS, default=list(ARMS[:4]),
                         help="which arms to run (default: %(default)s)")
     parser.add_argument("--td-target", choices=["per-sample", "broadcast"], default=None,
                         help="override the preset's DDPG TD target (for the ablations)")
     parser.add_argument("--discrete", action="store_true", help="the DQN experiment instead")
-    parser.add_argument("--fast", action="store_true", help="tiny budgets (seconds)")
+    parser.add_argument("--fast", action="store_true",
+                        help="a 16x16 actor, 0.4 s episodes, 40 episodes, at most 2 trials: "
+                             "seconds, to check the experiment runs; its returns are not "
+                             "comparable with the full runs' or the best known")
     parser.add_argument("--replot", action="store_true",
                         help="run nothing: redraw the table and figures from the arms' files in --out")
     args = parser.parse_args()
@@ -240,8 +244,11 @@ def main():
         write_results(out, cfg, results, args.seed)
         rows.append((name, results, wall, cfg))
         print(f"{name}: {args.trials} trials in {wall:.0f} s", flush=True)
-    report(rows, args.discrete)
-    plot(rows, args.out, args.discrete)
+    report(rows, args.discrete, args.fast)
+    if args.fast:
+        print("fast mode: tiny budgets on 0.4 s episodes; these returns compare with nothing "
+              "(not with full runs, nor with the best known return)")
+    plot(rows, args.out, args.discrete, args.fast)
     if not args.replot:
         with open(os.path.join(args.out, "experiment.json"), "w") as f:
             json.dump({name: {"max_returns": [max(r.returns) for r in results], "wall_seconds": wall}

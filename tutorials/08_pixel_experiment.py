@@ -28,6 +28,7 @@ either's folder. What it showed here is in the README, "The pixel experiments".
 
 import argparse
 import os
+import sys
 from dataclasses import replace
 
 import numpy as np
@@ -55,7 +56,9 @@ def parse_args():
     p.add_argument("--cmaes-episodes", type=int, default=2000, help="CMA-ES episodes per seed")
     p.add_argument("--out", default="runs/pixels_breakout", help="output folder")
     p.add_argument("--replot", metavar="DIR", help="table and figure from DIR's trial files")
-    p.add_argument("--fast", action="store_true", help="a tiny budget, for the tests")
+    p.add_argument("--fast", action="store_true",
+                   help="one seed, 1000 frames, 42 CMA-ES episodes, 5 test episodes: seconds, "
+                        "to check the pipeline runs; its numbers compare with nothing")
     return p.parse_args()
 
 
@@ -156,7 +159,11 @@ def load(out):
 
 def main():
     args = parse_args()
-    check_minatar(args.env)
+    try:
+        check_minatar(args.env)
+    except ModuleNotFoundError as err:
+        print(f"error: {err}", file=sys.stderr)
+        sys.exit(2)
     cfg = config(args)
     if args.replot:
         args.out, results = args.replot, load(args.replot)

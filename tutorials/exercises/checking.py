@@ -15,10 +15,20 @@ def run_check(name: str, compare) -> bool:
         print(f"FAIL {name}: not implemented yet (fill in the blank)")
         return False
     except (AssertionError, ValueError, TypeError, IndexError) as err:
-        print(f"FAIL {name}: {type(err).__name__}: {str(err).strip()[:300]}")
+        print(f"FAIL {name}: {type(err).__name__}: {shorten(str(err).strip())}")
         return False
     print(f"PASS {name}")
     return True
+
+
+def shorten(message: str, limit: int = 300) -> str:
+    """``message`` cut at the last line end before ``limit`` characters (never inside a
+    line, so never inside a number); a first line longer than that is kept whole."""
+    if len(message) <= limit:
+        return message
+    cut = message.rfind("\n", 0, limit)
+    kept = message[:cut] if cut > 0 else message.split("\n", 1)[0]
+    return kept + "\n  [...]" if len(kept) < len(message) else kept
 
 
 def assert_close(mine, expected, what):
