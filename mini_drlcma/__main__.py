@@ -33,9 +33,11 @@ import numpy as np
 
 from . import MAGMAN_ID, check_minatar
 from .experiment import plot_learning_curve, run_trials, trial_files, write_results
-from .config import PRESETS, FinetuneConfig
-from .finetune import checkpoint_generation, make_env
+from .additions import with_additions
+from .config import FinetuneConfig
+from .finetune import make_env
 from .results import write_json_atomic
+from .runtime import PRESETS, checkpoint_generation, config_from_json
 
 RESULT_FILES = ("episodes.csv", "summary.json", "config.json")
 
@@ -174,10 +176,10 @@ def config_from_args(args) -> FinetuneConfig:
         base, env_id=args.env, algo=algo, episodes=given(args.episodes, base.episodes),
         switch_episode=given(args.switch_episode, base.switch_episode),
         cmaes_episodes=given(args.cmaes_episodes, base.cmaes_episodes),
-        exploration=given(args.exploration, base.exploration), sigma0=args.sigma0,
+        exploration=given(args.exploration, base.exploration),
         rollouts=args.rollouts, head_layers=args.head_layers, test_episodes=args.test_episodes,
-        sep=args.sep, ddpg=dataclasses.replace(base.ddpg, **agent),
-        dqn=dataclasses.replace(base.dqn, **agent))
+        ddpg=dataclasses.replace(base.ddpg, **agent), dqn=dataclasses.replace(base.dqn, **agent))
+    cfg = with_additions(cfg, sep=args.sep, sigma0=args.sigma0)
     make_env(cfg)  # checks that the algorithm fits the action space
     return cfg
 
@@ -211,16 +213,18 @@ def describe(cfg: FinetuneConfig) -> str:
     if cfg.cmaes_episodes == 0 or (cfg.cmaes_episodes is None
                                    and cfg.switch_episode >= cfg.episodes):
         return f"{drl} alone"
-    es = "sep-CMA-ES" if cfg.sep else "CMA-ES"
-    start = (f"sigma0 = {cfg.sigma0}" if cfg.sigma0 else
+    es = "sep-CMA-ES" if getattr(cfg, "sep", False) else "CMA-ES"
+    sigma0 = getattr(cfg, "sigma0", None)
+    start = (f"sigma0 = {sigma0}" if sigma0 else
              f"{'sigma_a0' if cfg.algo == 'ddpg' else 'eps0'} = {cfg.exploration}")
     if cfg.switch_episode == 0:
-        return f"{es} alone ({start})" if cfg.cmaes_alone_start == "initial" else \
-            f"{es} alone from zero (sigma0 = {cfg.exploration})"
+        return f"{es} alone ({start})" if getattr(cfg, "cmaes_alone_start", "initial") == \
+            "initial" else f"{es} alone from zero (sigma0 = {cfg.exploration})"
     if cfg.cmaes_episodes is None:
         return f"{drl}({cfg.switch_episode}) -> {es}({start})"
     steps = f"{max_steps} steps" if max_steps else f"{cfg.switch_episode} episodes"
-    distilled = f" -> distilled head ({cfg.distill_hidden})" if cfg.distill_hidden else ""
+    hidden = getattr(cfg, "distill_hidden", None)
+    distilled = f" -> distilled head ({hidden})" if hidden else ""
     return f"{drl}({steps}){distilled} -> {es}({start}, {cfg.cmaes_episodes} episodes)"
 
 
@@ -273,7 +277,7 @@ def main(argv=None) -> int:
                 raise ValueError(f"--resume {args.resume}: no config.json there to resume")
             with open(path) as f:
                 saved = json.load(f)
-            cfg = FinetuneConfig.from_json(json.dumps(saved["config"]))
+            cfg = config_from_json(json.dumps(saved["config"]))
             args.out, args.trials, args.seed = args.resume, saved["trials"], saved["seed"]
         else:
             cfg = config_from_args(args)

@@ -16,15 +16,19 @@ Usage::
 The search distribution is N(m, σ² C) with C = B D² Bᵀ (B orthonormal
 eigenvectors, D the square roots of the eigenvalues).
 
+sep-CMA-ES (a diagonal C) is :class:`mini_drlcma.sep_cmaes.SepCMAES`, a
+subclass that overrides the sampling and the covariance update below.
+
 Differences from the paper's pycma
 ----------------------------------
 1. Only the tutorial's defaults: no boundary handling, no restarts, no
-   noise handling, no TPA step-size rule (pycma uses CSA below n = 300 and,
-   since version 4, TPA above it; we use CSA at every n).
-2. Fewer stopping criteria (those listed in :meth:`CMAES.stop`).
-3. ``diagonal=True`` is sep-CMA-ES (Ros & Hansen, PPSN 2008): C is kept
-   diagonal, c₁ and c_μ are multiplied by (n + 2)/3, and a generation costs
-   O(n) time and memory, as pycma's ``CMA_diagonal=True``.
+   noise handling. pycma's TPA step-size rule is not implemented either;
+   pycma's default with a full covariance, as here, is CSA (it switches to
+   TPA only with ``CMA_diagonal=True`` and n > 299), so CSA at every n is
+   what the paper's pycma ran on Magman.
+2. c_μ is [H16] eq. 58 as written; pycma adds a small ``rankmu_offset`` to
+   μ_eff − 2 in its numerator (a slightly larger c_μ at small μ_eff).
+3. Fewer stopping criteria (those listed in :meth:`CMAES.stop`).
 4. So that CMA-ES can run long past convergence (the fine-tuning runs on
    a budget, whatever ``stop`` says): the step-size change of one generation
    is capped at a factor e (as Hansen's ``purecma``), and C's eigenvalues
@@ -44,7 +48,7 @@ MAX_CONDITION = 1e14  # the largest axis ratio² of C that sampling uses (see _u
 class Strategy:
     """The static constants of [H16] Table 1 / eqs. 48–58, for dimension n and population λ."""
 
-    def __init__(self, n: int, popsize: int | None = None, diagonal: bool = False):
+    def __init__(self, n: int, popsize: int | None = None):
         self.n = n
         self.popsize = lam = popsize if popsize is not None else 4 + int(3 * math.log(n))  # eq. 48
         self.mu = mu = lam // 2                                                # eq. 48
@@ -57,13 +61,7 @@ class Strategy:
         self.d_sigma = (1 + 2 * max(0.0, math.sqrt((self.mu_eff - 1) / (n + 1)) - 1)
                         + self.c_sigma)                                        # eq. 55
         self.c_c = (4 + self.mu_eff / n) / (n + 4 + 2 * self.mu_eff / n)       # eq. 56
-        alpha_cov = 2.0
-        self.c_1 = alpha_cov / ((n + 1.3) ** 2 + self.mu_eff)                  # eq. 57
-        self.c_mu = min(1 - self.c_1, alpha_cov * (self.mu_eff - 2 + 1 / self.mu_eff)
-                        / ((n + 2) ** 2 + alpha_cov * self.mu_eff / 2))        # eq. 58
-        if diagonal:  # sep-CMA-ES [Ros & Hansen 2008]: faster rates for the n variances
-            self.c_1 *= (n + 2) / 3
-            self.c_mu = min(1 - self.c_1, self.c_mu * (n + 2) / 3)
+        self.c_1, self.c_mu = self.covariance_rates(n)                         # eqs. 57–58
         alpha_neg = min(1 + self.c_1 / self.c_mu,                              # eq. 50
                         1 + 2 * mu_eff_neg / (self.mu_eff + 2),                # eq. 51
                         (1 - self.c_1 - self.c_mu) / (n * self.c_mu))          # eq. 52
@@ -72,6 +70,14 @@ class Strategy:
         self.chi_n = math.sqrt(n) * (1 - 1 / (4 * n) + 1 / (21 * n * n))       # E‖N(0, I)‖
         # lazy eigendecomposition: refresh B, D every this many generations (pycma's rule)
         self.eigen_every = max(1, int(1 / (10 * n * (self.c_1 + self.c_mu))))
+
+    def covariance_rates(self, n: int) -> tuple:
+        """(c₁, c_μ), the learning rates of the rank-one and rank-μ updates."""
+        alpha_cov = 2.0
+        c_1 = alpha_cov / ((n + 1.3) ** 2 + self.mu_eff)                       # eq. 57
+        c_mu = min(1 - c_1, alpha_cov * (self.mu_eff - 2 + 1 / self.mu_eff)
+                   / ((n + 2) ** 2 + alpha_cov * self.mu_eff / 2))             # eq. 58
+        return c_1, c_mu
 
 
 class CMAES:
@@ -83,12 +89,14 @@ class CMAES:
     sigma0 : float > 0, initial step size σ₀
     popsize : int ≥ 2 or None, population λ; None gives 4 + ⌊3 ln n⌋ [H16 eq. 48]
     seed : int, seed of the generator that draws all samples
-    diagonal : bool, sep-CMA-ES: a diagonal C (difference 3 above)
     ftarget, maxfevals, tolfun, tolx, tolconditioncov : float or None
         Stopping thresholds (see :meth:`stop`); None switches a criterion off.
     """
 
-    def __init__(self, x0, sigma0, popsize=None, seed=0, *, diagonal=False, ftarget=None,
+    diagonal = False      # a full covariance matrix C (SepCMAES: its diagonal only)
+    strategy_class = Strategy
+
+    def __init__(self, x0, sigma0, popsize=None, seed=0, *, ftarget=None,
                  maxfevals=None, tolfun=1e-11, tolx=1e-11, tolconditioncov=1e14):
         x0 = np.array(x0, dtype=np.float64)
         if x0.ndim != 1 or x0.size < 1 or not np.all(np.isfinite(x0)):
@@ -98,16 +106,12 @@ class CMAES:
         if popsize is not None and popsize < 2:
             raise ValueError(f"popsize must be at least 2 (or None), got {popsize}")
         n = x0.size
-        self.strategy = Strategy(n, popsize, diagonal)
-        self.diagonal = bool(diagonal)
+        self.strategy = self.strategy_class(n, popsize)
         self.options = dict(ftarget=ftarget, maxfevals=maxfevals, tolfun=tolfun, tolx=tolx,
                             tolconditioncov=tolconditioncov)
         self.rng = np.random.default_rng(seed)
-        self.mean, self.sigma = x0, float(sigma0)
-        if self.diagonal:  # C₀ = I kept as its diagonal; B = I is never needed
-            self.C, self.B, self.D = np.ones(n), None, np.ones(n)
-        else:
-            self.C, self.B, self.D = np.eye(n), np.eye(n), np.ones(n)  # C₀ = I
+        self.seed, self.mean, self.sigma = seed, x0, float(sigma0)
+        self.C, self.B, self.D = self.initial_covariance(n)          # C₀ = I
         self.p_sigma, self.p_c = np.zeros(n), np.zeros(n)           # evolution paths
         self.generation, self.evaluations, self.eigen_generation = 0, 0, 0
         self.best_x, self.best_f = x0.copy(), math.inf
@@ -120,12 +124,12 @@ class CMAES:
 
     # --- sampling ---------------------------------------------------------
 
+    def initial_covariance(self, n: int) -> tuple:
+        """(C, B, D) with C₀ = I = B D² Bᵀ."""
+        return np.eye(n), np.eye(n), np.ones(n)
+
     def _update_eigen(self) -> None:
-        """B, D from the symmetrised C (lazy: only every ``eigen_every`` generations).
-        A diagonal C is its own eigendecomposition: D = sqrt(C)."""
-        if self.diagonal:
-            self.D = np.sqrt(self.C)
-            return
+        """B, D from the symmetrised C (lazy: only every ``eigen_every`` generations)."""
         if self.generation - self.eigen_generation < self.strategy.eigen_every:
             return
         self.C += self.C.T
@@ -141,10 +145,14 @@ class CMAES:
         """Sample λ candidates x_k = m + σ B D z_k, z_k ~ N(0, I). Returns (λ, n)."""
         self._update_eigen()
         Z = self.rng.standard_normal((self.popsize, self.mean.size))  # eq. 38
-        Y = Z * self.D if self.diagonal else (Z * self.D) @ self.B.T  # eq. 39: (λ, n) @ (n, n)
+        Y = self.directions(Z)                                       # eq. 39
         X = self.mean + self.sigma * Y                               # eq. 40
         self._asked = (X, Y)
         return X.copy()
+
+    def directions(self, Z: np.ndarray) -> np.ndarray:
+        """y_k = B D z_k ~ N(0, C) for the rows of Z (λ, n)."""
+        return (Z * self.D) @ self.B.T                               # (λ, n) @ (n, n)
 
     # --- the update -------------------------------------------------------
 
@@ -183,14 +191,8 @@ class CMAES:
         y_w = w[:mu] @ Y[:mu]                                   # eq. 41: (μ,) @ (μ, n)
         self.mean = self.mean + s.c_m * self.sigma * y_w        # eq. 42
 
-        # 3. cumulation: evolution paths. C^{-1/2} y = B D⁻¹ Bᵀ y, for all rows at once
-        # C^{-1/2} = B D⁻¹ Bᵀ is never formed: rotate all rows once, z_i = D⁻¹ Bᵀ y_i
-        if self.diagonal:                                       # B = I
-            Z = Y / self.D
-            Cinv_half_yw = w[:mu] @ Z[:mu]
-        else:
-            Z = (Y @ self.B) / self.D                           # (λ, n) @ (n, n)
-            Cinv_half_yw = self.B @ (w[:mu] @ Z[:mu])           # C^{-1/2} ⟨y⟩_w = B z_w
+        # 3. cumulation: evolution paths
+        Z, Cinv_half_yw = self.whiten(Y, w[:mu])                # z_i = D⁻¹ Bᵀ y_i, C^{-1/2} ⟨y⟩_w
         self.p_sigma = ((1 - s.c_sigma) * self.p_sigma
                         + math.sqrt(s.c_sigma * (2 - s.c_sigma) * s.mu_eff) * Cinv_half_yw)  # eq. 43
         norm_ps = np.linalg.norm(self.p_sigma)
@@ -206,14 +208,26 @@ class CMAES:
         self.C *= 1 + s.c_1 * delta_h - s.c_1 - s.c_mu * w.sum()  # eq. 47, decay term
         vectors = np.vstack([Y, self.p_c])                      # (λ+1, n)
         coefs = np.append(s.c_mu * w_circ, s.c_1)               # rank-μ and rank-one weights
-        if self.diagonal:
-            self.C += coefs @ (vectors * vectors)               # eq. 47, its diagonal only
-        else:
-            self.C += (vectors.T * coefs) @ vectors             # eq. 47: (n, λ+1) @ (λ+1, n)
+        self.add_to_covariance(vectors, coefs)                  # eq. 47
 
         # 5. step-size update (CSA), its change capped at a factor e as in purecma
         self.sigma *= math.exp(min(1.0, s.c_sigma / s.d_sigma * (norm_ps / s.chi_n - 1)))  # eq. 44
         self._check_state()
+
+    def whiten(self, Y: np.ndarray, w_mu: np.ndarray) -> tuple:
+        """(Z, C^{-1/2} ⟨y⟩_w): the rows of Y (λ, n) as z_i = D⁻¹ Bᵀ y_i (so ‖z_i‖ is the
+        Mahalanobis length of y_i), and C^{-1/2} = B D⁻¹ Bᵀ applied to the weighted mean of
+        the best μ rows with weights ``w_mu``. C^{-1/2} itself is never formed."""
+        Z = (Y @ self.B) / self.D                               # (λ, n) @ (n, n)
+        return Z, self.B @ (w_mu @ Z[:len(w_mu)])               # C^{-1/2} ⟨y⟩_w = B z_w
+
+    def add_to_covariance(self, vectors: np.ndarray, coefs: np.ndarray) -> None:
+        """C += Σ_k coefs_k v_k v_kᵀ for the rows v_k of ``vectors`` (λ+1, n)."""
+        self.C += (vectors.T * coefs) @ vectors                 # (n, λ+1) @ (λ+1, n)
+
+    def variances(self) -> np.ndarray:
+        """The diagonal of C (n,)."""
+        return np.diag(self.C)
 
     def _check_state(self) -> None:
         """Raise FloatingPointError, naming what, if σ, C or the mean stopped being finite."""
@@ -245,8 +259,7 @@ class CMAES:
                 and max(recent) - min(recent) < o["tolfun"]):
             fired["tolfun"] = o["tolfun"]
         if o["tolx"] is not None and self.generation > 0:
-            variances = self.C if self.diagonal else np.diag(self.C)
-            scale = max(np.sqrt(variances).max(), np.abs(self.p_c).max())
+            scale = max(np.sqrt(self.variances()).max(), np.abs(self.p_c).max())
             if self.sigma * scale < o["tolx"]:
                 fired["tolx"] = o["tolx"]
         if o["tolconditioncov"] is not None and (self.D.max() / self.D.min()) ** 2 >= o["tolconditioncov"]:
@@ -273,8 +286,11 @@ class CMAES:
     @classmethod
     def from_state_dict(cls, d: dict) -> "CMAES":
         """An optimiser whose next ask/tell are bit-identical to the saved one's."""
+        if bool(d.get("diagonal", False)) != cls.diagonal:
+            other = "SepCMAES" if d.get("diagonal", False) else "CMAES"
+            raise ValueError(f"this state is {other}'s: load it with {other}.from_state_dict")
         es = cls(np.asarray(d["mean"]), float(d["sigma"]), popsize=int(d["popsize"]),
-                 diagonal=bool(d.get("diagonal", False)), **json.loads(str(d["options"])))
+                 **json.loads(str(d["options"])))
         for k in cls._ARRAYS:
             if k in d:
                 setattr(es, k, np.array(d[k], dtype=np.float64))
@@ -288,13 +304,15 @@ class CMAES:
         return es
 
 
-def fmin(f, x0, sigma0, popsize=None, seed=0, **stop_options) -> CMAES:
+def fmin(f, x0, sigma0, popsize=None, seed=0, es_class=None, **stop_options) -> CMAES:
     """Minimise ``f`` (maps an (n,) array to a float) until a stopping criterion fires.
 
     ``stop_options`` are the thresholds of :class:`CMAES`; give ``maxfevals``
-    or ``ftarget`` for a budget. Returns the optimiser (see ``best_x``, ``best_f``).
+    or ``ftarget`` for a budget. ``es_class``: another ask/tell class with the
+    same arguments (default :class:`CMAES`). Returns the optimiser (see
+    ``best_x``, ``best_f``).
     """
-    es = CMAES(x0, sigma0, popsize=popsize, seed=seed, **stop_options)
+    es = (es_class or CMAES)(x0, sigma0, popsize=popsize, seed=seed, **stop_options)
     while not es.stop():
         X = es.ask()
         es.tell(X, np.array([f(x) for x in X]))

@@ -16,9 +16,9 @@ with the RMS action distance on replay observations and δ = σ_a.
 
 Differences from the paper
 --------------------------
-1. The first ``warmup_steps`` env steps use uniform random actions (a common
-   DDPG practice; the paper does not say how its buffer is first filled).
-   Warm-up episodes never count as θ*.
+1. The first ``warmup_steps`` env steps (500) use uniform random actions (a
+   common DDPG practice; the paper does not say how its buffer is first
+   filled). Warm-up episodes never count as θ*.
 2. After each episode σ is adapted on a fresh perturbation of the current
    actor (as [P18]'s code does), not on the episode's own one.
 3. Episode returns for θ* are of whole episodes only; an episode cut short by
@@ -28,11 +28,11 @@ Differences from the paper
    loss, 0.01 holds the critic near zero on Magman's small rewards
    (|r| ≤ 0.07 per step) and DDPG barely learns: mean best training return
    per trial after 2000 episodes, seeds 0–9, −1.0364 with 0.01 and −0.3424
-   with 1e-4 (float64 training; README, "Differences from the paper").
-5. The options ``td_target``, ``normalize_reward``, ``train_every``,
-   ``update_after_episodes`` and ``epsilon_floor`` reproduce what the
-   authors' released code does where it differs from the paper's text
-   (``config.RELEASED_CODE`` turns them all on); they are off by default.
+   with 1e-4 (float64 training; docs/results.md).
+
+What the authors' released code does differently (its TD target, reward
+scaling, update schedule, ε-greedy floor) is :mod:`mini_drlcma.released_code`:
+a subclass of :class:`DDPG` that overrides the steps below.
 """
 
 from __future__ import annotations
@@ -41,14 +41,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .learner import History, check_box, check_config, episode_seed
+from .learner import History, check_box, check_config, drl_episodes
 from .mlp import MLP, ParamVector, huber, l2_penalty
 from .optim import Adam, clip_by_norm
 from .param_noise import AdaptiveSigma, ddpg_distance, perturb
 from .policy import Policy, action_scale, scale_action
 from .replay import ReplayBuffer
-
-TD_TARGETS = ("per-sample", "broadcast")
+from .seeds import AGENT_STREAM, EPISODE_SEED_STREAM, stream
 
 
 @dataclass(frozen=True)
@@ -78,48 +77,25 @@ class DDPGConfig:
     adam_eps: float = 1e-8
     """Adam ε"""
     critic_l2: float = 1e-4
-    """L2 coefficient on the critic's weights (the paper: 0.01; see difference 4 above;
-    the authors' code: 0, ``training_run.py`` default block ``l2_param_penalty = 0.00``)"""
+    """L2 coefficient on the critic's weights (the paper: 0.01; see difference 4 above)"""
     clip_norm: float = 10.0
     """per-tensor gradient norm limit"""
     sigma_a: float = 0.2
     """desired action-space exploration δ = σ_a of eq. 2"""
     sigma_init: float = 0.05
-    """initial parameter-noise scale σ (the authors' code: 0.2, ``ddpg_policy.py`` 191–192)"""
+    """initial parameter-noise scale σ (the paper does not give it)"""
     noise_alpha: float = 1.01
     """eq. 2 multiplier α"""
     distance_batch: int = 128
     """replay observations used to measure the action distance"""
     dtype: str = "float32"
     """precision of networks, Adam state, replay buffer and policies (float32 or float64)"""
-    td_target: str = "per-sample"
-    """"per-sample" (the default): y_i = r_i + γ(1 − T_i) Q⁻_i, shape (B,). "broadcast":
-    the authors' code, where r and T are (B,) and Q⁻ is (B, 1), so y_ij = r_j + γ(1 − T_j) Q⁻_i
-    and the Huber loss is the mean over B² pairs (``ddpg_policy.py`` 64–67, 114–145)"""
-    normalize_reward: bool = False
-    """divide every reward by the largest |r| in the buffer at the first update, fixed
-    from then on (the authors' code: True, ``common/experience_buffer.py`` 30–35, 70–106)"""
-    train_every: int = 1
-    """env steps between updates (the authors' code: 4, ``training_run.py``
-    ``steps_between_updates = 4`` and the step loop's ``step % steps_between_updates``)"""
-    update_after_episodes: int = 0
-    """updates start only after this many episodes (the authors' code: 1,
-    ``sgd_warm_start_duration=1`` in its README's Magman command)"""
-    epsilon_floor: float = 0.0
-    """probability of a uniform random action on top of the parameter noise in training
-    (the authors' code: 0.01, ``training_run.py`` ``get_action_space_exploration``)"""
 
     def __post_init__(self):
-        check_config(self, counts=("episodes", "batch_size", "buffer_size", "distance_batch",
-                                   "train_every"),
+        check_config(self, counts=("episodes", "batch_size", "buffer_size", "distance_batch"),
                      positive=("actor_lr", "critic_lr", "clip_norm", "sigma_a", "sigma_init"))
         if not 0 < self.tau <= 1:
             raise ValueError(f"tau must lie in (0, 1], got {self.tau}")
-        if self.td_target not in TD_TARGETS:
-            raise ValueError(f"td_target must be one of {TD_TARGETS}, got {self.td_target!r}")
-        if self.update_after_episodes < 0:
-            raise ValueError(f"update_after_episodes must be non-negative, "
-                             f"got {self.update_after_episodes}")
 
 
 # Settings for Pendulum-v1 (the defaults above are the Magman ones):
@@ -130,28 +106,12 @@ PENDULUM = DDPGConfig(episodes=10**6, max_steps=20_000, gamma=0.99, tau=0.005, a
 
 # --- targets and losses ---------------------------------------------------------
 
-def td_targets(rewards, terminated, gamma, q_next, form="per-sample") -> np.ndarray:
+def td_targets(rewards, terminated, gamma, q_next) -> np.ndarray:
     """The training target y = r + (1 − T) γ Q⁻(o', π⁻(o')) [dB20 sec. 4.2].
 
-    ``rewards``, ``terminated``, ``q_next``: (B,). Returns (B,) for
-    ``form="per-sample"``; for ``"broadcast"`` (the authors' code) (B, B) with
-    y[i, j] = r_j + γ(1 − T_j) Q⁻_i: row i holds every sample's reward.
+    ``rewards``, ``terminated``, ``q_next``: (B,). Returns (B,).
     """
-    if form == "broadcast":
-        return rewards[None, :] + (1 - terminated[None, :]) * gamma * q_next[:, None]
     return rewards + (1 - terminated) * gamma * q_next
-
-
-def critic_loss(q: np.ndarray, y: np.ndarray):
-    """Huber(Q − y), mean over the elements of y; returns ``(loss, dq)`` with dq (B,).
-
-    ``y`` is (B,), or (B, B) for the broadcast target: Q_i is then compared with
-    every y[i, j] and its gradient is the sum over j.
-    """
-    if y.ndim == 2:
-        loss, dpred = huber(np.broadcast_to(q[:, None], y.shape), y)
-        return loss, dpred.sum(axis=1)
-    return huber(q, y)
 
 
 def soft_update(target: ParamVector, online: ParamVector, tau: float) -> None:
@@ -205,7 +165,6 @@ class DDPG:
         self.buffer = ReplayBuffer(cfg.buffer_size, n_obs, (self.n_act,), dtype=cfg.dtype)
         self.adaptive_sigma = AdaptiveSigma(cfg.sigma_init, cfg.sigma_a, cfg.noise_alpha)
         self.action_scale = action_scale(env.action_space.low, env.action_space.high)  # (mid, half)
-        self.reward_scale = None if cfg.normalize_reward else 1.0  # fixed at the first update
         self.history = History()
 
     def policy(self, actor_params=None) -> Policy:
@@ -216,20 +175,25 @@ class DDPG:
 
     # --- one gradient update ----------------------------------------------
 
+    def target(self, b, q_next: np.ndarray) -> np.ndarray:
+        """The TD target of minibatch ``b`` given Q⁻(o', π⁻(o')) ``q_next`` (B,)."""
+        return td_targets(b.rewards, b.terminated, self.cfg.gamma, q_next)
+
+    def critic_loss(self, q: np.ndarray, y: np.ndarray):
+        """Huber(Q − y), mean over the batch: ``(loss, dq)``, dq (B,)."""
+        return huber(q, y)
+
     def update(self) -> tuple:
         """One critic and one actor step on a minibatch; returns (critic loss, actor loss)."""
         cfg, actor_net, critic_net = self.cfg, self.actor_net, self.critic_net
         b = self.buffer.sample(cfg.batch_size, self.rng)
-        if self.reward_scale is None:  # the authors' reward normalisation, fixed once
-            self.reward_scale = float(np.abs(self.buffer.rewards[:len(self.buffer)]).max()) or 1.0
         # training target y = r + (1 − T) γ Q⁻(o', π⁻(o'))   [dB20 sec. 4.2]
         next_a = actor_net.predict(self.actor_target.views, b.next_obs)
         q_next = critic_net.predict(self.critic_target.views, np.hstack([b.next_obs, next_a]))
-        y = td_targets(b.rewards / self.reward_scale, b.terminated, cfg.gamma, q_next[:, 0],
-                       cfg.td_target)
+        y = self.target(b, q_next[:, 0])
         # critic: Huber(Q(o, a) − y) + c‖θ_Q‖²
         q, cache = critic_net.forward(self.critic.views, np.hstack([b.obs, b.actions]))
-        loss_q, dq = critic_loss(q[:, 0], y)
+        loss_q, dq = self.critic_loss(q[:, 0], y)
         _check_finite("critic", loss_q, self.history.updates + 1)
         grads, _ = critic_net.backward(self.critic.views, cache, dq[:, None])
         loss_l2, l2_grads = l2_penalty(self.critic.views, cfg.critic_l2)
@@ -253,17 +217,14 @@ class DDPG:
         """Whether the next env step is a uniform-random warm-up step."""
         return self.history.steps < self.cfg.warmup_steps
 
-    def _should_update(self) -> bool:
-        cfg, history = self.cfg, self.history
-        return (history.steps > cfg.warmup_steps and len(self.buffer) >= cfg.batch_size
-                and len(history.returns) >= cfg.update_after_episodes
-                and history.steps % cfg.train_every == 0)
+    def should_update(self) -> bool:
+        """One update per env step once the warm-up is over."""
+        return self.history.steps > self.cfg.warmup_steps and len(self.buffer) >= self.cfg.batch_size
 
     def explore(self, actor_params: dict, obs) -> np.ndarray:
-        """The training action in [−1, 1]: uniform random in warm-up (and with
-        probability ``epsilon_floor``), else the actor ``actor_params``'s."""
-        if self.in_warmup() or (self.cfg.epsilon_floor > 0
-                                and self.rng.random() < self.cfg.epsilon_floor):
+        """The training action in [−1, 1]: uniform random in warm-up, else the actor
+        ``actor_params``'s."""
+        if self.in_warmup():
             return self.rng.uniform(-1.0, 1.0, self.n_act)
         return self.actor_net.predict(actor_params, np.asarray(obs, self.cfg.dtype))
 
@@ -283,7 +244,7 @@ class DDPG:
             self.buffer.add(obs, a, r, next_obs, terminated)  # bootstrap on terminated only
             history.steps += 1
             total += float(r)
-            if self._should_update():
+            if self.should_update():
                 self.update()
             obs, done = next_obs, terminated or truncated
         self._end_episode(total, noisy, counts=not started_in_warmup)
@@ -306,35 +267,13 @@ class DDPG:
             self.adaptive_sigma.update(d)  # eq. 2 with δ = σ_a
 
 
-def top_up(agent: DDPG, actor_params: dict, size: int, seed_rng) -> int:
-    """Play ``actor_params`` (with the ε floor, no perturbation, no updates) until the
-    buffer holds ``size`` transitions (or is full), stopping mid-episode if need be.
-
-    The authors' code does this before calibrating CMA-ES's σ₀, with θ*
-    (``training_run.py`` ``start_cmaes``). Returns the number of episodes begun.
-    """
-    target, episodes = min(size, agent.cfg.buffer_size), 0
-    while len(agent.buffer) < target:
-        obs, _ = agent.env.reset(seed=episode_seed(seed_rng))
-        episodes, done = episodes + 1, False
-        while not done and len(agent.buffer) < target:
-            a = agent.explore(actor_params, obs)
-            env_action = scale_action(a, *agent.action_scale)
-            next_obs, r, terminated, truncated, _ = agent.env.step(env_action)
-            agent.buffer.add(obs, a, r, next_obs, terminated)
-            obs, done = next_obs, terminated or truncated
-    return episodes
-
-
 def train_ddpg(env, cfg: DDPGConfig = DDPGConfig(), seed: int = 0):
-    """Train DDPG for ``cfg.episodes`` episodes (or ``cfg.max_steps`` steps).
+    """Train DDPG for ``cfg.episodes`` episodes (or ``cfg.max_steps`` steps): the DRL
+    phase of a trial with this seed (the same seed streams, :mod:`mini_drlcma.seeds`).
 
     Returns ``(policy, history)``: the greedy policy of the final actor and a
     :class:`~mini_drlcma.learner.History` (``history.best_policy`` is θ*).
     """
-    agent = DDPG(env, cfg, np.random.default_rng(seed))
-    seeds = np.random.default_rng([seed, 1])
-    for _ in range(cfg.episodes):
-        if agent.run_episode(episode_seed(seeds)) is None:
-            break
+    agent = DDPG(env, cfg, stream(seed, AGENT_STREAM))
+    drl_episodes(agent, cfg.episodes, stream(seed, EPISODE_SEED_STREAM))
     return agent.policy(), agent.history

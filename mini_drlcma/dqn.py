@@ -3,10 +3,8 @@
 Order of this module, as the algorithm runs: config → networks → one update
 → one training episode → the training loop.
 
-Networks: a shared encoder s̄ = g(o; θ_s) — an MLP (tanh + layer norm) for
-vector observations, the conv net of :mod:`mini_drlcma.conv` for images
-(H, W, C) — a linear Q head Q(s̄, ·; θ_Q) and a linear policy head
-π(s̄; θ_a) = softmax(logits).
+Networks: a shared encoder s̄ = g(o; θ_s) (an MLP, tanh + layer norm), a Q
+head Q(s̄, ·; θ_Q) and a linear policy head π(s̄; θ_a) = softmax(logits).
 Every ``train_every`` env steps, one update from a uniform minibatch:
 
     y = r + (1 − T) γ Q⁻(s̄', argmax π⁻(s̄'))        target [dB20 sec. 4.2]
@@ -21,18 +19,16 @@ which argmax π̃ ≠ argmax π, and δ = ε.
 
 Differences from the paper
 --------------------------
-1. Small encoders: an MLP for vector observations, MinAtar's one-convolution
-   network for images, instead of the Atari/CarRacing networks.
-2. The first ``warmup_steps`` env steps use uniform random actions, and never
-   count as θ*.
+1. A small MLP encoder for vector observations instead of the Atari/CarRacing
+   networks (the pixel DQN, with a convolution, is :mod:`mini_drlcma.pixels`).
+2. The first ``warmup_steps`` env steps (1000) use uniform random actions, and
+   never count as θ*.
 3. The L2 penalty c‖θ_{Q,a}‖² is applied to the weight matrices of the Q and
    policy heads (the paper's θ_{Q,a}); biases and layer-norm gains are not
    penalised.
-4. Options for the MinAtar settings (:data:`MINATAR`): centered RMSprop instead
-   of Adam, and ε-greedy random actions whose probability falls linearly from
-   ``epsilon_start`` to ``epsilon_floor`` (on top of the parameter noise).
-   ``act_on="q"`` turns the learner into plain DQN (argmax Q, max Q⁻ target,
-   no parameter noise): the control that tells the policy head's cost apart.
+4. On top of the parameter noise, a uniform random action with probability
+   ``epsilon_floor`` = 0.01, as [P18] keep (the paper does not say whether it
+   does).
 """
 
 from __future__ import annotations
@@ -42,16 +38,13 @@ from dataclasses import dataclass
 import gymnasium as gym
 import numpy as np
 
-from .conv import ConvNet
-from .learner import History, check_box, check_config, episode_seed
+from .learner import History, check_box, check_config, drl_episodes
 from .mlp import MLP, ParamVector, huber, l2_penalty, softmax_cross_entropy
-from .optim import Adam, RMSprop, clip_by_norm
+from .optim import Adam, clip_by_norm
 from .param_noise import AdaptiveSigma, perturb
 from .policy import Policy
 from .replay import ReplayBuffer
-
-
-OPTIMIZERS = ("adam", "rmsprop")
+from .seeds import AGENT_STREAM, EPISODE_SEED_STREAM, stream
 
 
 @dataclass(frozen=True)
@@ -64,15 +57,9 @@ class DQNConfig:
     warmup_steps: int = 1000
     """first env steps with uniform random actions, before any update"""
     hidden: tuple = (64, 64)
-    """encoder widths (tanh + layer norm; for images: the dense ReLU layers after the
-    convolution, may be empty); the last one is the size of s̄"""
+    """encoder widths (tanh + layer norm); the last one is the size of s̄"""
     q_hidden: tuple = ()
-    """hidden widths (ReLU) of the Q head; the paper's Atari Q head has one of 512
-    (sec. 5), MinAtar's DQN one of 128"""
-    conv_channels: int = 16
-    """images only: number of filters F of the convolution"""
-    conv_kernel: int = 3
-    """images only: kernel size k of the convolution"""
+    """hidden widths (ReLU) of the Q head; the paper's Atari Q head has one of 512 (sec. 5)"""
     batch_size: int = 32
     """minibatch size"""
     buffer_size: int = 1_000_000
@@ -83,12 +70,6 @@ class DQNConfig:
     """Adam learning rate"""
     adam_eps: float = 1e-4
     """Adam ε"""
-    optimizer: str = "adam"
-    """"adam" (the paper's) or "rmsprop" (centered, as MinAtar's DQN)"""
-    rmsprop_alpha: float = 0.95
-    """RMSprop decay α of the squared and plain gradient averages"""
-    rmsprop_eps: float = 0.01
-    """RMSprop ε, added after the square root"""
     l2: float = 0.01
     """L2 coefficient c on the Q- and policy-head weights"""
     clip_norm: float = 10.0
@@ -100,41 +81,22 @@ class DQNConfig:
     epsilon: float = 0.1
     """desired fraction of changed actions δ = ε of eq. 2"""
     epsilon_floor: float = 0.01
-    """probability of a uniform random action on top of the parameter noise (after
-    the decay from ``epsilon_start``)"""
-    epsilon_start: float = 1.0
-    """random-action probability at the end of warm-up, when ``epsilon_decay_steps`` > 0"""
-    epsilon_decay_steps: int = 0
-    """env steps after warm-up over which that probability falls linearly from
-    ``epsilon_start`` to ``epsilon_floor`` (0: ``epsilon_floor`` throughout)"""
+    """probability of a uniform random action on top of the parameter noise"""
     sigma_init: float = 0.05
     """initial parameter-noise scale σ"""
     noise_alpha: float = 1.01
     """eq. 2 multiplier α"""
     dtype: str = "float32"
     """precision of networks, Adam state, replay buffer and policies (float32 or float64)"""
-    act_on: str = "policy"
-    """"policy": act on argmax of the perturbed policy head, bootstrap on Q⁻(s̄', argmax π⁻)
-    (the paper's DQN); "q": act ε-greedily on argmax Q without parameter noise and bootstrap
-    on max Q⁻ — plain DQN [M15] as MinAtar's code runs it, the control for the first (the
-    policy head is still trained; no θ* is kept)"""
 
     def __post_init__(self):
         check_config(self, counts=("episodes", "batch_size", "buffer_size", "train_every",
                                    "target_every"),
-                     positive=("lr", "clip_norm", "sigma_init", "rmsprop_eps",
-                               "conv_channels", "conv_kernel"))
+                     positive=("lr", "clip_norm", "sigma_init"))
         if not 0 < self.epsilon < 1:
             raise ValueError(f"epsilon must lie in (0, 1), got {self.epsilon}")
-        if self.act_on not in ("policy", "q"):
-            raise ValueError(f"act_on must be 'policy' or 'q', got {self.act_on!r}")
-        if self.optimizer not in OPTIMIZERS:
-            raise ValueError(f"optimizer must be one of {OPTIMIZERS}, got {self.optimizer!r}")
-        if not 0 <= self.rmsprop_alpha < 1:
-            raise ValueError(f"rmsprop_alpha must lie in [0, 1), got {self.rmsprop_alpha}")
-        if not 0 <= self.epsilon_start <= 1 or self.epsilon_decay_steps < 0:
-            raise ValueError(f"epsilon_start must lie in [0, 1] and epsilon_decay_steps be "
-                             f">= 0, got {self.epsilon_start} and {self.epsilon_decay_steps}")
+        if not 0 <= self.epsilon_floor < 1:
+            raise ValueError(f"epsilon_floor must lie in [0, 1), got {self.epsilon_floor}")
 
 
 # Settings for CartPole-v1 (the defaults above are the paper's, for long
@@ -143,36 +105,6 @@ class DQNConfig:
 CARTPOLE = DQNConfig(episodes=10**6, max_steps=50_000, lr=1e-3, batch_size=64, train_every=1,
                      target_every=100, warmup_steps=1000, buffer_size=50_000, l2=1e-4,
                      gamma=0.99, epsilon_floor=0.0)  # γ 0.99, copies every 100: the final policy holds
-
-# MinAtar's DQN (Young & Tian 2019; kenjyoung/MinAtar examples/dqn.py): replay 100k,
-# batch 32, one update per frame from frame 5000, target copy every 1000 updates,
-# ε 1 → 0.1 over 100k frames, centered RMSprop (lr 2.5e-4, α 0.95, ε 0.01), γ 0.99,
-# no L2; the Q network is MinAtar's: one 3×3 convolution of 16 filters, dense 128
-# (ReLU), linear; the policy head is linear on the convolution's output, as the
-# paper's Atari policy head (sec. 5, after [P18]).
-# 0.5M frames by default (the MinAtar paper trains 5M).
-MINATAR = DQNConfig(episodes=10**7, max_steps=500_000, hidden=(), q_hidden=(128,),
-                    conv_channels=16,
-                    conv_kernel=3, batch_size=32, buffer_size=100_000, gamma=0.99,
-                    optimizer="rmsprop", lr=2.5e-4, rmsprop_alpha=0.95, rmsprop_eps=0.01,
-                    l2=0.0, train_every=1, target_every=1000, warmup_steps=5000,
-                    epsilon_start=1.0, epsilon_floor=0.1, epsilon_decay_steps=100_000)
-
-
-def make_encoder(space, cfg: DQNConfig):
-    """g for this observation space: an MLP for a 1-D Box, a :class:`ConvNet` for
-    images (a Box of shape (H, W, C))."""
-    if isinstance(space, gym.spaces.Box) and len(space.shape) == 3:
-        return ConvNet(space.shape, cfg.conv_channels, cfg.conv_kernel, cfg.hidden)
-    check_box(space, "observation space (a 1-D Box, or images (H, W, C))")
-    return MLP([space.shape[0], *cfg.hidden], "tanh", True, "tanh")
-
-
-def make_optimizer(vector: np.ndarray, cfg: DQNConfig):
-    """The optimiser of one part's flat parameter vector, as ``cfg.optimizer`` says."""
-    if cfg.optimizer == "rmsprop":
-        return RMSprop(vector, cfg.lr, cfg.rmsprop_alpha, cfg.rmsprop_eps)
-    return Adam(vector, cfg.lr, eps=cfg.adam_eps)
 
 
 def td_target(rewards, terminated, gamma, q_next_target, logits_next_target):
@@ -194,7 +126,7 @@ class DQN:
             raise TypeError(f"DQN needs a Discrete action space, got {env.action_space}")
         self.env, self.cfg, self.rng = env, cfg, rng
         space, self.n_act = env.observation_space, int(env.action_space.n)
-        self.encoder = make_encoder(space, cfg)
+        self.encoder = self.make_encoder(space)
         n_feat = self.encoder.out_size                                 # size of s̄
         self.q_head = MLP([n_feat, *cfg.q_hidden, self.n_act], "relu", layer_norm=False,
                           out_activation="identity")
@@ -204,12 +136,24 @@ class DQN:
         self.params = {part: ParamVector(net.init(rng), cfg.dtype) for part, net in
                        (("enc", self.encoder), ("q", self.q_head), ("pi", self.pi_head))}
         self.target = {part: p.copy() for part, p in self.params.items()}
-        self.opts = {part: make_optimizer(p.vector, cfg) for part, p in self.params.items()}
+        self.opts = {part: self.make_optimizer(p.vector) for part, p in self.params.items()}
         self.buffer = ReplayBuffer(cfg.buffer_size, space.shape, (), discrete=True,
-                                   dtype=cfg.dtype,
-                                   obs_dtype=bool if space.dtype == bool else cfg.dtype)
+                                   dtype=cfg.dtype, obs_dtype=self.obs_dtype(space))
         self.adaptive_sigma = AdaptiveSigma(cfg.sigma_init, cfg.epsilon, cfg.noise_alpha)
         self.history = History()
+
+    def make_encoder(self, space):
+        """g: an MLP on a 1-D Box of observations."""
+        check_box(space, "observation space")
+        return MLP([space.shape[0], *self.cfg.hidden], "tanh", True, "tanh")
+
+    def make_optimizer(self, vector: np.ndarray):
+        """The optimiser of one part's flat parameter vector: Adam."""
+        return Adam(vector, self.cfg.lr, eps=self.cfg.adam_eps)
+
+    def obs_dtype(self, space):
+        """The dtype observations are stored in: the training dtype."""
+        return self.cfg.dtype
 
     def policy(self, pi_params=None, enc_params=None) -> Policy:
         """The greedy policy argmax π(g(o)) with copies of the given (default: current) parameters."""
@@ -220,6 +164,10 @@ class DQN:
 
     # --- one gradient update ----------------------------------------------
 
+    def bootstrap_scores(self, target_pi: dict, feat_next, q_next) -> np.ndarray:
+        """The scores whose argmax picks the bootstrap action: π⁻(s̄') [dB20 sec. 4.2]."""
+        return self.pi_head.forward(target_pi, feat_next)[0]
+
     def gradients(self, b):
         """Losses and gradients on a minibatch ``b``: ``(td_loss, ce_loss, grads)``.
 
@@ -228,11 +176,11 @@ class DQN:
         cfg = self.cfg
         p = {part: v.views for part, v in self.params.items()}
         t = {part: v.views for part, v in self.target.items()}
-        # target: y = r + (1 − T) γ Q⁻(s̄', argmax π⁻(s̄'))   (act_on "q": max Q⁻(s̄', ·))
+        # target: y = r + (1 − T) γ Q⁻(s̄', argmax π⁻(s̄'))
         feat_next = self.encoder.forward(t["enc"], b.next_obs)[0]
         q_next = self.q_head.forward(t["q"], feat_next)[0]
-        chooser = q_next if cfg.act_on == "q" else self.pi_head.forward(t["pi"], feat_next)[0]
-        y = td_target(b.rewards, b.terminated, cfg.gamma, q_next, chooser)
+        y = td_target(b.rewards, b.terminated, cfg.gamma, q_next,
+                      self.bootstrap_scores(t["pi"], feat_next, q_next))
         # Q loss through the Q head into the encoder
         feat, enc_cache = self.encoder.forward(p["enc"], b.obs)
         q, q_cache = self.q_head.forward(p["q"], feat)                # (B, n_actions)
@@ -254,7 +202,7 @@ class DQN:
         return td_loss, ce_loss, {"enc": enc_grads, "q": q_grads, "pi": pi_grads}
 
     def update(self) -> tuple:
-        """One Adam step of every part on a fresh minibatch; returns (td loss, ce loss)."""
+        """One optimiser step of every part on a fresh minibatch; returns (td loss, ce loss)."""
         b = self.buffer.sample(self.cfg.batch_size, self.rng)
         td_loss, ce_loss, grads = self.gradients(b)
         if not (np.isfinite(td_loss) and np.isfinite(ce_loss)):  # stop before it spreads
@@ -279,30 +227,31 @@ class DQN:
 
     def random_action_probability(self) -> float:
         """ε of the ε-greedy random actions at the next env step (after warm-up)."""
-        cfg = self.cfg
-        if cfg.epsilon_decay_steps == 0:
-            return cfg.epsilon_floor
-        left = max(0.0, 1.0 - (self.history.steps - cfg.warmup_steps) / cfg.epsilon_decay_steps)
-        return cfg.epsilon_floor + (cfg.epsilon_start - cfg.epsilon_floor) * left
+        return self.cfg.epsilon_floor
+
+    def episode_head(self):
+        """The policy head of this episode: θ_ā ~ N(θ_a, σ² I) [dB20 eq. 1]."""
+        return perturb(self.params["pi"].views, self.adaptive_sigma.sigma, self.rng)
+
+    def greedy(self, feat, noisy) -> tuple:
+        """(the perturbed head's greedy action, whether the clean head's differs)."""
+        action = int(np.argmax(self.pi_head.predict(noisy, feat)))
+        return action, action != int(np.argmax(self.pi_head.predict(self.params["pi"].views, feat)))
 
     def run_episode(self, seed=None):
         """Play one training episode (learning as it goes); returns its return, or None if cut short."""
         cfg, history = self.cfg, self.history
-        enc, pi, q = (self.params[part].views for part in ("enc", "pi", "q"))
-        started_in_warmup, noise = self.in_warmup(), cfg.act_on == "policy"
-        noisy = perturb(pi, self.adaptive_sigma.sigma, self.rng) if noise else None  # eq. 1
+        enc = self.params["enc"].views
+        started_in_warmup = self.in_warmup()
+        noisy = self.episode_head()                                      # eq. 1
         obs, _ = self.env.reset(seed=seed)
         total, done, differing, seen = 0.0, False, 0, 0
         while not done:
             if cfg.max_steps is not None and history.steps >= cfg.max_steps:
                 return None
             feat = self.encoder.predict(enc, np.asarray(obs, cfg.dtype))
-            if noise:
-                greedy_noisy = int(np.argmax(self.pi_head.predict(noisy, feat)))
-                differing += greedy_noisy != int(np.argmax(self.pi_head.predict(pi, feat)))
-            else:  # the plain-DQN control
-                greedy_noisy = int(np.argmax(self.q_head.predict(q, feat)))
-            seen += 1
+            greedy_noisy, differs = self.greedy(feat, noisy)
+            differing, seen = differing + differs, seen + 1
             if self.in_warmup() or self.rng.random() < self.random_action_probability():
                 a = int(self.rng.integers(self.n_act))
             else:
@@ -316,24 +265,29 @@ class DQN:
             if history.steps % cfg.target_every == 0:
                 self._copy_targets()
             obs, done = next_obs, terminated or truncated
-        history.returns.append(total)
-        history.sigmas.append(0.0 if started_in_warmup else self.adaptive_sigma.sigma)
-        history.distances.append(differing / seen)  # the paper's d: fraction of this episode's obs
-        if noise and not started_in_warmup:
-            history.keep_if_best(total, lambda: self.policy(noisy))    # θ*: the perturbed θ_ā
-            self.adaptive_sigma.update(differing / seen)                # eq. 2, δ = ε
+        self.end_episode(total, noisy, differing / seen, counts=not started_in_warmup)
         return total
+
+    def end_episode(self, total: float, noisy: dict, distance: float, counts: bool) -> None:
+        """Record the return and d (the fraction of this episode's observations whose
+        greedy action the noise changed); for an episode that ``counts`` (not begun in
+        warm-up), keep θ* if best and adapt σ by eq. 2."""
+        history = self.history
+        history.returns.append(total)
+        history.sigmas.append(self.adaptive_sigma.sigma if counts else 0.0)
+        history.distances.append(distance)
+        if counts:
+            history.keep_if_best(total, lambda: self.policy(noisy))    # θ*: the perturbed θ_ā
+            self.adaptive_sigma.update(distance)                        # eq. 2, δ = ε
 
 
 def train_dqn(env, cfg: DQNConfig = DQNConfig(), seed: int = 0):
-    """Train DQN for ``cfg.episodes`` episodes (or ``cfg.max_steps`` steps).
+    """Train DQN for ``cfg.episodes`` episodes (or ``cfg.max_steps`` steps): the DRL
+    phase of a trial with this seed (the same seed streams, :mod:`mini_drlcma.seeds`).
 
     Returns ``(policy, history)``: the greedy policy-head policy of the final
     networks and a :class:`~mini_drlcma.learner.History` (``best_policy`` is θ*).
     """
-    agent = DQN(env, cfg, np.random.default_rng(seed))
-    seeds = np.random.default_rng([seed, 1])
-    for _ in range(cfg.episodes):
-        if agent.run_episode(episode_seed(seeds)) is None:
-            break
+    agent = DQN(env, cfg, stream(seed, AGENT_STREAM))
+    drl_episodes(agent, cfg.episodes, stream(seed, EPISODE_SEED_STREAM))
     return agent.policy(), agent.history

@@ -1,6 +1,6 @@
 """Experiments: independent trials in worker processes, and their files and plots.
 
-``run_trials`` runs T trials of :func:`mini_drlcma.finetune.run_trial`, each
+``run_trials`` runs T trials of :func:`mini_drlcma.runtime.run_trial`, each
 in a worker process with one BLAS thread, so that a trial's numbers do not
 depend on how it was launched: BLAS libraries round large matrix products
 (CMA-ES's n × n covariance at n = 4868) differently with different thread
@@ -25,7 +25,7 @@ import numpy as np
 
 from . import MAGMAN_ID
 from .evaluate import bootstrap_ci
-from .finetune import FinetuneConfig, run_trial
+from .runtime import config_from_json, run_trial
 from .results import TrialResult, write_json_atomic
 
 BEST_KNOWN_MAGMAN = -0.3229  # the best Magman return known (de Bruin et al.; 101 steps)
@@ -46,7 +46,7 @@ def trial_job(cfg_json, seed, trial, out, resume, quiet, candidate_workers=1) ->
     if resume and os.path.exists(files["result"]):
         return TrialResult.load(files["stem"])
     log = None if quiet else (lambda line: print(line, flush=True))
-    cfg = FinetuneConfig.from_json(cfg_json)
+    cfg = config_from_json(cfg_json)
     if candidate_workers > 1:
         with make_pool(candidate_workers) as pool:
             result = run_trial(cfg, seed, pool, trial, log, files["checkpoint"], resume)

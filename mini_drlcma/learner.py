@@ -4,7 +4,8 @@
   and θ* ([dB20] sec. 4.4: the perturbed parameters of the best episode).
 - :func:`check_config`: the checks both configs make of their fields.
 - :func:`check_box`: the observation (and DDPG's action) space must be a 1-D Box.
-- :func:`episode_seed`: integer env seeds drawn from a generator.
+- :func:`drl_episodes`: the DRL loop, the one both ``train_*`` functions and a
+  trial's DRL phase run.
 - :data:`DTYPES`: the training precisions an agent's ``dtype`` field accepts.
 """
 
@@ -16,6 +17,7 @@ import gymnasium as gym
 import numpy as np
 
 from .policy import Policy
+from .seeds import episode_seed
 
 DTYPES = ("float32", "float64")
 
@@ -61,8 +63,6 @@ def check_config(cfg, counts, positive) -> None:
         raise ValueError(f"gamma must lie in [0, 1], got {cfg.gamma}")
     if cfg.dtype not in DTYPES:
         raise ValueError(f"dtype must be one of {DTYPES}, got {cfg.dtype!r}")
-    if not 0 <= cfg.epsilon_floor < 1:
-        raise ValueError(f"epsilon_floor must lie in [0, 1), got {cfg.epsilon_floor}")
 
 
 def check_box(space, name="action space") -> None:
@@ -74,6 +74,17 @@ def check_box(space, name="action space") -> None:
         raise ValueError(f"DDPG needs a bounded action space, got {space}")
 
 
-def episode_seed(rng: np.random.Generator) -> int:
-    """An integer env seed drawn from ``rng``."""
-    return int(rng.integers(0, 2**31 - 1))
+def drl_episodes(agent, episodes: int, seeds: np.random.Generator, on_episode=None) -> int:
+    """Play up to ``episodes`` training episodes of ``agent`` (a DDPG or DQN), each on an
+    env seed drawn from ``seeds``; stop early when the agent reaches its ``max_steps``.
+
+    ``on_episode(episode, return)`` is called after each finished episode.
+    Returns the number of episodes finished.
+    """
+    for episode in range(episodes):
+        ret = agent.run_episode(episode_seed(seeds))
+        if ret is None:  # the agent's max_steps: this episode is left unfinished
+            return episode
+        if on_episode is not None:
+            on_episode(episode, ret)
+    return episodes

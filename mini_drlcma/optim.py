@@ -1,7 +1,8 @@
-"""Adam (Kingma & Ba, 2015), centered RMSprop and per-tensor gradient clipping.
+"""Adam (Kingma & Ba, 2015) and per-tensor gradient clipping.
 
-Adam and clipping work on the plain parameter dicts of :mod:`mini_drlcma.mlp`;
-Adam and RMSprop on one flat parameter vector (:class:`mini_drlcma.mlp.ParamVector`).
+Clipping works on the plain parameter dicts of :mod:`mini_drlcma.mlp`; Adam on
+those or on one flat parameter vector (:class:`mini_drlcma.mlp.ParamVector`).
+(Centered RMSprop, the MinAtar DQN's optimiser, is in :mod:`mini_drlcma.pixels`.)
 """
 
 from __future__ import annotations
@@ -99,70 +100,3 @@ class Adam:
         update = self.m / (np.sqrt(self.v) + self.eps * math.sqrt(1 - b2 ** self.t))
         update *= step
         return update
-
-
-class RMSprop:
-    """Centered RMSprop (Graves, 2013) as PyTorch's ``RMSprop(centered=True)`` computes it,
-    the optimiser of the MinAtar DQN; ``step`` updates the parameters in place.
-
-    v ← α v + (1 − α) g²,  ḡ ← α ḡ + (1 − α) g,
-    p ← p − lr · g / (sqrt(v − ḡ²) + ε)
-
-    ε is added *after* the square root, as PyTorch does (DeepMind's RMSProp and
-    the MinAtar paper's "minimum squared gradient" put it inside; with it inside,
-    DQN did not learn MinAtar Freeway in the issue's scratch runs).
-
-    Float32 moments that decay without new gradient (a dead ReLU unit's
-    weights) would become denormal numbers, which make every later step
-    several times slower; every ``FLUSH_EVERY`` steps, moments below
-    ``TINY`` in magnitude are set to 0 (far below ε, so the steps do not change).
-
-    Parameters
-    ----------
-    params : one flat vector (for its size and dtype)
-    lr : float, learning rate
-    alpha : decay α of both moving averages, in [0, 1)
-    eps : added to the denominator
-    """
-
-    FLUSH_EVERY = 1000
-    TINY = 1e-30
-
-    def __init__(self, params, lr=2.5e-4, alpha=0.95, eps=0.01):
-        if not lr > 0:
-            raise ValueError(f"lr must be positive, got {lr}")
-        if not 0 <= alpha < 1:
-            raise ValueError(f"alpha must lie in [0, 1), got {alpha}")
-        if not eps > 0:
-            raise ValueError(f"eps must be positive, got {eps}")
-        self.lr, self.alpha, self.eps = float(lr), float(alpha), float(eps)
-        self.v, self.g_mean = np.zeros_like(params), np.zeros_like(params)
-        self._buffer = np.empty_like(params)   # scratch space for one step
-        self.t = 0
-
-    def step(self, params: np.ndarray, grads: np.ndarray) -> None:
-        """One update of the flat vector ``params`` (in place) with ``grads`` (same shape)."""
-        if np.shape(grads) != params.shape:
-            raise ValueError(f"grads has shape {np.shape(grads)}, params has {params.shape}")
-        a, buf = self.alpha, self._buffer
-        self.t += 1
-        # each line one pass over the vector, in place: at 10⁵ parameters and more
-        # the memory traffic, not the arithmetic, is what costs time
-        np.multiply(grads, grads, out=buf)
-        buf *= 1 - a
-        self.v *= a
-        self.v += buf                                  # v ← α v + (1 − α) g²
-        np.multiply(grads, 1 - a, out=buf)
-        self.g_mean *= a
-        self.g_mean += buf                             # ḡ ← α ḡ + (1 − α) g
-        if self.t % self.FLUSH_EVERY == 0:
-            for moment in (self.v, self.g_mean):
-                moment[np.abs(moment) < self.TINY] = 0
-        np.multiply(self.g_mean, self.g_mean, out=buf)
-        np.subtract(self.v, buf, out=buf)
-        np.maximum(buf, 0, out=buf)                    # v − ḡ² ≥ 0, up to rounding
-        np.sqrt(buf, out=buf)
-        buf += self.eps                                # sqrt(v − ḡ²) + ε
-        np.divide(grads, buf, out=buf)
-        buf *= self.lr
-        params -= buf                                  # p ← p − lr g / (sqrt(v − ḡ²) + ε)

@@ -15,7 +15,10 @@ import pytest
 from mini_drlcma.__main__ import main, parse_args
 from mini_drlcma.ddpg import DDPGConfig
 from mini_drlcma.evaluate import rollout
-from mini_drlcma.finetune import FinetuneConfig, Trial, make_env, run_trial
+from mini_drlcma.config import FinetuneConfig
+from mini_drlcma.finetune import Trial, make_env
+from mini_drlcma.runtime import run_trial, save_checkpoint
+from trial_steps import run_to_switch
 from mini_drlcma.policy import Policy
 
 QUICK = ["--episodes", "12", "--switch-episode", "3", "--test-episodes", "1", "--trials", "1",
@@ -108,10 +111,10 @@ def test_interrupt_and_resume_say_which_generation_each_trial_resumes_from(tmp_p
                          checkpoint_every=2, env_kwargs=(("max_seconds", 0.1),),
                          ddpg=DDPGConfig(hidden=(8, 8)))
     t = Trial(cfg, seed=0)
-    t.run_drl()
+    run_to_switch(t)
     for _ in range(3):
         t.run_generation()
-    t.save(trial_files(tmp_path, 1)["checkpoint"], 1.0)
+    save_checkpoint(t, trial_files(tmp_path, 1)["checkpoint"], 1.0)
     (tmp_path / "trial_0.json").write_text("{}")
     report_interrupt(str(tmp_path), 3, 12.0)
     err = capsys.readouterr().err
@@ -185,7 +188,7 @@ def test_stopping_criteria_are_reported_once():
                          env_kwargs=(("max_seconds", 0.1),), ddpg=DDPGConfig(hidden=(8, 8)))
     lines = []
     t = Trial(cfg, seed=0, log=lines.append)
-    t.run_drl()
+    run_to_switch(t)
     t.es.options["maxfevals"] = 1
     while t.generation_fits():
         t.run_generation()

@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 from mini_drlcma.cmaes import CMAES, Strategy, fmin
+from mini_drlcma.sep_cmaes import SepCMAES
 
 N = 6
 ROTATION, _ = np.linalg.qr(np.random.default_rng(1).standard_normal((N, N)))
@@ -56,10 +57,10 @@ def test_converges_within_the_expected_number_of_evaluations(name):
 
 
 def test_sep_cmaes_on_the_separable_ellipsoid():
-    used = [fmin(ellipsoid, 3 * np.ones(10), 1.0, seed=s, diagonal=True, ftarget=1e-8,
+    used = [fmin(ellipsoid, 3 * np.ones(10), 1.0, seed=s, es_class=SepCMAES, ftarget=1e-8,
                  maxfevals=20_000).evaluations for s in range(3)]
     assert np.median(used) <= 1.5 * SEP_PYCMA_MEDIAN_10, used
-    es = CMAES(np.ones(40), 1.0, seed=0, diagonal=True)
+    es = SepCMAES(np.ones(40), 1.0, seed=0)
     assert es.C.shape == (40,) and es.B is None      # O(n) memory: the diagonal only
     s_full, s_sep = Strategy(40), es.strategy
     assert s_sep.c_1 == pytest.approx(s_full.c_1 * 42 / 3)    # Ros & Hansen: × (n + 2)/3

@@ -2,7 +2,7 @@
 
 import csv
 import json
-from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures import ProcessPoolExecutor, ThreadPoolExecutor
 
 import numpy as np
 import pytest
@@ -11,7 +11,10 @@ from mini_drlcma import MAGMAN_DISCRETE_ID
 from mini_drlcma.__main__ import main
 from mini_drlcma.ddpg import DDPGConfig
 from mini_drlcma.dqn import DQNConfig
-from mini_drlcma.finetune import FinetuneConfig, Trial, fitness, run_trial
+from mini_drlcma.config import FinetuneConfig
+from mini_drlcma.finetune import Trial, fitness
+from mini_drlcma.runtime import load_checkpoint, pool_score, run_trial, save_checkpoint
+from trial_steps import run_to_switch
 
 SMALL_DDPG = DDPGConfig(hidden=(8, 8), warmup_steps=100, batch_size=16)
 SMALL_DQN = DQNConfig(hidden=(8, 8), warmup_steps=100, batch_size=16, target_every=100)
@@ -32,7 +35,7 @@ def test_encoder_is_frozen_and_best_is_tracked():
     cfg = FinetuneConfig(env_id=MAGMAN_DISCRETE_ID, algo="dqn", episodes=3 + 3 * 5,
                          switch_episode=3, popsize=5, test_episodes=2, dqn=SMALL_DQN)
     t = Trial(cfg, seed=0)
-    t.run_drl()
+    run_to_switch(t)
     encoder_before = {k: v.copy() for k, v in t.policy.encoder_params.items()}
     head_size = t.policy.head_vector().size
     assert t.es.mean.size == head_size  # CMA-ES sees θ_a only
@@ -48,7 +51,7 @@ def test_encoder_is_frozen_and_best_is_tracked():
 
 def test_head_layers_freezes_the_first_actor_layers():
     t = Trial(ddpg_cfg(head_layers=1), seed=0)
-    t.run_drl()
+    run_to_switch(t)
     assert t.es.mean.size == 8 * 4 + 4  # CMA-ES sees the last layer (8 → 4) only
     encoder_before = {k: v.copy() for k, v in t.policy.encoder_params.items()}
     while t.generation_fits():
@@ -94,28 +97,28 @@ def test_resume_from_checkpoint_is_identical(tmp_path):
     full = run_trial(cfg, seed=3)
     ckpt = tmp_path / "c.npz"
     t = Trial(cfg, seed=3)  # interrupted after two generations
-    t.run_drl()
+    run_to_switch(t)
     t.run_generation()
     t.run_generation()
-    t.save(ckpt, 0.0)
+    save_checkpoint(t, ckpt, 0.0)
     resumed = run_trial(cfg, seed=3, checkpoint=ckpt, resume=True)
     assert resumed.returns == full.returns
     assert resumed.best_return == full.best_return and resumed.test_mean == full.test_mean
     with pytest.raises(ValueError, match="another configuration"):
-        Trial.load(ckpt, ddpg_cfg(episodes=99))
+        load_checkpoint(ckpt, ddpg_cfg(episodes=99))
     (tmp_path / "bad.npz").write_bytes(b"not a checkpoint")
     with pytest.raises(ValueError, match="cannot read"):
-        Trial.load(tmp_path / "bad.npz", cfg)
+        load_checkpoint(tmp_path / "bad.npz", cfg)
 
 
 def test_worker_errors_name_the_candidate():
     cfg = ddpg_cfg()
     t = Trial(cfg, seed=0)
-    t.run_drl()
+    run_to_switch(t)
     t.policy = t.policy.with_head(t.policy.head_vector())
     t.policy.action_low = np.full(4, np.nan)  # every action becomes NaN: the env raises
-    with pytest.raises(RuntimeError, match="candidate 0"):
-        t.run_generation()
+    with ThreadPoolExecutor(2) as pool, pytest.raises(RuntimeError, match="candidate 0"):
+        t.run_generation(pool_score(t, pool))
 
 
 def test_config_errors():

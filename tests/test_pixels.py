@@ -10,18 +10,18 @@ import pytest
 import mini_drlcma
 from catch_env import CATCH_ID, SIZE
 from test_mlp import numeric_grad
-from mini_drlcma.config import FinetuneConfig
 from mini_drlcma.conv import ConvNet, col2im, im2col
 from mini_drlcma.distill import distill_head, kl_divergence
-from mini_drlcma.dqn import DQN, MINATAR, DQNConfig
 from mini_drlcma.evaluate import evaluate
-from mini_drlcma.finetune import Trial, run_trial
-from mini_drlcma.learner import episode_seed
-from mini_drlcma.optim import RMSprop
+from mini_drlcma.pixels import (MINATAR, PixelConfig, PixelDQN, PixelDQNConfig, PixelTrial,
+                                PlainDQN, RMSprop)
 from mini_drlcma.policy import Policy
+from mini_drlcma.runtime import run_trial, save_checkpoint
+from mini_drlcma.seeds import episode_seed
+from trial_steps import run_to_switch
 
 # DQN on Catch: learns to catch every ball in 3000 steps (about a second)
-CATCH_DQN = DQNConfig(episodes=10**6, max_steps=3000, hidden=(), q_hidden=(32,), conv_channels=8,
+CATCH_DQN = PixelDQNConfig(episodes=10**6, max_steps=3000, hidden=(), q_hidden=(32,), conv_channels=8,
                       buffer_size=5000, lr=3e-3, train_every=1, target_every=100,
                       warmup_steps=200, l2=0.0, epsilon_start=1.0, epsilon_floor=0.05,
                       epsilon_decay_steps=1000, dtype="float64")
@@ -128,7 +128,7 @@ def test_rmsprop_flushes_denormal_moments():
 
 def test_dqn_on_images_stores_bool_frames_and_learns_catch():
     env = gym.make(CATCH_ID)
-    agent = DQN(env, CATCH_DQN, np.random.default_rng(0))
+    agent = PixelDQN(env, CATCH_DQN, np.random.default_rng(0))
     assert isinstance(agent.encoder, ConvNet) and agent.buffer.obs.dtype == bool
     train(agent)
     assert agent.history.steps == CATCH_DQN.max_steps
@@ -137,7 +137,7 @@ def test_dqn_on_images_stores_bool_frames_and_learns_catch():
 
 
 def test_epsilon_decays_linearly_after_warmup():
-    agent = DQN(gym.make(CATCH_ID), CATCH_DQN, np.random.default_rng(0))
+    agent = PixelDQN(gym.make(CATCH_ID), CATCH_DQN, np.random.default_rng(0))
     expected = {200: 1.0, 700: 0.525, 1200: 0.05, 5000: 0.05}   # warm-up 200, decay over 1000
     for steps, eps in expected.items():
         agent.history.steps = steps
@@ -155,9 +155,9 @@ def test_minatar_preset_is_the_minatar_papers_dqn():
 
 def test_bad_dqn_image_options_name_the_field():
     with pytest.raises(ValueError, match="optimizer must be one of"):
-        DQNConfig(optimizer="sgd")
+        PixelDQNConfig(optimizer="sgd")
     with pytest.raises(ValueError, match="conv_channels must be positive"):
-        DQNConfig(conv_channels=0)
+        PixelDQNConfig(conv_channels=0)
 
 
 # --- the distilled head --------------------------------------------------------
@@ -173,7 +173,7 @@ def test_kl_gradient_matches_finite_differences():
 
 @pytest.fixture(scope="module")
 def trained_catch_agent():
-    return train(DQN(gym.make(CATCH_ID), CATCH_DQN, np.random.default_rng(0)))
+    return train(PixelDQN(gym.make(CATCH_ID), CATCH_DQN, np.random.default_rng(0)))
 
 
 def test_distilled_head_agrees_with_the_original_and_leaves_it_alone(trained_catch_agent):
@@ -205,7 +205,7 @@ def test_a_policy_with_a_conv_encoder_saves_and_loads(trained_catch_agent, tmp_p
 
 
 def test_pipeline_dqn_then_distilled_head_then_cmaes():
-    cfg = FinetuneConfig(env_id=CATCH_ID, algo="dqn", dqn=CATCH_DQN, episodes=10**6,
+    cfg = PixelConfig(env_id=CATCH_ID, algo="dqn", dqn=CATCH_DQN, episodes=10**6,
                          switch_episode=10**6, cmaes_episodes=45, distill_hidden=8,
                          distill_steps=300, distill_obs=2000, test_stages=True, test_episodes=20)
     res = run_trial(cfg, seed=0)
@@ -218,14 +218,14 @@ def test_pipeline_dqn_then_distilled_head_then_cmaes():
 
 
 def test_pixel_pipeline_resumes_from_its_checkpoint_bit_for_bit(tmp_path):
-    cfg = FinetuneConfig(env_id=CATCH_ID, algo="dqn", dqn=CATCH_DQN, episodes=10**6,
+    cfg = PixelConfig(env_id=CATCH_ID, algo="dqn", dqn=CATCH_DQN, episodes=10**6,
                          switch_episode=10**6, cmaes_episodes=39, distill_hidden=8,
                          distill_steps=300, distill_obs=2000, test_stages=True, test_episodes=20)
     full = run_trial(cfg, seed=0)
-    t = Trial(cfg, seed=0)          # interrupted after one CMA-ES generation
-    t.run_drl()
+    t = PixelTrial(cfg, seed=0)     # interrupted after one CMA-ES generation
+    run_to_switch(t)
     t.run_generation()
-    t.save(tmp_path / "c.npz", 0.0)
+    save_checkpoint(t, tmp_path / "c.npz", 0.0)
     resumed = run_trial(cfg, seed=0, checkpoint=tmp_path / "c.npz", resume=True)
     assert resumed.returns == full.returns and resumed.test_mean == full.test_mean
     assert (resumed.stage_tests, resumed.distill_agreement, resumed.drl_frames) == \
@@ -234,9 +234,9 @@ def test_pixel_pipeline_resumes_from_its_checkpoint_bit_for_bit(tmp_path):
 
 def test_distill_options_are_checked():
     with pytest.raises(ValueError, match="distill_hidden must be None, or >= 1 with algo 'dqn'"):
-        FinetuneConfig(distill_hidden=32)              # algo ddpg
+        PixelConfig(distill_hidden=32)                 # algo ddpg
     with pytest.raises(ValueError, match="cmaes_episodes must be >= 0"):
-        FinetuneConfig(cmaes_episodes=-1)
+        PixelConfig(cmaes_episodes=-1)
 
 
 # --- MinAtar ----------------------------------------------------------------------
@@ -252,7 +252,7 @@ def test_minatar_breakout_smoke():
     env = gym.make("MinAtar/Breakout-v1")
     assert env.spec.max_episode_steps == mini_drlcma.MINATAR_MAX_STEPS
     assert env.observation_space.shape == (10, 10, 4) and env.action_space.n == 3
-    agent = DQN(env, dataclasses.replace(MINATAR, max_steps=300, warmup_steps=100),
+    agent = PixelDQN(env, dataclasses.replace(MINATAR, max_steps=300, warmup_steps=100),
                 np.random.default_rng(0))
     train(agent)
     assert agent.history.updates == 200 and agent.encoder.out_size == 8 * 8 * 16
@@ -260,10 +260,8 @@ def test_minatar_breakout_smoke():
 
 def test_plain_dqn_control_acts_on_q_without_parameter_noise():
     env = gym.make(CATCH_ID)
-    agent = train(DQN(env, dataclasses.replace(CATCH_DQN, act_on="q"), np.random.default_rng(0)))
+    agent = train(PlainDQN(env, CATCH_DQN, np.random.default_rng(0)))
     assert agent.adaptive_sigma.sigma == CATCH_DQN.sigma_init and agent.history.best_policy is None
     p = agent.params
     q_policy = Policy(agent.encoder, dict(p["enc"].views), agent.q_head, dict(p["q"].views))
     assert evaluate(env, q_policy.act, 50, seed=1).mean >= 0.9
-    with pytest.raises(ValueError, match="act_on must be 'policy' or 'q'"):
-        DQNConfig(act_on="pi")

@@ -9,9 +9,13 @@ import pytest
 
 import mini_drlcma  # noqa: F401
 from mini_drlcma.__main__ import main
-from mini_drlcma.ddpg import DDPG, DDPGConfig, critic_loss, td_targets
-from mini_drlcma.config import PRESETS, RELEASED_CODE, FinetuneConfig
-from mini_drlcma.finetune import Trial
+from mini_drlcma.ddpg import DDPG, DDPGConfig, td_targets
+from mini_drlcma.mlp import huber
+from mini_drlcma.released_code import (RELEASED_CODE, ReleasedCodeConfig, ReleasedCodeDDPG,
+                                       ReleasedCodeDDPGConfig, ReleasedCodeTrial,
+                                       broadcast_critic_loss, broadcast_td_targets)
+from mini_drlcma.runtime import PRESETS, config_from_json
+from trial_steps import run_to_switch
 
 SMALL = dict(hidden=(8, 8), batch_size=8, dtype="float64")
 
@@ -26,8 +30,8 @@ def test_broadcast_target_and_its_gradient_against_the_b_by_b_computation():
     B, gamma = 5, 0.9
     r, term = rng.standard_normal(B), np.array([0.0, 1.0, 0.0, 0.0, 1.0])
     q_next, q = rng.standard_normal(B) * 2, rng.standard_normal(B) * 2
-    y = td_targets(r, term, gamma, q_next, "broadcast")
-    loss, dq = critic_loss(q, y)
+    y = broadcast_td_targets(r, term, gamma, q_next)
+    loss, dq = broadcast_critic_loss(q, y)
     # written out: Q_i is fitted to r_j + γ(1 − T_j) Q′_i for every j
     expected_y = np.array([[r[j] + gamma * (1 - term[j]) * q_next[i] for j in range(B)]
                            for i in range(B)])
@@ -40,18 +44,19 @@ def test_broadcast_target_and_its_gradient_against_the_b_by_b_computation():
     np.testing.assert_allclose(dq, expected_dq)
     # a sample's own reward is lost: shuffling the rewards (with their T) changes nothing
     perm = rng.permutation(B)
-    _, dq_shuffled = critic_loss(q, td_targets(r[perm], term[perm], gamma, q_next, "broadcast"))
+    _, dq_shuffled = broadcast_critic_loss(q, broadcast_td_targets(r[perm], term[perm], gamma,
+                                                                     q_next))
     np.testing.assert_allclose(dq_shuffled, dq)
     # the per-sample target keeps it
     y_own = td_targets(r, term, gamma, q_next)
     np.testing.assert_allclose(y_own, r + gamma * (1 - term) * q_next)
-    _, dq_own = critic_loss(q, td_targets(r[perm], term[perm], gamma, q_next))
-    assert not np.allclose(dq_own, critic_loss(q, y_own)[1])
+    _, dq_own = huber(q, td_targets(r[perm], term[perm], gamma, q_next))
+    assert not np.allclose(dq_own, huber(q, y_own)[1])
 
 
 def filled_agent(cfg, rewards):
     env = gym.make("mini_drlcma/Magman-v0")
-    agent = DDPG(env, cfg, np.random.default_rng(0))
+    agent = ReleasedCodeDDPG(env, cfg, np.random.default_rng(0))
     rng = np.random.default_rng(1)
     for r in rewards:
         agent.buffer.add(rng.uniform(-1, 1, 2), rng.uniform(-1, 1, 4), r, rng.uniform(-1, 1, 2),
@@ -60,18 +65,18 @@ def filled_agent(cfg, rewards):
 
 
 def test_reward_scale_is_fixed_at_the_first_update():
-    agent = filled_agent(DDPGConfig(normalize_reward=True, **SMALL), [-0.5, -2.0, -0.1] * 4)
+    agent = filled_agent(ReleasedCodeDDPGConfig(normalize_reward=True, **SMALL), [-0.5, -2.0, -0.1] * 4)
     assert agent.reward_scale is None
     agent.update()
     assert agent.reward_scale == 2.0          # the largest |r| stored then
     agent.buffer.add(np.zeros(2), np.zeros(4), -10.0, np.zeros(2), False)
     agent.update()
     assert agent.reward_scale == 2.0          # fixed from then on
-    assert filled_agent(DDPGConfig(**SMALL), [-3.0] * 8).reward_scale == 1.0
+    assert filled_agent(ReleasedCodeDDPGConfig(**SMALL), [-3.0] * 8).reward_scale == 1.0
 
 
 def updates_after(cfg, episodes=3):
-    agent = DDPG(gym.make("mini_drlcma/Magman-v0"), cfg, np.random.default_rng(0))
+    agent = ReleasedCodeDDPG(gym.make("mini_drlcma/Magman-v0"), cfg, np.random.default_rng(0))
     for e in range(episodes):
         agent.run_episode(seed=e)
     return agent.history.updates
@@ -79,16 +84,16 @@ def updates_after(cfg, episodes=3):
 
 def test_one_update_every_k_steps():
     # 3 episodes of 100 steps; no warm-up; updates at the steps that are multiples of 4
-    cfg = DDPGConfig(warmup_steps=0, train_every=4, **SMALL)
+    cfg = ReleasedCodeDDPGConfig(warmup_steps=0, train_every=4, **SMALL)
     assert updates_after(cfg) == 74            # steps 8, 12, …, 300 (8 = first full batch)
     cfg = dataclasses.replace(cfg, update_after_episodes=1)
     assert updates_after(cfg) == 50            # steps 104, …, 300: none in the first episode
-    assert updates_after(DDPGConfig(warmup_steps=0, **SMALL)) == 300 - 8 + 1
+    assert updates_after(ReleasedCodeDDPGConfig(warmup_steps=0, **SMALL)) == 300 - 8 + 1
 
 
 def test_epsilon_floor_takes_random_actions():
-    cfg = DDPGConfig(warmup_steps=0, epsilon_floor=0.5, **SMALL)
-    agent = DDPG(gym.make("mini_drlcma/Magman-v0"), cfg, np.random.default_rng(0))
+    cfg = ReleasedCodeDDPGConfig(warmup_steps=0, epsilon_floor=0.5, **SMALL)
+    agent = ReleasedCodeDDPG(gym.make("mini_drlcma/Magman-v0"), cfg, np.random.default_rng(0))
     agent.run_episode(seed=0)
     actions = agent.buffer.actions[:100]
     # the actor's tanh outputs start near 0 (final layer U(±3e-3)); random ones spread over [−1, 1]
@@ -97,12 +102,12 @@ def test_epsilon_floor_takes_random_actions():
 
 
 def small_trial(**kw):
-    ddpg = DDPGConfig(hidden=(16, 16), warmup_steps=40, dtype="float64")
+    ddpg = ReleasedCodeDDPGConfig(hidden=(16, 16), warmup_steps=40, dtype="float64")
     kw = {"episodes": 40, "switch_episode": 5, "env_kwargs": (("max_seconds", 0.4),),
           "test_episodes": 1, "ddpg": ddpg, **kw}
-    cfg = FinetuneConfig(**kw)
-    trial = Trial(cfg, seed=3)
-    trial.run_drl()
+    cfg = ReleasedCodeConfig(**kw)
+    trial = ReleasedCodeTrial(cfg, seed=3)
+    run_to_switch(trial)
     return trial
 
 
@@ -133,7 +138,7 @@ def test_buffer_topup_before_calibration():
 
 
 def test_preset_round_trips_through_config_json(tmp_path):
-    assert FinetuneConfig.from_json(RELEASED_CODE.to_json()) == RELEASED_CODE
+    assert config_from_json(RELEASED_CODE.to_json()) == RELEASED_CODE
     assert PRESETS["released-code"] is RELEASED_CODE
     out = tmp_path / "run"
     args = ["--preset", "released-code", "--episodes", "2", "--switch-episode", "2",
@@ -141,9 +146,22 @@ def test_preset_round_trips_through_config_json(tmp_path):
     assert main(args) == 0
     saved = json.loads((out / "config.json").read_text())
     expected = dataclasses.replace(RELEASED_CODE, episodes=2, switch_episode=2, test_episodes=1)
-    assert FinetuneConfig.from_json(json.dumps(saved["config"])) == expected
+    assert config_from_json(json.dumps(saved["config"])) == expected
 
 
 def test_unknown_preset_is_a_clear_error(capsys):
     assert main(["--preset", "nope"]) == 2
     assert "--preset must be one of paper, released-code" in capsys.readouterr().err
+
+
+def test_released_options_off_are_the_paper_bit_for_bit():
+    """Every released-code option at its default gives the paper's numbers: each
+    override changes one step only when its option is on."""
+    from mini_drlcma.config import FinetuneConfig
+    from mini_drlcma.runtime import run_trial
+    kw = dict(episodes=5 + 2 * 29, switch_episode=5, env_kwargs=(("max_seconds", 0.4),),
+              test_episodes=1, ddpg=DDPGConfig(hidden=(16, 16), warmup_steps=40))
+    paper = run_trial(FinetuneConfig(**kw), seed=1)
+    kw["ddpg"] = ReleasedCodeDDPGConfig(hidden=(16, 16), warmup_steps=40)
+    released = run_trial(ReleasedCodeConfig(**kw), seed=1)
+    assert released.returns == paper.returns and released.cmaes_sha256 == paper.cmaes_sha256

@@ -6,10 +6,12 @@ import gymnasium as gym
 import numpy as np
 import pytest
 
+from trial_steps import run_to_switch
 import mini_drlcma  # noqa: F401
 from mini_drlcma.ddpg import DDPG, DDPGConfig, soft_update
 from mini_drlcma.dqn import DQN, DQNConfig
-from mini_drlcma.finetune import FinetuneConfig, Trial
+from mini_drlcma.config import FinetuneConfig
+from mini_drlcma.finetune import Trial
 from mini_drlcma.mlp import MLP, ParamVector, huber
 from mini_drlcma.optim import Adam, clip_by_norm
 from mini_drlcma.param_noise import AdaptiveSigma, calibrate_sigma, head_distance, perturb
@@ -68,7 +70,7 @@ def test_time_limit_truncation_is_not_stored_as_terminal():
 
 
 def test_ddpg_theta_star_is_the_episode_perturbation():
-    cfg = DDPGConfig(hidden=(8, 8), warmup_steps=0, batch_size=8, train_every=10**6,
+    cfg = DDPGConfig(hidden=(8, 8), warmup_steps=0, batch_size=200,   # > 100 steps: no update
                      sigma_init=1e-3, dtype="float64")
     agent = DDPG(magman(), cfg, np.random.default_rng(0))
     agent.run_episode(seed=0)                       # no update: the actor does not move
@@ -132,7 +134,7 @@ def test_sigma0_is_calibrated_to_the_requested_exploration():
     cfg = FinetuneConfig(episodes=60, switch_episode=5, exploration=0.5, test_episodes=1,
                          env_kwargs=(("max_seconds", 0.4),), ddpg=ddpg)
     trial = Trial(cfg, seed=1)
-    trial.run_drl()
+    run_to_switch(trial)
     obs = np.random.default_rng(2).uniform(-1, 1, (256, 2))
     d = rms_action_change(trial.policy, obs, trial.result.sigma0, np.random.default_rng(3))
     assert 0.4 < d < 0.6, d

@@ -22,7 +22,8 @@ import numpy as np
 
 from mini_drlcma.ddpg import DDPGConfig
 from mini_drlcma.evaluate import evaluate
-from mini_drlcma.finetune import FinetuneConfig, Trial
+from mini_drlcma.config import FinetuneConfig
+from mini_drlcma.finetune import Trial, run_method
 
 if __name__ == "__main__":
     parser = argparse.ArgumentParser(description=__doc__)
@@ -37,13 +38,17 @@ if __name__ == "__main__":
         cfg = replace(cfg, episodes=120, switch_episode=10, env_kwargs=(("max_seconds", 0.4),),
                       ddpg=DDPGConfig(hidden=(16, 16), warmup_steps=40))
     trial = Trial(cfg, seed=0, log=lambda line: print(line) if "switch" in line else None)
-    trial.run_drl()
-    theta_star = trial.policy
-    while trial.generation_fits():
-        trial.run_generation()
-        if trial.generation % 5 == 0:
-            print(f"generation {trial.generation:3d}: best return {trial.result.best_return:.4f}, "
-                  f"sigma {trial.es.sigma:.4f}")
+    seen = {}
+
+    def report(t):
+        """Called after the switch and after every CMA-ES generation."""
+        if t.generation == 0:
+            seen["theta*"] = t.policy                 # what CMA-ES starts from
+        elif t.generation % 5 == 0:
+            print(f"generation {t.generation:3d}: best return {t.result.best_return:.4f}, "
+                  f"sigma {t.es.sigma:.4f}")
+    run_method(trial, after_step=report)              # DRL → switch → CMA-ES → test
+    theta_star = seen["theta*"]
     before = evaluate(trial.env, theta_star.act, 10)
     after = evaluate(trial.env, trial.result.best_policy.act, 10)
     print(f"\n{'policy':<28} {'test return (10 episodes)':>26}")

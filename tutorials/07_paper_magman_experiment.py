@@ -53,8 +53,11 @@ from mini_drlcma.dqn import CARTPOLE
 from mini_drlcma.evaluate import bootstrap_ci
 from mini_drlcma.experiment import (BEST_KNOWN_MAGMAN, draw_curves, draw_max_returns, run_trials,
                                     write_results)
-from mini_drlcma.config import PRESETS, FinetuneConfig
+from mini_drlcma.additions import with_additions
+from mini_drlcma.config import FinetuneConfig
+from mini_drlcma.released_code import with_released_options
 from mini_drlcma.results import TrialResult
+from mini_drlcma.runtime import PRESETS, config_from_json
 
 BEST_KNOWN = BEST_KNOWN_MAGMAN  # the best Magman return known (101 steps)
 MAGMAN_PRESETS = ("paper", "released-code")  # the presets for this experiment
@@ -73,25 +76,28 @@ def methods(episodes, switches, explorations, fast, head_layers=None, preset="pa
     them, as in the paper). ``td_target`` overrides the preset's DDPG target."""
     base = replace(PRESETS[preset], episodes=episodes, test_episodes=100, head_layers=head_layers)
     if td_target is not None:
-        base = replace(base, ddpg=replace(base.ddpg, td_target=td_target))
+        base = with_released_options(base, ddpg={"td_target": td_target})
     if fast:  # a 16x16 actor on 0.4 s episodes
         base = replace(base, ddpg=replace(base.ddpg, hidden=(16, 16), warmup_steps=40),
-                       env_kwargs=(("max_seconds", 0.4),), test_episodes=3, buffer_topup=0)
+                       env_kwargs=(("max_seconds", 0.4),), test_episodes=3)
+        if preset == "released-code":
+            base = replace(base, buffer_topup=0)
     layers = "" if head_layers is None else f", last {head_layers} layer(s)"
     chosen = []
     for arm in arms:
         if arm in ("fine-tuned", "sep"):
             es = "sep-CMA-ES" if arm == "sep" else "CMA-ES"
             chosen += [(f"DDPG({s}) -> {es}({e}{layers})",
-                        replace(base, switch_episode=s, exploration=e, sep=arm == "sep"))
+                        with_additions(replace(base, switch_episode=s, exploration=e),
+                                       sep=arm == "sep"))
                        for s in switches for e in explorations]
         elif arm == "ddpg-alone":
             chosen.append(("DDPG alone", replace(base, switch_episode=episodes, head_layers=None)))
         else:
             start = arm.split("-")[1]  # "initial" or "zero"
             chosen.append((f"CMA-ES alone ({start}{layers})",
-                           replace(base, switch_episode=0, exploration=0.5,
-                                   cmaes_alone_start=start)))
+                           with_released_options(base, switch_episode=0, exploration=0.5,
+                                                 cmaes_alone_start=start)))
     return chosen
 
 
@@ -191,7 +197,7 @@ def read_arm(folder):
         results.append(TrialResult(returns=[float(r["return"]) for r in mine],
                                    phases=[r["phase"] for r in mine],
                                    test_mean=t["test_mean"], test_std=t["test_std"]))
-    return results, FinetuneConfig.from_json(json.dumps(summary["config"]))
+    return results, config_from_json(json.dumps(summary["config"]))
 
 
 def main():

@@ -1,0 +1,224 @@
+"""What the authors' released code does on Magman where it differs from the paper's text.
+
+The authors' code is ``timdebruin/drl-gradient-free-finetuning`` (TensorFlow 1,
+GPL-3.0); ``docs/released_code.md`` lists each behaviour with its file and
+line. Here each behaviour is one override of a step of the paper's classes,
+switched by one field (all off by default, so that each can be tried alone;
+:data:`RELEASED_CODE` turns them all on, ``--preset released-code``):
+
+====  ======================================================  ==========================
+row   behaviour                                               override
+====  ======================================================  ==========================
+1     (B, B) TD target: y_ij = r_j + γ(1 − T_j) Q⁻_i          ``ReleasedCodeDDPG.target``,
+                                                              ``.critic_loss``
+2     no critic L2 in effect                                  ``critic_l2=0`` (a DDPG field)
+3     rewards divided by the largest |r| at the first update  ``ReleasedCodeDDPG.target``
+4     one update every 4 env steps                            ``.should_update``
+5     no random warm-up; updates from the second episode      ``warmup_steps=0``, ``.should_update``
+6     1 % uniform random actions during DRL                   ``.explore``
+7     initial parameter-noise σ = 0.2                         ``sigma_init`` (a DDPG field)
+8     buffer topped up with θ*, σ₀ loop from 0.1,             ``ReleasedCodeTrial.freeze_encoder``,
+      CMA-ES at the loop's last perturbation                  ``.initial_distribution``
+10    CMA-ES alone from x0 = 0 with σ₀ = ε₀                   ``.initial_distribution``
+11    101-step episodes                                       ``env_kwargs``
+====  ======================================================  ==========================
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+
+import numpy as np
+
+from .additions import AdditionsConfig, AdditionsTrial
+from .ddpg import DDPG, DDPGConfig, td_targets
+from .mlp import flatten, huber
+from .param_noise import calibrate_sigma
+from .policy import scale_action
+from .seeds import episode_seed
+
+TD_TARGETS = ("per-sample", "broadcast")
+CMAES_X0 = ("theta*", "perturbation")
+CMAES_ALONE_STARTS = ("initial", "zero")
+
+
+@dataclass(frozen=True)
+class ReleasedCodeDDPGConfig(DDPGConfig):
+    """DDPG with the authors' released behaviours as options (defaults: the paper's)."""
+    td_target: str = "per-sample"
+    """"per-sample" (the paper's): y_i = r_i + γ(1 − T_i) Q⁻_i, shape (B,). "broadcast":
+    the authors' code, where r and T are (B,) and Q⁻ is (B, 1), so y_ij = r_j + γ(1 − T_j) Q⁻_i
+    and the Huber loss is the mean over B² pairs (``ddpg_policy.py`` 64–67, 114–145)"""
+    normalize_reward: bool = False
+    """divide every reward by the largest |r| in the buffer at the first update, fixed
+    from then on (``common/experience_buffer.py`` 30–35, 70–106)"""
+    train_every: int = 1
+    """env steps between updates (the authors' code: 4, ``training_run.py``
+    ``steps_between_updates = 4`` and the step loop's ``step % steps_between_updates``)"""
+    update_after_episodes: int = 0
+    """updates start only after this many episodes (the authors' code: 1,
+    ``sgd_warm_start_duration=1`` in its README's Magman command)"""
+    epsilon_floor: float = 0.0
+    """probability of a uniform random action on top of the parameter noise in training
+    (the authors' code: 0.01, ``training_run.py`` ``get_action_space_exploration``)"""
+
+    def __post_init__(self):
+        super().__post_init__()
+        if self.td_target not in TD_TARGETS:
+            raise ValueError(f"td_target must be one of {TD_TARGETS}, got {self.td_target!r}")
+        if self.train_every < 1 or self.update_after_episodes < 0:
+            raise ValueError(f"train_every must be at least 1 and update_after_episodes "
+                             f"non-negative, got {self.train_every}, {self.update_after_episodes}")
+        if not 0 <= self.epsilon_floor < 1:
+            raise ValueError(f"epsilon_floor must lie in [0, 1), got {self.epsilon_floor}")
+
+
+def broadcast_td_targets(rewards, terminated, gamma, q_next) -> np.ndarray:
+    """Row 1: the target as the authors' code computes it, (B, B) with
+    y[i, j] = r_j + γ(1 − T_j) Q⁻_i — row i holds every sample's reward."""
+    return rewards[None, :] + (1 - terminated[None, :]) * gamma * q_next[:, None]
+
+
+def broadcast_critic_loss(q: np.ndarray, y: np.ndarray):
+    """Row 1: Huber(Q_i − y[i, j]) averaged over all B² pairs; ``(loss, dq)`` with dq (B,)
+    the sum over j."""
+    loss, dpred = huber(np.broadcast_to(q[:, None], y.shape), y)
+    return loss, dpred.sum(axis=1)
+
+
+class ReleasedCodeDDPG(DDPG):
+    """DDPG with the released code's target, reward scaling, schedule and ε floor."""
+
+    def __init__(self, env, cfg: ReleasedCodeDDPGConfig, rng):
+        super().__init__(env, cfg, rng)
+        self.reward_scale = None if cfg.normalize_reward else 1.0   # fixed at the first update
+
+    def target(self, b, q_next):
+        cfg = self.cfg
+        if self.reward_scale is None:   # row 3: the largest |r| so far, once
+            self.reward_scale = float(np.abs(self.buffer.rewards[:len(self.buffer)]).max()) or 1.0
+        form = broadcast_td_targets if cfg.td_target == "broadcast" else td_targets   # row 1
+        return form(b.rewards / self.reward_scale, b.terminated, cfg.gamma, q_next)
+
+    def critic_loss(self, q, y):
+        return broadcast_critic_loss(q, y) if y.ndim == 2 else super().critic_loss(q, y)
+
+    def should_update(self) -> bool:
+        history, cfg = self.history, self.cfg
+        return (super().should_update() and len(history.returns) >= cfg.update_after_episodes
+                and history.steps % cfg.train_every == 0)             # rows 4 and 5
+
+    def explore(self, actor_params, obs):
+        cfg = self.cfg                                                  # row 6
+        if not self.in_warmup() and cfg.epsilon_floor > 0 and self.rng.random() < cfg.epsilon_floor:
+            return self.rng.uniform(-1.0, 1.0, self.n_act)
+        return super().explore(actor_params, obs)
+
+
+def top_up(agent: DDPG, actor_params: dict, size: int, seed_rng) -> int:
+    """Row 8: play ``actor_params`` (with the ε floor, no perturbation, no updates) until
+    the buffer holds ``size`` transitions (or is full), stopping mid-episode if need be.
+
+    The authors' code does this before calibrating CMA-ES's σ₀, with θ*
+    (``training_run.py`` ``start_cmaes``). Returns the number of episodes begun.
+    """
+    target, episodes = min(size, agent.cfg.buffer_size), 0
+    while len(agent.buffer) < target:
+        obs, _ = agent.env.reset(seed=episode_seed(seed_rng))
+        episodes, done = episodes + 1, False
+        while not done and len(agent.buffer) < target:
+            a = agent.explore(actor_params, obs)
+            env_action = scale_action(a, *agent.action_scale)
+            next_obs, r, terminated, truncated, _ = agent.env.step(env_action)
+            agent.buffer.add(obs, a, r, next_obs, terminated)
+            obs, done = next_obs, terminated or truncated
+    return episodes
+
+
+@dataclass(frozen=True)
+class ReleasedCodeConfig(AdditionsConfig):
+    """A run with the released code's behaviours as options (defaults: the paper's)."""
+    variant = "released-code"
+    ddpg: ReleasedCodeDDPGConfig = ReleasedCodeDDPGConfig()
+    """settings of the DDPG phase (its episodes field is ignored)"""
+    cmaes_x0: str = "theta*"
+    """CMA-ES's initial mean: "theta*" (θ*, as the paper says) or "perturbation": the
+    last perturbation θ* + σξ of the σ₀ calibration loop, as the authors' code does
+    (``ddpg_policy.py`` 320–330, 411–432)"""
+    calibration_sigma: float = 0.01
+    """σ where the σ₀ calibration loop starts (the authors' code: 0.1, ``training_run.py``
+    ``start_cmaes``)"""
+    buffer_topup: int = 0
+    """before calibrating σ₀, play θ* (with the DRL phase's ε floor, no updates) until the
+    buffer holds this many transitions (the authors' code: 10,000, ``training_run.py``
+    ``start_cmaes``). These episodes are not counted in the budget or in episodes.csv"""
+    cmaes_alone_start: str = "initial"
+    """CMA-ES alone (switch_episode 0) starts from "initial": the initial actor with σ₀
+    calibrated to ``exploration``; or "zero": x0 = 0 and σ₀ = ``exploration``, no
+    calibration, as the authors' ``cma_es_start_from="zero"`` (``ddpg_policy.py`` 323–324)"""
+
+    def __post_init__(self):
+        super().__post_init__()
+        if self.algo != "ddpg":
+            raise ValueError(f"the released-code variant is DDPG's (on Magman), got algo "
+                             f"{self.algo!r}")
+        if self.cmaes_x0 not in CMAES_X0:
+            raise ValueError(f"cmaes_x0 must be one of {CMAES_X0}, got {self.cmaes_x0!r}")
+        if self.cmaes_alone_start not in CMAES_ALONE_STARTS:
+            raise ValueError(f"cmaes_alone_start must be one of {CMAES_ALONE_STARTS}, "
+                             f"got {self.cmaes_alone_start!r}")
+        if not self.calibration_sigma > 0 or self.buffer_topup < 0:
+            raise ValueError(f"calibration_sigma must be positive and buffer_topup >= 0, got "
+                             f"{self.calibration_sigma}, {self.buffer_topup}")
+
+
+class ReleasedCodeTrial(AdditionsTrial):
+    """A trial with the released code's switch: rows 8 and 10."""
+
+    def make_agent(self):
+        return ReleasedCodeDDPG(self.env, self.cfg.ddpg, self.rng)
+
+    def freeze_encoder(self, policy, agent):
+        if self.cfg.buffer_topup:   # row 8: top the buffer up with θ* first
+            top_up(agent, policy.head_params, self.cfg.buffer_topup, self.episode_seeds)
+        return super().freeze_encoder(policy, agent)
+
+    def initial_distribution(self, agent) -> tuple:
+        cfg = self.cfg
+        x0 = self.policy.head_vector()
+        if len(self.result.returns) == 0 and cfg.cmaes_alone_start == "zero":   # row 10
+            return np.zeros_like(x0, dtype=np.float64), cfg.exploration
+        calibration = calibrate_sigma(self.policy, self.calibration_observations(agent),
+                                      cfg.exploration, self.rng, sigma=cfg.calibration_sigma)
+        if cfg.cmaes_x0 == "perturbation":                                      # row 8
+            x0 = flatten(calibration.last_perturbation)
+        return x0, cfg.sigma0 or calibration.sigma
+
+
+def with_released_options(cfg, ddpg: dict | None = None, **fields) -> ReleasedCodeConfig:
+    """``cfg`` as a :class:`ReleasedCodeConfig` with some options set: ``fields`` of the
+    run, ``ddpg`` of its DDPG phase; every other setting stays as in ``cfg`` (for the
+    paper's configuration: every behaviour the paper's). For ablations, such as the
+    paper's DDPG with the broadcast TD target alone."""
+    agent = {f.name: getattr(cfg.ddpg, f.name) for f in dataclasses.fields(cfg.ddpg)}
+    run = {f.name: getattr(cfg, f.name) for f in dataclasses.fields(cfg)}
+    run.update(fields, ddpg=ReleasedCodeDDPGConfig(**{**agent, **(ddpg or {})}))
+    return ReleasedCodeConfig(**run)
+
+
+# The authors' released code on Magman, every behaviour above at once:
+RELEASED_CODE = ReleasedCodeConfig(
+    ddpg=ReleasedCodeDDPGConfig(td_target="broadcast",     # row 1
+                                critic_l2=0.0,             # row 2
+                                normalize_reward=True,     # row 3
+                                train_every=4,             # row 4
+                                warmup_steps=0,            # row 5: no random warm-up ...
+                                update_after_episodes=1,   # ... updates from the second episode
+                                epsilon_floor=0.01,        # row 6
+                                sigma_init=0.2),           # row 7
+    buffer_topup=10_000,                                   # row 8: top the buffer up ...
+    calibration_sigma=0.1,                                 # ... start the σ₀ loop at 0.1 ...
+    cmaes_x0="perturbation",                               # ... and CMA-ES at its last perturbation
+    cmaes_alone_start="zero",                              # row 10
+    env_kwargs=(("max_seconds", 2.02), ("max_episode_steps", 101)))  # row 11

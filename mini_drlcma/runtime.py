@@ -1,0 +1,178 @@
+"""What a trial needs around the method: its variant's classes, worker processes,
+checkpoints.
+
+- :data:`VARIANTS`: each configuration class and the :class:`Trial` class that
+  runs it (the paper's first); :func:`config_from_json` reads any of them.
+- :func:`run_trial`: :func:`~mini_drlcma.finetune.run_method` with a wall
+  clock, a checkpoint at the switch and every ``checkpoint_every``
+  generations, ``resume`` from it, and CMA-ES's candidates scored in worker
+  processes when an ``executor`` is given (:func:`pool_score`).
+- :func:`save_checkpoint` / :func:`load_checkpoint`: everything needed to
+  continue a trial after its switch, bit for bit.
+- :data:`PRESETS`: the named configurations of ``--preset``.
+"""
+
+from __future__ import annotations
+
+import atexit
+import hashlib
+import json
+import os
+import time
+
+import numpy as np
+
+from .additions import AdditionsConfig, AdditionsTrial
+from .cmaes import CMAES
+from .config import FinetuneConfig
+from .evaluate import rollout
+from .finetune import Trial, make_env, run_method
+from .pixels import MINATAR_BREAKOUT, PixelConfig, PixelTrial
+from .policy import Policy, save_npz_atomic
+from .released_code import RELEASED_CODE, ReleasedCodeConfig, ReleasedCodeTrial
+from .results import TrialResult
+from .sep_cmaes import SepCMAES
+
+VARIANTS = {"paper": (FinetuneConfig, Trial), "additions": (AdditionsConfig, AdditionsTrial),
+            "released-code": (ReleasedCodeConfig, ReleasedCodeTrial),
+            "pixels": (PixelConfig, PixelTrial)}
+
+
+def config_from_json(text: str) -> FinetuneConfig:
+    """The configuration written by ``to_json``, of whichever variant it is."""
+    variant = json.loads(text).get("variant", "paper")
+    if variant not in VARIANTS:
+        raise ValueError(f"unknown variant {variant!r} (known: {', '.join(VARIANTS)})")
+    return VARIANTS[variant][0].from_json(text)
+
+
+def make_trial(cfg: FinetuneConfig, seed: int = 0, trial: int = 0, log=None) -> Trial:
+    """A trial of ``cfg``'s variant."""
+    return VARIANTS[cfg.variant][1](cfg, seed, trial, log)
+
+
+# --- scoring in worker processes ------------------------------------------------
+
+_ENVS = {}  # one env per configuration in each worker process
+# freed at exit while pymunk can still free its spaces (once its module globals are
+# gone at interpreter shutdown, each space left prints an "Exception ignored" traceback)
+atexit.register(_ENVS.clear)
+
+
+def score_candidate(cfg_json: str, policy: Policy, head: np.ndarray, seeds) -> list:
+    """Undiscounted returns of the policy with head θ_a = ``head``, one per seed (in a worker)."""
+    if cfg_json not in _ENVS:
+        _ENVS[cfg_json] = make_env(config_from_json(cfg_json))
+    env, act = _ENVS[cfg_json], policy.with_head(head).act
+    return [rollout(env, act, int(s)) for s in seeds]
+
+
+def pool_score(trial: Trial, executor):
+    """A ``score(X, seeds)`` for :meth:`Trial.run_generation` that plays the candidates
+    in ``executor``'s workers (dispatch all, then collect in order); a worker's error
+    names its candidate."""
+    cfg_json = trial.cfg.to_json()
+
+    def score(X, seeds):
+        futures = [executor.submit(score_candidate, cfg_json, trial.policy, X[i], seeds[i])
+                   for i in range(len(X))]
+        returns = []
+        for i, future in enumerate(futures):
+            try:
+                returns.append(future.result())
+            except Exception as err:
+                raise RuntimeError(f"trial {trial.trial}, generation {trial.generation}: "
+                                   f"candidate {i} failed: {err!r}") from err
+        return np.array(returns)
+    return score
+
+
+# --- one trial, with checkpoints ---------------------------------------------------
+
+def run_trial(cfg: FinetuneConfig, seed: int = 0, executor=None, trial: int = 0,
+              log=None, checkpoint=None, resume: bool = False) -> TrialResult:
+    """DRL → switch → CMA-ES → test (:func:`~mini_drlcma.finetune.run_method`).
+
+    With a ``checkpoint`` path, the trial's state is written there at the
+    switch and every ``cfg.checkpoint_every`` generations; with ``resume``
+    and an existing checkpoint, the trial continues from it (bit-identical
+    results). A trial interrupted before the switch restarts from scratch.
+    """
+    start = time.perf_counter()
+    if resume and checkpoint is not None and os.path.exists(checkpoint):
+        t, before = load_checkpoint(checkpoint, cfg, log)
+        start -= before
+    else:
+        t = make_trial(cfg, seed, trial, log)
+
+    def save(trial_now):
+        if (checkpoint is not None and trial_now.es is not None
+                and trial_now.generation % cfg.checkpoint_every == 0):
+            save_checkpoint(trial_now, checkpoint, time.perf_counter() - start)
+    result = run_method(t, None if executor is None else pool_score(t, executor), save)
+    result.wall_seconds = time.perf_counter() - start
+    if t.es is not None:
+        result.cmaes_sha256 = cmaes_digest(t.es)
+    return result
+
+
+def cmaes_digest(es: CMAES) -> str:
+    """SHA-256 of CMA-ES's state (mean, σ, C, paths): two runs that agree on it agree
+    bit for bit, beyond the returns they printed."""
+    h = hashlib.sha256()
+    for array in (es.mean, np.array(es.sigma), es.C, es.p_sigma, es.p_c):
+        h.update(np.ascontiguousarray(array).tobytes())
+    return h.hexdigest()
+
+
+def save_checkpoint(t: Trial, path, wall_seconds: float) -> None:
+    """Everything needed to continue ``t`` after its switch, atomically to ``path`` (.npz)."""
+    res = t.result
+    arrays = {f"policy/{k}": v for k, v in t.policy.to_arrays().items()}
+    arrays.update({f"best/{k}": v for k, v in res.best_policy.to_arrays().items()})
+    arrays.update({f"es/{k}": v for k, v in t.es.state_dict().items()})
+    arrays.update(config=t.cfg.to_json(), seed=t.seed, trial=t.trial,
+                  generation=t.generation, returns=np.array(res.returns),
+                  phases=np.array(res.phases), best_return=res.best_return,
+                  sigma0=res.sigma0, wall_seconds=wall_seconds,
+                  distill_agreement=res.distill_agreement,
+                  stage_tests=json.dumps(res.stage_tests), drl_frames=np.array(res.drl_frames))
+    save_npz_atomic(path, arrays)
+
+
+def checkpoint_generation(path) -> int:
+    """The CMA-ES generation a checkpoint written by :func:`save_checkpoint` resumes from."""
+    with np.load(path, allow_pickle=False) as f:
+        return int(f["generation"])
+
+
+def load_checkpoint(path, cfg: FinetuneConfig, log=None) -> tuple:
+    """A trial continued from :func:`save_checkpoint`'s file; returns (trial, wall seconds
+    so far). Raises ValueError if the file is unreadable or belongs to another config."""
+    try:
+        with np.load(path, allow_pickle=False) as f:
+            data = {k: f[k] for k in f.files}
+        saved_cfg = str(data["config"])
+    except Exception as err:
+        raise ValueError(f"cannot read checkpoint {path}: {err}") from err
+    if saved_cfg != cfg.to_json():
+        raise ValueError(f"checkpoint {path} was written by a run with another configuration")
+    t = make_trial(cfg, int(data["seed"]), int(data["trial"]), log)
+    part = lambda prefix: {k[len(prefix):]: v for k, v in data.items() if k.startswith(prefix)}  # noqa: E731
+    es_state = part("es/")
+    t.policy = Policy.from_arrays(part("policy/"))
+    t.es = (SepCMAES if bool(es_state["diagonal"]) else CMAES).from_state_dict(es_state)
+    t.generation, t.switched = int(data["generation"]), True
+    res = t.result
+    res.returns, res.phases = data["returns"].tolist(), data["phases"].tolist()
+    res.best_return, res.sigma0 = float(data["best_return"]), float(data["sigma0"])
+    res.best_policy = Policy.from_arrays(part("best/"))
+    res.distill_agreement = float(data["distill_agreement"])
+    res.stage_tests = json.loads(str(data["stage_tests"]))
+    res.drl_frames = data["drl_frames"].tolist()
+    return t, float(data["wall_seconds"])
+
+
+# Named starting configurations for `python -m mini_drlcma --preset` and the tutorials.
+PRESETS = {"paper": FinetuneConfig(), "released-code": RELEASED_CODE,
+           "minatar": MINATAR_BREAKOUT}
