@@ -30,6 +30,11 @@ def magnetic_force(x: float, u, magnet_x) -> float:
     return force
 
 
+def rhs(x: float, v: float, u, magnet_x) -> tuple:
+    """The equations of motion: dx/dt = v, dv/dt = (−b v + F(x, u)) / m."""
+    return v, (-FRICTION * v + magnetic_force(x, u, magnet_x)) / MASS
+
+
 def max_speed(magnets: int) -> float:
     """A speed the ball can never exceed: terminal velocity under the largest force.
 
@@ -177,20 +182,14 @@ class MagmanEnv(gym.Env):
         """
         h = DT / SUBSTEPS
         half_decay = math.exp(-FRICTION / MASS * h / 2)
-        body, step = self._body, self._space.step
-        # magnets that are on, as (u_i α, x_i) pairs: F = −Σ u_i α d_i / (d_i² + β)³
-        on = [(u_i * ALPHA, x_i) for u_i, x_i in zip(u, self.magnet_x) if u_i > 0.0]
+        body, step, magnets = self._body, self._space.step, self.magnet_x
         x = self._x
-        v_half = half_decay * self._v + magnetic_force(x, u, self.magnet_x) / MASS * h / 2  # v_0 → v_½
+        v_half = half_decay * self._v + magnetic_force(x, u, magnets) / MASS * h / 2  # v_0 → v_½
         body.position = (x, 0.0)
         body.velocity = (v_half, 0.0)
         for _ in range(SUBSTEPS):
             x += h * v_half                              # where pymunk is about to move the ball
-            force = 0.0
-            for ua, x_i in on:                           # magnetic_force(x, u), inlined for speed
-                d = x - x_i
-                s = d * d + BETA
-                force -= ua * d / (s * s * s)
+            force = magnetic_force(x, u, magnets)        # F(x_{k+1}, u)
             body.force = (half_decay * force, 0.0)       # kick between two half-dampings
             step(h)
             v_half = body.velocity.x

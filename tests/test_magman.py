@@ -9,18 +9,34 @@ import pytest
 from gymnasium.utils.env_checker import check_env
 
 import mini_drlcma  # noqa: F401  (registers the id)
-from mini_drlcma.magman import MagmanEnv
+from mini_drlcma.magman import MagmanEnv, rhs
 
 ALPHA, BETA, B, M, DT = 5.52e-10, 1.75e-4, 0.0161, 0.032, 0.02
 MAGNETS = np.array([0.025, 0.05, 0.075, 0.1])
 
 
+def equations(x, v, u):
+    """dx/dt = v, dv/dt = (−b v + F(x, u)) / m with F = Σ u_i (−α d_i) / (d_i² + β)³,
+    written here from the paper's equations."""
+    d = x - MAGNETS[:len(u)]
+    force = np.sum(u * (-ALPHA * d) / (d * d + BETA) ** 3)
+    return v, (-B * v + force) / M
+
+
+def test_the_equations_of_motion_in_magman_are_the_papers():
+    rng = np.random.default_rng(5)
+    for _ in range(200):
+        x, v, u = rng.uniform(-0.035, 0.105), rng.uniform(-1, 1), rng.uniform(0, 0.6, 4)
+        np.testing.assert_allclose(rhs(x, v, u, tuple(MAGNETS)), equations(x, v, u),
+                                   rtol=1e-12, atol=1e-15)
+
+
 def reference_step(x, v, u, substeps=2000):
-    """RK4 on dx/dt = v, dv/dt = (−b v + F(x, u)) / m, then the position bound."""
+    """RK4 on magman's equations of motion (checked above), then the position bound."""
+    magnets = tuple(MAGNETS[:len(u)])
+
     def deriv(x, v):
-        d = x - MAGNETS[:len(u)]
-        force = np.sum(u * (-ALPHA * d) / (d * d + BETA) ** 3)
-        return v, (-B * v + force) / M
+        return rhs(x, v, u, magnets)
     h = DT / substeps
     for _ in range(substeps):
         k1 = deriv(x, v)

@@ -7,7 +7,7 @@ that new head's last layer on the undiscounted return; Table 2 tests the
 best policy of each phase on 100 episodes. Here the same on MinAtar Breakout
 (10×10×4 binary frames; ``pip install '.[minatar]'``), per seed:
 
-    DQN (MinAtar's settings, dqn.MINATAR) for 0.5M frames     θ*: its best training episode
+    DQN (MinAtar's settings, pixels.MINATAR) for 0.5M frames     θ*: its best training episode
     → distilled head (128 hidden units), encoder frozen       tested before CMA-ES
     → CMA-ES(ε₀ = 0.5) on its last layer (387 parameters)     2000 episodes, K = 1
 

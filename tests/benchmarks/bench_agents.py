@@ -20,7 +20,8 @@ import gymnasium as gym
 import numpy as np
 
 import mini_drlcma  # noqa: F401
-from mini_drlcma.ddpg import DDPG, PENDULUM, DDPGConfig, episode_seed
+from mini_drlcma.ddpg import DDPG, PENDULUM, DDPGConfig
+from mini_drlcma.seeds import episode_seed
 from mini_drlcma.dqn import CARTPOLE, DQN
 from mini_drlcma.evaluate import evaluate
 

@@ -4,7 +4,7 @@ Run:  python tests/benchmarks/bench_cmaes.py [--seeds 7] [--big-n 4868] [--gener
       python tests/benchmarks/bench_cmaes.py --sep --pycma-python PATH/TO/venv/bin/python
 Set OPENBLAS_NUM_THREADS=1 for the one-thread timing the issue asks for.
 Reference medians measured with pycma (21 seeds) are printed beside ours. ``--sep``
-compares sep-CMA-ES (``diagonal=True``) with pycma's ``CMA_diagonal=True`` on the
+compares sep-CMA-ES (``SepCMAES``) with pycma's ``CMA_diagonal=True`` on the
 separable ellipsoid, pycma run in the given interpreter in the same run.
 """
 
@@ -18,6 +18,7 @@ import time
 import numpy as np
 
 from mini_drlcma.cmaes import CMAES, fmin
+from mini_drlcma.sep_cmaes import SepCMAES
 
 PYCMA = {(10, "sphere"): 1493, (10, "ellipsoid"): 4131, (10, "rotated ellipsoid"): 4104,
          (10, "rosenbrock"): 5181, (40, "sphere"): 5290, (40, "ellipsoid"): 48895,
@@ -56,7 +57,7 @@ def sep_against_pycma(seeds, python):
     script = os.path.join(os.path.dirname(os.path.abspath(__file__)), "pycma_reference.py")
     for n in (10, 40):
         f = problems(n)["ellipsoid"]
-        evals = [fmin(f, 3 * np.ones(n), 1.0, seed=s, diagonal=True, ftarget=1e-8,
+        evals = [fmin(f, 3 * np.ones(n), 1.0, seed=s, es_class=SepCMAES, ftarget=1e-8,
                       maxfevals=300_000).evaluations for s in range(seeds)]
         line = f"n = {n}: ours {np.median(evals):.0f}"
         if python:

@@ -1,4 +1,4 @@
-"""Speed of one DQN update of the MinAtar network (``dqn.MINATAR``), batch 32.
+"""Speed of one DQN update of the MinAtar network (``pixels.MINATAR``), batch 32.
 
 The network: a 3×3 convolution of 16 filters on 10×10×4 bool frames, the Q head
 (dense 128, ReLU, 3 Q-values) and the linear policy head on the convolution's
@@ -38,7 +38,7 @@ import time  # noqa: E402
 import gymnasium as gym  # noqa: E402
 import numpy as np  # noqa: E402
 
-from mini_drlcma.dqn import DQN, MINATAR  # noqa: E402
+from mini_drlcma.pixels import MINATAR, PixelDQN  # noqa: E402
 
 
 class FramesOnly(gym.Env):
@@ -48,7 +48,7 @@ class FramesOnly(gym.Env):
 
 
 def bench_ours(updates, dtype):
-    agent = DQN(FramesOnly(), dataclasses.replace(MINATAR, dtype=dtype), np.random.default_rng(0))
+    agent = PixelDQN(FramesOnly(), dataclasses.replace(MINATAR, dtype=dtype), np.random.default_rng(0))
     rng = np.random.default_rng(1)
     for _ in range(10_000):
         agent.buffer.add(rng.random((10, 10, 4)) < 0.05, int(rng.integers(3)), rng.random(),
@@ -63,7 +63,7 @@ def bench_ours(updates, dtype):
 
 def bench_denormals(steps=300, n=132_000):
     """µs per RMSprop step: moments normal, denormal (flush off), flushed."""
-    from mini_drlcma.optim import RMSprop
+    from mini_drlcma.pixels import RMSprop
     times = {}
     for label, value in (("normal moments", 1e-3), ("denormal moments", 1e-39),
                          ("flushed moments", 1e-39)):

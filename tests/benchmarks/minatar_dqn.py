@@ -1,6 +1,6 @@
 """DQN alone on MinAtar Breakout, against the MinAtar paper's DQN at the same frames.
 
-Two learners with the same settings (``dqn.MINATAR``), one seed per process
+Two learners with the same settings (``pixels.MINATAR``), one seed per process
 (one BLAS thread each, as the experiments):
 
 - ``--act-on policy``: this package's DQN, as the pixel experiment's first phase
@@ -22,19 +22,19 @@ import gymnasium as gym
 import numpy as np
 
 import mini_drlcma  # noqa: F401  (registers the MinAtar ids)
-from mini_drlcma.dqn import DQN, MINATAR
 from mini_drlcma.evaluate import evaluate
 from mini_drlcma.experiment import make_pool
-from mini_drlcma.learner import episode_seed
+from mini_drlcma.pixels import MINATAR, PixelDQN, PlainDQN
 from mini_drlcma.policy import Policy
+from mini_drlcma.seeds import episode_seed
 
 WINDOW = 50_000
 
 
 def train(seed, frames, act_on, env_id):
     env = gym.make(env_id)
-    cfg = dataclasses.replace(MINATAR, max_steps=frames, act_on=act_on)
-    agent = DQN(env, cfg, np.random.default_rng([seed, 1]))
+    cfg = dataclasses.replace(MINATAR, max_steps=frames)
+    agent = (PlainDQN if act_on == "q" else PixelDQN)(env, cfg, np.random.default_rng([seed, 1]))
     seeds, ends = np.random.default_rng([seed, 2]), []
     while agent.run_episode(episode_seed(seeds)) is not None:
         ends.append(agent.history.steps)

@@ -118,7 +118,7 @@ def bench_sb3(steps):
 
 
 def bench_minatar_update(dtype, updates):
-    """mini_drlcma's DQN update with dqn.MINATAR's network, batch 32: conv 3×3×16 → the
+    """mini_drlcma's DQN update with pixels.MINATAR's network, batch 32: conv 3×3×16 → the
     Q head (dense 128, ReLU, 3 outputs) and the linear policy head on the conv output."""
     torch.set_default_dtype(getattr(torch, dtype))
     torch.manual_seed(0)
