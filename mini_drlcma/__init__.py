@@ -5,27 +5,37 @@ first trained by DQN or DDPG with parameter-space noise; then the encoder θ_s i
 frozen and CMA-ES fine-tunes the action-selection parameters θ_a on the true,
 undiscounted return.
 
-Reading order (the order in which data flows):
+Reading order. The paper's path, in the order data flows (it holds the
+method as the paper states it and nothing else):
 
-1. ``magman``      the Magman environment (pymunk physics, gymnasium API)
-2. ``mlp``         MLP with manual backprop, layer norm, activations, losses
-3. ``conv``        the conv encoder for image observations (im2col), on top of ``mlp``
-4. ``optim``       Adam, centered RMSprop and per-tensor gradient clipping
-5. ``policy``      the split π = h(g(o)): encoder θ_s and head θ_a
-6. ``replay``      the experience replay buffer
-7. ``param_noise`` parameter-space noise and the adaptive σ of [dB20 eq. 2]
-8. ``learner``     what DQN and DDPG share: History (θ*), config checks, env seeds
-9. ``dqn``         DQN with an explicit policy head (vectors or images)
-10. ``ddpg``       DDPG
-11. ``cmaes``      CMA-ES (ask/tell) from scratch, and sep-CMA-ES
-12. ``evaluate``   rollouts and test evaluation
-13. ``distill``    the distilled policy head for pixels ([dB20] sec. 5, Atari)
-14. ``config``     the configuration of one run, and the presets ("paper", "released-code",
-                   "minatar")
-15. ``results``    what one trial produced (TrialResult) and its files
-16. ``finetune``   the two-phase pipeline: DRL → switch → CMA-ES → test
-17. ``experiment`` trials in worker processes, their files and plots
-18. ``__main__``   ``python -m mini_drlcma``: the main job and the experiments
+1. ``magman``       the Magman environment: its equations of motion, pymunk, gymnasium API
+2. ``mlp``          MLP with manual backprop, layer norm, activations, losses
+3. ``optim``        Adam and per-tensor gradient clipping
+4. ``policy``       the split π = h(g(o)): encoder θ_s and head θ_a
+5. ``replay``       the experience replay buffer
+6. ``param_noise``  parameter-space noise (eq. 1) and the adaptive σ of eq. 2
+7. ``learner``      what DDPG and DQN share: History (θ*), config checks, the DRL loop
+8. ``ddpg``         DDPG (the main job's learner)
+9. ``dqn``          DQN with an explicit policy head
+10. ``cmaes``       CMA-ES (ask/tell) from scratch, after [H16]
+11. ``evaluate``    rollouts and test evaluation
+12. ``config``      the configuration of one run
+13. ``finetune``    the method: DRL → switch → CMA-ES → test (``run_method``)
+
+Around it, each variant in a module of its own, extending the paper's classes
+by subclasses that override one step each, then the bookkeeping:
+
+14. ``seeds``         the seed streams every random number comes from
+15. ``results``       what a trial produced; result and policy files
+16. ``additions``     sep-CMA-ES and a fixed σ₀ (not in the paper), for every variant
+17. ``sep_cmaes``     sep-CMA-ES: a diagonal covariance
+18. ``released_code`` what the authors' released code does differently
+19. ``conv``          a convolution (im2col) for image observations
+20. ``distill``       the distilled policy head ([dB20] sec. 5, Atari)
+21. ``pixels``        the pixel variant: DQN on images, the distilled head, MinAtar
+22. ``runtime``       variants by name, worker processes, checkpoints, presets
+23. ``experiment``    trials in worker processes, their files and plots
+24. ``__main__``      ``python -m mini_drlcma``: the main job and the experiments
 
 References (the keys cited in comments throughout the code):
 

@@ -72,7 +72,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="initial action-space exploration σ_a0 (DDPG) or ε₀ (DQN) that "
                         "CMA-ES's σ₀ is calibrated to (None: the preset's, 0.5)")
     p.add_argument("--sigma0", type=float, default=None,
-                   help="a fixed CMA-ES σ₀ instead of the one calibrated to --exploration")
+                   help="a fixed CMA-ES σ₀ instead of the one calibrated to --exploration "
+                        "(not in the paper; the calibration still runs and draws its random "
+                        "numbers; CMA-ES alone from zero ignores it)")
     p.add_argument("--rollouts", type=int, default=1, help="K: episodes per CMA-ES candidate")
     p.add_argument("--head-layers", type=int, default=None,
                    help="DDPG: CMA-ES tunes only the actor's last N layers (None: all of "

@@ -37,7 +37,6 @@ Differences from the paper's pycma
 
 from __future__ import annotations
 
-import json
 import math
 
 import numpy as np
@@ -265,43 +264,6 @@ class CMAES:
         if o["tolconditioncov"] is not None and (self.D.max() / self.D.min()) ** 2 >= o["tolconditioncov"]:
             fired["tolconditioncov"] = o["tolconditioncov"]
         return fired
-
-    # --- exact resume ---------------------------------------------------------
-
-    _ARRAYS = ("mean", "C", "B", "D", "p_sigma", "p_c", "best_x")
-
-    def state_dict(self) -> dict:
-        """All changing state as arrays and plain numbers/strings (no pickle needed)."""
-        d = {k: getattr(self, k).copy() for k in self._ARRAYS if getattr(self, k) is not None}
-        d.update(sigma=self.sigma, generation=self.generation, evaluations=self.evaluations,
-                 diagonal=self.diagonal,
-                 eigen_generation=self.eigen_generation, best_f=self.best_f,
-                 popsize=self.popsize, f_history=np.array(self.f_history),
-                 options=json.dumps(self.options),
-                 rng_state=json.dumps(self.rng.bit_generator.state))
-        if self._asked is not None:
-            d["asked_X"], d["asked_Y"] = self._asked[0].copy(), self._asked[1].copy()
-        return d
-
-    @classmethod
-    def from_state_dict(cls, d: dict) -> "CMAES":
-        """An optimiser whose next ask/tell are bit-identical to the saved one's."""
-        if bool(d.get("diagonal", False)) != cls.diagonal:
-            other = "SepCMAES" if d.get("diagonal", False) else "CMAES"
-            raise ValueError(f"this state is {other}'s: load it with {other}.from_state_dict")
-        es = cls(np.asarray(d["mean"]), float(d["sigma"]), popsize=int(d["popsize"]),
-                 **json.loads(str(d["options"])))
-        for k in cls._ARRAYS:
-            if k in d:
-                setattr(es, k, np.array(d[k], dtype=np.float64))
-        es.sigma, es.best_f = float(d["sigma"]), float(d["best_f"])
-        es.generation, es.evaluations = int(d["generation"]), int(d["evaluations"])
-        es.eigen_generation = int(d["eigen_generation"])
-        es.f_history = [float(v) for v in np.asarray(d["f_history"])]
-        es.rng.bit_generator.state = json.loads(str(d["rng_state"]))
-        if "asked_X" in d:
-            es._asked = (np.array(d["asked_X"]), np.array(d["asked_Y"]))
-        return es
 
 
 def fmin(f, x0, sigma0, popsize=None, seed=0, es_class=None, **stop_options) -> CMAES:

@@ -98,12 +98,6 @@ class DDPGConfig:
             raise ValueError(f"tau must lie in (0, 1], got {self.tau}")
 
 
-# Settings for Pendulum-v1 (the defaults above are the Magman ones):
-# used by tests/benchmarks/bench_agents.py.
-PENDULUM = DDPGConfig(episodes=10**6, max_steps=20_000, gamma=0.99, tau=0.005, actor_lr=1e-3,
-                      warmup_steps=1000, sigma_a=0.2)
-
-
 # --- targets and losses ---------------------------------------------------------
 
 def td_targets(rewards, terminated, gamma, q_next) -> np.ndarray:

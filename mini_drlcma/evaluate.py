@@ -46,11 +46,3 @@ def evaluate(env, act: Callable, episodes: int = 100, seed: int = 0) -> EvalResu
         raise ValueError(f"episodes must be at least 1, got {episodes}")
     returns = np.array([rollout(env, act, s) for s in episode_seeds(seed, episodes)])
     return EvalResult(float(returns.mean()), float(returns.std()), returns)
-
-
-def bootstrap_ci(values: np.ndarray, rng, n_boot: int = 1000, level: float = 0.95):
-    """Bootstrapped confidence bounds of the mean over the first axis of ``values`` (T, ...)."""
-    values = np.asarray(values, dtype=np.float64)
-    idx = rng.integers(0, len(values), (n_boot, len(values)))
-    means = values[idx].mean(axis=1)                                   # (n_boot, ...)
-    return tuple(np.quantile(means, [(1 - level) / 2, (1 + level) / 2], axis=0))

@@ -24,12 +24,19 @@ from concurrent.futures import ProcessPoolExecutor
 import numpy as np
 
 from . import MAGMAN_ID
-from .evaluate import bootstrap_ci
 from .runtime import config_from_json, run_trial
 from .results import TrialResult, write_json_atomic
 
 BEST_KNOWN_MAGMAN = -0.3229  # the best Magman return known (de Bruin et al.; 101 steps)
 BLAS_THREAD_VARS = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
+
+
+def bootstrap_ci(values: np.ndarray, rng, n_boot: int = 1000, level: float = 0.95):
+    """Bootstrapped confidence bounds of the mean over the first axis of ``values`` (T, ...)."""
+    values = np.asarray(values, dtype=np.float64)
+    idx = rng.integers(0, len(values), (n_boot, len(values)))
+    means = values[idx].mean(axis=1)                                   # (n_boot, ...)
+    return tuple(np.quantile(means, [(1 - level) / 2, (1 + level) / 2], axis=0))
 
 
 def trial_files(out, trial) -> dict:

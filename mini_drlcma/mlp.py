@@ -148,6 +148,11 @@ class MLP:
         """Width of the output."""
         return self.sizes[-1]
 
+    @property
+    def in_shape(self) -> tuple:
+        """The shape of one input."""
+        return (self.sizes[0],)
+
     def normed(self, i: int) -> bool:
         """Whether layer ``i`` has layer norm."""
         return self.layer_norm and (i < self.n_layers - 1 or self.out_layer_norm)

@@ -4,16 +4,13 @@
 for DDPG on Magman where the whole actor is the head) and ``h`` the
 action-selection head (parameters θ_a). CMA-ES only ever sees the flat
 vector of θ_a: :meth:`Policy.head_vector` and :meth:`Policy.with_head`.
+(A policy's file is written and read by :mod:`mini_drlcma.results`.)
 """
 
 from __future__ import annotations
 
-import json
-import os
-
 import numpy as np
 
-from .conv import ConvNet
 from .mlp import MLP, flatten, unflatten
 
 
@@ -72,12 +69,10 @@ class Policy:
         """The greedy action for one observation (obs_dim,) or image (H, W, C), no
         exploration noise."""
         x = np.asarray(obs, dtype=self.dtype)
-        if isinstance(self.encoder, ConvNet):
-            if x.shape != self.encoder.in_shape:
-                raise ValueError(f"obs must be one image {self.encoder.in_shape}, "
-                                 f"got shape {x.shape}")
-        elif x.ndim != 1:
-            raise ValueError(f"obs must be one 1-D observation, got shape {x.shape}")
+        expected = (self.head if self.encoder is None else self.encoder).in_shape
+        if x.shape != expected:
+            raise ValueError(f"obs must be one observation of shape {expected}, "
+                             f"got shape {x.shape}")
         if self.encoder is not None:
             x = self.encoder.predict(self.encoder_params, x)
         return self.to_env(self.head.predict(self.head_params, x))
@@ -94,41 +89,6 @@ class Policy:
         head = unflatten(np.asarray(vec, dtype=self.dtype), like=self.head_params)
         return Policy(self.encoder, self.encoder_params, self.head, head,
                       self.action_low, self.action_high)
-
-    # --- saving ---------------------------------------------------------------
-
-    def to_arrays(self) -> dict:
-        """All parameters and the architecture as plain arrays (``np.savez``-able)."""
-        arrays = {f"encoder/{k}": v for k, v in self.encoder_params.items()}
-        arrays.update({f"head/{k}": v for k, v in self.head_params.items()})
-        if not self.discrete:
-            arrays["action_low"], arrays["action_high"] = self.action_low, self.action_high
-        arrays["architecture"] = np.array(json.dumps(
-            {"encoder": _describe(self.encoder), "head": _describe(self.head),
-             "dtype": str(self.dtype)}))
-        return arrays
-
-    @classmethod
-    def from_arrays(cls, arrays) -> "Policy":
-        """Inverse of :meth:`to_arrays` (any mapping of names to arrays)."""
-        arch = json.loads(str(arrays["architecture"]))
-        dtype = arch.get("dtype", "float64")
-        enc = {k[8:]: np.array(arrays[k], dtype) for k in arrays if k.startswith("encoder/")}
-        head = {k[5:]: np.array(arrays[k], dtype) for k in arrays if k.startswith("head/")}
-        low = np.array(arrays["action_low"]) if "action_low" in arrays else None
-        high = np.array(arrays["action_high"]) if "action_high" in arrays else None
-        encoder = _build(arch["encoder"])
-        return cls(encoder, enc, MLP(**arch["head"]), head, low, high)
-
-    def save(self, path) -> None:
-        """Write the policy to ``path`` (.npz, no pickle), atomically."""
-        save_npz_atomic(path, self.to_arrays())
-
-    @classmethod
-    def load(cls, path) -> "Policy":
-        """Read a policy written by :meth:`save`."""
-        with np.load(path, allow_pickle=False) as data:
-            return cls.from_arrays({k: data[k] for k in data.files})
 
 
 def split_head(policy: Policy, head_layers: int) -> Policy:
@@ -169,34 +129,3 @@ def action_scale(low: np.ndarray, high: np.ndarray) -> tuple:
 def scale_action(out: np.ndarray, mid: np.ndarray, half_range: np.ndarray) -> np.ndarray:
     """A head output in [−1, 1] (n_out,) → the env action mid + half_range · out in [low, high]."""
     return mid + half_range * out
-
-
-def _describe(net):
-    if net is None:
-        return None
-    if isinstance(net, ConvNet):
-        return {"conv": net.spec()}
-    return dict(sizes=net.sizes, activation=net.activation, layer_norm=net.layer_norm,
-                out_activation=net.out_activation, out_init=net.out_init,
-                out_layer_norm=net.out_layer_norm)
-
-
-def _build(spec):
-    """Inverse of :func:`_describe`."""
-    if spec is None:
-        return None
-    return ConvNet(**spec["conv"]) if "conv" in spec else MLP(**spec)
-
-
-def save_npz_atomic(path, arrays: dict) -> None:
-    """``np.savez`` to ``path.tmp`` beside it, then ``os.replace``: the file appears whole
-    or not at all, with the mode the umask gives every other file of a run."""
-    tmp = f"{os.fspath(path)}.tmp"
-    try:
-        with open(tmp, "wb") as f:
-            np.savez(f, **arrays)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise

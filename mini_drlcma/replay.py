@@ -79,17 +79,3 @@ class ReplayBuffer:
         idx = rng.integers(0, self.size, batch_size)
         return Batch(self.obs[idx], self.actions[idx], self.rewards[idx],
                      self.next_obs[idx], self.terminated[idx])
-
-    def state_dict(self) -> dict:
-        """The stored transitions and ring position as plain arrays."""
-        n = self.size
-        return {"obs": self.obs[:n], "actions": self.actions[:n], "rewards": self.rewards[:n],
-                "next_obs": self.next_obs[:n], "terminated": self.terminated[:n],
-                "size": np.array(n), "next": np.array(self.next)}
-
-    def load_state_dict(self, state: dict) -> None:
-        """Restore what :meth:`state_dict` returned (same capacity and shapes)."""
-        n = int(state["size"])
-        for name in ("obs", "actions", "rewards", "next_obs", "terminated"):
-            getattr(self, name)[:n] = state[name]
-        self.size, self.next = n, int(state["next"])

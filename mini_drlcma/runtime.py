@@ -8,7 +8,8 @@ checkpoints.
   generations, ``resume`` from it, and CMA-ES's candidates scored in worker
   processes when an ``executor`` is given (:func:`pool_score`).
 - :func:`save_checkpoint` / :func:`load_checkpoint`: everything needed to
-  continue a trial after its switch, bit for bit.
+  continue a trial after its switch, bit for bit (CMA-ES's part:
+  :func:`cmaes_state` / :func:`cmaes_from_state`).
 - :data:`PRESETS`: the named configurations of ``--preset``.
 """
 
@@ -28,9 +29,9 @@ from .config import FinetuneConfig
 from .evaluate import rollout
 from .finetune import Trial, make_env, run_method
 from .pixels import MINATAR_BREAKOUT, PixelConfig, PixelTrial
-from .policy import Policy, save_npz_atomic
+from .policy import Policy
 from .released_code import RELEASED_CODE, ReleasedCodeConfig, ReleasedCodeTrial
-from .results import TrialResult
+from .results import TrialResult, policy_arrays, policy_from_arrays, save_npz_atomic
 from .sep_cmaes import SepCMAES
 
 VARIANTS = {"paper": (FinetuneConfig, Trial), "additions": (AdditionsConfig, AdditionsTrial),
@@ -125,12 +126,45 @@ def cmaes_digest(es: CMAES) -> str:
     return h.hexdigest()
 
 
+CMAES_ARRAYS = ("mean", "C", "B", "D", "p_sigma", "p_c", "best_x")
+
+
+def cmaes_state(es: CMAES) -> dict:
+    """All of CMA-ES's changing state as arrays and plain numbers/strings (no pickle needed)."""
+    d = {k: getattr(es, k).copy() for k in CMAES_ARRAYS if getattr(es, k) is not None}
+    d.update(sigma=es.sigma, generation=es.generation, evaluations=es.evaluations,
+             diagonal=es.diagonal, eigen_generation=es.eigen_generation, best_f=es.best_f,
+             popsize=es.popsize, f_history=np.array(es.f_history),
+             options=json.dumps(es.options), rng_state=json.dumps(es.rng.bit_generator.state))
+    if es._asked is not None:
+        d["asked_X"], d["asked_Y"] = es._asked[0].copy(), es._asked[1].copy()
+    return d
+
+
+def cmaes_from_state(d: dict) -> CMAES:
+    """A CMAES (or SepCMAES) whose next ask/tell are bit-identical to the saved one's."""
+    cls = SepCMAES if bool(d.get("diagonal", False)) else CMAES
+    es = cls(np.asarray(d["mean"]), float(d["sigma"]), popsize=int(d["popsize"]),
+             **json.loads(str(d["options"])))
+    for k in CMAES_ARRAYS:
+        if k in d:
+            setattr(es, k, np.array(d[k], dtype=np.float64))
+    es.sigma, es.best_f = float(d["sigma"]), float(d["best_f"])
+    es.generation, es.evaluations = int(d["generation"]), int(d["evaluations"])
+    es.eigen_generation = int(d["eigen_generation"])
+    es.f_history = [float(v) for v in np.asarray(d["f_history"])]
+    es.rng.bit_generator.state = json.loads(str(d["rng_state"]))
+    if "asked_X" in d:
+        es._asked = (np.array(d["asked_X"]), np.array(d["asked_Y"]))
+    return es
+
+
 def save_checkpoint(t: Trial, path, wall_seconds: float) -> None:
     """Everything needed to continue ``t`` after its switch, atomically to ``path`` (.npz)."""
     res = t.result
-    arrays = {f"policy/{k}": v for k, v in t.policy.to_arrays().items()}
-    arrays.update({f"best/{k}": v for k, v in res.best_policy.to_arrays().items()})
-    arrays.update({f"es/{k}": v for k, v in t.es.state_dict().items()})
+    arrays = {f"policy/{k}": v for k, v in policy_arrays(t.policy).items()}
+    arrays.update({f"best/{k}": v for k, v in policy_arrays(res.best_policy).items()})
+    arrays.update({f"es/{k}": v for k, v in cmaes_state(t.es).items()})
     arrays.update(config=t.cfg.to_json(), seed=t.seed, trial=t.trial,
                   generation=t.generation, returns=np.array(res.returns),
                   phases=np.array(res.phases), best_return=res.best_return,
@@ -159,14 +193,13 @@ def load_checkpoint(path, cfg: FinetuneConfig, log=None) -> tuple:
         raise ValueError(f"checkpoint {path} was written by a run with another configuration")
     t = make_trial(cfg, int(data["seed"]), int(data["trial"]), log)
     part = lambda prefix: {k[len(prefix):]: v for k, v in data.items() if k.startswith(prefix)}  # noqa: E731
-    es_state = part("es/")
-    t.policy = Policy.from_arrays(part("policy/"))
-    t.es = (SepCMAES if bool(es_state["diagonal"]) else CMAES).from_state_dict(es_state)
+    t.policy = policy_from_arrays(part("policy/"))
+    t.es = cmaes_from_state(part("es/"))
     t.generation, t.switched = int(data["generation"]), True
     res = t.result
     res.returns, res.phases = data["returns"].tolist(), data["phases"].tolist()
     res.best_return, res.sigma0 = float(data["best_return"]), float(data["sigma0"])
-    res.best_policy = Policy.from_arrays(part("best/"))
+    res.best_policy = policy_from_arrays(part("best/"))
     res.distill_agreement = float(data["distill_agreement"])
     res.stage_tests = json.loads(str(data["stage_tests"]))
     res.drl_frames = data["drl_frames"].tolist()

@@ -11,6 +11,7 @@ from mini_drlcma.evaluate import evaluate, rollout
 from mini_drlcma.mlp import MLP, softmax_cross_entropy
 from mini_drlcma.param_noise import (AdaptiveSigma, calibrate_sigma, ddpg_distance,
                                      dqn_distance, head_distance, perturb)
+from mini_drlcma.results import load_policy, save_policy
 from mini_drlcma.policy import Policy, split_head
 from mini_drlcma.replay import Batch
 
@@ -136,14 +137,14 @@ def test_policy_head_vector_and_save_load(tmp_path):
     other = policy.with_head(vec + 1.0)
     np.testing.assert_array_equal(policy.head_vector(), vec)           # original untouched
     assert other.encoder_params is policy.encoder_params               # θ_s shared, as is
-    policy.save(tmp_path / "p.npz")
-    loaded = Policy.load(tmp_path / "p.npz")
+    save_policy(policy, tmp_path / "p.npz")
+    loaded = load_policy(tmp_path / "p.npz")
     obs = np.array([0.2, -0.1])
     assert loaded.act(obs) == policy.act(obs)
     np.testing.assert_array_equal(loaded.head_vector(), vec)
     ddpg_policy = DDPG(magman(), DDPGConfig(), np.random.default_rng(0)).policy()
-    ddpg_policy.save(tmp_path / "d.npz")
-    np.testing.assert_array_equal(Policy.load(tmp_path / "d.npz").act(obs), ddpg_policy.act(obs))
+    save_policy(ddpg_policy, tmp_path / "d.npz")
+    np.testing.assert_array_equal(load_policy(tmp_path / "d.npz").act(obs), ddpg_policy.act(obs))
     assert ddpg_policy.act(obs).shape == (4,)
 
 
@@ -160,8 +161,8 @@ def test_split_head_keeps_the_policy_and_shrinks_the_head(tmp_path):
         np.testing.assert_array_equal(split.head_vector(), policy.head_vector()[-n:])
         for o in obs:
             np.testing.assert_array_equal(split.act(o), policy.act(o))
-        split.save(tmp_path / f"s{layers}.npz")
-        np.testing.assert_array_equal(Policy.load(tmp_path / f"s{layers}.npz").act(obs[0]),
+        save_policy(split, tmp_path / f"s{layers}.npz")
+        np.testing.assert_array_equal(load_policy(tmp_path / f"s{layers}.npz").act(obs[0]),
                                       policy.act(obs[0]))
     for bad in (0, 4):
         with pytest.raises(ValueError, match="head_layers"):

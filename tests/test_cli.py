@@ -19,6 +19,7 @@ from mini_drlcma.config import FinetuneConfig
 from mini_drlcma.finetune import Trial, make_env
 from mini_drlcma.runtime import run_trial, save_checkpoint
 from trial_steps import run_to_switch
+from mini_drlcma.results import load_policy, save_policy
 from mini_drlcma.policy import Policy
 
 QUICK = ["--episodes", "12", "--switch-episode", "3", "--test-episodes", "1", "--trials", "1",
@@ -34,7 +35,7 @@ def test_a_finished_run_leaves_small_files_and_a_loadable_policy(tmp_path):
             "config.json"} <= set(names)
     for name in names:
         assert os.path.getsize(out / name) < 1_000_000, name
-    policy = Policy.load(out / "trial_0.policy.npz")
+    policy = load_policy(out / "trial_0.policy.npz")
     env = make_env(FinetuneConfig())
     summary = json.loads((out / "summary.json").read_text())
     assert rollout(env, policy.act, 0) == pytest.approx(summary["trials"][0]["test_mean"])

@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 from mini_drlcma.cmaes import CMAES, Strategy, fmin
+from mini_drlcma.runtime import cmaes_from_state, cmaes_state
 from mini_drlcma.sep_cmaes import SepCMAES
 
 N = 6
@@ -218,17 +219,17 @@ def test_same_seed_same_trajectory_and_other_seed_differs():
 
 
 @pytest.mark.parametrize("mid_generation", [False, True])
-def test_resume_from_state_dict_is_bit_identical(tmp_path, mid_generation):
+def test_resume_from_saved_state_is_bit_identical(tmp_path, mid_generation):
     es = CMAES(np.ones(N), 0.5, seed=5, popsize=8)
     es.strategy.eigen_every = 3  # exercise the lazy eigendecomposition across the save
     trajectory(es, 10)
     if mid_generation:
         es.ask()
-    np.savez(tmp_path / "es.npz", **es.state_dict())
+    np.savez(tmp_path / "es.npz", **cmaes_state(es))
     with np.load(tmp_path / "es.npz", allow_pickle=False) as data:
-        loaded = CMAES.from_state_dict(dict(data))
+        loaded = cmaes_from_state(dict(data))
     loaded.strategy.eigen_every = 3
-    json.dumps({k: v for k, v in es.state_dict().items() if not isinstance(v, np.ndarray)})
+    json.dumps({k: v for k, v in cmaes_state(es).items() if not isinstance(v, np.ndarray)})
     if mid_generation:  # finish the generation that was asked before saving
         f = PROBLEMS["ellipsoid"][0]
         for opt in (es, loaded):

@@ -92,13 +92,6 @@ def test_replay_discrete_actions_and_seeding():
     np.testing.assert_array_equal(a.actions, b.actions)
 
 
-def test_replay_state_round_trip():
-    buf = ReplayBuffer(4, obs_dim=2, action_shape=(3,))
-    fill(buf, 6)
-    other = ReplayBuffer(4, obs_dim=2, action_shape=(3,))
-    other.load_state_dict(buf.state_dict())
-    assert other.next == buf.next and len(other) == len(buf)
-    np.testing.assert_array_equal(other.obs, buf.obs)
 
 
 def test_replay_bad_input():

@@ -15,6 +15,7 @@ from mini_drlcma.distill import distill_head, kl_divergence
 from mini_drlcma.evaluate import evaluate
 from mini_drlcma.pixels import (MINATAR, PixelConfig, PixelDQN, PixelDQNConfig, PixelTrial,
                                 PlainDQN, RMSprop)
+from mini_drlcma.results import load_policy, save_policy
 from mini_drlcma.policy import Policy
 from mini_drlcma.runtime import run_trial, save_checkpoint
 from mini_drlcma.seeds import episode_seed
@@ -196,11 +197,11 @@ def test_distilled_head_agrees_with_the_original_and_leaves_it_alone(trained_cat
 
 def test_a_policy_with_a_conv_encoder_saves_and_loads(trained_catch_agent, tmp_path):
     policy = trained_catch_agent.policy()
-    policy.save(tmp_path / "p.npz")
-    loaded = Policy.load(tmp_path / "p.npz")
+    save_policy(policy, tmp_path / "p.npz")
+    loaded = load_policy(tmp_path / "p.npz")
     obs = trained_catch_agent.buffer.obs[:50]
     assert [loaded.act(o) for o in obs] == [policy.act(o) for o in obs]
-    with pytest.raises(ValueError, match=r"obs must be one image \(5, 5, 2\)"):
+    with pytest.raises(ValueError, match=r"obs must be one observation of shape \(5, 5, 2\)"):
         policy.act(np.zeros(SIZE * SIZE * 2))
 
 

@@ -15,6 +15,7 @@ from mini_drlcma.finetune import Trial
 from mini_drlcma.mlp import MLP, ParamVector, huber
 from mini_drlcma.optim import Adam, clip_by_norm
 from mini_drlcma.param_noise import AdaptiveSigma, calibrate_sigma, head_distance, perturb
+from mini_drlcma.results import load_policy, save_policy
 from mini_drlcma.policy import Policy
 from mini_drlcma.replay import ReplayBuffer
 
@@ -155,8 +156,8 @@ def test_the_dtype_field_reaches_networks_buffer_adam_and_policies(dtype, tmp_pa
     policy = agent.history.best_policy
     assert policy.dtype == dtype and policy.head.predict(policy.head_params, np.zeros(2, dtype)).dtype == dtype
     assert policy.with_head(policy.head_vector().astype(np.float64)).dtype == dtype  # CMA-ES's
-    policy.save(tmp_path / "p.npz")
-    assert Policy.load(tmp_path / "p.npz").dtype == dtype
+    save_policy(policy, tmp_path / "p.npz")
+    assert load_policy(tmp_path / "p.npz").dtype == dtype
     dqn = DQN(magman(continuous=False), DQNConfig(hidden=(8, 8), dtype=dtype),
               np.random.default_rng(0))
     assert dqn.params["enc"].vector.dtype == dtype and dqn.policy().dtype == dtype

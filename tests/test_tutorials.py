@@ -84,7 +84,8 @@ def mean_and_path(mean, sigma, p_sigma, Y_sorted, s, B, D):
 
 
 def csa_step_size(sigma, p_sigma, s):
-    return sigma * math.exp(s.c_sigma / s.d_sigma * (np.linalg.norm(p_sigma) / s.chi_n - 1))
+    return sigma * math.exp(min(1.0, s.c_sigma / s.d_sigma
+                                * (np.linalg.norm(p_sigma) / s.chi_n - 1)))
 
 
 def soft_update(target, online, tau):

@@ -49,12 +49,11 @@ from dataclasses import replace
 import numpy as np
 
 from mini_drlcma import MAGMAN_DISCRETE_ID
-from mini_drlcma.dqn import CARTPOLE
-from mini_drlcma.evaluate import bootstrap_ci
-from mini_drlcma.experiment import (BEST_KNOWN_MAGMAN, draw_curves, draw_max_returns, run_trials,
-                                    write_results)
 from mini_drlcma.additions import with_additions
 from mini_drlcma.config import FinetuneConfig
+from mini_drlcma.dqn import CARTPOLE
+from mini_drlcma.experiment import (BEST_KNOWN_MAGMAN, bootstrap_ci, draw_curves, draw_max_returns,
+                                    run_trials, write_results)
 from mini_drlcma.released_code import with_released_options
 from mini_drlcma.results import TrialResult
 from mini_drlcma.runtime import PRESETS, config_from_json

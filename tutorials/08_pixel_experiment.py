@@ -34,8 +34,7 @@ from dataclasses import replace
 import numpy as np
 
 from mini_drlcma import check_minatar
-from mini_drlcma.evaluate import bootstrap_ci
-from mini_drlcma.experiment import run_trials, trial_files, write_results
+from mini_drlcma.experiment import bootstrap_ci, run_trials, trial_files, write_results
 from mini_drlcma.results import TrialResult
 from mini_drlcma.runtime import PRESETS
 

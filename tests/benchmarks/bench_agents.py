@@ -20,10 +20,11 @@ import gymnasium as gym
 import numpy as np
 
 import mini_drlcma  # noqa: F401
-from mini_drlcma.ddpg import DDPG, PENDULUM, DDPGConfig
+from mini_drlcma.ddpg import DDPG, DDPGConfig
 from mini_drlcma.seeds import episode_seed
 from mini_drlcma.dqn import CARTPOLE, DQN
 from mini_drlcma.evaluate import evaluate
+
 
 def train_with_evals(agent, env, eval_every, seed):
     seeds, evals = np.random.default_rng([seed, 1]), []
@@ -34,6 +35,13 @@ def train_with_evals(agent, env, eval_every, seed):
             next_eval += eval_every
     evals.append((agent.history.steps, evaluate(env, agent.policy().act, 20, seed).mean))
     return evals  # the last entry: the final policy, 20 greedy episodes
+
+
+
+# Settings for Pendulum-v1 (DDPGConfig's defaults are the Magman ones):
+PENDULUM = DDPGConfig(episodes=10**6, max_steps=20_000, gamma=0.99, tau=0.005, actor_lr=1e-3,
+                      warmup_steps=1000, sigma_a=0.2)
+
 
 
 def run(name, make_agent, env_id, seeds, eval_every):

@@ -2,10 +2,12 @@
 
 Task: return the new step size
 
-    σ ← σ · exp( (c_σ / d_σ) · (‖p_σ‖ / E‖N(0, I)‖ − 1) )        [H16 eq. 44]
+    σ ← σ · exp( min(1, (c_σ / d_σ) · (‖p_σ‖ / E‖N(0, I)‖ − 1)) )   [H16 eq. 44]
 
 given the *updated* path p_σ (n,) and the Strategy ``s`` (s.c_sigma,
-s.d_sigma, s.chi_n). Why does a long path mean "take bigger steps"?
+s.d_sigma, s.chi_n). [H16] eq. 44 has no ``min``: the cap at 1 (σ grows by
+at most a factor e per generation) is Hansen's ``purecma`` safeguard, which
+``CMAES.tell`` uses too. Why does a long path mean "take bigger steps"?
 
 Run ``python ex07_csa_step_size.py`` to check against ``CMAES.tell``.
 """
