@@ -7,6 +7,7 @@ import math
 import gymnasium as gym
 import numpy as np
 import pymunk
+from pymunk._chipmunk import lib as chipmunk  # Chipmunk's C functions, as pymunk binds them
 
 ALPHA = 5.52e-10   # magnetic force constant [N m⁵ / A²]
 BETA = 1.75e-4     # magnetic force offset [m²]
@@ -16,7 +17,7 @@ U_MAX = 0.6        # largest squared coil current [A²]
 DT = 0.02          # sampling time [s] (50 Hz)
 X_MIN, X_MAX = -0.035, 0.105  # position domain [m]
 TARGET = 0.035     # target position x* [m]
-SUBSTEPS = 32      # pymunk steps per env step (leapfrog: ~1e-7 m per step)
+SUBSTEPS = 16      # pymunk steps per env step (leapfrog: ~1.5e-6 m per step, see _integrate)
 REWARD_TYPES = ("absolute", "quadratic", "binary")
 
 
@@ -61,7 +62,7 @@ class MagmanEnv(gym.Env):
     with α = 5.52e-10, β = 1.75e-4, b = 0.0161 N s/m. Actions are held for
     0.02 s (50 Hz). pymunk integrates the motion: the ball is a body without
     shapes in a zero-gravity space whose damping gives the viscous friction;
-    the force is recomputed before each of 32 sub-steps (leapfrog, see
+    the force is recomputed before each of 16 sub-steps (leapfrog, see
     :meth:`step`). After each env step the position is kept inside
     [−0.035, 0.105] m: a ball that left it is put on the edge with v = 0.
 
@@ -151,6 +152,7 @@ class MagmanEnv(gym.Env):
         self._space.damping = math.exp(-FRICTION / MASS)
         self._body = pymunk.Body(MASS, math.inf)
         self._space.add(self._body)
+        self._space.step(0.0)  # pymunk's checks of the new body, once (see _integrate)
 
     def _currents(self, action) -> tuple:
         """Squared currents u (A²) for an action, validated; continuous actions clipped."""
@@ -164,9 +166,10 @@ class MagmanEnv(gym.Env):
         a = np.asarray(action, dtype=np.float64)
         if a.shape != (self.magnets,):
             raise ValueError(f"action must have shape ({self.magnets},), got {a.shape}")
-        if not np.all(np.isfinite(a)):
+        values = a.tolist()
+        if not all(map(math.isfinite, values)):
             raise ValueError(f"action must be finite, got {a}")
-        return tuple((0.3 * np.clip(a, -1.0, 1.0) + 0.3).tolist())  # u = 0.3 a + 0.3
+        return tuple(0.3 * min(max(v, -1.0), 1.0) + 0.3 for v in values)  # u = 0.3 a + 0.3
 
     def _integrate(self, u) -> None:
         """Advance (x, v) by DT with pymunk, leapfrog style.
@@ -178,22 +181,30 @@ class MagmanEnv(gym.Env):
         about to move to, x_{k+1} = x_k + h v_{k+½}, scaled by sqrt(d): friction
         and force then split symmetrically (half damping, kick, half damping),
         which keeps the scheme second order. A half kick at each end converts
-        between v_k and v_{k+½}.
+        between v_k and v_{k+½}. With 16 sub-steps the position after one env
+        step is within 1.5e-6 m of the exact solution (the original library's
+        two RK4 steps: 2.3e-6 m; ``tests/benchmarks/bench_magman.py``).
+
+        The loop calls Chipmunk's functions through pymunk's own binding: the
+        Python-level ``Space.step``, ``Body.force`` and ``Body.velocity``
+        check and convert their arguments at each call, which costs several
+        times the C step itself, for a body and space made and checked in
+        :meth:`_new_space`.
         """
         h = DT / SUBSTEPS
         half_decay = math.exp(-FRICTION / MASS * h / 2)
-        body, step, magnets = self._body, self._space.step, self.magnet_x
+        space, body, magnets = self._space._space, self._body._body, self.magnet_x
         x = self._x
         v_half = half_decay * self._v + magnetic_force(x, u, magnets) / MASS * h / 2  # v_0 → v_½
-        body.position = (x, 0.0)
-        body.velocity = (v_half, 0.0)
+        chipmunk.cpBodySetPosition(body, (x, 0.0))
+        chipmunk.cpBodySetVelocity(body, (v_half, 0.0))
         for _ in range(SUBSTEPS):
             x += h * v_half                              # where pymunk is about to move the ball
             force = magnetic_force(x, u, magnets)        # F(x_{k+1}, u)
-            body.force = (half_decay * force, 0.0)       # kick between two half-dampings
-            step(h)
-            v_half = body.velocity.x
-        x = body.position.x
+            chipmunk.cpBodySetForce(body, (half_decay * force, 0.0))  # kick between half-dampings
+            chipmunk.cpSpaceStep(space, h)               # pymunk's Space.step(h)
+            v_half = chipmunk.cpBodyGetVelocity(body).x
+        x = chipmunk.cpBodyGetPosition(body).x
         v = v_half / half_decay - force / MASS * h / 2   # v_{N+½} → v_N
         if x < X_MIN or x > X_MAX:  # left the track: put on the edge, stopped
             x, v = min(max(x, X_MIN), X_MAX), 0.0

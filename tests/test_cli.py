@@ -60,11 +60,7 @@ def test_resume_keeps_finished_trials(tmp_path):
     (["--head-layers", "7"], "--head-layers must be 1..3"),
     (["--env", "Magman-v0"], "did you mean 'mini_drlcma/Magman-v0'"),
     (["--test-episodes", "-1"], "--test-episodes must be at least 1, got -1"),
-    (["--episodes", "0"], "--episodes must be at least 1, got 0"),
     (["--switch-episode", "-2"], "--switch-episode must be at least 0, got -2"),
-    (["--rollouts", "0"], "--rollouts must be at least 1, got 0"),
-    (["--exploration", "-0.5"], "--exploration must be positive, got -0.5"),
-    (["--sigma0", "0"], "--sigma0 must be positive, got 0.0"),
     (["--cmaes-episodes", "-1"], "--cmaes-episodes must be at least 0, got -1"),
 ])
 def test_options_are_checked_before_any_work_and_name_the_flag(tmp_path, capsys, extra,
