@@ -56,7 +56,8 @@ def trial_job(cfg_json, seed, trial, out, resume, quiet, candidate_workers=1) ->
     cfg = config_from_json(cfg_json)
     if candidate_workers > 1:
         with make_pool(candidate_workers) as pool:
-            result = run_trial(cfg, seed, pool, trial, log, files["checkpoint"], resume)
+            result = run_trial(cfg, seed, pool, trial, log, files["checkpoint"], resume,
+                               candidate_workers)
     else:
         result = run_trial(cfg, seed, None, trial, log, files["checkpoint"], resume)
     result.save(files["stem"])

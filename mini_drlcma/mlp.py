@@ -65,16 +65,31 @@ def _check_activation(name: str, arg: str) -> None:
 
 # --- layer norm: forward and backward side by side --------------------------
 
+_AVERAGERS = {}
+
+
+def row_means(a: np.ndarray) -> np.ndarray:
+    """The mean of each row of ``a`` (B, n) as (B, 1), or of one vector (n,) as (1,).
+
+    Computed as the product a @ (1/n, …, 1/n)ᵀ: for the small arrays here one
+    BLAS call is about three times faster than ``a.mean(axis=-1)``.
+    """
+    n = a.shape[-1]
+    key = (n, a.dtype)
+    if key not in _AVERAGERS:
+        _AVERAGERS[key] = np.full((n, 1), 1.0 / n, dtype=a.dtype)
+    return a @ _AVERAGERS[key]
+
+
 def layer_norm(z: np.ndarray, gain: np.ndarray, shift: np.ndarray):
     """Normalise each row of ``z`` (B, n), or one vector (n,), to zero mean and unit variance.
 
     Returns ``(h, z_hat, inv_std)``: ``h = z_hat · gain + shift``, the
     normalised rows ``z_hat`` (same shape as ``z``) and ``inv_std = 1 / std``
-    per row (B, 1). Means are sums over the last axis divided by n.
+    per row (B, 1).
     """
-    n = z.shape[-1]
-    z_hat = z - z.sum(axis=-1, keepdims=True) / n                                # centred
-    inv_std = ((z_hat * z_hat).sum(axis=-1, keepdims=True) / n + LN_EPS) ** -0.5
+    z_hat = z - row_means(z)                                                    # centred
+    inv_std = (row_means(z_hat * z_hat) + LN_EPS) ** -0.5
     z_hat *= inv_std                                                            # normalised
     h = z_hat * gain
     h += shift
@@ -87,12 +102,11 @@ def layer_norm_backward(dh, z_hat, inv_std, gain):
     With ``g = ∂loss/∂ẑ = dh · gain``, means taken over each row:
     ``dz = (g − mean g − ẑ · mean(g · ẑ)) / std``.
     """
-    n = z_hat.shape[1]
     dgain = (dh * z_hat).sum(axis=0)   # Σ over the batch
     dshift = dh.sum(axis=0)
     dz_hat = dh * gain                 # (B, n)
-    dz = dz_hat - dz_hat.sum(axis=1, keepdims=True) / n
-    dz -= z_hat * ((dz_hat * z_hat).sum(axis=1, keepdims=True) / n)
+    dz = dz_hat - row_means(dz_hat)
+    dz -= z_hat * row_means(dz_hat * z_hat)
     dz *= inv_std
     return dz, dgain, dshift
 
@@ -318,6 +332,11 @@ class ParamVector:
     def __init__(self, params: dict, dtype=np.float64):
         self.vector = flatten(params).astype(dtype)
         self.views = unflatten(self.vector, like=params, copy=False)
+        self.sizes = np.array([v.size for v in self.views.values()])   # per tensor, in order
+        self.starts = np.cumsum(self.sizes) - self.sizes
+        # 1 on the entries of the weight matrices W*, 0 elsewhere (for an L2 penalty)
+        self.weight_mask = np.concatenate([np.full(v.size, k.startswith("W"), dtype)
+                                           for k, v in self.views.items()])
 
     def copy(self) -> "ParamVector":
         """An independent copy (for a target network)."""
@@ -326,6 +345,14 @@ class ParamVector:
     def flat(self, grads: dict) -> np.ndarray:
         """``grads`` (keyed like ``views``) as one vector in the order of ``vector``."""
         return np.concatenate([grads[k].ravel() for k in self.views])
+
+    def clip_by_norm(self, flat_grads: np.ndarray, max_norm: float) -> np.ndarray:
+        """Per-tensor norm clipping of a gradient laid out like ``vector``: each tensor's
+        part whose L2 norm exceeds ``max_norm`` is scaled down to it (the same as
+        ``optim.clip_by_norm`` on the dict, in a few whole-vector operations)."""
+        norms = np.sqrt(np.add.reduceat(flat_grads * flat_grads, self.starts))   # per tensor
+        scale = np.minimum(1.0, max_norm / np.maximum(norms, 1e-30)).astype(flat_grads.dtype)
+        return flat_grads * np.repeat(scale, self.sizes)
 
 
 # --- losses: value and gradient w.r.t. the prediction, mean over the batch ---

@@ -5,8 +5,9 @@ checkpoints.
   runs it (the paper's first); :func:`config_from_json` reads any of them.
 - :func:`run_trial`: :func:`~mini_drlcma.finetune.run_method` with a wall
   clock, a checkpoint at the switch and every ``checkpoint_every``
-  generations, ``resume`` from it, and CMA-ES's candidates scored in worker
-  processes when an ``executor`` is given (:func:`pool_score`).
+  generations, ``resume`` from it, and each CMA-ES generation played in
+  lockstep (:func:`lockstep_score`), in worker processes when an ``executor``
+  is given.
 - :func:`save_checkpoint` / :func:`load_checkpoint`: everything needed to
   continue a trial after its switch, bit for bit (CMA-ES's part:
   :func:`cmaes_state` / :func:`cmaes_from_state`).
@@ -26,8 +27,8 @@ import numpy as np
 from .additions import AdditionsConfig, AdditionsTrial
 from .cmaes import CMAES
 from .config import FinetuneConfig
-from .evaluate import rollout
 from .finetune import Trial, make_env, run_method
+from .lockstep import lockstep_returns
 from .pixels import MINATAR_BREAKOUT, PixelConfig, PixelTrial
 from .policy import Policy
 from .released_code import RELEASED_CODE, ReleasedCodeConfig, ReleasedCodeTrial
@@ -54,50 +55,60 @@ def make_trial(cfg: FinetuneConfig, seed: int = 0, trial: int = 0, log=None) -> 
 
 # --- scoring in worker processes ------------------------------------------------
 
-_ENVS = {}  # one env per configuration in each worker process
+_ENVS = {}  # the envs of each configuration, in each process
 # freed at exit while pymunk can still free its spaces (once its module globals are
 # gone at interpreter shutdown, each space left prints an "Exception ignored" traceback)
 atexit.register(_ENVS.clear)
 
 
-def score_candidate(cfg_json: str, policy: Policy, head: np.ndarray, seeds) -> list:
-    """Undiscounted returns of the policy with head θ_a = ``head``, one per seed (in a worker)."""
-    if cfg_json not in _ENVS:
-        _ENVS[cfg_json] = make_env(config_from_json(cfg_json))
-    env, act = _ENVS[cfg_json], policy.with_head(head).act
-    return [rollout(env, act, int(s)) for s in seeds]
+def envs_of(cfg_json: str, count: int) -> list:
+    """At least ``count`` envs of the configuration, made once per process and kept."""
+    envs = _ENVS.setdefault(cfg_json, [])
+    while len(envs) < count:
+        envs.append(make_env(config_from_json(cfg_json)))
+    return envs
 
 
-def pool_score(trial: Trial, executor):
-    """A ``score(X, seeds)`` for :meth:`Trial.run_generation` that plays the candidates
-    in ``executor``'s workers (dispatch all, then collect in order); a worker's error
-    names its candidate."""
+def score_chunk(cfg_json: str, policy: Policy, X: np.ndarray, seeds: np.ndarray) -> np.ndarray:
+    """Returns (c, K) of c candidates X (c, n), played in lockstep (in a worker or here)."""
+    return lockstep_returns(envs_of(cfg_json, seeds.size), policy, X, seeds)
+
+
+def lockstep_score(trial: Trial, executor=None, chunks: int = 2):
+    """A ``score(X, seeds)`` for :meth:`Trial.run_generation`: the generation in lockstep
+    (:mod:`mini_drlcma.lockstep`), in this process, or with an ``executor`` split into
+    ``chunks`` chunks of candidates, one per worker (the same numbers: each episode's
+    arithmetic does not depend on the others). An error names the candidates of its chunk."""
     cfg_json = trial.cfg.to_json()
 
     def score(X, seeds):
-        futures = [executor.submit(score_candidate, cfg_json, trial.policy, X[i], seeds[i])
-                   for i in range(len(X))]
+        if executor is None:
+            return score_chunk(cfg_json, trial.policy, X, seeds)
+        parts = np.array_split(np.arange(len(X)), chunks)
+        futures = [(c, executor.submit(score_chunk, cfg_json, trial.policy, X[c], seeds[c]))
+                   for c in parts if c.size]
         returns = []
-        for i, future in enumerate(futures):
+        for c, future in futures:
             try:
                 returns.append(future.result())
             except Exception as err:
                 raise RuntimeError(f"trial {trial.trial}, generation {trial.generation}: "
-                                   f"candidate {i} failed: {err!r}") from err
-        return np.array(returns)
+                                   f"candidates {c[0]}–{c[-1]} failed: {err!r}") from err
+        return np.concatenate(returns)
     return score
 
 
 # --- one trial, with checkpoints ---------------------------------------------------
 
 def run_trial(cfg: FinetuneConfig, seed: int = 0, executor=None, trial: int = 0,
-              log=None, checkpoint=None, resume: bool = False) -> TrialResult:
+              log=None, checkpoint=None, resume: bool = False, workers: int = 2) -> TrialResult:
     """DRL → switch → CMA-ES → test (:func:`~mini_drlcma.finetune.run_method`).
 
     With a ``checkpoint`` path, the trial's state is written there at the
     switch and every ``cfg.checkpoint_every`` generations; with ``resume``
     and an existing checkpoint, the trial continues from it (bit-identical
-    results). A trial interrupted before the switch restarts from scratch.
+    results). A trial interrupted before the switch restarts from scratch. With an
+    ``executor``, each generation is split into ``workers`` chunks of candidates.
     """
     start = time.perf_counter()
     if resume and checkpoint is not None and os.path.exists(checkpoint):
@@ -110,7 +121,7 @@ def run_trial(cfg: FinetuneConfig, seed: int = 0, executor=None, trial: int = 0,
         if (checkpoint is not None and trial_now.es is not None
                 and trial_now.generation % cfg.checkpoint_every == 0):
             save_checkpoint(trial_now, checkpoint, time.perf_counter() - start)
-    result = run_method(t, None if executor is None else pool_score(t, executor), save)
+    result = run_method(t, lockstep_score(t, executor, workers), save)
     result.wall_seconds = time.perf_counter() - start
     if t.es is not None:
         result.cmaes_sha256 = cmaes_digest(t.es)

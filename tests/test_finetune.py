@@ -13,7 +13,8 @@ from mini_drlcma.ddpg import DDPGConfig
 from mini_drlcma.dqn import DQNConfig
 from mini_drlcma.config import FinetuneConfig
 from mini_drlcma.finetune import Trial, fitness
-from mini_drlcma.runtime import load_checkpoint, pool_score, run_trial, save_checkpoint
+from mini_drlcma.policy import Policy
+from mini_drlcma.runtime import load_checkpoint, lockstep_score, run_trial, save_checkpoint
 from trial_steps import run_to_switch
 
 SMALL_DDPG = DDPGConfig(hidden=(8, 8), warmup_steps=100, batch_size=16)
@@ -115,10 +116,11 @@ def test_worker_errors_name_the_candidate():
     cfg = ddpg_cfg()
     t = Trial(cfg, seed=0)
     run_to_switch(t)
-    t.policy = t.policy.with_head(t.policy.head_vector())
-    t.policy.action_low = np.full(4, np.nan)  # every action becomes NaN: the env raises
-    with ThreadPoolExecutor(2) as pool, pytest.raises(RuntimeError, match="candidate 0"):
-        t.run_generation(pool_score(t, pool))
+    p = t.policy                              # every action becomes NaN: the env raises
+    t.policy = Policy(p.encoder, p.encoder_params, p.head, p.head_params, np.full(4, np.nan),
+                      p.action_high)
+    with ThreadPoolExecutor(2) as pool, pytest.raises(RuntimeError, match="candidates 0–2"):
+        t.run_generation(lockstep_score(t, pool))
 
 
 def test_config_errors():

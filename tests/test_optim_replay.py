@@ -105,3 +105,14 @@ def test_replay_bad_input():
     fill(buf, 1)
     with pytest.raises(ValueError, match="batch_size"):
         buf.sample(0, np.random.default_rng(0))
+
+
+def test_flat_per_tensor_clipping_is_the_dict_clipping():
+    from mini_drlcma.mlp import MLP, ParamVector
+    params = ParamVector(MLP([3, 5, 2]).init(np.random.default_rng(0)))
+    rng = np.random.default_rng(1)
+    grads = {k: rng.standard_normal(v.shape) * scale
+             for (k, v), scale in zip(params.views.items(), (10, 0.1, 3, 0.01, 50, 1))}
+    np.testing.assert_allclose(params.clip_by_norm(params.flat(grads), 1.0),
+                               params.flat(clip_by_norm(grads, 1.0)), rtol=1e-12)
+    assert params.weight_mask.sum() == 3 * 5 + 5 * 2          # the W entries only

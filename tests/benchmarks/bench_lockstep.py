@@ -1,0 +1,85 @@
+"""A CMA-ES generation's rollouts: one candidate after another against all in lockstep.
+
+For MinAtar Breakout (the pixel experiment's CMA-ES phase: the frozen conv
+encoder with the distilled hidden layer, a 128 → 3 head, λ = 21) and Magman
+(all 4868 actor parameters, λ = 29), one process, one BLAS thread: env frames
+per second of ``Trial.score`` (one by one), ``lockstep_returns``, and one by one
+again, on the same candidates and seeds.
+
+    python tests/benchmarks/bench_lockstep.py [--generations 3] [--minatar-frames 50000]
+
+DQN is trained for ``--minatar-frames`` frames first, so that the candidates
+play episodes of a realistic length (an untrained policy loses the ball within
+a few frames, and the resets then dominate).
+"""
+
+import argparse
+import dataclasses
+import os
+import time
+
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
+import numpy as np  # noqa: E402
+
+import mini_drlcma  # noqa: E402,F401
+from mini_drlcma.config import FinetuneConfig  # noqa: E402
+from mini_drlcma.ddpg import DDPGConfig  # noqa: E402
+from mini_drlcma.finetune import make_env  # noqa: E402
+from mini_drlcma.lockstep import lockstep_returns  # noqa: E402
+from mini_drlcma.runtime import PRESETS, make_trial  # noqa: E402
+from mini_drlcma.seeds import rollout_seeds  # noqa: E402
+
+
+def at_switch(cfg):
+    t = make_trial(cfg, seed=0)
+    agent = t.make_agent()
+    t.drl_phase(agent)
+    t.switch(agent)
+    return t
+
+
+def measure(name, t, generations):
+    envs = [make_env(t.cfg) for _ in range(t.es.popsize)]
+    counting = [0]
+
+    def count_steps(env):
+        step = env.step
+
+        def counted(a):
+            counting[0] += 1
+            return step(a)
+        env.step = counted
+        return env
+    t.env = count_steps(t.env)
+    envs = [count_steps(e) for e in envs]
+    rows = []
+    for label, play in (("one by one", t.score),
+                        ("lockstep", lambda X, s: lockstep_returns(envs, t.policy, X, s)),
+                        ("one by one again", t.score)):
+        counting[0], start = 0, time.perf_counter()
+        for g in range(generations):
+            X = t.es.ask()
+            play(X, rollout_seeds(0, g, len(X)).reshape(len(X), 1))
+            t.es._asked = None
+        rows.append((label, counting[0] / (time.perf_counter() - start)))
+    serial = (rows[0][1] + rows[2][1]) / 2
+    print(f"{name}: " + ", ".join(f"{label} {fps:,.0f} frames/s" for label, fps in rows)
+          + f"; lockstep / one by one: {rows[1][1] / serial:.2f}x")
+
+
+if __name__ == "__main__":
+    parser = argparse.ArgumentParser(description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--generations", type=int, default=3)
+    parser.add_argument("--minatar-frames", type=int, default=50_000)
+    args = parser.parse_args()
+    magman = FinetuneConfig(switch_episode=3, test_episodes=1, ddpg=DDPGConfig(warmup_steps=100))
+    measure("Magman, n = 4868, lambda = 29", at_switch(magman), args.generations)
+    if mini_drlcma.MINATAR_INSTALLED:
+        base = PRESETS["minatar"]
+        pixels = dataclasses.replace(base, distill_steps=200, test_stages=False,
+                                     dqn=dataclasses.replace(base.dqn,
+                                                             max_steps=args.minatar_frames))
+        measure("MinAtar Breakout, distilled head 128 -> 3, lambda = 21", at_switch(pixels),
+                args.generations)

@@ -1,0 +1,53 @@
+"""A generation played in lockstep gives the returns of the one-by-one path."""
+
+import numpy as np
+import pytest
+
+from catch_env import CATCH_ID
+from mini_drlcma.config import FinetuneConfig
+from mini_drlcma.ddpg import DDPGConfig
+from mini_drlcma.finetune import Trial, make_env
+from mini_drlcma.lockstep import lockstep_returns, stack_heads, stacked_forward
+from mini_drlcma.pixels import PixelConfig, PixelTrial
+from mini_drlcma.seeds import rollout_seeds
+from test_pixels import CATCH_DQN
+from trial_steps import run_to_switch
+
+
+def test_stacked_forward_is_each_head_on_its_own_row():
+    cfg = FinetuneConfig(episodes=3 + 12, switch_episode=3, popsize=6, test_episodes=1,
+                         env_kwargs=(("max_seconds", 0.1),), ddpg=DDPGConfig(hidden=(8, 8)))
+    t = Trial(cfg, seed=0)
+    run_to_switch(t)
+    X, obs = t.es.ask(), np.random.default_rng(1).uniform(-1, 1, (6, 2)).astype(np.float32)
+    rows = stacked_forward(t.policy.head, stack_heads(t.policy, X), obs)
+    for i, x in enumerate(X):
+        np.testing.assert_allclose(rows[i], t.policy.with_head(x).head.predict(
+            t.policy.with_head(x).head_params, obs[i]), rtol=1e-6, atol=1e-7)
+
+
+@pytest.mark.parametrize("variant", ["magman", "catch"])
+def test_lockstep_returns_are_the_one_by_one_returns(variant):
+    if variant == "magman":   # float32 actions: the returns agree to float32 rounding
+        cfg = FinetuneConfig(episodes=3 + 2 * 29, switch_episode=3, rollouts=2, test_episodes=1,
+                             ddpg=DDPGConfig(warmup_steps=100))
+        t = Trial(cfg, seed=0)
+    else:                     # discrete: the same argmax, so exactly the same episodes
+        cfg = PixelConfig(env_id=CATCH_ID, algo="dqn", dqn=CATCH_DQN, episodes=10**6,
+                          switch_episode=10**6, cmaes_episodes=45, test_episodes=1)
+        t = PixelTrial(cfg, seed=0)
+    run_to_switch(t)
+    X = t.es.ask()
+    seeds = rollout_seeds(0, 0, X.shape[0] * cfg.rollouts).reshape(X.shape[0], cfg.rollouts)
+    one_by_one = t.score(X, seeds)
+    envs = [make_env(cfg) for _ in range(seeds.size)]
+    together = lockstep_returns(envs, t.policy, X, seeds)
+    if variant == "magman":
+        # 100 steps of |x − x*| ≤ 0.07: action rounding of 1e-7 moves a return by far less
+        np.testing.assert_allclose(together, one_by_one, rtol=0, atol=1e-5)
+    else:
+        np.testing.assert_array_equal(together, one_by_one)
+    # in chunks (as worker processes split a generation): the same numbers
+    halves = np.concatenate([lockstep_returns(envs, t.policy, X[c], seeds[c])
+                             for c in np.array_split(np.arange(len(X)), 2)])
+    np.testing.assert_array_equal(halves, together)
