@@ -65,31 +65,19 @@ def _check_activation(name: str, arg: str) -> None:
 
 # --- layer norm: forward and backward side by side --------------------------
 
-_AVERAGERS = {}
-
-
-def row_means(a: np.ndarray) -> np.ndarray:
-    """The mean of each row of ``a`` (B, n) as (B, 1), or of one vector (n,) as (1,).
-
-    Computed as the product a @ (1/n, …, 1/n)ᵀ: for the small arrays here one
-    BLAS call is about three times faster than ``a.mean(axis=-1)``.
-    """
-    n = a.shape[-1]
-    key = (n, a.dtype)
-    if key not in _AVERAGERS:
-        _AVERAGERS[key] = np.full((n, 1), 1.0 / n, dtype=a.dtype)
-    return a @ _AVERAGERS[key]
-
-
 def layer_norm(z: np.ndarray, gain: np.ndarray, shift: np.ndarray):
     """Normalise each row of ``z`` (B, n), or one vector (n,), to zero mean and unit variance.
 
     Returns ``(h, z_hat, inv_std)``: ``h = z_hat · gain + shift``, the
     normalised rows ``z_hat`` (same shape as ``z``) and ``inv_std = 1 / std``
-    per row (B, 1).
+    per row (B, 1). Means are sums over the last axis divided by n (a row's
+    numbers do not depend on the other rows: a matrix product with a vector
+    of 1/n would be faster, but BLAS rounds the last rows of a batch
+    differently, so a row's layer norm would depend on the batch size).
     """
-    z_hat = z - row_means(z)                                                    # centred
-    inv_std = (row_means(z_hat * z_hat) + LN_EPS) ** -0.5
+    n = z.shape[-1]
+    z_hat = z - z.sum(axis=-1, keepdims=True) / n                                # centred
+    inv_std = ((z_hat * z_hat).sum(axis=-1, keepdims=True) / n + LN_EPS) ** -0.5
     z_hat *= inv_std                                                            # normalised
     h = z_hat * gain
     h += shift
@@ -105,8 +93,9 @@ def layer_norm_backward(dh, z_hat, inv_std, gain):
     dgain = (dh * z_hat).sum(axis=0)   # Σ over the batch
     dshift = dh.sum(axis=0)
     dz_hat = dh * gain                 # (B, n)
-    dz = dz_hat - row_means(dz_hat)
-    dz -= z_hat * row_means(dz_hat * z_hat)
+    n = z_hat.shape[1]
+    dz = dz_hat - dz_hat.sum(axis=1, keepdims=True) / n
+    dz -= z_hat * ((dz_hat * z_hat).sum(axis=1, keepdims=True) / n)
     dz *= inv_std
     return dz, dgain, dshift
 
