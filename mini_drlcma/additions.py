@@ -7,9 +7,12 @@
   calibration still runs (and draws its random numbers, so everything after
   it stays as in the calibrated run); CMA-ES alone from zero
   (:mod:`mini_drlcma.released_code`) ignores it.
+- ``head_from_zero``: CMA-ES starts the head at zero, with σ₀ = ``sigma0``
+  (1 if not given) and no calibration, on the frozen encoder: "from
+  scratch" as the paper's Fig. 2 (middle) runs it on CarRacing.
 
 :class:`AdditionsTrial` overrides the two steps of the switch they change;
-the released-code and pixel variants build on it, so both additions work
+the released-code and pixel variants build on it, so the additions work
 with every preset.
 """
 
@@ -17,6 +20,8 @@ from __future__ import annotations
 
 import dataclasses
 from dataclasses import dataclass
+
+import numpy as np
 
 from .config import FinetuneConfig
 from .finetune import Trial
@@ -32,6 +37,8 @@ class AdditionsConfig(FinetuneConfig):
     """sep-CMA-ES (diagonal covariance, Ros & Hansen 2008) instead of full CMA-ES"""
     sigma0: float | None = None
     """a fixed CMA-ES σ₀ instead of the calibrated one"""
+    head_from_zero: bool = False
+    """CMA-ES's head starts at zero with σ₀ = ``sigma0`` (or 1), not at θ_a*"""
 
     def __post_init__(self):
         super().__post_init__()
@@ -39,20 +46,24 @@ class AdditionsConfig(FinetuneConfig):
             raise ValueError(f"sigma0 must be positive or None, got {self.sigma0}")
 
 
-def with_additions(cfg: FinetuneConfig, sep: bool = False, sigma0=None) -> FinetuneConfig:
-    """``cfg`` with the additions set; unchanged (still the paper's class) when neither is."""
+def with_additions(cfg: FinetuneConfig, sep: bool = False, sigma0=None,
+                   head_from_zero: bool = False) -> FinetuneConfig:
+    """``cfg`` with the additions set; unchanged (still the paper's class) when none is."""
+    additions = dict(sep=sep, sigma0=sigma0, head_from_zero=head_from_zero)
     if isinstance(cfg, AdditionsConfig):
-        return dataclasses.replace(cfg, sep=sep, sigma0=sigma0)
-    if not sep and sigma0 is None:
+        return dataclasses.replace(cfg, **additions)
+    if not sep and sigma0 is None and not head_from_zero:
         return cfg
     fields = {f.name: getattr(cfg, f.name) for f in dataclasses.fields(cfg)}
-    return AdditionsConfig(**fields, sep=sep, sigma0=sigma0)
+    return AdditionsConfig(**fields, **additions)
 
 
 class AdditionsTrial(Trial):
     """A trial with the additions: sep-CMA-ES, a fixed σ₀."""
 
     def initial_distribution(self, agent) -> tuple:
+        if self.cfg.head_from_zero:
+            return np.zeros(self.policy.head_vector().size), self.cfg.sigma0 or 1.0
         x0, sigma0 = super().initial_distribution(agent)
         return x0, self.cfg.sigma0 or sigma0
 

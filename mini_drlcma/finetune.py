@@ -146,6 +146,7 @@ class Trial:
             self.test_stage("drl", self.policy)
         self.policy = self.freeze_encoder(self.policy, agent)          # θ_s frozen
         res.best_return, res.best_policy = history.best_return, self.policy
+        res.switch_return = history.best_return
         self.switched = True
         if len(res.returns) >= self.budget():
             return                                                     # DRL alone

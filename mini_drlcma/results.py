@@ -25,6 +25,7 @@ class TrialResult:
     returns: list = field(default_factory=list)  # undiscounted return of every episode
     phases: list = field(default_factory=list)   # "drl" or "cmaes", per episode
     best_return: float = -np.inf                 # best training return (an episode or a candidate's mean)
+    switch_return: float = -np.inf               # θ*'s training return at the switch
     best_policy: Policy | None = None
     sigma0: float = float("nan")                 # CMA-ES σ₀ (nan for DRL alone)
     test_mean: float = float("nan")

@@ -179,6 +179,7 @@ def save_checkpoint(t: Trial, path, wall_seconds: float) -> None:
     arrays.update(config=t.cfg.to_json(), seed=t.seed, trial=t.trial,
                   generation=t.generation, returns=np.array(res.returns),
                   phases=np.array(res.phases), best_return=res.best_return,
+                  switch_return=res.switch_return,
                   sigma0=res.sigma0, wall_seconds=wall_seconds,
                   distill_agreement=res.distill_agreement,
                   stage_tests=json.dumps(res.stage_tests), drl_frames=np.array(res.drl_frames))
@@ -210,6 +211,7 @@ def load_checkpoint(path, cfg: FinetuneConfig, log=None) -> tuple:
     res = t.result
     res.returns, res.phases = data["returns"].tolist(), data["phases"].tolist()
     res.best_return, res.sigma0 = float(data["best_return"]), float(data["sigma0"])
+    res.switch_return = float(data["switch_return"])
     res.best_policy = policy_from_arrays(part("best/"))
     res.distill_agreement = float(data["distill_agreement"])
     res.stage_tests = json.loads(str(data["stage_tests"]))

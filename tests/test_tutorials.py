@@ -197,3 +197,18 @@ def test_pixel_experiment_fast_mode_prints_table_2(tmp_path):
                            text=True, timeout=60)
     table = lambda out: [line for line in out.splitlines() if " ± " in line]  # noqa: E731
     assert again.returncode == 0 and table(again.stdout) == table(done.stdout) != []
+
+
+def test_switch_study_fast_mode_and_replot(tmp_path):
+    script = ROOT / "tutorials" / "09_when_to_switch.py"
+    run = lambda *extra: subprocess.run([sys.executable, str(script), "--fast", *extra],  # noqa: E731
+                                        cwd=tmp_path, env=dict(os.environ, MPLBACKEND="Agg"),
+                                        capture_output=True, text=True, timeout=120)
+    done = run()
+    assert done.returncode == 0, done.stderr[-2000:]
+    assert "cells above DDPG alone at the same budget" in done.stdout
+    rows = (tmp_path / "runs/tutorials/switch_fast/cells.csv").read_text().splitlines()
+    assert rows[0].startswith("cell,switch,exploration,head") and len(rows) == 1 + 11 * 2
+    again = run("--replot")
+    table = lambda out: [ln for ln in out.splitlines() if " [" in ln]  # noqa: E731
+    assert again.returncode == 0 and table(again.stdout) == table(done.stdout) != []

@@ -1,0 +1,51 @@
+"""Branches of one DRL run are the direct runs with those switch episodes, bit for bit."""
+
+import dataclasses
+
+import pytest
+
+from mini_drlcma.additions import with_additions
+from mini_drlcma.branching import run_branches
+from mini_drlcma.config import FinetuneConfig
+from mini_drlcma.ddpg import DDPGConfig
+from mini_drlcma.experiment import trial_files
+from mini_drlcma.runtime import run_trial
+
+BASE = FinetuneConfig(episodes=9 + 2 * 6, switch_episode=3, popsize=6, test_episodes=2,
+                      env_kwargs=(("max_seconds", 0.1),),
+                      ddpg=DDPGConfig(hidden=(8, 8), warmup_steps=10, batch_size=8))
+
+
+def grid():
+    return {"cmaes alone": dataclasses.replace(BASE, switch_episode=0),
+            "switch 3": BASE,
+            "switch 6, eps 0.2": dataclasses.replace(BASE, switch_episode=6, exploration=0.2),
+            "switch 6, last layer": dataclasses.replace(BASE, switch_episode=6, head_layers=1),
+            "switch 9, from zero": with_additions(
+                dataclasses.replace(BASE, switch_episode=9, head_layers=1), head_from_zero=True),
+            "drl alone": dataclasses.replace(BASE, switch_episode=BASE.episodes)}
+
+
+def test_a_branch_writes_the_episodes_of_a_direct_run():
+    branched = run_branches(grid(), seed=4)
+    for name, cfg in grid().items():
+        direct = run_trial(cfg, seed=4)
+        got = branched[name]
+        assert got.returns == direct.returns and got.phases == direct.phases, name
+        assert (got.test_mean, got.cmaes_sha256, got.switch_return) == \
+            (direct.test_mean, direct.cmaes_sha256, direct.switch_return), name
+        assert len(got.returns) <= cfg.episodes                # every branch: the same budget
+    assert branched["switch 9, from zero"].sigma0 == 1.0
+
+
+def test_branches_resume_from_their_files(tmp_path):
+    files = lambda name: trial_files(tmp_path, name.replace(" ", "_").replace(",", ""))  # noqa: E731
+    first = run_branches(grid(), seed=1, files=files)
+    (tmp_path / "trial_switch_3.json").unlink()                 # one branch to run again
+    again = run_branches(grid(), seed=1, files=files, resume=True)
+    assert {n: r.returns for n, r in again.items()} == {n: r.returns for n, r in first.items()}
+
+
+def test_branches_must_share_their_drl_run():
+    with pytest.raises(ValueError, match="share"):
+        run_branches({"a": BASE, "b": dataclasses.replace(BASE, episodes=30)}, seed=0)

@@ -1,0 +1,297 @@
+"""Tutorial 9 — when to switch, and does fine-tuning a converged policy help? ([dB20] Figs. 2–3)
+
+The paper's title claim is about *fine-tuning*: DRL first learns a good
+policy, then CMA-ES improves it "to a performance level not obtained by
+gradient-based optimization alone". Here, on Magman, per seed one DDPG run of
+2000 episodes is branched (``mini_drlcma.branching``) at several switch
+episodes; at each, CMA-ES runs with several initial explorations ε₀ (σ_a0),
+on all 4868 actor parameters (the paper) or on the last layer only (65), and
+from scratch on the frozen encoder (head at zero, σ₀ = 1: Fig. 2, middle).
+Every branch spends the same 2000 episodes. DDPG alone is the DDPG run itself.
+
+Per cell the table gives the maximum training return per trial (mean [95 %
+bootstrapped CI]), θ*'s return at the switch, the gain over θ* and the
+difference to DDPG alone at the same budget (both paired by seed, mean [95 %
+CI]). Files: one folder per cell, ``cells.csv`` (a row per cell and trial),
+``drl_clock.json`` (the DRL run's wall seconds at each switch), and the
+figures ``switch_fig3.png`` (mean return per episode, one line per switch),
+``switch_fig2.png`` (best return in the population per generation) and
+``switch_map.png`` (switch × ε₀ per head).
+
+    python tutorials/09_when_to_switch.py --trials 10 --out runs/switch   # about an hour here
+    python tutorials/09_when_to_switch.py --replot --out runs/switch      # table and figures again
+    python tutorials/09_when_to_switch.py --fast                          # seconds (the tests)
+"""
+
+import argparse
+import csv
+import json
+import math
+import os
+import time
+from dataclasses import replace
+
+import numpy as np
+
+from mini_drlcma.additions import with_additions
+from mini_drlcma.branching import run_branches
+from mini_drlcma.ddpg import DDPGConfig
+from mini_drlcma.experiment import (BEST_KNOWN_MAGMAN, bootstrap_ci, collect, draw_curves,
+                                    make_pool, stop_workers, trial_files)
+from mini_drlcma.results import TrialResult
+from mini_drlcma.runtime import PRESETS
+
+HEADS = {"all": None, "last layer": 1}
+COLUMNS = ("cell", "switch", "exploration", "head", "start", "trial", "seed", "max_return",
+           "switch_return", "test_mean", "sigma0", "episodes", "wall_seconds")
+
+
+def grid(fast: bool) -> dict:
+    """{cell name: config}: switch × ε₀ × head, DDPG alone, CMA-ES alone, from scratch."""
+    base = PRESETS["paper"]
+    switches, explorations, scratch = (50, 200, 1000), (0.1, 0.25, 0.5), (200, 1000)
+    if fast:  # a 16x16 actor on 0.4 s episodes
+        base = replace(base, episodes=60, test_episodes=2, env_kwargs=(("max_seconds", 0.4),),
+                       ddpg=DDPGConfig(hidden=(16, 16), warmup_steps=40))
+        switches, explorations, scratch = (3, 10), (0.25, 0.5), (10,)
+    cells = {}
+    for s in switches:
+        for e in explorations:
+            for head, layers in HEADS.items():
+                cells[f"switch {s}, eps0 {e}, {head}"] = replace(
+                    base, switch_episode=s, exploration=e, head_layers=layers)
+    cells["DDPG alone"] = replace(base, switch_episode=base.episodes)
+    cells["CMA-ES alone"] = replace(base, switch_episode=0, exploration=0.5)
+    for s in scratch:
+        cells[f"switch {s}, from zero, last layer"] = with_additions(
+            replace(base, switch_episode=s, head_layers=1), head_from_zero=True)
+    return cells
+
+
+def folder(out, cell):
+    return os.path.join(out, "".join(c if c.isalnum() else "_" for c in cell))
+
+
+def seed_job(cells_json, seed, trial, out, resume) -> tuple:
+    """One seed's branches (in a worker); returns ({cell: TrialResult}, DRL clock)."""
+    from mini_drlcma.runtime import config_from_json
+    cells = {name: config_from_json(text) for name, text in cells_json.items()}
+    for name in cells:
+        os.makedirs(folder(out, name), exist_ok=True)
+    clock = {}
+    results = run_branches(cells, seed, trial, lambda name: trial_files(folder(out, name), trial),
+                           resume, drl_clock=clock)
+    return results, clock
+
+
+def run(cells, trials, seed, workers, out, resume) -> tuple:
+    cells_json = {name: cfg.to_json() for name, cfg in cells.items()}
+    with make_pool(min(workers, trials)) as pool:
+        futures = [pool.submit(seed_job, cells_json, seed + t, t, out, resume)
+                   for t in range(trials)]
+        try:
+            done = collect(futures)
+        except BaseException:
+            stop_workers(pool)
+            raise
+    results = {name: [d[0][name] for d in done] for name in cells}
+    return results, [d[1] for d in done]
+
+
+def rows_of(cells, results, seed) -> list:
+    rows = []
+    for name, cfg in cells.items():
+        for t, r in enumerate(results[name]):
+            rows.append(dict(cell=name, switch=cfg.switch_episode, exploration=cfg.exploration,
+                             head="last layer" if cfg.head_layers == 1 else "all",
+                             start="zero" if getattr(cfg, "head_from_zero", False) else "theta*",
+                             trial=t, seed=seed + t, max_return=max(r.returns),
+                             switch_return=r.switch_return, test_mean=r.test_mean,
+                             sigma0=r.sigma0, episodes=len(r.returns), wall_seconds=r.wall_seconds))
+    return rows
+
+
+def ci(values) -> str:
+    values = np.asarray(values, dtype=float)
+    if len(values) < 2 or not np.all(np.isfinite(values)):
+        return f"{np.mean(values):+.4f}" if len(values) else "-"
+    lo, hi = bootstrap_ci(values, np.random.default_rng(0))
+    return f"{values.mean():+.4f} [{lo:+.4f}, {hi:+.4f}]"
+
+
+def report(rows, fast=False) -> list:
+    """The table of every cell; returns (cell, mean, diff to DDPG alone, lo, hi) rows."""
+    by_cell = {}
+    for row in rows:
+        by_cell.setdefault(row["cell"], []).append(row)
+    ddpg = {r["trial"]: r["max_return"] for r in by_cell["DDPG alone"]}
+    print(f"\n{'cell':<36} {'max return per trial':>32} {'θ* at switch':>13} "
+          f"{'gain over θ* (paired)':>32} {'minus DDPG alone (paired)':>32}")
+    table = []
+    for cell, cell_rows in by_cell.items():
+        best = [r["max_return"] for r in cell_rows]
+        theta = [r["switch_return"] for r in cell_rows]
+        diff = [r["max_return"] - ddpg[r["trial"]] for r in cell_rows]
+        finite_theta = all(math.isfinite(v) for v in theta) and cell != "DDPG alone"
+        gain = ci(np.subtract(best, theta)) if finite_theta else "-"
+        print(f"{cell:<36} {ci(best):>32} "
+              f"{(f'{np.mean(theta):+.4f}' if finite_theta else '-'):>13} {gain:>32} "
+              f"{(ci(diff) if cell != 'DDPG alone' else '-'):>32}")
+        lo, hi = bootstrap_ci(np.array(diff), np.random.default_rng(0)) if len(diff) > 1 else (0, 0)
+        table.append((cell, float(np.mean(best)), float(np.mean(diff)), float(lo), float(hi)))
+    best_cell = max(table, key=lambda row: row[1])
+    above = [row for row in table if row[0] != "DDPG alone" and row[3] > 0]
+    print(f"\nbest cell: {best_cell[0]}, mean max return {best_cell[1]:.4f}"
+          + ("" if fast else f" (best known {BEST_KNOWN_MAGMAN})"))
+    print("cells above DDPG alone at the same budget, paired 95 % CI above 0: "
+          + (", ".join(f"{c} ({d:+.4f} [{lo:+.4f}, {hi:+.4f}])" for c, _, d, lo, hi in above)
+             if above else "none"))
+    return table
+
+
+def write_csv(path, rows) -> None:
+    with open(f"{path}.tmp", "w", newline="") as f:
+        writer = csv.DictWriter(f, COLUMNS)
+        writer.writeheader()
+        writer.writerows(rows)
+    os.replace(f"{path}.tmp", path)
+
+
+def read_csv(path) -> list:
+    with open(path) as f:
+        rows = list(csv.DictReader(f))
+    for row in rows:
+        for key in COLUMNS[5:]:
+            row[key] = float(row[key])
+        row["trial"], row["switch"] = int(row["trial"]), int(row["switch"])
+        row["exploration"] = float(row["exploration"])
+    return rows
+
+
+def load_results(cells, out, trials) -> dict:
+    return {name: [TrialResult.load(trial_files(folder(out, name), t)["stem"])
+                   for t in range(trials)] for name in cells}
+
+
+def generation_best(result: TrialResult, switch: int) -> tuple:
+    """(episode at the end of each CMA-ES generation, best return in its population)."""
+    lam = 4 + int(3 * math.log(result.best_policy.head_vector().size))
+    first = switch if switch > 0 else 1          # CMA-ES alone: its calibration episode first
+    cmaes = np.array(result.returns[first:])
+    generations = len(cmaes) // lam
+    best = cmaes[:generations * lam].reshape(generations, lam).max(axis=1)
+    return first + lam * np.arange(1, generations + 1), best
+
+
+def plot(cells, results, table, out, fast) -> None:
+    try:
+        import matplotlib
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+    except ImportError:
+        print("matplotlib is not installed: no figures")
+        return
+    best_known = None if fast else BEST_KNOWN_MAGMAN
+    explorations = sorted({cfg.exploration for n, cfg in cells.items() if "eps0" in n})
+    switches = sorted({cfg.switch_episode for n, cfg in cells.items() if "eps0" in n})
+    e_top = explorations[-1]
+    fig, axes = plt.subplots(1, 2, figsize=(13, 4.5))
+    for ax, head in zip(axes, HEADS):
+        runs = {f"DDPG({s}) -> CMA-ES({e_top}, {head})": results[f"switch {s}, eps0 {e_top}, {head}"]
+                for s in switches}
+        runs["DDPG alone"] = results["DDPG alone"]
+        draw_curves(ax, runs, switches, best_known)
+        if not fast:
+            ax.set_ylim(-2, 0)
+        ax.set_title(f"mean return per episode, 95 % CI ({head})", fontsize=9)
+    fig.tight_layout()
+    fig.savefig(os.path.join(out, "switch_fig3.png"), dpi=110)
+    plt.close(fig)
+    fig, axes = plt.subplots(1, 2, figsize=(13, 4.5), sharey=True)
+    for ax, head in zip(axes, HEADS):
+        for s in switches:
+            for e in explorations:
+                curves = [generation_best(r, s) for r in results[f"switch {s}, eps0 {e}, {head}"]]
+                n = min(len(c[1]) for c in curves)
+                ax.plot(curves[0][0][:n], np.mean([c[1][:n] for c in curves], axis=0), lw=1,
+                        label=f"switch {s}, eps0 {e}")
+        ddpg = np.array([np.maximum.accumulate(r.returns) for r in results["DDPG alone"]])
+        ax.plot(np.arange(1, ddpg.shape[1] + 1), ddpg.mean(axis=0), "k--", lw=1,
+                label="DDPG alone: best so far")
+        if best_known is not None:
+            ax.axhline(best_known, ls=":", color="gray")
+            ax.set_ylim(-1.5, -0.3)
+        ax.set(xlabel="episode", ylabel="best return in the population (mean over trials)",
+               title=f"[dB20] Fig. 2 right: CMA-ES per generation ({head})")
+        ax.legend(fontsize=6)
+    fig.tight_layout()
+    fig.savefig(os.path.join(out, "switch_fig2.png"), dpi=110)
+    plt.close(fig)
+    means = {row[0]: row for row in table}
+    fig, axes = plt.subplots(1, 2, figsize=(12, 4))
+    for ax, head in zip(axes, HEADS):
+        grid_values = np.array([[means[f"switch {s}, eps0 {e}, {head}"][1] for e in explorations]
+                                for s in switches])
+        image = ax.imshow(grid_values, cmap="viridis", aspect="auto")
+        for i, s in enumerate(switches):
+            for j, e in enumerate(explorations):
+                _, mean, diff, lo, hi = means[f"switch {s}, eps0 {e}, {head}"]
+                ax.text(j, i, f"{mean:.3f}\nvs DDPG {diff:+.3f}\n[{lo:+.3f}, {hi:+.3f}]",
+                        ha="center", va="center", fontsize=7, color="w")
+        ax.set_xticks(range(len(explorations)), [f"eps0 {e}" for e in explorations])
+        ax.set_yticks(range(len(switches)), [f"switch {s}" for s in switches])
+        ax.set_title(f"mean max return per trial ({head})", fontsize=9)
+        fig.colorbar(image, ax=ax)
+    fig.tight_layout()
+    fig.savefig(os.path.join(out, "switch_map.png"), dpi=110)
+    plt.close(fig)
+    print(f"figures: {out}/switch_fig3.png, switch_fig2.png, switch_map.png")
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--trials", type=int, default=10, help="seeds, one DDPG run each")
+    parser.add_argument("--workers", type=int, default=2, help="seeds run at the same time")
+    parser.add_argument("--seed", type=int, default=0, help="the first seed")
+    parser.add_argument("--out", default="runs/switch", help="output folder")
+    parser.add_argument("--resume", action="store_true",
+                        help="keep the finished branches in --out, run the others")
+    parser.add_argument("--replot", action="store_true",
+                        help="run nothing: table and figures from --out's files")
+    parser.add_argument("--fast", action="store_true",
+                        help="a 16x16 actor, 60 episodes of 0.4 s, 2 trials: seconds, to "
+                             "check the study runs; its numbers compare with nothing")
+    args = parser.parse_args()
+    if args.fast:
+        args.trials, args.out = min(args.trials, 2), os.path.join("runs", "tutorials", "switch_fast")
+    cells = grid(args.fast)
+    os.makedirs(args.out, exist_ok=True)
+    csv_path = os.path.join(args.out, "cells.csv")
+    if args.replot:
+        rows = read_csv(csv_path)
+        trials = 1 + max(r["trial"] for r in rows)
+        results = load_results(cells, args.out, trials)
+    else:
+        start = time.perf_counter()
+        results, clocks = run(cells, args.trials, args.seed, args.workers, args.out, args.resume)
+        wall = time.perf_counter() - start
+        rows = rows_of(cells, results, args.seed)
+        write_csv(csv_path, rows)
+        with open(os.path.join(args.out, "drl_clock.json"), "w") as f:
+            json.dump({"wall_seconds": wall, "drl_seconds_at_switch": clocks}, f, indent=1)
+        replayed = sum(min(cfg.switch_episode, cfg.episodes) for cfg in cells.values())
+        separate = sum(clock.get(min(cfg.switch_episode, cfg.episodes), 0.0)
+                       for clock in clocks for cfg in cells.values())
+        print(f"{len(cells)} cells x {args.trials} trials in {wall:.0f} s; DRL episodes played "
+              f"per seed: {max(min(c.switch_episode, c.episodes) for c in cells.values())}, "
+              f"as separate runs {replayed} (their DRL time: {separate:.0f} s in all, "
+              f"here {sum(max(c.values(), default=0) for c in clocks):.0f} s)")
+    table = report(rows, args.fast)
+    if args.fast:
+        print("fast mode: tiny budgets on 0.4 s episodes; these returns compare with nothing")
+    plot(cells, results, table, args.out, args.fast)
+
+
+if __name__ == "__main__":
+    main()
