@@ -6,7 +6,7 @@ simple PD-like controller, and save the rgb_array picture.
 
 Paper: [dB20] sec. 5 (Magman, de Bruin et al. JMLR 2018). Runtime: ~2 s
 (``--fast``: under a second). Output to expect: the spaces, three returns
-(random ≈ −4.3, off = −3.5, PD ≈ −1.9) and ``runs/tutorials/magman.png`` (if
+(random ≈ −4.5, off = −3.5, PD ≈ −1.9) and ``runs/tutorials/magman.png`` (if
 matplotlib is installed; ``--out`` chooses the folder). The script checks what
 it teaches: all magnets off scores exactly −3.5 (the ball stays 0.035 m from
 the target for 100 steps), and the PD controller beats both others by far.

@@ -9,8 +9,9 @@ the best episode.
 Paper: [dB20] secs. 4.2–4.3; supplement settings (DDPGConfig defaults).
 Runtime: ~8 s for 50 episodes (``--fast``: 5 episodes, ~1 s). Output to
 expect: σ drifting around a few hundredths while d hovers around 0.2–0.3
-(mean 0.234 here); the best training return around −1.4 after 50 episodes
-(−1.3738 here, float32); with matplotlib, ``runs/tutorials/ddpg_noise.png``.
+(mean 0.265 here); the best training return around −1.1 after 50 episodes
+(−1.1104 here, float32: the DRL phase of the main job's trial 0, the same
+seed streams); with matplotlib, ``runs/tutorials/ddpg_noise.png``.
 The script checks that σ moved by α or 1/α after every episode (eq. 2).
 """
 

@@ -9,8 +9,9 @@ episode's actions change (eq. 2).
 
 Paper: [dB20] secs. 4.2–4.3, after Plappert et al. (2018). Runtime: ~20 s
 (``--fast``: ~1 s). Output to expect: returns climbing from ~20 to several
-hundred (σ is 0 during the random warm-up), the final policy head testing at
-500 (500.0 here, with the ``CARTPOLE`` preset of γ 0.99); the fraction of
+hundred (σ is 0 during the random warm-up), a best training return of 500,
+and a final policy head that need not hold it (232.0 here at seed 0: DQN's
+last policy can fall back between two good ones); the fraction of
 changed actions around 0.2–0.3 while σ keeps shrinking: the paper counts the changes
 over the episode, during which the policy head itself also learns, so part
 of the difference is learning, not noise.

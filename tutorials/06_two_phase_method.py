@@ -8,8 +8,8 @@ before/after test table shows what the gradient-free phase added.
 
 Paper: [dB20] sec. 4.4 and sec. 5 (Magman). Runtime: ~40 s for 1000
 episodes (``--fast``: a 16×16 actor, ~2 s). Output to expect: the test return of θ*
-(around −1.3; −1.3230 here, float32) and of the fine-tuned policy (better,
-around −0.85 after 1000 episodes; −0.8464 here), and ``runs/tutorials/tutorial6_curve.png`` when matplotlib is
+(−1.1104 here, float32, as tutorial 4's at the same seed) and of the
+fine-tuned policy (better: −0.8761 here after 1000 episodes), and ``runs/tutorials/tutorial6_curve.png`` when matplotlib is
 installed. The script checks that fine-tuning never ends below θ* (the best
 policy seen includes θ* itself).
 """

@@ -5,7 +5,7 @@ policy, then CMA-ES improves it "to a performance level not obtained by
 gradient-based optimization alone". Here, on Magman, per seed one DDPG run of
 2000 episodes is branched (``mini_drlcma.branching``) at several switch
 episodes; at each, CMA-ES runs with several initial explorations ε₀ (σ_a0),
-on all 4868 actor parameters (the paper) or on the last layer only (65), and
+on all 4868 actor parameters (the paper) or on the last layer only (260), and
 from scratch on the frozen encoder (head at zero, σ₀ = 1: Fig. 2, middle).
 Every branch spends the same 2000 episodes. DDPG alone is the DDPG run itself.
 
