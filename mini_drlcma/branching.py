@@ -46,7 +46,7 @@ def run_branches(branches: dict, seed: int, trial: int = 0, files=None, resume: 
     if len({drl_setting(cfg) for cfg in branches.values()}) > 1:
         raise ValueError("the branches of one DRL run must share its environment, budget "
                          "and DRL settings; only the switch and what follows may differ")
-    results, todo = {}, {}
+    results, todo = {}, {}       # todo: the branches to run, as trials made for them
     for name, cfg in branches.items():
         paths = files(name) if files else None
         if resume and paths and os.path.exists(paths["result"]):
@@ -55,31 +55,30 @@ def run_branches(branches: dict, seed: int, trial: int = 0, files=None, resume: 
             results[name] = finish(run_trial(cfg, seed, None, trial, log, paths["checkpoint"],
                                              True), paths)
         else:
-            todo[name] = cfg
+            todo[name] = make_trial(cfg, seed, trial, log)
     if not todo:
         return results
-    last = max(min(cfg.switch_episode, cfg.episodes) for cfg in todo.values())
-    drl = make_trial(dataclasses.replace(next(iter(todo.values())), switch_episode=last),
+    last = max(branch.drl_length() for branch in todo.values())
+    drl = make_trial(dataclasses.replace(next(iter(todo.values())).cfg, switch_episode=last),
                      seed, trial, log)
     agent, drl_seconds = drl.make_agent(), 0.0
-    for switch in sorted({min(cfg.switch_episode, cfg.episodes) for cfg in todo.values()}):
+    for switch in sorted({branch.drl_length() for branch in todo.values()}):
         start = time.perf_counter()
         drl.drl_phase(agent, until=switch)
         drl_seconds += time.perf_counter() - start
         if drl_clock is not None:
             drl_clock[switch] = drl_seconds
-        for name, cfg in todo.items():
-            if min(cfg.switch_episode, cfg.episodes) == switch:
+        for name, branch in todo.items():
+            if branch.drl_length() == switch:
                 paths = files(name) if files else None
-                results[name] = finish(run_branch(drl, agent, cfg, paths), paths)
+                results[name] = finish(run_branch(drl, agent, branch, paths), paths)
     return {name: results[name] for name in branches}
 
 
-def run_branch(drl, agent, cfg, paths=None) -> TrialResult:
-    """One branch: a trial of ``cfg`` that starts from copies of the DRL run ``drl``'s state
-    and of its ``agent``, makes its switch, runs CMA-ES and its test."""
-    start = time.perf_counter()
-    branch = make_trial(cfg, drl.seed, drl.trial, drl.log)
+def run_branch(drl, agent, branch, paths=None) -> TrialResult:
+    """One branch: the trial ``branch`` (not yet started) takes copies of the DRL run
+    ``drl``'s state and of its ``agent``, makes its switch, runs CMA-ES and its test."""
+    start, cfg = time.perf_counter(), branch.cfg
     branch.result, branch.rng, branch.episode_seeds, branch_agent = copy.deepcopy(
         (drl.result, drl.rng, drl.episode_seeds, agent))
     branch.switch(branch_agent)

@@ -253,13 +253,19 @@ class DDPG:
         history.sigmas.append(self.adaptive_sigma.sigma if counts else 0.0)
         if counts:
             history.keep_if_best(total, lambda: self.policy(noisy))  # θ*: the perturbed θ_ā
-        obs = self.buffer.sample(self.cfg.distance_batch, self.rng).obs
-        fresh = perturb(self.actor.views, self.adaptive_sigma.sigma, self.rng)
-        d = ddpg_distance(self.actor_net.predict(self.actor.views, obs),
-                          self.actor_net.predict(fresh, obs))
+        d = self.noise_distance()
         history.distances.append(d)
         if counts:
             self.adaptive_sigma.update(d)  # eq. 2 with δ = σ_a
+
+
+    def noise_distance(self) -> float:
+        """d(π, π̃) of eq. 2: the RMS action change a fresh perturbation of the current
+        actor makes on ``distance_batch`` replay observations."""
+        obs = self.buffer.sample(self.cfg.distance_batch, self.rng).obs
+        fresh = perturb(self.actor.views, self.adaptive_sigma.sigma, self.rng)
+        return ddpg_distance(self.actor_net.predict(self.actor.views, obs),
+                             self.actor_net.predict(fresh, obs))
 
 
 def train_ddpg(env, cfg: DDPGConfig = DDPGConfig(), seed: int = 0):

@@ -119,11 +119,15 @@ class Trial:
             return DDPG(self.env, self.cfg.ddpg, self.rng)
         return DQN(self.env, self.cfg.dqn, self.rng)
 
+    def drl_length(self) -> int:
+        """The number of DRL episodes before the switch."""
+        return min(self.cfg.switch_episode, self.cfg.episodes)
+
     def drl_phase(self, agent, until: int | None = None) -> None:
-        """Train ``agent`` until ``until`` DRL episodes are done (default: the switch
-        episode), or until it reaches its ``max_steps``; every episode is logged."""
+        """Train ``agent`` until ``until`` DRL episodes are done (default: the switch,
+        :meth:`drl_length`), or until it reaches its ``max_steps``; every episode is logged."""
         res = self.result
-        until = min(self.cfg.switch_episode, self.cfg.episodes) if until is None else until
+        until = self.drl_length() if until is None else until
 
         def record(_, ret):
             res.returns.append(ret)

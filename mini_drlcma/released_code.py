@@ -21,6 +21,12 @@ row   behaviour                                               override
       CMA-ES at the loop's last perturbation                  ``.initial_distribution``
 10    CMA-ES alone from x0 = 0 with σ₀ = ε₀                   ``.initial_distribution``
 11    101-step episodes                                       ``env_kwargs``
+13    the switch at the start of episode 50: 49 DRL           ``ReleasedCodeTrial.drl_phase``,
+      episodes, 2001 in all                                   ``.budget``
+14    hidden biases drawn as the kernels are (Keras's         ``ReleasedCodeDDPG.__init__``
+      VarianceScaling(1/3, fan_in, uniform))
+15    σ's distance on fresh observations: 4 batches of 128,   ``ReleasedCodeDDPG.noise_distance``,
+      averaged; σ₀'s loop up to 20,000 iterations             ``.initial_distribution``
 ====  ======================================================  ==========================
 """
 
@@ -34,7 +40,7 @@ import numpy as np
 from .additions import AdditionsConfig, AdditionsTrial
 from .ddpg import DDPG, DDPGConfig, td_targets
 from .mlp import flatten, huber
-from .param_noise import calibrate_sigma
+from .param_noise import Calibration, calibrate_sigma, ddpg_distance, head_distance, perturb
 from .policy import scale_action
 from .seeds import episode_seed
 
@@ -62,9 +68,20 @@ class ReleasedCodeDDPGConfig(DDPGConfig):
     epsilon_floor: float = 0.0
     """probability of a uniform random action on top of the parameter noise in training
     (the authors' code: 0.01, ``training_run.py`` ``get_action_space_exploration``)"""
+    keras_hidden_biases: bool = False
+    """draw the hidden layers' biases as their kernels: Keras's
+    ``VarianceScaling(scale=1/3, mode="fan_in", distribution="uniform")``
+    (``networks.py`` 112–118 and 270); standalone Keras's ``_compute_fans`` gives
+    a 1-D shape of size w the fan-in sqrt(w), so the bound is sqrt(3 · (1/3) / sqrt(w))
+    = w^(-1/4), 0.354 for 64 units (False: biases 0)"""
+    distance_batches: int = 1
+    """the eq. 2 distance is the mean over this many fresh batches of ``distance_batch``
+    replay observations (the authors' code: 4 of 128, ``ddpg_policy.py`` 418–428)"""
 
     def __post_init__(self):
         super().__post_init__()
+        if self.distance_batches < 1:
+            raise ValueError(f"distance_batches must be at least 1, got {self.distance_batches}")
         if self.td_target not in TD_TARGETS:
             raise ValueError(f"td_target must be one of {TD_TARGETS}, got {self.td_target!r}")
         if self.train_every < 1 or self.update_after_episodes < 0:
@@ -93,6 +110,13 @@ class ReleasedCodeDDPG(DDPG):
     def __init__(self, env, cfg: ReleasedCodeDDPGConfig, rng):
         super().__init__(env, cfg, rng)
         self.reward_scale = None if cfg.normalize_reward else 1.0   # fixed at the first update
+        if cfg.keras_hidden_biases:                                  # row 14
+            for net, params, target in ((self.actor_net, self.actor, self.actor_target),
+                                        (self.critic_net, self.critic, self.critic_target)):
+                for i, width in enumerate(net.sizes[1:-1]):
+                    bound = width ** -0.25          # sqrt(3 · (1/3) / sqrt(width))
+                    params.views[f"b{i}"][...] = rng.uniform(-bound, bound, width)
+                target.vector[...] = params.vector
 
     def target(self, b, q_next):
         cfg = self.cfg
@@ -109,11 +133,46 @@ class ReleasedCodeDDPG(DDPG):
         return (super().should_update() and len(history.returns) >= cfg.update_after_episodes
                 and history.steps % cfg.train_every == 0)             # rows 4 and 5
 
+    def noise_distance(self) -> float:
+        cfg = self.cfg                                                  # row 15
+        if cfg.distance_batches == 1:
+            return super().noise_distance()
+        fresh = perturb(self.actor.views, self.adaptive_sigma.sigma, self.rng)
+        distances = []
+        for _ in range(cfg.distance_batches):                           # fresh observations
+            obs = self.buffer.sample(cfg.distance_batch, self.rng).obs
+            distances.append(ddpg_distance(self.actor_net.predict(self.actor.views, obs),
+                                           self.actor_net.predict(fresh, obs)))
+        return float(np.mean(distances))
+
     def explore(self, actor_params, obs):
         cfg = self.cfg                                                  # row 6
         if not self.in_warmup() and cfg.epsilon_floor > 0 and self.rng.random() < cfg.epsilon_floor:
             return self.rng.uniform(-1.0, 1.0, self.n_act)
         return super().explore(actor_params, obs)
+
+
+def calibrate_on_fresh_batches(policy, buffer, delta, rng, sigma, batches, batch_size,
+                               max_steps, alpha=1.01, window=10, min_moves=4) -> Calibration:
+    """Row 15: the eq. 2 loop of :func:`~mini_drlcma.param_noise.calibrate_sigma` as the
+    authors' ``adjust_sigma_to_match_epsilon`` runs it (``ddpg_policy.py`` 411–432): each
+    iteration one perturbation of the head, its distance averaged over ``batches`` fresh
+    replay batches of ``batch_size``; σ ← α σ if that mean is below δ, else σ / α; until
+    the last ``window`` moves hold ``min_moves`` of each, or ``max_steps``."""
+    moves = []
+    for _ in range(max_steps):
+        noisy = perturb(policy.head_params, sigma, rng)
+        distances = []
+        for _ in range(batches):
+            obs = np.asarray(buffer.sample(batch_size, rng).obs, dtype=policy.dtype)
+            distances.append(head_distance(policy, policy.features(obs), noisy, policy.discrete))
+        grow = float(np.mean(distances)) < delta
+        sigma = sigma * alpha if grow else sigma / alpha
+        moves.append(grow)
+        recent = moves[-window:]
+        if len(recent) == window and sum(recent) >= min_moves and window - sum(recent) >= min_moves:
+            break
+    return Calibration(sigma, noisy)
 
 
 def top_up(agent: DDPG, actor_params: dict, size: int, seed_rng) -> int:
@@ -157,6 +216,16 @@ class ReleasedCodeConfig(AdditionsConfig):
     """CMA-ES alone (switch_episode 0) starts from "initial": the initial actor with σ₀
     calibrated to ``exploration``; or "zero": x0 = 0 and σ₀ = ``exploration``, no
     calibration, as the authors' ``cma_es_start_from="zero"`` (``ddpg_policy.py`` 323–324)"""
+    switch_at_episode_start: bool = False
+    """the switch happens at the *start* of episode ``switch_episode``: one DRL episode
+    fewer, and ``episodes + 1`` in all (the authors' ``cma_es_start_time=50`` and their
+    loop ``while time_unit <= duration``, ``training_run.py`` main loop)"""
+    calibration_batches: int = 0
+    """σ₀'s loop measures each perturbation on this many fresh replay batches of 128,
+    averaged, for up to ``calibration_steps`` iterations (the authors' code: 4 and 20,000,
+    ``ddpg_policy.py`` 411–432); 0: the paper path's fixed set of ``calibration_obs``"""
+    calibration_steps: int = 20_000
+    """the largest number of iterations of that loop"""
 
     def __post_init__(self):
         super().__post_init__()
@@ -168,6 +237,9 @@ class ReleasedCodeConfig(AdditionsConfig):
         if self.cmaes_alone_start not in CMAES_ALONE_STARTS:
             raise ValueError(f"cmaes_alone_start must be one of {CMAES_ALONE_STARTS}, "
                              f"got {self.cmaes_alone_start!r}")
+        if self.calibration_batches < 0 or self.calibration_steps < 1:
+            raise ValueError(f"calibration_batches must be >= 0 and calibration_steps >= 1, "
+                             f"got {self.calibration_batches}, {self.calibration_steps}")
         if not self.calibration_sigma > 0 or self.buffer_topup < 0:
             raise ValueError(f"calibration_sigma must be positive and buffer_topup >= 0, got "
                              f"{self.calibration_sigma}, {self.buffer_topup}")
@@ -179,6 +251,12 @@ class ReleasedCodeTrial(AdditionsTrial):
     def make_agent(self):
         return ReleasedCodeDDPG(self.env, self.cfg.ddpg, self.rng)
 
+    def drl_length(self) -> int:
+        return max(0, super().drl_length() - self.cfg.switch_at_episode_start)   # row 13
+
+    def budget(self) -> int:
+        return super().budget() + (1 if self.cfg.switch_at_episode_start else 0)   # row 13
+
     def freeze_encoder(self, policy, agent):
         if self.cfg.buffer_topup:   # row 8: top the buffer up with θ* first
             top_up(agent, policy.head_params, self.cfg.buffer_topup, self.episode_seeds)
@@ -189,8 +267,13 @@ class ReleasedCodeTrial(AdditionsTrial):
         x0 = self.policy.head_vector()
         if len(self.result.returns) == 0 and cfg.cmaes_alone_start == "zero":   # row 10
             return np.zeros_like(x0, dtype=np.float64), cfg.exploration
-        calibration = calibrate_sigma(self.policy, self.calibration_observations(agent),
-                                      cfg.exploration, self.rng, sigma=cfg.calibration_sigma)
+        if cfg.calibration_batches and len(agent.buffer) > 0:                  # row 15
+            calibration = calibrate_on_fresh_batches(
+                self.policy, agent.buffer, cfg.exploration, self.rng, cfg.calibration_sigma,
+                cfg.calibration_batches, 128, cfg.calibration_steps)
+        else:
+            calibration = calibrate_sigma(self.policy, self.calibration_observations(agent),
+                                          cfg.exploration, self.rng, sigma=cfg.calibration_sigma)
         if cfg.cmaes_x0 == "perturbation":                                      # row 8
             x0 = flatten(calibration.last_perturbation)
         return x0, cfg.sigma0 or calibration.sigma
@@ -216,9 +299,13 @@ RELEASED_CODE = ReleasedCodeConfig(
                                 warmup_steps=0,            # row 5: no random warm-up ...
                                 update_after_episodes=1,   # ... updates from the second episode
                                 epsilon_floor=0.01,        # row 6
-                                sigma_init=0.2),           # row 7
+                                sigma_init=0.2,            # row 7
+                                keras_hidden_biases=True,  # row 14
+                                distance_batches=4),       # row 15: 4 fresh batches of 128
     buffer_topup=10_000,                                   # row 8: top the buffer up ...
     calibration_sigma=0.1,                                 # ... start the σ₀ loop at 0.1 ...
     cmaes_x0="perturbation",                               # ... and CMA-ES at its last perturbation
     cmaes_alone_start="zero",                              # row 10
-    env_kwargs=(("max_seconds", 2.02), ("max_episode_steps", 101)))  # row 11
+    env_kwargs=(("max_seconds", 2.02), ("max_episode_steps", 101)),  # row 11
+    switch_at_episode_start=True,                          # row 13: 49 DRL episodes, 2001 in all
+    calibration_batches=4, calibration_steps=20_000)       # row 15: σ₀'s loop on fresh batches

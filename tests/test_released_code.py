@@ -165,3 +165,36 @@ def test_released_options_off_are_the_paper_bit_for_bit():
     kw["ddpg"] = ReleasedCodeDDPGConfig(hidden=(16, 16), warmup_steps=40)
     released = run_trial(ReleasedCodeConfig(**kw), seed=1)
     assert released.returns == paper.returns and released.cmaes_sha256 == paper.cmaes_sha256
+
+
+def test_switch_at_the_start_of_episode_50_plays_49_drl_episodes_of_2001():
+    trial = small_trial(switch_at_episode_start=True)        # switch_episode 5, 40 episodes
+    assert trial.result.phases.count("drl") == 4 and trial.budget() == 41
+
+
+def test_keras_hidden_biases_are_drawn_within_the_fan_in_bound():
+    cfg = ReleasedCodeDDPGConfig(keras_hidden_biases=True, dtype="float64")
+    agent = ReleasedCodeDDPG(gym.make("mini_drlcma/Magman-v0"), cfg, np.random.default_rng(0))
+    for params, target in ((agent.actor, agent.actor_target), (agent.critic, agent.critic_target)):
+        for i in (0, 1):                                    # the two hidden layers of 64
+            b = params.views[f"b{i}"]
+            assert np.abs(b).max() <= 64 ** -0.25 and np.abs(b).max() > 0.3   # U(±0.354)
+            assert not params.views[f"shift{i}"].any()       # layer-norm biases stay 0
+        assert np.abs(params.views["b2"]).max() <= 3e-3      # the output layer as before
+        np.testing.assert_array_equal(target.vector, params.vector)
+
+
+def test_distances_on_fresh_batches(monkeypatch):
+    agent = filled_agent(ReleasedCodeDDPGConfig(distance_batches=4, **SMALL), [-1.0] * 200)
+    calls = []
+    sample = agent.buffer.sample
+    monkeypatch.setattr(agent.buffer, "sample", lambda n, rng: calls.append(n) or sample(n, rng))
+    d = agent.noise_distance()
+    assert calls == [agent.cfg.distance_batch] * 4 and np.isfinite(d)
+    trial = small_trial(calibration_batches=4, exploration=0.3)   # σ₀'s loop on fresh batches
+    obs = trial.policy.features(np.random.default_rng(2).uniform(-1, 1, (256, 2)))
+    rng = np.random.default_rng(3)
+    rms = np.mean([np.sqrt(np.mean((trial.policy.head_output(obs) - trial.policy.head_output(
+        obs, {k: v + trial.result.sigma0 * rng.standard_normal(v.shape)
+              for k, v in trial.policy.head_params.items()})) ** 2)) for _ in range(50)])
+    assert 0.2 < rms < 0.4, rms

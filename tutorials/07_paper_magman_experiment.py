@@ -19,7 +19,7 @@ Each preset (``--preset``):
     python tutorials/07_paper_magman_experiment.py --trials 10 --preset paper --out runs/paper_default
     python tutorials/07_paper_magman_experiment.py --trials 10 --preset released-code --out runs/paper_released
 
-What to expect (README, "Reproducing the paper"; 10 trials here): with
+What to expect (docs/results.md, "Reproducing the paper"; 10 trials): with
 ``paper`` (this package's DDPG as the paper describes it) DDPG alone is the
 best arm (about −0.35) and DDPG(50) → CMA-ES(0.5) ends near −0.65; with
 ``released-code`` (what the authors' code does, the (B, B) TD target first)
@@ -33,9 +33,10 @@ With ``--head-layers 1`` (not in the paper) the CMA-ES arms tune only the
 actor's last layer (260 parameters). ``--switch 50 200`` runs one fine-tuned
 arm per switch episode, ``--exploration 0.5`` keeps only that σ_a0.
 
-Runtime on 2 cores: a CMA-ES arm of 10 trials about 7 minutes, DDPG alone
-15 minutes with ``paper`` (200,000 updates per trial) and about 4 with
-``released-code``; ``--fast`` (a 16×16 actor, 40 short episodes) seconds.
+Runtime on 2 cores: DDPG alone is the slow arm (200,000 updates per trial
+with ``paper``, a quarter of them with ``released-code``); the measured wall
+times are in ``docs/results.md``. ``--fast`` (a 16×16 actor, 40 short
+episodes) takes seconds.
 """
 
 import argparse

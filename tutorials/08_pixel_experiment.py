@@ -23,7 +23,7 @@ learning curves (``pixels_breakout.png``; another game with ``--env``, e.g.
 
 The main job runs the same configuration: ``python -m mini_drlcma --env
 MinAtar/Breakout-v1 --trials 4`` (``--preset minatar``); ``--replot`` reads
-either's folder. What it showed here is in the README, "The pixel experiments".
+either's folder. What it showed here is in docs/results.md, "The pixel experiments".
 """
 
 import argparse
