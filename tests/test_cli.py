@@ -216,9 +216,12 @@ def running(pid):
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=["ctrl-c", "kill"])
 def test_ctrl_c_or_kill_says_how_to_resume_and_stops_the_workers(tmp_path, sig):
     out = tmp_path / "c"
+    # as from a terminal: Ctrl-C's default action (a test runner's worker may ignore SIGINT,
+    # and an ignored signal stays ignored in the processes it starts)
     proc = subprocess.Popen([sys.executable, "-m", "mini_drlcma", "--trials", "1", "--workers",
                              "1", "--out", str(out)], stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True)
+                            stderr=subprocess.PIPE, text=True,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     deadline = time.time() + 30
     while time.time() < deadline and "episode 3 " not in (proc.stdout.readline() or ""):
         pass
