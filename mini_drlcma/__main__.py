@@ -2,7 +2,7 @@
 
 With no arguments: Magman, DDPG for 50 episodes, then CMA-ES with σ₀
 calibrated to an initial action-space exploration σ_a0 = 0.5, 2000 episodes
-per trial, 2 trials on 2 workers (a few minutes on 2 cores). Writes
+per trial, 2 trials on 2 workers (about 80 s on this project's 2-core machine). Writes
 ``episodes.csv``, ``summary.json``, ``config.json``, per trial
 ``trial_N.json`` and ``trial_N.policy.npz`` (its best policy) and, when
 matplotlib is installed, ``learning_curve.png`` to ``--out``.
