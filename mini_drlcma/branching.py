@@ -23,9 +23,8 @@ import dataclasses
 import os
 import time
 
-from .finetune import run_method
 from .results import TrialResult
-from .runtime import cmaes_digest, lockstep_score, make_trial, run_trial, save_checkpoint
+from .runtime import lockstep_score, make_trial, run_to_end, run_trial
 
 
 def drl_setting(cfg) -> tuple:
@@ -78,20 +77,11 @@ def run_branches(branches: dict, seed: int, trial: int = 0, files=None, resume: 
 def run_branch(drl, agent, branch, paths=None) -> TrialResult:
     """One branch: the trial ``branch`` (not yet started) takes copies of the DRL run
     ``drl``'s state and of its ``agent``, makes its switch, runs CMA-ES and its test."""
-    start, cfg = time.perf_counter(), branch.cfg
+    start = time.perf_counter()                  # the branch's own wall clock
     branch.result, branch.rng, branch.episode_seeds, branch_agent = copy.deepcopy(
         (drl.result, drl.rng, drl.episode_seeds, agent))
-    branch.switch(branch_agent)
-
-    def save(t):
-        if paths and t.es is not None and t.generation % cfg.checkpoint_every == 0:
-            save_checkpoint(t, paths["checkpoint"], time.perf_counter() - start)
-    save(branch)
-    result = run_method(branch, lockstep_score(branch), save)
-    result.wall_seconds = time.perf_counter() - start      # the branch's own part
-    if branch.es is not None:
-        result.cmaes_sha256 = cmaes_digest(branch.es)
-    return result
+    return run_to_end(branch, lockstep_score(branch), paths and paths["checkpoint"], start,
+                      branch_agent)
 
 
 def finish(result: TrialResult, paths) -> TrialResult:

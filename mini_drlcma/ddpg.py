@@ -43,7 +43,7 @@ import numpy as np
 
 from .learner import History, check_box, check_config, drl_episodes
 from .mlp import MLP, ParamVector, huber
-from .optim import Adam
+from .optim import Adam, clip_flat_by_norm
 from .param_noise import AdaptiveSigma, ddpg_distance, perturb
 from .policy import Policy, action_scale, scale_action
 from .replay import ReplayBuffer
@@ -193,13 +193,13 @@ class DDPG:
         weights = self.critic.vector * self.critic.weight_mask         # the W entries of θ_Q
         loss_l2 = cfg.critic_l2 * float(np.dot(weights, weights))      # c‖W‖²
         grad = self.critic.flat(grads) + (2 * cfg.critic_l2) * weights  # its gradient 2cW
-        self.critic_opt.step(self.critic.vector, self.critic.clip_by_norm(grad, cfg.clip_norm))
+        self.critic_opt.step(self.critic.vector, clip_flat_by_norm(grad, self.critic, cfg.clip_norm))
         # actor: ascend Q(o, π(o)) through the critic's input gradient ∂Q/∂a   [L16]
         loss_pi, grads = actor_gradient(actor_net, critic_net, self.actor.views,
                                         self.critic.views, b.obs)
         _check_finite("actor", loss_pi, self.history.updates + 1)
         self.actor_opt.step(self.actor.vector,
-                            self.actor.clip_by_norm(self.actor.flat(grads), cfg.clip_norm))
+                            clip_flat_by_norm(self.actor.flat(grads), self.actor, cfg.clip_norm))
         # targets: θ⁻ ← τ θ + (1 − τ) θ⁻
         soft_update(self.actor_target, self.actor, cfg.tau)
         soft_update(self.critic_target, self.critic, cfg.tau)

@@ -60,16 +60,18 @@ from .seeds import (AGENT_STREAM, CMAES_STREAM, EPISODE_SEED_STREAM, TEST_STREAM
                     integer_seed, rollout_seeds, stream)
 
 
-def run_method(trial: "Trial", score=None, after_step=None) -> TrialResult:
+def run_method(trial: "Trial", score=None, after_step=None, agent=None) -> TrialResult:
     """One trial of [dB20] sec. 4: DRL → switch → CMA-ES → test.
 
     ``score(X, seeds)`` plays a generation's candidates (default: one after
     another in this process, :meth:`Trial.score`); ``after_step(trial)`` runs
-    after the switch and after every generation (checkpoints). A trial
-    restored from a checkpoint has switched already and continues with CMA-ES.
+    after the switch and after every generation (checkpoints). ``agent``: a
+    learner to go on with instead of a new one (a branch's copy, whose DRL
+    episodes the trial already holds). A trial restored from a checkpoint has
+    switched already and continues with CMA-ES.
     """
     if not trial.switched:
-        agent = trial.make_agent()
+        agent = agent or trial.make_agent()
         trial.drl_phase(agent)       # 1. DRL with parameter noise, θ* kept
         trial.switch(agent)          # 2. restore θ*, freeze θ_s, σ₀, CMA-ES at θ*
         if after_step is not None:

@@ -335,13 +335,6 @@ class ParamVector:
         """``grads`` (keyed like ``views``) as one vector in the order of ``vector``."""
         return np.concatenate([grads[k].ravel() for k in self.views])
 
-    def clip_by_norm(self, flat_grads: np.ndarray, max_norm: float) -> np.ndarray:
-        """Per-tensor norm clipping of a gradient laid out like ``vector``: each tensor's
-        part whose L2 norm exceeds ``max_norm`` is scaled down to it (the same as
-        ``optim.clip_by_norm`` on the dict, in a few whole-vector operations)."""
-        norms = np.sqrt(np.add.reduceat(flat_grads * flat_grads, self.starts))   # per tensor
-        scale = np.minimum(1.0, max_norm / np.maximum(norms, 1e-30)).astype(flat_grads.dtype)
-        return flat_grads * np.repeat(scale, self.sizes)
 
 
 # --- losses: value and gradient w.r.t. the prediction, mean over the batch ---

@@ -39,6 +39,15 @@ def clip_by_norm(grads: dict, max_norm: float) -> dict:
     return clipped
 
 
+def clip_flat_by_norm(flat_grads: np.ndarray, params, max_norm: float) -> np.ndarray:
+    """:func:`clip_by_norm` for a gradient laid out like ``params.vector`` (a
+    :class:`~mini_drlcma.mlp.ParamVector`): each tensor's part is clipped on its own, in
+    a few whole-vector operations instead of a few per tensor."""
+    norms = np.sqrt(np.add.reduceat(flat_grads * flat_grads, params.starts))   # per tensor
+    scale = np.minimum(1.0, max_norm / np.maximum(norms, 1e-30)).astype(flat_grads.dtype)
+    return flat_grads * np.repeat(scale, params.sizes)
+
+
 class Adam:
     """Adam with bias correction; ``step`` updates the parameters in place.
 

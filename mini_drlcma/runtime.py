@@ -116,12 +116,20 @@ def run_trial(cfg: FinetuneConfig, seed: int = 0, executor=None, trial: int = 0,
         start -= before
     else:
         t = make_trial(cfg, seed, trial, log)
+    return run_to_end(t, lockstep_score(t, executor, workers), checkpoint, start)
 
-    def save(trial_now):
-        if (checkpoint is not None and trial_now.es is not None
-                and trial_now.generation % cfg.checkpoint_every == 0):
-            save_checkpoint(trial_now, checkpoint, time.perf_counter() - start)
-    result = run_method(t, lockstep_score(t, executor, workers), save)
+
+def run_to_end(t: Trial, score, checkpoint=None, start=None, agent=None) -> TrialResult:
+    """:func:`~mini_drlcma.finetune.run_method` with what is kept around it: a checkpoint
+    at the switch and every ``checkpoint_every`` generations, the wall clock since
+    ``start``, CMA-ES's digest. ``agent``: a learner to go on with (a branch's)."""
+    start = time.perf_counter() if start is None else start
+
+    def save(now):
+        if checkpoint is not None and now.es is not None \
+                and now.generation % now.cfg.checkpoint_every == 0:
+            save_checkpoint(now, checkpoint, time.perf_counter() - start)
+    result = run_method(t, score, save, agent)
     result.wall_seconds = time.perf_counter() - start
     if t.es is not None:
         result.cmaes_sha256 = cmaes_digest(t.es)

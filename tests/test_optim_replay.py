@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from mini_drlcma.optim import Adam, clip_by_norm
+from mini_drlcma.optim import Adam, clip_by_norm, clip_flat_by_norm
 from mini_drlcma.replay import ReplayBuffer
 
 
@@ -113,6 +113,6 @@ def test_flat_per_tensor_clipping_is_the_dict_clipping():
     rng = np.random.default_rng(1)
     grads = {k: rng.standard_normal(v.shape) * scale
              for (k, v), scale in zip(params.views.items(), (10, 0.1, 3, 0.01, 50, 1))}
-    np.testing.assert_allclose(params.clip_by_norm(params.flat(grads), 1.0),
+    np.testing.assert_allclose(clip_flat_by_norm(params.flat(grads), params, 1.0),
                                params.flat(clip_by_norm(grads, 1.0)), rtol=1e-12)
     assert params.weight_mask.sum() == 3 * 5 + 5 * 2          # the W entries only
