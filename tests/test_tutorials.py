@@ -212,3 +212,22 @@ def test_switch_study_fast_mode_and_replot(tmp_path):
     again = run("--replot")
     table = lambda out: [ln for ln in out.splitlines() if " [" in ln]  # noqa: E731
     assert again.returncode == 0 and table(again.stdout) == table(done.stdout) != []
+
+
+def test_switch_study_released_code_grid_is_fig3_as_the_authors_code_runs_it():
+    spec = importlib.util.spec_from_file_location("when_to_switch",
+                                                  ROOT / "tutorials" / "09_when_to_switch.py")
+    tutorial = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(tutorial)
+    from mini_drlcma.branching import drl_setting
+    from mini_drlcma.released_code import ReleasedCodeConfig
+    from mini_drlcma.runtime import make_trial
+    cells = tutorial.grid(fast=False, preset="released-code")
+    assert list(cells) == [f"switch {s}, eps0 {e}, all" for s in (50, 200, 1000)
+                           for e in (0.25, 0.5)] + ["DDPG alone"]
+    assert all(type(cfg) is ReleasedCodeConfig and cfg.head_layers is None
+               for cfg in cells.values())
+    assert len({drl_setting(cfg) for cfg in cells.values()}) == 1      # one DRL run per seed
+    lengths = [make_trial(cells[f"switch {s}, eps0 0.5, all"], 0).drl_length()
+               for s in (50, 200, 1000)]
+    assert lengths == [49, 199, 999]                # the switch at the start of the episode

@@ -21,6 +21,7 @@ figures ``switch_fig3.png`` (mean return per episode, one line per switch),
     python tutorials/09_when_to_switch.py --trials 10 --out runs/switch   # about an hour here
     python tutorials/09_when_to_switch.py --replot --out runs/switch      # table and figures again
     python tutorials/09_when_to_switch.py --fast                          # seconds (the tests)
+    python tutorials/09_when_to_switch.py --preset released-code --trials 10   # the authors' code
 """
 
 import argparse
@@ -39,29 +40,38 @@ from mini_drlcma.ddpg import DDPGConfig
 from mini_drlcma.experiment import (BEST_KNOWN_MAGMAN, bootstrap_ci, collect, draw_curves,
                                     make_pool, stop_workers, trial_files)
 from mini_drlcma.results import TrialResult
-from mini_drlcma.runtime import PRESETS
+from mini_drlcma.runtime import PRESETS, make_trial
 
 HEADS = {"all": None, "last layer": 1}
 COLUMNS = ("cell", "switch", "exploration", "head", "start", "trial", "seed", "max_return",
            "switch_return", "test_mean", "sigma0", "episodes", "wall_seconds")
 
 
-def grid(fast: bool) -> dict:
-    """{cell name: config}: switch × ε₀ × head, DDPG alone, CMA-ES alone, from scratch."""
-    base = PRESETS["paper"]
+def grid(fast: bool, preset: str = "paper") -> dict:
+    """{cell name: config}: switch × ε₀ × head, DDPG alone, CMA-ES alone, from scratch.
+
+    With ``preset="released-code"``: the paper's Fig. 3 as the authors' code
+    runs it, switch × σ_a0 ∈ {0.25 (Fig. 3's caption), 0.5 (their README's
+    command)}, all parameters, and DDPG alone."""
+    base = PRESETS[preset]
     switches, explorations, scratch = (50, 200, 1000), (0.1, 0.25, 0.5), (200, 1000)
+    heads = HEADS
+    if preset == "released-code":
+        explorations, scratch, heads = (0.25, 0.5), (), {"all": None}
     if fast:  # a 16x16 actor on 0.4 s episodes
         base = replace(base, episodes=60, test_episodes=2, env_kwargs=(("max_seconds", 0.4),),
-                       ddpg=DDPGConfig(hidden=(16, 16), warmup_steps=40))
-        switches, explorations, scratch = (3, 10), (0.25, 0.5), (10,)
+                       ddpg=replace(base.ddpg, hidden=(16, 16),
+                                     warmup_steps=min(base.ddpg.warmup_steps, 40)))
+        switches, explorations, scratch = (3, 10), (0.25, 0.5), scratch and (10,)
     cells = {}
     for s in switches:
         for e in explorations:
-            for head, layers in HEADS.items():
+            for head, layers in heads.items():
                 cells[f"switch {s}, eps0 {e}, {head}"] = replace(
                     base, switch_episode=s, exploration=e, head_layers=layers)
     cells["DDPG alone"] = replace(base, switch_episode=base.episodes)
-    cells["CMA-ES alone"] = replace(base, switch_episode=0, exploration=0.5)
+    if preset == "paper":
+        cells["CMA-ES alone"] = replace(base, switch_episode=0, exploration=0.5)
     for s in scratch:
         cells[f"switch {s}, from zero, last layer"] = with_additions(
             replace(base, switch_episode=s, head_layers=1), head_from_zero=True)
@@ -173,10 +183,10 @@ def load_results(cells, out, trials) -> dict:
                    for t in range(trials)] for name in cells}
 
 
-def generation_best(result: TrialResult, switch: int) -> tuple:
+def generation_best(result: TrialResult) -> tuple:
     """(episode at the end of each CMA-ES generation, best return in its population)."""
     lam = 4 + int(3 * math.log(result.best_policy.head_vector().size))
-    first = switch if switch > 0 else 1          # CMA-ES alone: its calibration episode first
+    first = len(result.drl_frames) or 1          # CMA-ES alone: its calibration episode first
     cmaes = np.array(result.returns[first:])
     generations = len(cmaes) // lam
     best = cmaes[:generations * lam].reshape(generations, lam).max(axis=1)
@@ -195,23 +205,26 @@ def plot(cells, results, table, out, fast) -> None:
     explorations = sorted({cfg.exploration for n, cfg in cells.items() if "eps0" in n})
     switches = sorted({cfg.switch_episode for n, cfg in cells.items() if "eps0" in n})
     e_top = explorations[-1]
-    fig, axes = plt.subplots(1, 2, figsize=(13, 4.5))
-    for ax, head in zip(axes, HEADS):
-        runs = {f"DDPG({s}) -> CMA-ES({e_top}, {head})": results[f"switch {s}, eps0 {e_top}, {head}"]
+    heads = [h for h in HEADS if f"switch {switches[0]}, eps0 {e_top}, {h}" in cells]
+    panels = [(h, e) for h in heads for e in (explorations if len(heads) == 1 else [e_top])]
+    fig, axes = plt.subplots(1, len(panels), figsize=(6.5 * len(panels), 4.5), squeeze=False)
+    for ax, (head, e) in zip(axes[0], panels):
+        runs = {f"DDPG({s}) -> CMA-ES({e}, {head})": results[f"switch {s}, eps0 {e}, {head}"]
                 for s in switches}
         runs["DDPG alone"] = results["DDPG alone"]
         draw_curves(ax, runs, switches, best_known)
         if not fast:
             ax.set_ylim(-2, 0)
-        ax.set_title(f"mean return per episode, 95 % CI ({head})", fontsize=9)
+        ax.set_title(f"mean return per episode, 95 % CI ({head}, eps0 {e})", fontsize=9)
     fig.tight_layout()
     fig.savefig(os.path.join(out, "switch_fig3.png"), dpi=110)
     plt.close(fig)
-    fig, axes = plt.subplots(1, 2, figsize=(13, 4.5), sharey=True)
-    for ax, head in zip(axes, HEADS):
+    fig, axes = plt.subplots(1, len(heads), figsize=(6.5 * len(heads), 4.5), sharey=True,
+                             squeeze=False)
+    for ax, head in zip(axes[0], heads):
         for s in switches:
             for e in explorations:
-                curves = [generation_best(r, s) for r in results[f"switch {s}, eps0 {e}, {head}"]]
+                curves = [generation_best(r) for r in results[f"switch {s}, eps0 {e}, {head}"]]
                 n = min(len(c[1]) for c in curves)
                 ax.plot(curves[0][0][:n], np.mean([c[1][:n] for c in curves], axis=0), lw=1,
                         label=f"switch {s}, eps0 {e}")
@@ -228,8 +241,8 @@ def plot(cells, results, table, out, fast) -> None:
     fig.savefig(os.path.join(out, "switch_fig2.png"), dpi=110)
     plt.close(fig)
     means = {row[0]: row for row in table}
-    fig, axes = plt.subplots(1, 2, figsize=(12, 4))
-    for ax, head in zip(axes, HEADS):
+    fig, axes = plt.subplots(1, len(heads), figsize=(6 * len(heads), 4), squeeze=False)
+    for ax, head in zip(axes[0], heads):
         grid_values = np.array([[means[f"switch {s}, eps0 {e}, {head}"][1] for e in explorations]
                                 for s in switches])
         image = ax.imshow(grid_values, cmap="viridis", aspect="auto")
@@ -254,18 +267,26 @@ def main():
     parser.add_argument("--trials", type=int, default=10, help="seeds, one DDPG run each")
     parser.add_argument("--workers", type=int, default=2, help="seeds run at the same time")
     parser.add_argument("--seed", type=int, default=0, help="the first seed")
-    parser.add_argument("--out", default="runs/switch", help="output folder")
+    parser.add_argument("--out", default=None,
+                        help="output folder (default runs/switch, runs/switch_released)")
     parser.add_argument("--resume", action="store_true",
                         help="keep the finished branches in --out, run the others")
     parser.add_argument("--replot", action="store_true",
                         help="run nothing: table and figures from --out's files")
+    parser.add_argument("--preset", choices=("paper", "released-code"), default="paper",
+                        help="paper: the whole grid; released-code: the authors' code's "
+                             "Fig. 3, switch x sigma_a0 in {0.25, 0.5}, all parameters")
     parser.add_argument("--fast", action="store_true",
                         help="a 16x16 actor, 60 episodes of 0.4 s, 2 trials: seconds, to "
                              "check the study runs; its numbers compare with nothing")
     args = parser.parse_args()
+    suffix = "" if args.preset == "paper" else "_released"
     if args.fast:
-        args.trials, args.out = min(args.trials, 2), os.path.join("runs", "tutorials", "switch_fast")
-    cells = grid(args.fast)
+        args.trials = min(args.trials, 2)
+        args.out = os.path.join("runs", "tutorials", f"switch_fast{suffix}")
+    elif args.out is None:
+        args.out = f"runs/switch{suffix}"
+    cells = grid(args.fast, args.preset)
     os.makedirs(args.out, exist_ok=True)
     csv_path = os.path.join(args.out, "cells.csv")
     if args.replot:
@@ -280,12 +301,11 @@ def main():
         write_csv(csv_path, rows)
         with open(os.path.join(args.out, "drl_clock.json"), "w") as f:
             json.dump({"wall_seconds": wall, "drl_seconds_at_switch": clocks}, f, indent=1)
-        replayed = sum(min(cfg.switch_episode, cfg.episodes) for cfg in cells.values())
-        separate = sum(clock.get(min(cfg.switch_episode, cfg.episodes), 0.0)
-                       for clock in clocks for cfg in cells.values())
+        lengths = [make_trial(cfg, args.seed).drl_length() for cfg in cells.values()]
+        separate = sum(clock.get(n, 0.0) for clock in clocks for n in lengths)
         print(f"{len(cells)} cells x {args.trials} trials in {wall:.0f} s; DRL episodes played "
-              f"per seed: {max(min(c.switch_episode, c.episodes) for c in cells.values())}, "
-              f"as separate runs {replayed} (their DRL time: {separate:.0f} s in all, "
+              f"per seed: {max(lengths)}, as separate runs {sum(lengths)} "
+              f"(their DRL time: {separate:.0f} s in all, "
               f"here {sum(max(c.values(), default=0) for c in clocks):.0f} s)")
     table = report(rows, args.fast)
     if args.fast:
