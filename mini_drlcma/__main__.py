@@ -68,6 +68,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--cmaes-episodes", type=int, default=None,
                    help="the CMA-ES phase's own episode budget (None: the preset's; paper: "
                         "what --episodes leaves; minatar: 2000)")
+    p.add_argument("--cmaes-frames", type=int, default=None,
+                   help="the CMA-ES phase's budget in env steps (frames) instead of episodes "
+                        "(not with --cmaes-episodes)")
     p.add_argument("--exploration", type=float, default=None,
                    help="initial action-space exploration σ_a0 (DDPG) or ε₀ (DQN) that "
                         "CMA-ES's σ₀ is calibrated to (None: the preset's, 0.5)")
@@ -108,6 +111,7 @@ RESUMABLE = ("resume", "workers", "dask", "quiet")
 # (flag, the args attribute, the smallest value allowed); None is always allowed (the preset's)
 COUNT_FLAGS = (("--episodes", "episodes", 1), ("--switch-episode", "switch_episode", 0),
                ("--drl-steps", "drl_steps", 1), ("--cmaes-episodes", "cmaes_episodes", 0),
+               ("--cmaes-frames", "cmaes_frames", 1),
                ("--rollouts", "rollouts", 1), ("--trials", "trials", 1),
                ("--workers", "workers", 1), ("--test-episodes", "test_episodes", 1))
 
@@ -119,6 +123,8 @@ def check_flags(args) -> None:
         value = getattr(args, name)
         if value is not None and value < low:
             raise ValueError(f"{flag} must be at least {low}, got {value}")
+    if args.cmaes_frames is not None and args.cmaes_episodes is not None:
+        raise ValueError("--cmaes-frames and --cmaes-episodes: give one CMA-ES budget, not both")
     for flag, value in (("--exploration", args.exploration), ("--sigma0", args.sigma0)):
         if value is not None and not value > 0:
             raise ValueError(f"{flag} must be positive, got {value}")
@@ -177,7 +183,9 @@ def config_from_args(args) -> FinetuneConfig:
     cfg = dataclasses.replace(
         base, env_id=args.env, algo=algo, episodes=given(args.episodes, base.episodes),
         switch_episode=given(args.switch_episode, base.switch_episode),
-        cmaes_episodes=given(args.cmaes_episodes, base.cmaes_episodes),
+        cmaes_episodes=None if args.cmaes_frames else given(args.cmaes_episodes,
+                                                            base.cmaes_episodes),
+        cmaes_frames=given(args.cmaes_frames, base.cmaes_frames),
         exploration=given(args.exploration, base.exploration),
         rollouts=args.rollouts, head_layers=args.head_layers, test_episodes=args.test_episodes,
         ddpg=dataclasses.replace(base.ddpg, **agent), dqn=dataclasses.replace(base.dqn, **agent))
@@ -222,12 +230,14 @@ def describe(cfg: FinetuneConfig) -> str:
     if cfg.switch_episode == 0:
         return f"{es} alone ({start})" if getattr(cfg, "cmaes_alone_start", "initial") == \
             "initial" else f"{es} alone from zero (sigma0 = {cfg.exploration})"
-    if cfg.cmaes_episodes is None:
+    if cfg.cmaes_episodes is None and cfg.cmaes_frames is None:
         return f"{drl}({cfg.switch_episode}) -> {es}({start})"
     steps = f"{max_steps} steps" if max_steps else f"{cfg.switch_episode} episodes"
     hidden = getattr(cfg, "distill_hidden", None)
     distilled = f" -> distilled head ({hidden})" if hidden else ""
-    return f"{drl}({steps}){distilled} -> {es}({start}, {cfg.cmaes_episodes} episodes)"
+    budget = (f"{cfg.cmaes_frames} frames" if cfg.cmaes_frames
+              else f"{cfg.cmaes_episodes} episodes")
+    return f"{drl}({steps}){distilled} -> {es}({start}, {budget})"
 
 
 def print_table(summary, wall) -> None:
@@ -292,7 +302,8 @@ def main(argv=None) -> int:
                        "seed": args.seed})
     method = describe(cfg)
     where = f"dask cluster {args.dask}" if args.dask else f"{args.workers} workers"
-    budget = f"{cfg.episodes} episodes x " if cfg.cmaes_episodes is None else ""
+    budget = (f"{cfg.episodes} episodes x " if cfg.cmaes_episodes is None
+              and cfg.cmaes_frames is None else "")
     print(f"{method} on {cfg.env_id}: {budget}{args.trials} trials, "
           f"{where}, output in {args.out}", flush=True)
     if args.resume:

@@ -53,6 +53,9 @@ class FinetuneConfig:
     cmaes_episodes: int | None = None
     """the CMA-ES phase's own budget, counted from the switch (None: what ``episodes``
     leaves after the DRL phase): for a DRL phase that ends at the agent's ``max_steps``"""
+    cmaes_frames: int | None = None
+    """the CMA-ES phase's budget in env steps (frames), as the paper counts it on Atari;
+    when set, generations run while fewer frames are played, and no episode budget holds"""
     test_stages: bool = False
     """also test (``test_episodes`` each, same env seeds) the final DRL policy, θ* and
     CMA-ES's final mean (and a variant's stages), into ``TrialResult.stage_tests``"""
@@ -84,6 +87,11 @@ class FinetuneConfig:
             raise ValueError("test_episodes, calibration_obs and checkpoint_every must be >= 1")
         if self.cmaes_episodes is not None and self.cmaes_episodes < 0:
             raise ValueError(f"cmaes_episodes must be >= 0 or None, got {self.cmaes_episodes}")
+        if self.cmaes_frames is not None and (self.cmaes_frames < 1
+                                              or self.cmaes_episodes is not None):
+            raise ValueError(f"cmaes_frames must be >= 1 or None, and cmaes_episodes None "
+                             f"with it (one CMA-ES budget), got {self.cmaes_frames} and "
+                             f"{self.cmaes_episodes}")
 
     def to_json(self) -> str:
         """The config as JSON, with its variant's name (for checkpoints, summaries and

@@ -18,18 +18,23 @@ class EvalResult(NamedTuple):
     returns: np.ndarray  # (episodes,)
 
 
-def rollout(env, act: Callable, seed=None) -> float:
-    """Play one episode with ``act(obs) -> action``; return its undiscounted return.
-
-    The episode ends when the env says terminated or truncated.
+def play_episode(env, act: Callable, seed=None) -> tuple:
+    """Play one episode with ``act(obs) -> action``; return (its undiscounted return,
+    its length in env steps). The episode ends when the env says terminated or truncated.
     """
     obs, _ = env.reset(seed=seed)
-    total, done = 0.0, False
+    total, done, frames = 0.0, False, 0
     while not done:
         obs, reward, terminated, truncated, _ = env.step(act(obs))
         total += float(reward)
+        frames += 1
         done = terminated or truncated
-    return total
+    return total, frames
+
+
+def rollout(env, act: Callable, seed=None) -> float:
+    """The undiscounted return of one episode played with ``act(obs) -> action``."""
+    return play_episode(env, act, seed)[0]
 
 
 def episode_seeds(seed: int, episodes: int) -> list:

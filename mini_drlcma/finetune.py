@@ -51,7 +51,7 @@ from .cmaes import CMAES
 from .config import FinetuneConfig
 from .ddpg import DDPG
 from .dqn import DQN
-from .evaluate import evaluate, rollout
+from .evaluate import evaluate, play_episode, rollout
 from .learner import drl_episodes
 from .param_noise import calibrate_sigma
 from .policy import split_head
@@ -207,28 +207,39 @@ class Trial:
         return len(self.result.drl_frames) + self.cfg.cmaes_episodes
 
     def generation_fits(self) -> bool:
-        return (self.es is not None and len(self.result.returns)
-                + self.es.popsize * self.cfg.rollouts <= self.budget())
+        """Whether another generation may start: whole generations within the episode
+        budget; with ``cmaes_frames``, while the CMA-ES phase has played fewer frames
+        (its last generation may go past them by at most one generation's frames)."""
+        if self.es is None:
+            return False
+        if self.cfg.cmaes_frames is not None:
+            return self.cmaes_frames() < self.cfg.cmaes_frames
+        return len(self.result.returns) + self.es.popsize * self.cfg.rollouts <= self.budget()
 
-    def score(self, X: np.ndarray, seeds: np.ndarray) -> np.ndarray:
-        """Undiscounted returns (λ, K) of the candidate heads X (λ, n), each played on its
-        K env seeds (λ, K), one after another."""
-        return np.array([[rollout(self.env, self.policy.with_head(x).act, int(s)) for s in row]
-                         for x, row in zip(X, seeds)])
+    def cmaes_frames(self) -> int:
+        """The env steps of the CMA-ES generations played so far."""
+        return self.result.cmaes_frames[-1] if self.result.cmaes_frames else 0
+
+    def score(self, X: np.ndarray, seeds: np.ndarray) -> tuple:
+        """(returns, frames), both (λ, K): the undiscounted return and the length of each
+        candidate head of X (λ, n) played on each of its K env seeds (λ, K), one
+        after another."""
+        played = np.array([[play_episode(self.env, self.policy.with_head(x).act, int(s))
+                            for s in row] for x, row in zip(X, seeds)])     # (λ, K, 2)
+        return played[..., 0], played[..., 1].astype(np.int64)
 
     def run_generation(self, score=None) -> None:
         """Ask, score (K rollouts per candidate), tell; log the generation."""
         cfg, res, es = self.cfg, self.result, self.es
         X = es.ask()
         seeds = rollout_seeds(self.seed, self.generation, len(X) * cfg.rollouts)
-        returns = (score or self.score)(X, seeds.reshape(len(X), cfg.rollouts))   # (λ, K)
-        es.tell(X, [fitness(r) for r in returns])
+        returns, frames = (score or self.score)(X, seeds.reshape(len(X), cfg.rollouts))
+        es.tell(X, [fitness(r) for r in returns])                  # returns, frames: (λ, K)
         res.returns.extend(returns.ravel().tolist())
         res.phases.extend(["cmaes"] * returns.size)
+        res.cmaes_frames.append(self.cmaes_frames() + int(frames.sum()))
         means = returns.mean(axis=1)
-        if means.max() >= res.best_return:  # a tie goes to the candidate (a mean of K rollouts)
-            res.best_return = float(means.max())
-            res.best_policy = self.policy.with_head(X[int(np.argmax(means))])
+        self.keep_best(X, means)
         self.generation += 1
         self.log(f"trial {self.trial} | episode {len(res.returns)} | cmaes | gen {self.generation} "
                  f"| return {means.mean():.4f} | best {res.best_return:.4f} "
@@ -238,6 +249,14 @@ class Trial:
             self.stop_reported = True
             self.log(f"trial {self.trial} | CMA-ES stopping criteria fired at generation "
                      f"{self.generation}: {', '.join(fired)} (the run goes on to its budget)")
+
+    def keep_best(self, X: np.ndarray, means: np.ndarray) -> None:
+        """The best policy so far: a generation's best candidate if its mean return is at
+        least the best so far (a tie goes to the candidate)."""
+        res = self.result
+        if means.max() >= res.best_return:
+            res.best_return = float(means.max())
+            res.best_policy = self.policy.with_head(X[int(np.argmax(means))])
 
     # --- test -------------------------------------------------------------------------
 

@@ -9,7 +9,7 @@ running, then one pass of the λ·K heads, stacked along a first axis
 numbers are computed per episode; only the grouping of the arithmetic
 changes (float32 rounding may differ in the last bit, which the test bounds).
 
-:func:`lockstep_returns` is used by :func:`mini_drlcma.runtime.run_trial`, in
+:func:`lockstep_episodes` is used by :func:`mini_drlcma.runtime.run_trial`, in
 the trial's process or, split in chunks of candidates, in worker processes.
 """
 
@@ -42,14 +42,15 @@ def stack_heads(policy, X: np.ndarray) -> dict:
     return stacked
 
 
-def lockstep_returns(envs: list, policy, X: np.ndarray, seeds: np.ndarray) -> np.ndarray:
-    """Undiscounted returns (λ, K) of the candidate heads X (λ, n) of ``policy``, each on its
-    K env seeds (λ, K), all episodes stepped together on ``envs`` (at least λ·K of them)."""
+def lockstep_episodes(envs: list, policy, X: np.ndarray, seeds: np.ndarray) -> tuple:
+    """(returns, frames), both (λ, K): the undiscounted return and the length of each
+    candidate head of X (λ, n) of ``policy`` on each of its K env seeds (λ, K), all
+    episodes stepped together on ``envs`` (at least λ·K of them)."""
     n_candidates, k = seeds.shape
     heads = stack_heads(policy, np.repeat(X, k, axis=0))           # episode e: candidate e // K
     seeds = seeds.ravel()
     obs = [env.reset(seed=int(s))[0] for env, s in zip(envs, seeds)]
-    totals = [0.0] * len(seeds)
+    totals, frames = [0.0] * len(seeds), np.zeros(len(seeds), dtype=np.int64)
     running = np.arange(len(seeds))
     while running.size:
         features = policy.features(np.asarray([obs[e] for e in running], dtype=policy.dtype))
@@ -59,7 +60,8 @@ def lockstep_returns(envs: list, policy, X: np.ndarray, seeds: np.ndarray) -> np
         for e, out in zip(running.tolist(), outputs):
             obs[e], reward, terminated, truncated, _ = envs[e].step(policy.to_env(out))
             totals[e] += float(reward)
+            frames[e] += 1
             if not (terminated or truncated):
                 still.append(e)
         running = np.array(still, dtype=np.int64)
-    return np.array(totals).reshape(n_candidates, k)
+    return np.array(totals).reshape(n_candidates, k), frames.reshape(n_candidates, k)

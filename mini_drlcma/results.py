@@ -35,6 +35,9 @@ class TrialResult:
     distill_agreement: float = float("nan")      # held-out argmax agreement of the distilled head
     stage_tests: dict = field(default_factory=dict)  # with test_stages: {stage: [mean, SD]}
     drl_frames: list = field(default_factory=list)   # env steps so far at the end of each DRL episode
+    cmaes_frames: list = field(default_factory=list)  # CMA-ES's env steps so far after each generation
+    rescore_means: list = field(default_factory=list)  # re-scored rule: each finalist's mean return
+    rescore_frames: int = 0                           # re-scored rule: the env steps it played
 
     def save(self, stem) -> None:
         """``stem.json`` (every field but the policy) and ``stem.policy.npz`` (the best

@@ -28,7 +28,7 @@ from .additions import AdditionsConfig, AdditionsTrial
 from .cmaes import CMAES
 from .config import FinetuneConfig
 from .finetune import Trial, make_env, run_method
-from .lockstep import lockstep_returns
+from .lockstep import lockstep_episodes
 from .pixels import MINATAR_BREAKOUT, PixelConfig, PixelTrial
 from .policy import Policy
 from .released_code import RELEASED_CODE, ReleasedCodeConfig, ReleasedCodeTrial
@@ -69,9 +69,10 @@ def envs_of(cfg_json: str, count: int) -> list:
     return envs
 
 
-def score_chunk(cfg_json: str, policy: Policy, X: np.ndarray, seeds: np.ndarray) -> np.ndarray:
-    """Returns (c, K) of c candidates X (c, n), played in lockstep (in a worker or here)."""
-    return lockstep_returns(envs_of(cfg_json, seeds.size), policy, X, seeds)
+def score_chunk(cfg_json: str, policy: Policy, X: np.ndarray, seeds: np.ndarray) -> tuple:
+    """(returns, frames), both (c, K), of c candidates X (c, n), played in lockstep (in a
+    worker or here)."""
+    return lockstep_episodes(envs_of(cfg_json, seeds.size), policy, X, seeds)
 
 
 def lockstep_score(trial: Trial, executor=None, chunks: int = 2):
@@ -87,14 +88,15 @@ def lockstep_score(trial: Trial, executor=None, chunks: int = 2):
         parts = np.array_split(np.arange(len(X)), chunks)
         futures = [(c, executor.submit(score_chunk, cfg_json, trial.policy, X[c], seeds[c]))
                    for c in parts if c.size]
-        returns = []
+        parts = []
         for c, future in futures:
             try:
-                returns.append(future.result())
+                parts.append(future.result())
             except Exception as err:
                 raise RuntimeError(f"trial {trial.trial}, generation {trial.generation}: "
                                    f"candidates {c[0]}–{c[-1]} failed: {err!r}") from err
-        return np.concatenate(returns)
+        returns, frames = zip(*parts)
+        return np.concatenate(returns), np.concatenate(frames)
     return score
 
 
@@ -190,7 +192,11 @@ def save_checkpoint(t: Trial, path, wall_seconds: float) -> None:
                   switch_return=res.switch_return,
                   sigma0=res.sigma0, wall_seconds=wall_seconds,
                   distill_agreement=res.distill_agreement,
-                  stage_tests=json.dumps(res.stage_tests), drl_frames=np.array(res.drl_frames))
+                  stage_tests=json.dumps(res.stage_tests), drl_frames=np.array(res.drl_frames),
+                  cmaes_frames=np.array(res.cmaes_frames, dtype=np.int64))
+    if getattr(t, "finalists", None) is not None:     # additions: the re-scored rule's
+        arrays.update({"finalists/returns": np.array([r for r, _ in t.finalists]),
+                       "finalists/heads": np.array([x for _, x in t.finalists])})
     save_npz_atomic(path, arrays)
 
 
@@ -224,6 +230,9 @@ def load_checkpoint(path, cfg: FinetuneConfig, log=None) -> tuple:
     res.distill_agreement = float(data["distill_agreement"])
     res.stage_tests = json.loads(str(data["stage_tests"]))
     res.drl_frames = data["drl_frames"].tolist()
+    res.cmaes_frames = data["cmaes_frames"].tolist()
+    if "finalists/heads" in data:
+        t.finalists = list(zip(data["finalists/returns"].tolist(), data["finalists/heads"]))
     return t, float(data["wall_seconds"])
 
 

@@ -7,7 +7,7 @@ from catch_env import CATCH_ID
 from mini_drlcma.config import FinetuneConfig
 from mini_drlcma.ddpg import DDPGConfig
 from mini_drlcma.finetune import Trial, make_env
-from mini_drlcma.lockstep import lockstep_returns, stack_heads, stacked_forward
+from mini_drlcma.lockstep import lockstep_episodes, stack_heads, stacked_forward
 from mini_drlcma.pixels import PixelConfig, PixelTrial
 from mini_drlcma.seeds import rollout_seeds
 from test_pixels import CATCH_DQN
@@ -27,7 +27,7 @@ def test_stacked_forward_is_each_head_on_its_own_row():
 
 
 @pytest.mark.parametrize("variant", ["magman", "catch"])
-def test_lockstep_returns_are_the_one_by_one_returns(variant):
+def test_lockstep_episodes_are_the_one_by_one_episodes(variant):
     if variant == "magman":   # float32 actions: the returns agree to float32 rounding
         cfg = FinetuneConfig(episodes=3 + 2 * 29, switch_episode=3, rollouts=2, test_episodes=1,
                              ddpg=DDPGConfig(warmup_steps=100))
@@ -39,15 +39,17 @@ def test_lockstep_returns_are_the_one_by_one_returns(variant):
     run_to_switch(t)
     X = t.es.ask()
     seeds = rollout_seeds(0, 0, X.shape[0] * cfg.rollouts).reshape(X.shape[0], cfg.rollouts)
-    one_by_one = t.score(X, seeds)
+    one_by_one, frames_one_by_one = t.score(X, seeds)
     envs = [make_env(cfg) for _ in range(seeds.size)]
-    together = lockstep_returns(envs, t.policy, X, seeds)
+    together, frames = lockstep_episodes(envs, t.policy, X, seeds)
+    np.testing.assert_array_equal(frames, frames_one_by_one)
+    assert frames.min() >= 1 and (variant != "magman" or np.all(frames == 100))
     if variant == "magman":
         # 100 steps of |x − x*| ≤ 0.07: action rounding of 1e-7 moves a return by far less
         np.testing.assert_allclose(together, one_by_one, rtol=0, atol=1e-5)
     else:
         np.testing.assert_array_equal(together, one_by_one)
     # in chunks (as worker processes split a generation): the same numbers
-    halves = np.concatenate([lockstep_returns(envs, t.policy, X[c], seeds[c])
+    halves = np.concatenate([lockstep_episodes(envs, t.policy, X[c], seeds[c])[0]
                              for c in np.array_split(np.arange(len(X)), 2)])
     np.testing.assert_array_equal(halves, together)

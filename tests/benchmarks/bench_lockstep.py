@@ -3,7 +3,7 @@
 For MinAtar Breakout (the pixel experiment's CMA-ES phase: the frozen conv
 encoder with the distilled hidden layer, a 128 → 3 head, λ = 21) and Magman
 (all 4868 actor parameters, λ = 29), one process, one BLAS thread: env frames
-per second of ``Trial.score`` (one by one), ``lockstep_returns``, and one by one
+per second of ``Trial.score`` (one by one), ``lockstep_episodes``, and one by one
 again, on the same candidates and seeds.
 
     python tests/benchmarks/bench_lockstep.py [--generations 3] [--minatar-frames 50000]
@@ -26,7 +26,7 @@ import mini_drlcma  # noqa: E402,F401
 from mini_drlcma.config import FinetuneConfig  # noqa: E402
 from mini_drlcma.ddpg import DDPGConfig  # noqa: E402
 from mini_drlcma.finetune import make_env  # noqa: E402
-from mini_drlcma.lockstep import lockstep_returns  # noqa: E402
+from mini_drlcma.lockstep import lockstep_episodes  # noqa: E402
 from mini_drlcma.runtime import PRESETS, make_trial  # noqa: E402
 from mini_drlcma.seeds import rollout_seeds  # noqa: E402
 
@@ -55,7 +55,7 @@ def measure(name, t, generations):
     envs = [count_steps(e) for e in envs]
     rows = []
     for label, play in (("one by one", t.score),
-                        ("lockstep", lambda X, s: lockstep_returns(envs, t.policy, X, s)),
+                        ("lockstep", lambda X, s: lockstep_episodes(envs, t.policy, X, s)),
                         ("one by one again", t.score)):
         counting[0], start = 0, time.perf_counter()
         for g in range(generations):
