@@ -24,23 +24,32 @@ import os
 import time
 
 from .results import TrialResult
-from .runtime import lockstep_score, make_trial, run_to_end, run_trial
+from .runtime import lockstep_score, make_trial, run_to_end, run_trial, save_checkpoint
 
 
 def drl_setting(cfg) -> tuple:
-    """What a branch's DRL phase depends on: the same for every branch of one run."""
-    return (cfg.env_id, cfg.env_kwargs, cfg.algo, cfg.episodes, cfg.ddpg, cfg.dqn)
+    """What a branch's DRL phase depends on: the same for every branch of one run (the
+    agent's ``max_steps`` aside, which is where a branch by frames switches)."""
+    return (cfg.env_id, cfg.env_kwargs, cfg.algo, cfg.episodes,
+            dataclasses.replace(cfg.ddpg, max_steps=None),
+            dataclasses.replace(cfg.dqn, max_steps=None))
+
+
+def max_steps(cfg):
+    """The DRL phase's end in env steps (its agent's ``max_steps``), or None."""
+    return (cfg.ddpg if cfg.algo == "ddpg" else cfg.dqn).max_steps
 
 
 def run_branches(branches: dict, seed: int, trial: int = 0, files=None, resume: bool = False,
                  log=None, drl_clock=None) -> dict:
     """The branches ``{name: config}`` of one seed, all from one DRL run.
 
-    Every config must have the same :func:`drl_setting`; they differ in the
-    switch episode and in what happens at and after the switch. ``files(name)``
+    Every config must have the same :func:`drl_setting`; they differ in where they
+    switch — the switch episode, or the agent's ``max_steps`` (a branch by frames,
+    as on MinAtar) — and in what happens at and after the switch. ``files(name)``
     gives a branch's ``{"stem", "result", "checkpoint"}`` paths (None: nothing
-    written). ``drl_clock``, a dict, receives the wall seconds the DRL run had taken
-    at each switch episode. Returns ``{name: TrialResult}``.
+    written). ``drl_clock``, a dict, receives the wall seconds the DRL run had
+    taken at each switch point. Returns ``{name: TrialResult}``.
     """
     if len({drl_setting(cfg) for cfg in branches.values()}) > 1:
         raise ValueError("the branches of one DRL run must share its environment, budget "
@@ -55,33 +64,82 @@ def run_branches(branches: dict, seed: int, trial: int = 0, files=None, resume: 
                                              True), paths)
         else:
             todo[name] = make_trial(cfg, seed, trial, log)
-    if not todo:
-        return results
+    if todo:
+        by_frames = len({max_steps(branch.cfg) for branch in todo.values()}) > 1
+        run = run_by_frames if by_frames else run_by_episodes
+        results.update(run(todo, seed, trial, log, files, {} if drl_clock is None else drl_clock))
+    return {name: results[name] for name in branches}
+
+
+def run_by_episodes(todo, seed, trial, log, files, drl_clock) -> dict:
+    """The DRL run to the last switch episode, a pause at each switch episode."""
     last = max(branch.drl_length() for branch in todo.values())
     drl = make_trial(dataclasses.replace(next(iter(todo.values())).cfg, switch_episode=last),
                      seed, trial, log)
-    agent, drl_seconds = drl.make_agent(), 0.0
+    agent, drl_seconds, results = drl.make_agent(), 0.0, {}
     for switch in sorted({branch.drl_length() for branch in todo.values()}):
         start = time.perf_counter()
         drl.drl_phase(agent, until=switch)
         drl_seconds += time.perf_counter() - start
-        if drl_clock is not None:
-            drl_clock[switch] = drl_seconds
-        for name, branch in todo.items():
-            if branch.drl_length() == switch:
-                paths = files(name) if files else None
-                results[name] = finish(run_branch(drl, agent, branch, paths), paths)
-    return {name: results[name] for name in branches}
+        drl_clock[switch] = drl_seconds
+        results.update(run_branches_at(drl, agent, todo, files,
+                                       lambda b: b.drl_length() == switch))
+    return results
+
+
+def run_by_frames(todo, seed, trial, log, files, drl_clock) -> dict:
+    """The DRL run to the largest ``max_steps``, a pause at each branch's: there, within
+    an episode, before the step a run with that ``max_steps`` would not take."""
+    if len({branch.drl_length() for branch in todo.values()}) > 1:
+        raise ValueError("branches by frames (different max_steps) must share their "
+                         "switch episode")
+    frames = sorted({max_steps(branch.cfg) for branch in todo.values()}, key=lambda f: f or 0)
+    last = max(todo.values(), key=lambda b: max_steps(b.cfg) or 0)
+    drl = make_trial(last.cfg, seed, trial, log)
+    agent, start, results = drl.make_agent(), time.perf_counter(), {}
+    stop = agent.out_of_steps
+
+    def out_of_steps() -> bool:     # the DRL run's agent, pausing at each branch point
+        steps = agent.history.steps
+        if steps in frames[:-1]:
+            frames.remove(steps)
+            drl_clock[steps] = time.perf_counter() - start
+            results.update(run_branches_at(drl, agent, todo, files,
+                                           lambda b: max_steps(b.cfg) == steps))
+        return stop()
+    agent.out_of_steps = out_of_steps
+    drl.drl_phase(agent)
+    del agent.out_of_steps
+    drl_clock[agent.history.steps] = time.perf_counter() - start
+    left = {name: branch for name, branch in todo.items() if name not in results}
+    results.update(run_branches_at(drl, agent, left, files, lambda b: True))  # the last point,
+    return results                  # and any the run did not reach (it ran out of episodes)
+
+
+def run_branches_at(drl, agent, todo, files, here) -> dict:
+    """The branches of ``todo`` for which ``here(branch)`` holds, from the DRL run now."""
+    results = {}
+    for name, branch in todo.items():
+        if here(branch):
+            paths = files(name) if files else None
+            results[name] = finish(run_branch(drl, agent, branch, paths), paths)
+    return results
 
 
 def run_branch(drl, agent, branch, paths=None) -> TrialResult:
     """One branch: the trial ``branch`` (not yet started) takes copies of the DRL run
-    ``drl``'s state and of its ``agent``, makes its switch, runs CMA-ES and its test."""
+    ``drl``'s state and of its ``agent`` (with the branch's own agent settings), makes
+    its switch, runs CMA-ES and its test."""
     start = time.perf_counter()                  # the branch's own wall clock
     branch.result, branch.rng, branch.episode_seeds, branch_agent = copy.deepcopy(
         (drl.result, drl.rng, drl.episode_seeds, agent))
-    return run_to_end(branch, lockstep_score(branch), paths and paths["checkpoint"], start,
-                      branch_agent)
+    branch_agent.__dict__.pop("out_of_steps", None)   # the DRL run's pause is not the branch's
+    branch_agent.cfg = branch.cfg.ddpg if branch.cfg.algo == "ddpg" else branch.cfg.dqn
+    branch.switch(branch_agent)                  # its DRL phase is the DRL run's so far
+    checkpoint = paths and paths["checkpoint"]
+    if checkpoint and branch.es is not None:
+        save_checkpoint(branch, checkpoint, time.perf_counter() - start)
+    return run_to_end(branch, lockstep_score(branch), checkpoint, start, branch_agent)
 
 
 def finish(result: TrialResult, paths) -> TrialResult:

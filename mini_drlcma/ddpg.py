@@ -223,6 +223,11 @@ class DDPG:
             return self.rng.uniform(-1.0, 1.0, self.n_act)
         return self.actor_net.predict(actor_params, np.asarray(obs, self.cfg.dtype))
 
+    def out_of_steps(self) -> bool:
+        """Whether ``max_steps`` env steps are taken (checked before every step: the DRL
+        phase ends there, within an episode)."""
+        return self.cfg.max_steps is not None and self.history.steps >= self.cfg.max_steps
+
     def run_episode(self, seed=None):
         """Play one training episode (learning as it goes); returns its return, or None if cut short."""
         cfg, history = self.cfg, self.history
@@ -231,7 +236,7 @@ class DDPG:
         obs, _ = self.env.reset(seed=seed)
         total, done = 0.0, False
         while not done:
-            if cfg.max_steps is not None and history.steps >= cfg.max_steps:
+            if self.out_of_steps():
                 return None
             a = self.explore(noisy, obs)
             env_action = scale_action(a, *self.action_scale)

@@ -238,6 +238,11 @@ class DQN:
         action = int(np.argmax(self.pi_head.predict(noisy, feat)))
         return action, action != int(np.argmax(self.pi_head.predict(self.params["pi"].views, feat)))
 
+    def out_of_steps(self) -> bool:
+        """Whether ``max_steps`` env steps are taken (checked before every step: the DRL
+        phase ends there, within an episode)."""
+        return self.cfg.max_steps is not None and self.history.steps >= self.cfg.max_steps
+
     def run_episode(self, seed=None):
         """Play one training episode (learning as it goes); returns its return, or None if cut short."""
         cfg, history = self.cfg, self.history
@@ -247,7 +252,7 @@ class DQN:
         obs, _ = self.env.reset(seed=seed)
         total, done, differing, seen = 0.0, False, 0, 0
         while not done:
-            if cfg.max_steps is not None and history.steps >= cfg.max_steps:
+            if self.out_of_steps():
                 return None
             feat = self.encoder.predict(enc, np.asarray(obs, cfg.dtype))
             greedy_noisy, differs = self.greedy(feat, noisy)

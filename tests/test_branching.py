@@ -49,3 +49,30 @@ def test_branches_resume_from_their_files(tmp_path):
 def test_branches_must_share_their_drl_run():
     with pytest.raises(ValueError, match="share"):
         run_branches({"a": BASE, "b": dataclasses.replace(BASE, episodes=30)}, seed=0)
+
+
+def test_a_branch_by_frames_is_the_direct_run_that_stops_there():
+    from test_pixels import FRAMES_CFG
+    frames = lambda n, **kw: dataclasses.replace(  # noqa: E731
+        FRAMES_CFG, dqn=dataclasses.replace(FRAMES_CFG.dqn, max_steps=n), **kw)
+    grid = {"301": frames(301), "450": frames(450), "450, eps 0.2": frames(450, exploration=0.2),
+            "603, from zero": frames(603, head_from_zero=True)}   # 301, 603: within an episode
+    clock = {}
+    branched = run_branches(grid, seed=2, drl_clock=clock)
+    assert sorted(clock) == [301, 450, 603]
+    for name, cfg in grid.items():
+        direct = run_trial(cfg, seed=2)
+        got = branched[name]
+        assert (got.returns, got.drl_frames, got.cmaes_frames) == \
+            (direct.returns, direct.drl_frames, direct.cmaes_frames), name
+        assert (got.stage_tests, got.rescore_means, got.cmaes_sha256) == \
+            (direct.stage_tests, direct.rescore_means, direct.cmaes_sha256), name
+    assert max(branched["301"].drl_frames) <= 301 < max(branched["450"].drl_frames)
+
+
+def test_branches_switch_by_episodes_or_by_frames_not_both():
+    from test_pixels import FRAMES_CFG
+    with pytest.raises(ValueError, match="switch episode"):
+        run_branches({"a": FRAMES_CFG, "b": dataclasses.replace(
+            FRAMES_CFG, switch_episode=5, dqn=dataclasses.replace(FRAMES_CFG.dqn, max_steps=99))},
+            seed=0)
