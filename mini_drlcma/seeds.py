@@ -17,6 +17,7 @@ EPISODE_SEED_STREAM = 2  # env seeds of the DRL-phase episodes
 CMAES_STREAM = 3         # CMA-ES's own sampling
 TEST_STREAM = 4          # env seeds of the test episodes
 ROLLOUT_STREAM = 7       # env seeds of a generation's rollouts: SeedSequence([seed, 7, generation])
+RESCORE_STREAM = 8       # env seeds of the re-scored selection rule's episodes (additions)
 
 
 def stream(seed: int, number: int) -> np.random.Generator:
@@ -33,6 +34,11 @@ def rollout_seeds(seed: int, generation: int, n: int) -> np.ndarray:
     """The env seeds of one CMA-ES generation's ``n`` rollouts, fixed before they are
     played (so they do not depend on which worker plays which)."""
     return np.random.SeedSequence([seed, ROLLOUT_STREAM, generation]).generate_state(n) % (2**31 - 1)
+
+
+def rescore_seeds(seed: int, n: int) -> np.ndarray:
+    """The ``n`` env seeds every candidate of the re-scored selection rule plays."""
+    return np.random.SeedSequence([seed, RESCORE_STREAM]).generate_state(n) % (2**31 - 1)
 
 
 def integer_seed(seed: int, number: int) -> int:

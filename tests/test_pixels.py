@@ -266,3 +266,50 @@ def test_plain_dqn_control_acts_on_q_without_parameter_noise():
     p = agent.params
     q_policy = Policy(agent.encoder, dict(p["enc"].views), agent.q_head, dict(p["q"].views))
     assert evaluate(env, q_policy.act, 50, seed=1).mean >= 0.9
+
+
+FRAMES_CFG = PixelConfig(env_id=CATCH_ID, algo="dqn", dqn=CATCH_DQN, episodes=10**6,
+                         switch_episode=10**6, cmaes_frames=130, distill_hidden=8,
+                         distill_steps=100, distill_obs=1000, test_stages=True, test_episodes=5,
+                         rescore_top=3, rescore_episodes=4)
+
+
+def test_a_cmaes_budget_in_frames_runs_generations_while_fewer_frames_are_played():
+    res = run_trial(FRAMES_CFG, seed=0)
+    cmaes = res.phases.count("cmaes")
+    # Catch's episodes are 4 frames: λ = 13 candidates play 52 frames a generation,
+    # so generations start at 0, 52 and 104 frames (< 130) and the budget ends at 156
+    assert res.cmaes_frames == [52, 104, 156] and cmaes == 39
+    with pytest.raises(ValueError, match="cmaes_frames"):
+        dataclasses.replace(FRAMES_CFG, cmaes_episodes=10)
+
+
+def test_the_rescored_rule_tests_the_finalist_with_the_best_mean_over_fresh_episodes():
+    t = PixelTrial(FRAMES_CFG, seed=0)
+    run_to_switch(t)
+    while t.generation_fits():
+        t.run_generation()
+    finalists = list(t.finalists)
+    cmaes_returns = t.result.returns[-39:]
+    # the finalists: the 3 best training returns of θ* and the 39 candidates, best first
+    expected = sorted([t.result.switch_return] + cmaes_returns, reverse=True)[:3]
+    assert [r for r, _ in finalists] == expected
+    t.test()
+    res = t.result
+    # every finalist played the same 4 Catch episodes of 4 frames
+    assert len(res.rescore_means) == 3 and res.rescore_frames == 3 * 4 * 4
+    best = finalists[int(np.argmax(res.rescore_means))][1]
+    again = evaluate(t.env, t.policy.with_head(best).act, 5,
+                     seed=mini_drlcma.seeds.integer_seed(0, mini_drlcma.seeds.TEST_STREAM))
+    assert res.stage_tests["rescored"] == [again.mean, again.std]
+
+
+def test_the_rescored_rule_resumes_from_a_checkpoint(tmp_path):
+    full = run_trial(FRAMES_CFG, seed=0)
+    t = PixelTrial(FRAMES_CFG, seed=0)
+    run_to_switch(t)
+    t.run_generation()
+    save_checkpoint(t, tmp_path / "c.npz", 0.0)
+    resumed = run_trial(FRAMES_CFG, seed=0, checkpoint=tmp_path / "c.npz", resume=True)
+    assert (resumed.returns, resumed.cmaes_frames, resumed.rescore_means, resumed.stage_tests) \
+        == (full.returns, full.cmaes_frames, full.rescore_means, full.stage_tests)
