@@ -80,12 +80,30 @@ MINATAR_GAMES = {"Asterix": "asterix", "Breakout": "breakout", "Freeway": "freew
                  "Seaquest": "seaquest", "SpaceInvaders": "space_invaders"}
 MINATAR_MAX_STEPS = 10_000
 MINATAR_INSTALLED = importlib.util.find_spec("minatar") is not None
+
+
+def make_minatar(game: str):
+    """A MinAtar game (minimal action set) whose ``reset`` also forgets the last action.
+
+    MinAtar repeats the previous action with probability 0.1 (sticky actions),
+    and keeps that action across ``reset``: an episode's first frame could
+    repeat the last action of whatever episode the env object played before.
+    Cleared at every reset, each episode depends on its seed alone, whichever
+    env plays it (one by one, in lockstep, in a worker, in a branch)."""
+    from minatar.gym import BaseEnv
+
+    class FreshStickyAction(BaseEnv):
+        def reset(self, seed=None, options=None):
+            self.game.last_action = 0
+            return super().reset(seed=seed, options=options)
+    return FreshStickyAction(game, use_minimal_action_set=True)
+
+
 if MINATAR_INSTALLED:
     for name, game in MINATAR_GAMES.items():
         if f"MinAtar/{name}-v1" not in gymnasium.envs.registry:
-            gymnasium.register(id=f"MinAtar/{name}-v1", entry_point="minatar.gym:BaseEnv",
-                               max_episode_steps=MINATAR_MAX_STEPS,
-                               kwargs={"game": game, "use_minimal_action_set": True})
+            gymnasium.register(id=f"MinAtar/{name}-v1", entry_point="mini_drlcma:make_minatar",
+                               max_episode_steps=MINATAR_MAX_STEPS, kwargs={"game": game})
 
 
 def check_minatar(env_id: str) -> None:
