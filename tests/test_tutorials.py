@@ -231,3 +231,22 @@ def test_switch_study_released_code_grid_is_fig3_as_the_authors_code_runs_it():
     lengths = [make_trial(cells[f"switch {s}, eps0 0.5, all"], 0).drl_length()
                for s in (50, 200, 1000)]
     assert lengths == [49, 199, 999]                # the switch at the start of the episode
+
+
+def test_table2_grid_is_the_issue_of_one_dqn_run_branched_by_frames():
+    spec = importlib.util.spec_from_file_location(
+        "table2", ROOT / "tutorials" / "10_table2_as_the_paper_ran_it.py")
+    tutorial = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(tutorial)
+    from mini_drlcma.branching import drl_setting
+    cells = tutorial.grid(fast=False)
+    assert len({drl_setting(cfg) for cfg in cells.values()}) == 1      # one DQN run per seed
+    grid = {(cfg.dqn.max_steps, cfg.exploration, cfg.cmaes_frames, cfg.head_from_zero)
+            for cfg in cells.values()}
+    assert grid == ({(s, e, 500_000, False) for s in (250_000, 500_000, 1_000_000)
+                     for e in (0.1, 0.25, 0.5)}
+                    | {(500_000, e, 2_000_000, False) for e in (0.1, 0.25, 0.5)}
+                    | {(250_000, 0.5, 500_000, True), (1_000_000, 0.5, 500_000, True)})
+    assert all(cfg.rescore_top == 5 and cfg.rescore_episodes == 20 and cfg.test_stages
+               and cfg.cmaes_episodes is None and cfg.test_episodes == 100
+               for cfg in cells.values())

@@ -1,0 +1,298 @@
+"""Tutorial 10 — Table 2 as the paper ran it: a converged DQN, CMA-ES with the paper's budget ([dB20] sec. 5, Fig. 2)
+
+The paper gives CMA-ES as many frames as DQN had, or more (Freeway 50M after
+DQN's 50M, Enduro 200M after 50M), and compares DQN(50M) with DQN(50M) →
+CMA-ES, without a DQN that also got the extra frames. Here on MinAtar
+Breakout (``pip install '.[minatar]'``), per seed, one DQN run of 1M frames
+(``--preset minatar``'s DQN) is branched (``mini_drlcma.branching``, by
+frames) at 0.25M, 0.5M and 1M frames; each branch distills θ*'s head and runs
+CMA-ES on the new head's last layer with a budget in frames:
+
+    switch 0.25M / 0.5M / 1M × ε₀ 0.1 / 0.25 / 0.5     CMA-ES 0.5M frames (Freeway's 1 : 1 at 0.5M)
+    switch 0.5M × ε₀ 0.1 / 0.25 / 0.5                  CMA-ES 2M frames (Enduro's 4 : 1)
+    switch 0.25M / 1M, head from zero, σ₀ = 1          CMA-ES 0.5M frames (Fig. 2 middle)
+
+Every stage is tested greedily on the same 100 episodes of the seed: DQN's θ*
+and final networks at the switch, the distilled head, CMA-ES's final mean,
+the paper's pick (the single best training episode, K = 1) and the re-scored
+pick (the 5 best candidates by training return, θ* among them, each on the
+same 20 further episodes; the best mean is tested). The equal-budget control:
+DQN at 1M frames (θ* and final networks, from the 1M branch) against DQN(0.5M)
+→ CMA-ES(+0.5M frames).
+
+Files: one folder per cell (``trial_N.json``), ``cells.csv`` (a row per cell
+and seed), ``table2_curves.png`` (DQN's training return and every branch's
+CMA-ES population against frames), ``table2_map.png`` (switch × ε₀ of the
+test gains over θ*).
+
+    python tutorials/10_table2_as_the_paper_ran_it.py --out runs/table2     # 4 seeds, 2 at a time
+    python tutorials/10_table2_as_the_paper_ran_it.py --replot --out runs/table2
+    python tutorials/10_table2_as_the_paper_ran_it.py --fast                # seconds (the tests)
+"""
+
+import argparse
+import csv
+import os
+import sys
+import time
+from dataclasses import replace
+
+import numpy as np
+
+from mini_drlcma import check_minatar
+from mini_drlcma.additions import with_additions
+from mini_drlcma.branching import run_branches
+from mini_drlcma.experiment import bootstrap_ci, collect, make_pool, stop_workers, trial_files
+from mini_drlcma.results import TrialResult
+from mini_drlcma.runtime import PRESETS
+
+COLUMNS = ("cell", "switch_frames", "exploration", "start", "cmaes_budget", "trial", "seed",
+           "theta_test", "drl_final_test", "distilled_test", "paper_pick_test",
+           "rescored_test", "cmaes_mean_test", "cmaes_frames", "rescore_frames",
+           "drl_last_50k", "wall_seconds")
+WINDOW = 50_000
+
+
+def grid(fast: bool) -> dict:
+    """{cell name: config} of one DQN run's branches (see the module's docstring)."""
+    switches, explorations, short, long_ = (250_000, 500_000, 1_000_000), (0.1, 0.25, 0.5), \
+        500_000, 2_000_000
+    base = replace(PRESETS["minatar"], cmaes_episodes=None, cmaes_frames=short)
+    if fast:
+        switches, explorations, short, long_ = (750, 1500, 3000), (0.25, 0.5), 1500, 3000
+        base = replace(base, cmaes_frames=short, test_episodes=3, distill_steps=50,
+                       distill_obs=500,
+                       dqn=replace(base.dqn, warmup_steps=300, epsilon_decay_steps=500))
+    base = with_additions(base, rescore_top=5, rescore_episodes=3 if fast else 20)
+    at = lambda frames, **kw: replace(base, dqn=replace(base.dqn, max_steps=frames), **kw)  # noqa: E731
+    cells = {}
+    for s in switches:
+        for e in explorations:
+            cells[f"switch {s}, eps0 {e}"] = at(s, exploration=e)
+    for e in explorations:
+        cells[f"switch {switches[1]}, eps0 {e}, {long_} frames"] = at(switches[1], exploration=e,
+                                                                      cmaes_frames=long_)
+    for s in (switches[0], switches[-1]):
+        cells[f"switch {s}, from zero"] = at(s, head_from_zero=True)
+    return cells
+
+
+def folder(out, cell):
+    return os.path.join(out, "".join(c if c.isalnum() else "_" for c in cell))
+
+
+def seed_job(cells_json, seed, trial, out, resume) -> dict:
+    """One seed's branches (in a worker): {cell: TrialResult}."""
+    from mini_drlcma.runtime import config_from_json
+    cells = {name: config_from_json(text) for name, text in cells_json.items()}
+    for name in cells:
+        os.makedirs(folder(out, name), exist_ok=True)
+    return run_branches(cells, seed, trial, lambda name: trial_files(folder(out, name), trial),
+                        resume)
+
+
+def run(cells, trials, seed, workers, out, resume) -> dict:
+    cells_json = {name: cfg.to_json() for name, cfg in cells.items()}
+    with make_pool(min(workers, trials)) as pool:
+        futures = [pool.submit(seed_job, cells_json, seed + t, t, out, resume)
+                   for t in range(trials)]
+        try:
+            done = collect(futures)
+        except BaseException:
+            stop_workers(pool)
+            raise
+    return {name: [d[name] for d in done] for name in cells}
+
+
+def last_window(result: TrialResult) -> float:
+    """DQN's mean training return over the episodes ending in its last 50k frames."""
+    ends, returns = np.array(result.drl_frames), np.array(result.returns[:len(result.drl_frames)])
+    return float(returns[ends > ends[-1] - WINDOW].mean())
+
+
+def rows_of(cells, results, seed) -> list:
+    rows = []
+    for name, cfg in cells.items():
+        for t, r in enumerate(results[name]):
+            stage = lambda s: r.stage_tests.get(s, [float("nan")])[0]  # noqa: E731
+            rows.append(dict(
+                cell=name, switch_frames=cfg.dqn.max_steps, exploration=cfg.exploration,
+                start="zero" if cfg.head_from_zero else "theta*", cmaes_budget=cfg.cmaes_frames,
+                trial=t, seed=seed + t, theta_test=stage("drl"), drl_final_test=stage("drl final"),
+                distilled_test=stage("distilled"), paper_pick_test=r.test_mean,
+                rescored_test=stage("rescored"), cmaes_mean_test=stage("cmaes mean"),
+                cmaes_frames=r.cmaes_frames[-1] if r.cmaes_frames else 0,
+                rescore_frames=r.rescore_frames, drl_last_50k=last_window(r),
+                wall_seconds=r.wall_seconds))
+    return rows
+
+
+def write_csv(path, rows) -> None:
+    with open(f"{path}.tmp", "w", newline="") as f:
+        writer = csv.DictWriter(f, COLUMNS)
+        writer.writeheader()
+        writer.writerows(rows)
+    os.replace(f"{path}.tmp", path)
+
+
+def read_csv(path) -> list:
+    with open(path) as f:
+        rows = list(csv.DictReader(f))
+    for row in rows:
+        for key in COLUMNS[1:]:
+            if key != "start":
+                row[key] = float(row[key])
+    return rows
+
+
+def ci(values) -> str:
+    values = np.asarray(values, dtype=float)
+    if len(values) < 2:
+        return f"{np.mean(values):+.2f}" if len(values) else "-"
+    lo, hi = bootstrap_ci(values, np.random.default_rng(0))
+    return f"{values.mean():+.2f} [{lo:+.2f}, {hi:+.2f}]"
+
+
+def report(rows) -> dict:
+    """The table; returns {cell: (paper-pick gain, re-scored gain)} over θ* (means)."""
+    by_cell = {}
+    for row in rows:
+        by_cell.setdefault(row["cell"], []).append(row)
+    print(f"\n{'cell':<34} {'θ* of its switch':>22} {'paper pick':>22} {'re-scored pick':>22} "
+          f"{'paper - θ* (paired)':>22} {'re-scored - θ*':>22} {'CMA-ES mean':>22}")
+    gains = {}
+    for cell, rs in by_cell.items():
+        col = lambda key: np.array([r[key] for r in rs])  # noqa: E731
+        theta, paper, rescored = col("theta_test"), col("paper_pick_test"), col("rescored_test")
+        print(f"{cell:<34} {ci(theta):>22} {ci(paper):>22} {ci(rescored):>22} "
+              f"{ci(paper - theta):>22} {ci(rescored - theta):>22} {ci(col('cmaes_mean_test')):>22}")
+        gains[cell] = (float(np.mean(paper - theta)), float(np.mean(rescored - theta)))
+    one_m = max(r["switch_frames"] for r in rows)
+    half = sorted({r["switch_frames"] for r in rows})[1]
+    dqn = {r["trial"]: r for r in by_cell[f"switch {int(one_m)}, eps0 0.5"]}
+    print(f"\nthe equal-budget control: DQN at {int(one_m)} frames against DQN({int(half)}) -> "
+          f"CMA-ES(+{int(one_m - half)} frames), paired by seed")
+    print(f"{'':<34} {'DQN θ*':>22} {'DQN final networks':>22}")
+    print(f"{'DQN alone':<34} {ci([r['theta_test'] for r in dqn.values()]):>22} "
+          f"{ci([r['drl_final_test'] for r in dqn.values()]):>22}")
+    for cell, rs in by_cell.items():
+        if rs[0]["switch_frames"] != half or rs[0]["switch_frames"] + rs[0]["cmaes_budget"] != one_m:
+            continue
+        for pick, key in (("paper pick", "paper_pick_test"), ("re-scored", "rescored_test")):
+            theta = [r[key] - dqn[r["trial"]]["theta_test"] for r in rs]
+            final = [r[key] - dqn[r["trial"]]["drl_final_test"] for r in rs]
+            print(f"{cell + ', ' + pick:<34} {ci(theta):>22} {ci(final):>22}")
+    frames = {int(r["switch_frames"]): [] for r in rows}
+    for r in rows:
+        frames[int(r["switch_frames"])].append(r["drl_last_50k"])
+    print("\nDQN's training return over its last 50k frames (exploration on): "
+          + ", ".join(f"{f} frames {np.mean(v):.2f}" for f, v in sorted(frames.items())))
+    return gains
+
+
+def plot(cells, results, gains, out) -> None:
+    try:
+        import matplotlib
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+    except ImportError:
+        print("matplotlib is not installed: no figures")
+        return
+    longest = max(cells, key=lambda name: cells[name].dqn.max_steps)
+    fig, axes = plt.subplots(1, 2, figsize=(14, 4.5), sharey=True)
+    for r in results[longest]:
+        ends = np.array(r.drl_frames)
+        returns = np.array(r.returns[:len(ends)])
+        smooth = np.convolve(returns, np.ones(50) / 50, mode="valid")
+        for ax in axes:
+            ax.plot(ends[49:], smooth, color="k", lw=0.8, alpha=0.6)
+    for ax, measure in zip(axes, ("mean", "best")):
+        for name, cfg in cells.items():
+            curves = [generation_curve(r, cfg.dqn.max_steps, measure) for r in results[name]]
+            n = min(len(c[0]) for c in curves)
+            ax.plot(curves[0][0][:n], np.mean([c[1][:n] for c in curves], axis=0), lw=1,
+                    label=name)
+        for s in sorted({cfg.dqn.max_steps for cfg in cells.values()}):
+            ax.axvline(s, ls=":", color="gray")
+        ax.set(xlabel="frames", ylabel="training return",
+               title=f"DQN (black, 50-episode mean, per seed) and CMA-ES's population {measure} "
+                     f"(mean over seeds)")
+        ax.title.set_fontsize(8)
+    axes[1].legend(fontsize=5)
+    fig.tight_layout()
+    fig.savefig(os.path.join(out, "table2_curves.png"), dpi=110)
+    plt.close(fig)
+    switches = sorted({cfg.dqn.max_steps for n, cfg in cells.items() if n.count(",") == 1
+                       and "eps0" in n})
+    explorations = sorted({cfg.exploration for n, cfg in cells.items() if "eps0" in n})
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4))
+    for ax, k, pick in zip(axes, (0, 1), ("paper pick", "re-scored pick")):
+        values = np.array([[gains[f"switch {s}, eps0 {e}"][k] for e in explorations]
+                           for s in switches])
+        image = ax.imshow(values, cmap="RdBu", vmin=-abs(values).max(), vmax=abs(values).max())
+        for i in range(len(switches)):
+            for j in range(len(explorations)):
+                ax.text(j, i, f"{values[i, j]:+.2f}", ha="center", va="center", fontsize=8)
+        ax.set_xticks(range(len(explorations)), [f"eps0 {e}" for e in explorations])
+        ax.set_yticks(range(len(switches)), [f"switch {s}" for s in switches])
+        ax.set_title(f"test gain over θ* of its switch ({pick}), mean over seeds", fontsize=8)
+        fig.colorbar(image, ax=ax)
+    fig.tight_layout()
+    fig.savefig(os.path.join(out, "table2_map.png"), dpi=110)
+    plt.close(fig)
+    print(f"figures: {out}/table2_curves.png, table2_map.png")
+
+
+def generation_curve(result: TrialResult, switch_frames: int, measure: str) -> tuple:
+    """(frames at the end of each CMA-ES generation, the population's mean or best return)."""
+    first = len(result.drl_frames)
+    lam = (len(result.returns) - first) // len(result.cmaes_frames)
+    returns = np.array(result.returns[first:first + lam * len(result.cmaes_frames)])
+    returns = returns.reshape(len(result.cmaes_frames), lam)
+    values = returns.mean(axis=1) if measure == "mean" else returns.max(axis=1)
+    return switch_frames + np.array(result.cmaes_frames), values
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--trials", type=int, default=4, help="seeds, one DQN run each")
+    parser.add_argument("--workers", type=int, default=2, help="seeds run at the same time")
+    parser.add_argument("--seed", type=int, default=0, help="the first seed")
+    parser.add_argument("--out", default="runs/table2", help="output folder")
+    parser.add_argument("--resume", action="store_true",
+                        help="keep the finished branches in --out, run the others")
+    parser.add_argument("--replot", action="store_true",
+                        help="run nothing: table and figures from --out's files")
+    parser.add_argument("--fast", action="store_true",
+                        help="DQN for 3000 frames, CMA-ES 1500-3000, 2 seeds: seconds, to check "
+                             "the experiment runs; its numbers compare with nothing")
+    args = parser.parse_args()
+    try:
+        check_minatar("MinAtar/Breakout-v1")
+    except ModuleNotFoundError as err:
+        sys.exit(str(err))
+    if args.fast:
+        args.trials, args.out = min(args.trials, 2), os.path.join("runs", "tutorials", "table2_fast")
+    cells = grid(args.fast)
+    os.makedirs(args.out, exist_ok=True)
+    csv_path = os.path.join(args.out, "cells.csv")
+    if args.replot:
+        trials = 1 + int(max(r["trial"] for r in read_csv(csv_path)))
+        results = {name: [TrialResult.load(trial_files(folder(args.out, name), t)["stem"])
+                          for t in range(trials)] for name in cells}
+    else:
+        start = time.perf_counter()
+        results = run(cells, args.trials, args.seed, args.workers, args.out, args.resume)
+        print(f"{len(cells)} cells x {args.trials} seeds in {time.perf_counter() - start:.0f} s")
+    rows = rows_of(cells, results, args.seed)
+    if not args.replot:
+        write_csv(csv_path, rows)
+    gains = report(rows)
+    if args.fast:
+        print("fast mode: tiny budgets; these returns compare with nothing")
+    plot(cells, results, gains, args.out)
+
+
+if __name__ == "__main__":
+    main()
