@@ -27,7 +27,7 @@ by subclasses that override one step each, then the bookkeeping:
 
 14. ``seeds``         the seed streams every random number comes from
 15. ``results``       what a trial produced; result and policy files
-16. ``additions``     sep-CMA-ES, a fixed σ₀, a zero head (not in the paper), for every variant
+16. ``additions``     sep-CMA-ES, a fixed σ₀, a zero head, the re-scored pick (not in the paper)
 17. ``sep_cmaes``     sep-CMA-ES: a diagonal covariance
 18. ``released_code`` what the authors' released code does differently
 19. ``conv``          a convolution (im2col) for image observations
@@ -35,7 +35,7 @@ by subclasses that override one step each, then the bookkeeping:
 21. ``pixels``        the pixel variant: DQN on images, the distilled head, MinAtar
 22. ``runtime``       variants by name, worker processes, checkpoints, presets
 23. ``lockstep``      a CMA-ES generation's episodes played together
-24. ``branching``     several switch points from one DRL run
+24. ``branching``     several switch points (episodes or frames) from one DRL run
 25. ``experiment``    trials in worker processes, their files and plots
 26. ``__main__``      ``python -m mini_drlcma``: the main job and the experiments
 

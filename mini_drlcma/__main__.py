@@ -1,14 +1,15 @@
 """``python -m mini_drlcma``: the main job — DRL → CMA-ES fine-tuning, with a report.
 
 With no arguments: Magman, DDPG for 50 episodes, then CMA-ES with σ₀
-calibrated to an initial action-space exploration σ_a0 = 0.5, 2000 episodes
-per trial, 2 trials on 2 workers (about 80 s on this project's 2-core machine). Writes
+calibrated to an initial action-space exploration σ_a0 = 0.5, 1000 episodes
+per trial (the paper's budget is 2000: ``--preset paper`` or ``--episodes
+2000``), 2 trials on 2 workers. Writes
 ``episodes.csv``, ``summary.json``, ``config.json``, per trial
 ``trial_N.json`` and ``trial_N.policy.npz`` (its best policy) and, when
 matplotlib is installed, ``learning_curve.png`` to ``--out``.
 
     python -m mini_drlcma --switch-episode 0        # CMA-ES alone
-    python -m mini_drlcma --switch-episode 2000     # DDPG alone
+    python -m mini_drlcma --switch-episode 1000     # DDPG alone
     python -m mini_drlcma --head-layers 1           # CMA-ES on the actor's last layer only
     python -m mini_drlcma --preset released-code    # as the authors' released code does
     python -m mini_drlcma --env CartPole-v1 --algo dqn --episodes 600 --switch-episode 300
@@ -40,6 +41,9 @@ from .results import write_json_atomic
 from .runtime import PRESETS, checkpoint_generation, config_from_json
 
 RESULT_FILES = ("episodes.csv", "summary.json", "config.json")
+# The main job's budget (no --preset): half the paper's 2000 episodes, so that it finishes in
+# well under a minute on 2 cores (CMA-ES decomposes C first at generation 32, past this budget).
+MAIN_JOB_EPISODES = 1000
 
 
 class _Formatter(argparse.RawDescriptionHelpFormatter, argparse.ArgumentDefaultsHelpFormatter):
@@ -53,12 +57,13 @@ def build_parser() -> argparse.ArgumentParser:
                    help=f"configuration to start from, one of: {', '.join(PRESETS)} "
                         f"(released-code: what the authors' released code does, Magman only; "
                         f"minatar: the pixel experiment, MinAtar ids only). None: minatar for "
-                        f"MinAtar ids, paper otherwise")
+                        f"MinAtar ids, otherwise paper with {MAIN_JOB_EPISODES} episodes")
     p.add_argument("--env", default=MAGMAN_ID, help="gymnasium environment id")
     p.add_argument("--algo", choices=["ddpg", "dqn"], default=None,
                    help="DRL algorithm (None: ddpg for Box actions, dqn for Discrete)")
     p.add_argument("--episodes", type=int, default=None,
-                   help="episode budget per trial (None: the preset's, 2000 for paper)")
+                   help=f"episode budget per trial (None: the preset's, 2000 for paper; "
+                        f"{MAIN_JOB_EPISODES} without --preset)")
     p.add_argument("--switch-episode", type=int, default=None,
                    help="DRL episodes before CMA-ES (0: CMA-ES alone; >= --episodes: DRL "
                         "alone; None: the preset's, 50 for paper)")
@@ -168,6 +173,8 @@ def config_from_args(args) -> FinetuneConfig:
     if preset not in PRESETS:
         raise ValueError(f"--preset must be one of {', '.join(PRESETS)}, got {preset!r}")
     base = PRESETS[preset]
+    if args.preset is None and preset == "paper":     # the main job: the paper's, half its budget
+        base = dataclasses.replace(base, episodes=MAIN_JOB_EPISODES)
     if base.env_kwargs and (args.env != MAGMAN_ID or algo != "ddpg"):
         raise ValueError(f"--preset {preset} is for {MAGMAN_ID} with ddpg")
     if preset == "minatar" and not (args.env.startswith("MinAtar/") and algo == "dqn"):

@@ -90,27 +90,29 @@ def run_by_episodes(todo, seed, trial, log, files, drl_clock) -> dict:
 def run_by_frames(todo, seed, trial, log, files, drl_clock) -> dict:
     """The DRL run to the largest ``max_steps``, a pause at each branch's: there, within
     an episode, before the step a run with that ``max_steps`` would not take."""
-    if len({branch.drl_length() for branch in todo.values()}) > 1:
+    frames = sorted({max_steps(branch.cfg) or 0 for branch in todo.values()})
+    if len({branch.drl_length() for branch in todo.values()}) > 1 or frames[0] == 0:
         raise ValueError("branches by frames (different max_steps) must share their "
-                         "switch episode")
-    frames = sorted({max_steps(branch.cfg) for branch in todo.values()}, key=lambda f: f or 0)
-    last = max(todo.values(), key=lambda b: max_steps(b.cfg) or 0)
+                         "switch episode, and each must set its agent's max_steps")
+    last = max(todo.values(), key=lambda b: max_steps(b.cfg))
     drl = make_trial(last.cfg, seed, trial, log)
-    agent, start, results = drl.make_agent(), time.perf_counter(), {}
+    agent, results, clock = drl.make_agent(), {}, {"start": time.perf_counter()}
     stop = agent.out_of_steps
 
     def out_of_steps() -> bool:     # the DRL run's agent, pausing at each branch point
         steps = agent.history.steps
         if steps in frames[:-1]:
             frames.remove(steps)
-            drl_clock[steps] = time.perf_counter() - start
+            paused = time.perf_counter()
+            drl_clock[steps] = paused - clock["start"]
             results.update(run_branches_at(drl, agent, todo, files,
                                            lambda b: max_steps(b.cfg) == steps))
+            clock["start"] += time.perf_counter() - paused     # the DRL clock stops meanwhile
         return stop()
     agent.out_of_steps = out_of_steps
     drl.drl_phase(agent)
     del agent.out_of_steps
-    drl_clock[agent.history.steps] = time.perf_counter() - start
+    drl_clock[agent.history.steps] = time.perf_counter() - clock["start"]
     left = {name: branch for name, branch in todo.items() if name not in results}
     results.update(run_branches_at(drl, agent, left, files, lambda b: True))  # the last point,
     return results                  # and any the run did not reach (it ran out of episodes)
