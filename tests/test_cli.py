@@ -62,6 +62,8 @@ def test_resume_keeps_finished_trials(tmp_path):
     (["--test-episodes", "-1"], "--test-episodes must be at least 1, got -1"),
     (["--switch-episode", "-2"], "--switch-episode must be at least 0, got -2"),
     (["--cmaes-episodes", "-1"], "--cmaes-episodes must be at least 0, got -1"),
+    (["--cmaes-frames", "0"], "--cmaes-frames must be at least 1, got 0"),
+    (["--cmaes-frames", "500", "--cmaes-episodes", "9"], "give one CMA-ES budget, not both"),
 ])
 def test_options_are_checked_before_any_work_and_name_the_flag(tmp_path, capsys, extra,
                                                                 message):
@@ -272,3 +274,15 @@ def test_a_run_on_a_dask_local_cluster_writes_the_process_pools_csv(tmp_path):
                             "--out", str(tmp_path / "dask")]) == 0
     assert (tmp_path / "dask" / "episodes.csv").read_text() == \
         (tmp_path / "pool" / "episodes.csv").read_text()
+
+
+def test_a_cmaes_budget_in_frames_from_the_command_line(tmp_path, capsys):
+    out = tmp_path / "frames"
+    args = ["--episodes", "1000", "--switch-episode", "3", "--cmaes-frames", "250",
+            "--test-episodes", "1", "--trials", "1", "--workers", "1", "--quiet",
+            "--out", str(out)]
+    assert main(args) == 0
+    assert "CMA-ES(sigma_a0 = 0.5, 250 frames)" in capsys.readouterr().out
+    result = json.loads((out / "trial_0.json").read_text())
+    # Magman's episodes are 100 frames: λ = 29 candidates play 2900 frames, one generation
+    assert result["cmaes_frames"] == [2900] and result["phases"].count("cmaes") == 29
