@@ -53,3 +53,26 @@ def test_lockstep_episodes_are_the_one_by_one_episodes(variant):
     halves = np.concatenate([lockstep_episodes(envs, t.policy, X[c], seeds[c])[0]
                              for c in np.array_split(np.arange(len(X)), 2)])
     np.testing.assert_array_equal(halves, together)
+
+
+def test_minatar_episodes_depend_on_their_seed_alone_whatever_the_env_played_before():
+    import mini_drlcma
+    if not mini_drlcma.MINATAR_INSTALLED:
+        pytest.skip("needs the minatar extra")
+    # MinAtar's sticky action (p = 0.1) would repeat the previous episode's last action at
+    # an episode's first frame; reset clears it, so envs that played other episodes first
+    # (lockstep envs are reused) give the one-by-one episodes
+    cfg = PixelConfig(env_id="MinAtar/Breakout-v1", algo="dqn", episodes=10**6, switch_episode=0,
+                      cmaes_episodes=100, test_episodes=1)
+    t = PixelTrial(cfg, seed=3)
+    run_to_switch(t)
+    envs = [make_env(cfg) for _ in range(2 * t.es.popsize)]
+    for generation in range(3):
+        X = t.es.ask()
+        seeds = rollout_seeds(3, generation, len(X)).reshape(len(X), 1)
+        one_by_one = t.score(X, seeds)
+        for played in (envs[:len(X)], envs[len(X):][::-1]):   # other envs, other histories
+            together = lockstep_episodes(played, t.policy, X, seeds)
+            np.testing.assert_array_equal(together[0], one_by_one[0])
+            np.testing.assert_array_equal(together[1], one_by_one[1])
+        t.es.tell(X, -one_by_one[0].ravel())
