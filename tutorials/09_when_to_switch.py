@@ -193,7 +193,7 @@ def generation_best(result: TrialResult) -> tuple:
     return first + lam * np.arange(1, generations + 1), best
 
 
-def plot(cells, results, table, out, fast) -> None:
+def plot(cells, results, table, out, fast, lowest=-2.0) -> None:
     try:
         import matplotlib
         matplotlib.use("Agg")
@@ -214,7 +214,7 @@ def plot(cells, results, table, out, fast) -> None:
         runs["DDPG alone"] = results["DDPG alone"]
         draw_curves(ax, runs, switches, best_known)
         if not fast:
-            ax.set_ylim(-2, 0)
+            ax.set_ylim(lowest, 0)
         ax.set_title(f"mean return per episode, 95 % CI ({head}, eps0 {e})", fontsize=9)
     fig.tight_layout()
     fig.savefig(os.path.join(out, "switch_fig3.png"), dpi=110)
@@ -310,7 +310,8 @@ def main():
     table = report(rows, args.fast)
     if args.fast:
         print("fast mode: tiny budgets on 0.4 s episodes; these returns compare with nothing")
-    plot(cells, results, table, args.out, args.fast)
+    plot(cells, results, table, args.out, args.fast,
+         lowest=-2.0 if args.preset == "paper" else -3.5)    # the authors' DDPG starts lower
 
 
 if __name__ == "__main__":
