@@ -35,9 +35,14 @@ def drl_setting(cfg) -> tuple:
             dataclasses.replace(cfg.dqn, max_steps=None))
 
 
+def agent_config(cfg):
+    """The settings of the config's DRL agent (its ``ddpg`` or ``dqn`` field)."""
+    return cfg.ddpg if cfg.algo == "ddpg" else cfg.dqn
+
+
 def max_steps(cfg):
     """The DRL phase's end in env steps (its agent's ``max_steps``), or None."""
-    return (cfg.ddpg if cfg.algo == "ddpg" else cfg.dqn).max_steps
+    return agent_config(cfg).max_steps
 
 
 def run_branches(branches: dict, seed: int, trial: int = 0, files=None, resume: bool = False,
@@ -136,7 +141,7 @@ def run_branch(drl, agent, branch, paths=None) -> TrialResult:
     branch.result, branch.rng, branch.episode_seeds, branch_agent = copy.deepcopy(
         (drl.result, drl.rng, drl.episode_seeds, agent))
     branch_agent.__dict__.pop("out_of_steps", None)   # the DRL run's pause is not the branch's
-    branch_agent.cfg = branch.cfg.ddpg if branch.cfg.algo == "ddpg" else branch.cfg.dqn
+    branch_agent.cfg = agent_config(branch.cfg)
     branch.switch(branch_agent)                  # its DRL phase is the DRL run's so far
     checkpoint = paths and paths["checkpoint"]
     if checkpoint and branch.es is not None:

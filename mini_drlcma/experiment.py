@@ -10,6 +10,11 @@ and results) and ``trial_N.policy.npz`` (its best policy); an unfinished one
 leaves ``trial_N.checkpoint.npz`` to resume from. ``write_results`` writes
 ``episodes.csv`` (``trial,episode,phase,return``) and ``summary.json``;
 ``plot_learning_curve`` draws [dB20] Figs. 3 and 4 for one method.
+
+A *study* (tutorials 09 and 10) runs, per seed in a worker, the branches of
+one DRL run (:func:`mini_drlcma.branching.run_branches`), one folder per
+cell: :func:`run_study`, :func:`load_study`, and its table of rows,
+:func:`write_rows`, :func:`mean_ci`.
 """
 
 from __future__ import annotations
@@ -24,6 +29,7 @@ from concurrent.futures import ProcessPoolExecutor
 import numpy as np
 
 from . import MAGMAN_ID
+from .branching import run_branches
 from .runtime import config_from_json, run_trial
 from .results import TrialResult, write_json_atomic
 
@@ -226,3 +232,62 @@ def plot_learning_curve(out, results, cfg, title) -> str:
     fig.savefig(path, dpi=120)
     plt.close(fig)
     return f"plot: {path}"
+
+
+# --- studies: the branches of one DRL run per seed, one folder per cell ----------
+
+def cell_folder(out, cell: str) -> str:
+    """The folder of a study's cell: its name with every non-alphanumeric character as _."""
+    return os.path.join(out, "".join(c if c.isalnum() else "_" for c in cell))
+
+
+def study_job(cells_json, seed, trial, out, resume) -> tuple:
+    """One seed's branches (in a worker); returns ({cell: TrialResult}, DRL clock)."""
+    cells = {name: config_from_json(text) for name, text in cells_json.items()}
+    for name in cells:
+        os.makedirs(cell_folder(out, name), exist_ok=True)
+    clock = {}
+    results = run_branches(cells, seed, trial,
+                           lambda name: trial_files(cell_folder(out, name), trial), resume,
+                           drl_clock=clock)
+    return results, clock
+
+
+def run_study(cells: dict, trials, seed, workers, out, resume=False) -> tuple:
+    """Seeds ``seed`` … ``seed + trials − 1``, one worker each at a time; returns
+    ({cell: [TrialResult per seed]}, [the DRL clock of each seed])."""
+    cells_json = {name: cfg.to_json() for name, cfg in cells.items()}
+    with make_pool(min(workers, trials)) as pool:
+        futures = [pool.submit(study_job, cells_json, seed + t, t, out, resume)
+                   for t in range(trials)]
+        try:
+            done = collect(futures)
+        except BaseException:
+            stop_workers(pool)
+            raise
+    return {name: [d[0][name] for d in done] for name in cells}, [d[1] for d in done]
+
+
+def load_study(cells, out, trials) -> dict:
+    """{cell: [TrialResult per seed]} from a finished study's files."""
+    return {name: [TrialResult.load(trial_files(cell_folder(out, name), t)["stem"])
+                   for t in range(trials)] for name in cells}
+
+
+def write_rows(path, rows: list, columns) -> None:
+    """A study's table, a row per cell and seed, as CSV (atomically)."""
+    with open(f"{path}.tmp", "w", newline="") as f:
+        writer = csv.DictWriter(f, columns)
+        writer.writeheader()
+        writer.writerows(rows)
+    os.replace(f"{path}.tmp", path)
+
+
+def mean_ci(values, digits: int = 4) -> str:
+    """"mean [95 % bootstrapped CI]" of ``values``; the mean alone for fewer than two
+    values or a non-finite one, "-" for none."""
+    values = np.asarray(values, dtype=float)
+    if len(values) < 2 or not np.all(np.isfinite(values)):
+        return f"{np.mean(values):+.{digits}f}" if len(values) else "-"
+    lo, hi = bootstrap_ci(values, np.random.default_rng(0))
+    return f"{values.mean():+.{digits}f} [{lo:+.{digits}f}, {hi:+.{digits}f}]"

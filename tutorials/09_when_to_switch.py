@@ -35,10 +35,8 @@ from dataclasses import replace
 import numpy as np
 
 from mini_drlcma.additions import with_additions
-from mini_drlcma.branching import run_branches
-from mini_drlcma.ddpg import DDPGConfig
-from mini_drlcma.experiment import (BEST_KNOWN_MAGMAN, bootstrap_ci, collect, draw_curves,
-                                    make_pool, stop_workers, trial_files)
+from mini_drlcma.experiment import (BEST_KNOWN_MAGMAN, bootstrap_ci, draw_curves, load_study,
+                                    mean_ci, run_study, write_rows)
 from mini_drlcma.results import TrialResult
 from mini_drlcma.runtime import PRESETS, make_trial
 
@@ -78,36 +76,6 @@ def grid(fast: bool, preset: str = "paper") -> dict:
     return cells
 
 
-def folder(out, cell):
-    return os.path.join(out, "".join(c if c.isalnum() else "_" for c in cell))
-
-
-def seed_job(cells_json, seed, trial, out, resume) -> tuple:
-    """One seed's branches (in a worker); returns ({cell: TrialResult}, DRL clock)."""
-    from mini_drlcma.runtime import config_from_json
-    cells = {name: config_from_json(text) for name, text in cells_json.items()}
-    for name in cells:
-        os.makedirs(folder(out, name), exist_ok=True)
-    clock = {}
-    results = run_branches(cells, seed, trial, lambda name: trial_files(folder(out, name), trial),
-                           resume, drl_clock=clock)
-    return results, clock
-
-
-def run(cells, trials, seed, workers, out, resume) -> tuple:
-    cells_json = {name: cfg.to_json() for name, cfg in cells.items()}
-    with make_pool(min(workers, trials)) as pool:
-        futures = [pool.submit(seed_job, cells_json, seed + t, t, out, resume)
-                   for t in range(trials)]
-        try:
-            done = collect(futures)
-        except BaseException:
-            stop_workers(pool)
-            raise
-    results = {name: [d[0][name] for d in done] for name in cells}
-    return results, [d[1] for d in done]
-
-
 def rows_of(cells, results, seed) -> list:
     rows = []
     for name, cfg in cells.items():
@@ -119,14 +87,6 @@ def rows_of(cells, results, seed) -> list:
                              switch_return=r.switch_return, test_mean=r.test_mean,
                              sigma0=r.sigma0, episodes=len(r.returns), wall_seconds=r.wall_seconds))
     return rows
-
-
-def ci(values) -> str:
-    values = np.asarray(values, dtype=float)
-    if len(values) < 2 or not np.all(np.isfinite(values)):
-        return f"{np.mean(values):+.4f}" if len(values) else "-"
-    lo, hi = bootstrap_ci(values, np.random.default_rng(0))
-    return f"{values.mean():+.4f} [{lo:+.4f}, {hi:+.4f}]"
 
 
 def report(rows, fast=False) -> list:
@@ -143,10 +103,10 @@ def report(rows, fast=False) -> list:
         theta = [r["switch_return"] for r in cell_rows]
         diff = [r["max_return"] - ddpg[r["trial"]] for r in cell_rows]
         finite_theta = all(math.isfinite(v) for v in theta) and cell != "DDPG alone"
-        gain = ci(np.subtract(best, theta)) if finite_theta else "-"
-        print(f"{cell:<36} {ci(best):>32} "
+        gain = mean_ci(np.subtract(best, theta)) if finite_theta else "-"
+        print(f"{cell:<36} {mean_ci(best):>32} "
               f"{(f'{np.mean(theta):+.4f}' if finite_theta else '-'):>13} {gain:>32} "
-              f"{(ci(diff) if cell != 'DDPG alone' else '-'):>32}")
+              f"{(mean_ci(diff) if cell != 'DDPG alone' else '-'):>32}")
         lo, hi = bootstrap_ci(np.array(diff), np.random.default_rng(0)) if len(diff) > 1 else (0, 0)
         table.append((cell, float(np.mean(best)), float(np.mean(diff)), float(lo), float(hi)))
     best_cell = max(table, key=lambda row: row[1])
@@ -159,14 +119,6 @@ def report(rows, fast=False) -> list:
     return table
 
 
-def write_csv(path, rows) -> None:
-    with open(f"{path}.tmp", "w", newline="") as f:
-        writer = csv.DictWriter(f, COLUMNS)
-        writer.writeheader()
-        writer.writerows(rows)
-    os.replace(f"{path}.tmp", path)
-
-
 def read_csv(path) -> list:
     with open(path) as f:
         rows = list(csv.DictReader(f))
@@ -176,11 +128,6 @@ def read_csv(path) -> list:
         row["trial"], row["switch"] = int(row["trial"]), int(row["switch"])
         row["exploration"] = float(row["exploration"])
     return rows
-
-
-def load_results(cells, out, trials) -> dict:
-    return {name: [TrialResult.load(trial_files(folder(out, name), t)["stem"])
-                   for t in range(trials)] for name in cells}
 
 
 def generation_best(result: TrialResult) -> tuple:
@@ -292,13 +239,14 @@ def main():
     if args.replot:
         rows = read_csv(csv_path)
         trials = 1 + max(r["trial"] for r in rows)
-        results = load_results(cells, args.out, trials)
+        results = load_study(cells, args.out, trials)
     else:
         start = time.perf_counter()
-        results, clocks = run(cells, args.trials, args.seed, args.workers, args.out, args.resume)
+        results, clocks = run_study(cells, args.trials, args.seed, args.workers, args.out,
+                                    args.resume)
         wall = time.perf_counter() - start
         rows = rows_of(cells, results, args.seed)
-        write_csv(csv_path, rows)
+        write_rows(csv_path, rows, COLUMNS)
         with open(os.path.join(args.out, "drl_clock.json"), "w") as f:
             json.dump({"wall_seconds": wall, "drl_seconds_at_switch": clocks}, f, indent=1)
         lengths = [make_trial(cfg, args.seed).drl_length() for cfg in cells.values()]

@@ -41,8 +41,7 @@ import numpy as np
 
 from mini_drlcma import check_minatar
 from mini_drlcma.additions import with_additions
-from mini_drlcma.branching import run_branches
-from mini_drlcma.experiment import bootstrap_ci, collect, make_pool, stop_workers, trial_files
+from mini_drlcma.experiment import load_study, mean_ci, run_study, write_rows
 from mini_drlcma.results import TrialResult
 from mini_drlcma.runtime import PRESETS
 
@@ -77,33 +76,6 @@ def grid(fast: bool) -> dict:
     return cells
 
 
-def folder(out, cell):
-    return os.path.join(out, "".join(c if c.isalnum() else "_" for c in cell))
-
-
-def seed_job(cells_json, seed, trial, out, resume) -> dict:
-    """One seed's branches (in a worker): {cell: TrialResult}."""
-    from mini_drlcma.runtime import config_from_json
-    cells = {name: config_from_json(text) for name, text in cells_json.items()}
-    for name in cells:
-        os.makedirs(folder(out, name), exist_ok=True)
-    return run_branches(cells, seed, trial, lambda name: trial_files(folder(out, name), trial),
-                        resume)
-
-
-def run(cells, trials, seed, workers, out, resume) -> dict:
-    cells_json = {name: cfg.to_json() for name, cfg in cells.items()}
-    with make_pool(min(workers, trials)) as pool:
-        futures = [pool.submit(seed_job, cells_json, seed + t, t, out, resume)
-                   for t in range(trials)]
-        try:
-            done = collect(futures)
-        except BaseException:
-            stop_workers(pool)
-            raise
-    return {name: [d[name] for d in done] for name in cells}
-
-
 def last_window(result: TrialResult) -> float:
     """DQN's mean training return over the episodes ending in its last 50k frames."""
     ends, returns = np.array(result.drl_frames), np.array(result.returns[:len(result.drl_frames)])
@@ -127,14 +99,6 @@ def rows_of(cells, results, seed) -> list:
     return rows
 
 
-def write_csv(path, rows) -> None:
-    with open(f"{path}.tmp", "w", newline="") as f:
-        writer = csv.DictWriter(f, COLUMNS)
-        writer.writeheader()
-        writer.writerows(rows)
-    os.replace(f"{path}.tmp", path)
-
-
 def read_csv(path) -> list:
     with open(path) as f:
         rows = list(csv.DictReader(f))
@@ -146,11 +110,7 @@ def read_csv(path) -> list:
 
 
 def ci(values) -> str:
-    values = np.asarray(values, dtype=float)
-    if len(values) < 2:
-        return f"{np.mean(values):+.2f}" if len(values) else "-"
-    lo, hi = bootstrap_ci(values, np.random.default_rng(0))
-    return f"{values.mean():+.2f} [{lo:+.2f}, {hi:+.2f}]"
+    return mean_ci(values, digits=2)      # test returns of Breakout: two decimals
 
 
 def report(rows) -> dict:
@@ -279,15 +239,14 @@ def main():
     csv_path = os.path.join(args.out, "cells.csv")
     if args.replot:
         trials = 1 + int(max(r["trial"] for r in read_csv(csv_path)))
-        results = {name: [TrialResult.load(trial_files(folder(args.out, name), t)["stem"])
-                          for t in range(trials)] for name in cells}
+        results = load_study(cells, args.out, trials)
     else:
         start = time.perf_counter()
-        results = run(cells, args.trials, args.seed, args.workers, args.out, args.resume)
+        results, _ = run_study(cells, args.trials, args.seed, args.workers, args.out, args.resume)
         print(f"{len(cells)} cells x {args.trials} seeds in {time.perf_counter() - start:.0f} s")
     rows = rows_of(cells, results, args.seed)
     if not args.replot:
-        write_csv(csv_path, rows)
+        write_rows(csv_path, rows, COLUMNS)
     gains = report(rows)
     if args.fast:
         print("fast mode: tiny budgets; these returns compare with nothing")
