@@ -250,3 +250,24 @@ def test_table2_grid_is_the_issue_of_one_dqn_run_branched_by_frames():
     assert all(cfg.rescore_top == 5 and cfg.rescore_episodes == 20 and cfg.test_stages
                and cfg.cmaes_episodes is None and cfg.test_episodes == 100
                for cfg in cells.values())
+
+
+def test_table2_merges_the_rows_of_seeds_run_in_separate_folders(tmp_path):
+    spec = importlib.util.spec_from_file_location(
+        "table2", ROOT / "tutorials" / "10_table2_as_the_paper_ran_it.py")
+    tutorial = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(tutorial)
+
+    def write(name, seeds):
+        path = tmp_path / name
+        rows = [dict({key: 0 for key in tutorial.COLUMNS}, cell="switch 1, eps0 0.5",
+                     start="theta*", trial=t, seed=seed) for t, seed in enumerate(seeds)]
+        tutorial.write_rows(str(path), rows, tutorial.COLUMNS)
+        return str(path)
+
+    first, second = write("a.csv", [0, 1]), write("b.csv", [2, 3])
+    assert [r["seed"] for r in tutorial.merged_rows([first, second])] == [0, 1, 2, 3]
+    with pytest.raises(ValueError, match=r"--table: seed 1 is in both"):
+        tutorial.merged_rows([first, write("c.csv", [1, 4])])
+    with pytest.raises(ValueError, match=r"--table .*nope.csv: no such file"):
+        tutorial.merged_rows([first, str(tmp_path / "nope.csv")])

@@ -33,6 +33,7 @@ test gains over θ*).
 import argparse
 import csv
 import os
+import re
 import sys
 import time
 from dataclasses import replace
@@ -109,6 +110,22 @@ def read_csv(path) -> list:
     return rows
 
 
+def merged_rows(paths) -> list:
+    """The rows of several runs' ``cells.csv`` as one study (seeds run in separate folders,
+    e.g. with ``--seed``); a seed found in two files is an error."""
+    rows, files_of_seed = [], {}
+    for path in paths:
+        if not os.path.exists(path):
+            raise ValueError(f"--table {path}: no such file")
+        part = read_csv(path)
+        for seed in sorted({int(r["seed"]) for r in part}):
+            if seed in files_of_seed:
+                raise ValueError(f"--table: seed {seed} is in both {files_of_seed[seed]} and {path}")
+            files_of_seed[seed] = path
+        rows += part
+    return rows
+
+
 def ci(values) -> str:
     return mean_ci(values, digits=2)      # test returns of Breakout: two decimals
 
@@ -118,30 +135,30 @@ def report(rows) -> dict:
     by_cell = {}
     for row in rows:
         by_cell.setdefault(row["cell"], []).append(row)
-    print(f"\n{'cell':<34} {'θ* of its switch':>22} {'paper pick':>22} {'re-scored pick':>22} "
+    print(f"\n{'cell':<44} {'θ* of its switch':>22} {'paper pick':>22} {'re-scored pick':>22} "
           f"{'paper - θ* (paired)':>22} {'re-scored - θ*':>22} {'CMA-ES mean':>22}")
     gains = {}
     for cell, rs in by_cell.items():
         col = lambda key: np.array([r[key] for r in rs])  # noqa: E731
         theta, paper, rescored = col("theta_test"), col("paper_pick_test"), col("rescored_test")
-        print(f"{cell:<34} {ci(theta):>22} {ci(paper):>22} {ci(rescored):>22} "
+        print(f"{cell:<44} {ci(theta):>22} {ci(paper):>22} {ci(rescored):>22} "
               f"{ci(paper - theta):>22} {ci(rescored - theta):>22} {ci(col('cmaes_mean_test')):>22}")
         gains[cell] = (float(np.mean(paper - theta)), float(np.mean(rescored - theta)))
     one_m = max(r["switch_frames"] for r in rows)
     half = sorted({r["switch_frames"] for r in rows})[1]
-    dqn = {r["trial"]: r for r in by_cell[f"switch {int(one_m)}, eps0 0.5"]}
+    dqn = {r["seed"]: r for r in by_cell[f"switch {int(one_m)}, eps0 0.5"]}
     print(f"\nthe equal-budget control: DQN at {int(one_m)} frames against DQN({int(half)}) -> "
           f"CMA-ES(+{int(one_m - half)} frames), paired by seed")
-    print(f"{'':<34} {'DQN θ*':>22} {'DQN final networks':>22}")
-    print(f"{'DQN alone':<34} {ci([r['theta_test'] for r in dqn.values()]):>22} "
+    print(f"{'':<44} {'DQN θ*':>22} {'DQN final networks':>22}")
+    print(f"{'DQN alone':<44} {ci([r['theta_test'] for r in dqn.values()]):>22} "
           f"{ci([r['drl_final_test'] for r in dqn.values()]):>22}")
     for cell, rs in by_cell.items():
         if rs[0]["switch_frames"] != half or rs[0]["switch_frames"] + rs[0]["cmaes_budget"] != one_m:
             continue
         for pick, key in (("paper pick", "paper_pick_test"), ("re-scored", "rescored_test")):
-            theta = [r[key] - dqn[r["trial"]]["theta_test"] for r in rs]
-            final = [r[key] - dqn[r["trial"]]["drl_final_test"] for r in rs]
-            print(f"{cell + ', ' + pick:<34} {ci(theta):>22} {ci(final):>22}")
+            theta = [r[key] - dqn[r["seed"]]["theta_test"] for r in rs]
+            final = [r[key] - dqn[r["seed"]]["drl_final_test"] for r in rs]
+            print(f"{cell + ', ' + pick:<44} {ci(theta):>22} {ci(final):>22}")
     frames = {int(r["switch_frames"]): [] for r in rows}
     for r in rows:
         frames[int(r["switch_frames"])].append(r["drl_last_50k"])
@@ -150,13 +167,21 @@ def report(rows) -> dict:
     return gains
 
 
-def plot(cells, results, gains, out) -> None:
+def pyplot():
+    """matplotlib's pyplot (the plot extra), or None with a line saying so."""
     try:
         import matplotlib
         matplotlib.use("Agg")
         import matplotlib.pyplot as plt
     except ImportError:
         print("matplotlib is not installed: no figures")
+        return None
+    return plt
+
+
+def plot(cells, results, gains, out) -> None:
+    plt = pyplot()
+    if plt is None:
         return
     longest = max(cells, key=lambda name: cells[name].dqn.max_steps)
     fig, axes = plt.subplots(1, 2, figsize=(14, 4.5), sharey=True)
@@ -182,13 +207,22 @@ def plot(cells, results, gains, out) -> None:
     fig.tight_layout()
     fig.savefig(os.path.join(out, "table2_curves.png"), dpi=110)
     plt.close(fig)
-    switches = sorted({cfg.dqn.max_steps for n, cfg in cells.items() if n.count(",") == 1
-                       and "eps0" in n})
-    explorations = sorted({cfg.exploration for n, cfg in cells.items() if "eps0" in n})
+    plot_map(gains, out)
+    print(f"figure: {out}/table2_curves.png")
+
+
+def plot_map(gains, out) -> None:
+    """Switch × ε₀ of the mean test gains over θ*, for the paper's and the re-scored pick."""
+    plt = pyplot()
+    if plt is None:
+        return
+    cell = re.compile(r"switch (\d+), eps0 ([\d.]+)$")
+    grid = {(int(m[1]), float(m[2])): gain for name, gain in gains.items()
+            if (m := cell.match(name))}
+    switches, explorations = sorted({s for s, _ in grid}), sorted({e for _, e in grid})
     fig, axes = plt.subplots(1, 2, figsize=(11, 4))
     for ax, k, pick in zip(axes, (0, 1), ("paper pick", "re-scored pick")):
-        values = np.array([[gains[f"switch {s}, eps0 {e}"][k] for e in explorations]
-                           for s in switches])
+        values = np.array([[grid[s, e][k] for e in explorations] for s in switches])
         image = ax.imshow(values, cmap="RdBu", vmin=-abs(values).max(), vmax=abs(values).max())
         for i in range(len(switches)):
             for j in range(len(explorations)):
@@ -200,7 +234,7 @@ def plot(cells, results, gains, out) -> None:
     fig.tight_layout()
     fig.savefig(os.path.join(out, "table2_map.png"), dpi=110)
     plt.close(fig)
-    print(f"figures: {out}/table2_curves.png, table2_map.png")
+    print(f"figure: {out}/table2_map.png")
 
 
 def generation_curve(result: TrialResult, switch_frames: int, measure: str) -> tuple:
@@ -224,6 +258,9 @@ def main():
                         help="keep the finished branches in --out, run the others")
     parser.add_argument("--replot", action="store_true",
                         help="run nothing: table and figures from --out's files")
+    parser.add_argument("--table", nargs="+", metavar="CSV",
+                        help="run nothing: the table and table2_map.png (into --out) from these "
+                             "cells.csv files, one study whose seeds ran in several folders")
     parser.add_argument("--fast", action="store_true",
                         help="DQN for 3000 frames, CMA-ES 1500-3000, 2 seeds: seconds, to check "
                              "the experiment runs; its numbers compare with nothing")
@@ -232,6 +269,15 @@ def main():
         check_minatar("MinAtar/Breakout-v1")
     except ModuleNotFoundError as err:
         sys.exit(str(err))
+    if args.table:
+        try:
+            rows = merged_rows(args.table)
+        except ValueError as err:
+            print(f"error: {err}", file=sys.stderr)
+            sys.exit(2)
+        os.makedirs(args.out, exist_ok=True)
+        plot_map(report(rows), args.out)
+        return
     if args.fast:
         args.trials, args.out = min(args.trials, 2), os.path.join("runs", "tutorials", "table2_fast")
     cells = grid(args.fast)
