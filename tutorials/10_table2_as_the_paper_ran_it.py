@@ -27,6 +27,8 @@ test gains over θ*).
 
     python tutorials/10_table2_as_the_paper_ran_it.py --out runs/table2     # 4 seeds, 2 at a time
     python tutorials/10_table2_as_the_paper_ran_it.py --replot --out runs/table2
+    python tutorials/10_table2_as_the_paper_ran_it.py --seed 2 --trials 2 --out runs/table2_more   # seeds 2, 3
+    python tutorials/10_table2_as_the_paper_ran_it.py --table runs/table2/cells.csv runs/table2_more/cells.csv --out runs/table2_all
     python tutorials/10_table2_as_the_paper_ran_it.py --fast                # seconds (the tests)
 """
 
