@@ -23,8 +23,8 @@ What to expect (docs/results.md, "Reproducing the paper"; 10 trials): with
 ``paper`` (this package's DDPG as the paper describes it) DDPG alone is the
 best arm (about −0.39) and DDPG(50) → CMA-ES(0.5) ends near −0.73; with
 ``released-code`` (what the authors' code does, the (B, B) TD target first)
-DDPG alone drops to about −0.77 and the fine-tuned arms learn faster than it
-(Fig. 3), but their maximum returns (about −0.69 to −0.78) overlap DDPG
+DDPG alone drops to about −0.86 and the fine-tuned arms learn faster than it
+(Fig. 3), but their maximum returns (about −0.86 to −0.95) overlap DDPG
 alone's. ``--td-target`` swaps only the TD target (the ablations).
 
 With ``--discrete`` it runs the discrete-action version instead: DQN alone vs
