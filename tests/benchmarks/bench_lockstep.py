@@ -4,7 +4,9 @@ For MinAtar Breakout (the pixel experiment's CMA-ES phase: the frozen conv
 encoder with the distilled hidden layer, a 128 → 3 head, λ = 21) and Magman
 (all 4868 actor parameters, λ = 29), one process, one BLAS thread: env frames
 per second of ``Trial.score`` (one by one), ``lockstep_episodes``, and one by one
-again, on the same candidates and seeds.
+again, on the same candidates and seeds; then the episodes' lengths and how many
+episodes a lockstep step plays on average (a generation's episodes end at
+different frames, so its last steps play few).
 
     python tests/benchmarks/bench_lockstep.py [--generations 3] [--minatar-frames 50000]
 
@@ -53,19 +55,27 @@ def measure(name, t, generations):
         return env
     t.env = count_steps(t.env)
     envs = [count_steps(e) for e in envs]
+    populations = []
+    for _ in range(generations):
+        populations.append(t.es.ask())
+        t.es._asked = None
     rows = []
     for label, play in (("one by one", t.score),
                         ("lockstep", lambda X, s: lockstep_episodes(envs, t.policy, X, s)),
                         ("one by one again", t.score)):
-        counting[0], start = 0, time.perf_counter()
-        for g in range(generations):
-            X = t.es.ask()
-            play(X, rollout_seeds(0, g, len(X)).reshape(len(X), 1))
-            t.es._asked = None
+        counting[0], start, lengths = 0, time.perf_counter(), []
+        for g, X in enumerate(populations):
+            _, frames = play(X, rollout_seeds(0, g, len(X)).reshape(len(X), 1))
+            lengths.append(frames.ravel())
         rows.append((label, counting[0] / (time.perf_counter() - start)))
     serial = (rows[0][1] + rows[2][1]) / 2
     print(f"{name}: " + ", ".join(f"{label} {fps:,.0f} frames/s" for label, fps in rows)
           + f"; lockstep / one by one: {rows[1][1] / serial:.2f}x")
+    # a lockstep step plays every episode still running: as episodes end, fewer share a pass
+    batch = np.mean([f.sum() / f.max() for f in lengths])
+    print(f"  episode lengths: median {np.median(np.concatenate(lengths)):.0f}, longest "
+          f"{max(f.max() for f in lengths)} frames; episodes per lockstep step on average "
+          f"{batch:.1f} of {len(lengths[0])}")
 
 
 if __name__ == "__main__":
