@@ -9,7 +9,7 @@ Reading order. The paper's path, in the order data flows (it holds the
 method as the paper states it and nothing else):
 
 1. ``magman``       the Magman environment: its equations of motion, pymunk, gymnasium API
-2. ``mlp``          MLP with manual backprop, layer norm, activations, losses
+2. ``mlp``, ``losses``  MLP with manual backprop, layer norm, activations; losses
 3. ``optim``        Adam and per-tensor gradient clipping
 4. ``policy``       the split π = h(g(o)): encoder θ_s and head θ_a
 5. ``replay``       the experience replay buffer

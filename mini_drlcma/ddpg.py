@@ -42,7 +42,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from .learner import History, check_box, check_config, drl_episodes
-from .mlp import MLP, ParamVector, huber
+from .losses import huber
+from .mlp import MLP, ParamVector
 from .optim import Adam, clip_flat_by_norm
 from .param_noise import AdaptiveSigma, ddpg_distance, perturb
 from .policy import Policy, action_scale, scale_action

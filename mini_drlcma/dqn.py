@@ -39,7 +39,8 @@ import gymnasium as gym
 import numpy as np
 
 from .learner import History, check_box, check_config, drl_episodes
-from .mlp import MLP, ParamVector, huber, l2_penalty, softmax_cross_entropy
+from .losses import huber, l2_penalty, softmax_cross_entropy
+from .mlp import MLP, ParamVector
 from .optim import Adam, clip_by_norm
 from .param_noise import AdaptiveSigma, perturb
 from .policy import Policy

@@ -3,7 +3,8 @@
 Parameters live in a plain ``dict`` of arrays, never inside the network
 object; ``forward`` returns a cache and ``backward`` takes it, so nothing is
 hidden between calls. Each building block (dense layer, layer norm,
-activation, loss) has its forward and backward rules side by side. The
+activation) has its forward and backward rules side by side; the losses,
+with their gradients, are in :mod:`mini_drlcma.losses`. The
 maths runs in the dtype of the parameters: float64 for gradient checks and
 the exercises, float32 for training (the agents' ``dtype`` field).
 
@@ -334,66 +335,3 @@ class ParamVector:
     def flat(self, grads: dict) -> np.ndarray:
         """``grads`` (keyed like ``views``) as one vector in the order of ``vector``."""
         return np.concatenate([grads[k].ravel() for k in self.views])
-
-
-
-# --- losses: value and gradient w.r.t. the prediction, mean over the batch ---
-
-def _check_pair(pred, target):
-    if np.shape(pred) != np.shape(target):
-        raise ValueError(f"pred and target must have the same shape, "
-                         f"got {np.shape(pred)} and {np.shape(target)}")
-
-
-def huber(pred: np.ndarray, target: np.ndarray, delta: float = 1.0):
-    """Huber loss, mean over elements: ½e² if |e| ≤ δ else δ(|e| − ½δ).
-
-    Returns ``(loss, dpred)``; ``pred`` and ``target`` have the same shape.
-    """
-    _check_pair(pred, target)
-    err = pred - target
-    abs_err = np.abs(err)
-    quad = np.minimum(abs_err, delta)
-    loss = np.mean(0.5 * quad * quad + delta * (abs_err - quad))
-    return loss, np.clip(err, -delta, delta) / err.size
-
-
-def squared_error(pred: np.ndarray, target: np.ndarray):
-    """Mean of ½(pred − target)². Returns ``(loss, dpred)``."""
-    _check_pair(pred, target)
-    err = pred - target
-    return 0.5 * np.mean(err * err), err / err.size
-
-
-def softmax(logits: np.ndarray) -> np.ndarray:
-    """Row-wise softmax of a (B, K) array, computed stably."""
-    e = np.exp(logits - logits.max(axis=1, keepdims=True))
-    return e / e.sum(axis=1, keepdims=True)
-
-
-def softmax_cross_entropy(logits: np.ndarray, labels: np.ndarray):
-    """Mean negative log-likelihood of integer ``labels`` (B,) under softmax(logits (B, K)).
-
-    Returns ``(loss, dlogits)`` with ``dlogits = (softmax − onehot) / B``.
-    """
-    if logits.ndim != 2 or np.shape(labels) != (logits.shape[0],):
-        raise ValueError(f"logits must be (B, K) and labels (B,), "
-                         f"got {logits.shape} and {np.shape(labels)}")
-    batch = logits.shape[0]
-    rows = np.arange(batch)
-    shifted = logits - logits.max(axis=1, keepdims=True)
-    log_z = np.log(np.exp(shifted).sum(axis=1))
-    loss = np.mean(log_z - shifted[rows, labels])
-    dlogits = softmax(logits)
-    dlogits[rows, labels] -= 1.0
-    return loss, dlogits / batch
-
-
-def l2_penalty(params: dict, coef: float, keys=None):
-    """``coef · Σ ‖p‖²`` over ``keys`` (default: the weight matrices ``W*``).
-
-    Returns ``(loss, grads)``; ``grads`` holds ``2·coef·p`` for those keys only.
-    """
-    keys = [k for k in params if k.startswith("W")] if keys is None else list(keys)
-    loss = coef * sum(float(np.sum(params[k] ** 2)) for k in keys)
-    return loss, {k: 2.0 * coef * params[k] for k in keys}

@@ -39,7 +39,8 @@ import numpy as np
 
 from .additions import AdditionsConfig, AdditionsTrial
 from .ddpg import DDPG, DDPGConfig, td_targets
-from .mlp import flatten, huber
+from .losses import huber
+from .mlp import flatten
 from .param_noise import Calibration, calibrate_sigma, ddpg_distance, head_distance, perturb
 from .policy import scale_action
 from .seeds import episode_seed

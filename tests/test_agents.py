@@ -8,7 +8,8 @@ import mini_drlcma  # noqa: F401
 from mini_drlcma.ddpg import DDPG, DDPGConfig, actor_gradient, train_ddpg
 from mini_drlcma.dqn import DQN, DQNConfig, td_target, train_dqn
 from mini_drlcma.evaluate import evaluate, rollout
-from mini_drlcma.mlp import MLP, softmax_cross_entropy
+from mini_drlcma.losses import softmax_cross_entropy
+from mini_drlcma.mlp import MLP
 from mini_drlcma.param_noise import (AdaptiveSigma, calibrate_sigma, ddpg_distance,
                                      dqn_distance, head_distance, perturb)
 from mini_drlcma.results import load_policy, save_policy

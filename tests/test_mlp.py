@@ -5,8 +5,8 @@ import zlib
 import numpy as np
 import pytest
 
-from mini_drlcma.mlp import (MLP, flatten, huber, l2_penalty, layer_norm, softmax_cross_entropy,
-                             squared_error, unflatten)
+from mini_drlcma.losses import huber, l2_penalty, softmax_cross_entropy, squared_error
+from mini_drlcma.mlp import MLP, flatten, layer_norm, unflatten
 
 
 def numeric_grad(f, x, h=1e-6):

@@ -10,7 +10,7 @@ import pytest
 import mini_drlcma  # noqa: F401
 from mini_drlcma.__main__ import main
 from mini_drlcma.ddpg import DDPG, DDPGConfig, td_targets
-from mini_drlcma.mlp import huber
+from mini_drlcma.losses import huber
 from mini_drlcma.released_code import (RELEASED_CODE, ReleasedCodeConfig, ReleasedCodeDDPG,
                                        ReleasedCodeDDPGConfig, ReleasedCodeTrial,
                                        broadcast_critic_loss, broadcast_td_targets)

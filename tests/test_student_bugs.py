@@ -12,7 +12,8 @@ from mini_drlcma.ddpg import DDPG, DDPGConfig, soft_update
 from mini_drlcma.dqn import DQN, DQNConfig
 from mini_drlcma.config import FinetuneConfig
 from mini_drlcma.finetune import Trial
-from mini_drlcma.mlp import MLP, ParamVector, huber
+from mini_drlcma.losses import huber
+from mini_drlcma.mlp import MLP, ParamVector
 from mini_drlcma.optim import Adam, clip_by_norm
 from mini_drlcma.param_noise import AdaptiveSigma, calibrate_sigma, head_distance, perturb
 from mini_drlcma.results import load_policy, save_policy

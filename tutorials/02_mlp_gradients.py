@@ -14,7 +14,8 @@ import argparse
 
 import numpy as np
 
-from mini_drlcma.mlp import MLP, squared_error
+from mini_drlcma.losses import squared_error
+from mini_drlcma.mlp import MLP
 from mini_drlcma.optim import Adam
 
 

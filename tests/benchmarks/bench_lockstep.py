@@ -71,7 +71,8 @@ def measure(name, t, generations):
     serial = (rows[0][1] + rows[2][1]) / 2
     print(f"{name}: " + ", ".join(f"{label} {fps:,.0f} frames/s" for label, fps in rows)
           + f"; lockstep / one by one: {rows[1][1] / serial:.2f}x")
-    # a lockstep step plays every episode still running: as episodes end, fewer share a pass
+    # every mode plays the same episodes, so the last mode's lengths stand for all; a lockstep
+    # step plays every episode still running: as episodes end, fewer share a pass
     batch = np.mean([f.sum() / f.max() for f in lengths])
     print(f"  episode lengths: median {np.median(np.concatenate(lengths)):.0f}, longest "
           f"{max(f.max() for f in lengths)} frames; episodes per lockstep step on average "
