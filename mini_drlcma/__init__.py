@@ -89,13 +89,20 @@ def make_minatar(game: str):
     and keeps that action across ``reset``: an episode's first frame could
     repeat the last action of whatever episode the env object played before.
     Cleared at every reset, each episode depends on its seed alone, whichever
-    env plays it (one by one, in lockstep, in a worker, in a branch)."""
+    env plays it (one by one, in lockstep, in a worker, in a branch).
+
+    A seed reseeds the game's generator in place: MinAtar's own ``seed`` builds a
+    new ``RandomState`` (about 0.1 ms, more than a few frames of play), and
+    reseeding the one it has gives the same numbers (the test checks)."""
     from minatar.gym import BaseEnv
 
     class FreshStickyAction(BaseEnv):
         def reset(self, seed=None, options=None):
             self.game.last_action = 0
-            return super().reset(seed=seed, options=options)
+            if seed is not None:
+                self.game.random.seed(seed)
+                self.game.env.random = self.game.random   # as MinAtar's seed: one generator
+            return super().reset(options=options)
     return FreshStickyAction(game, use_minimal_action_set=True)
 
 

@@ -76,3 +76,28 @@ def test_minatar_episodes_depend_on_their_seed_alone_whatever_the_env_played_bef
             np.testing.assert_array_equal(together[0], one_by_one[0])
             np.testing.assert_array_equal(together[1], one_by_one[1])
         t.es.tell(X, -one_by_one[0].ravel())
+
+
+def test_a_seeded_minatar_reset_plays_the_episode_minatar_seeds_itself():
+    import mini_drlcma
+    if not mini_drlcma.MINATAR_INSTALLED:
+        pytest.skip("needs the minatar extra")
+    from minatar import Environment
+    # the reset reseeds the game's generator in place; MinAtar's own seed() makes a new
+    # one: the same frames, rewards and ends, episode after episode on one env object
+    env = make_env(PixelConfig(env_id="MinAtar/Breakout-v1", algo="dqn"))
+    minimal = Environment("breakout").minimal_action_set()
+    actions = np.random.default_rng(0).integers(0, 3, 400)
+    for seed in (5, 17, 5):
+        reference = Environment("breakout")
+        reference.seed(seed)
+        reference.reset()
+        obs, _ = env.reset(seed=seed)
+        np.testing.assert_array_equal(obs, reference.state())
+        for a in actions:
+            obs, reward, terminated, _, _ = env.step(int(a))
+            ref_reward, ref_done = reference.act(minimal[a])
+            np.testing.assert_array_equal(obs, reference.state())
+            assert (reward, terminated) == (ref_reward, ref_done)
+            if ref_done:
+                break
