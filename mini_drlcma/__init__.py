@@ -92,7 +92,7 @@ def make_minatar(game: str):
     env plays it (one by one, in lockstep, in a worker, in a branch).
 
     A seed reseeds the game's generator in place: MinAtar's own ``seed`` builds a
-    new ``RandomState`` (about 0.1 ms, more than a few frames of play), and
+    new ``RandomState`` (about 0.1 ms, the time of a few frames of play), and
     reseeding the one it has gives the same numbers (the test checks)."""
     from minatar.gym import BaseEnv
 

@@ -50,18 +50,19 @@ def lockstep_episodes(envs: list, policy, X: np.ndarray, seeds: np.ndarray) -> t
     heads = stack_heads(policy, np.repeat(X, k, axis=0))           # episode e: candidate e // K
     seeds = seeds.ravel()
     obs = [env.reset(seed=int(s))[0] for env, s in zip(envs, seeds)]
-    totals, frames = [0.0] * len(seeds), np.zeros(len(seeds), dtype=np.int64)
+    totals, frames = [0.0] * len(seeds), [0] * len(seeds)
     running = np.arange(len(seeds))
     while running.size:
         features = policy.features(np.asarray([obs[e] for e in running], dtype=policy.dtype))
         outputs = stacked_forward(policy.head, {name: p[running] for name, p in heads.items()},
                                   features)                         # (running, n_out)
         still = []
-        for e, out in zip(running.tolist(), outputs):
-            obs[e], reward, terminated, truncated, _ = envs[e].step(policy.to_env(out))
+        for e, action in zip(running.tolist(), policy.to_env_rows(outputs)):
+            obs[e], reward, terminated, truncated, _ = envs[e].step(action)
             totals[e] += float(reward)
             frames[e] += 1
             if not (terminated or truncated):
                 still.append(e)
         running = np.array(still, dtype=np.int64)
-    return np.array(totals).reshape(n_candidates, k), frames.reshape(n_candidates, k)
+    return (np.array(totals).reshape(n_candidates, k),
+            np.array(frames, dtype=np.int64).reshape(n_candidates, k))
