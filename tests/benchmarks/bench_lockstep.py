@@ -3,12 +3,14 @@
 For MinAtar Breakout (the pixel experiment's CMA-ES phase: the frozen conv
 encoder with the distilled hidden layer, a 128 → 3 head, λ = 21) and Magman
 (all 4868 actor parameters, λ = 29), one process, one BLAS thread: env frames
-per second of ``Trial.score`` (one by one), ``lockstep_episodes``, and one by one
-again, on the same candidates and seeds; then the episodes' lengths and how many
-episodes a lockstep step plays on average (a generation's episodes end at
-different frames, so its last steps play few).
+per second of ``Trial.score`` (one by one) and ``lockstep_episodes``, on the same
+candidates and seeds. The two modes take turns, generation by generation, so
+that a change in the machine's speed during the run touches both alike; the
+ratio of each generation's two times is printed as its median and range. Then
+the episodes' lengths and how many episodes a lockstep step plays on average (a
+generation's episodes end at different frames, so its last steps play few).
 
-    python tests/benchmarks/bench_lockstep.py [--generations 3] [--minatar-frames 50000]
+    python tests/benchmarks/bench_lockstep.py [--generations 10] [--minatar-frames 50000]
 
 DQN is trained for ``--minatar-frames`` frames first, so that the candidates
 play episodes of a realistic length (an untrained policy loses the ball within
@@ -59,20 +61,23 @@ def measure(name, t, generations):
     for _ in range(generations):
         populations.append(t.es.ask())
         t.es._asked = None
-    rows = []
-    for label, play in (("one by one", t.score),
-                        ("lockstep", lambda X, s: lockstep_episodes(envs, t.policy, X, s)),
-                        ("one by one again", t.score)):
-        counting[0], start, lengths = 0, time.perf_counter(), []
-        for g, X in enumerate(populations):
+    modes = {"one by one": t.score,
+             "lockstep": lambda X, s: lockstep_episodes(envs, t.policy, X, s)}
+    seconds, frames_played, lengths = {m: [] for m in modes}, {m: 0 for m in modes}, []
+    for g, X in enumerate(populations):
+        for mode, play in modes.items():
+            counting[0], start = 0, time.perf_counter()
             _, frames = play(X, rollout_seeds(0, g, len(X)).reshape(len(X), 1))
-            lengths.append(frames.ravel())
-        rows.append((label, counting[0] / (time.perf_counter() - start)))
-    serial = (rows[0][1] + rows[2][1]) / 2
-    print(f"{name}: " + ", ".join(f"{label} {fps:,.0f} frames/s" for label, fps in rows)
-          + f"; lockstep / one by one: {rows[1][1] / serial:.2f}x")
-    # every mode plays the same episodes, so the last mode's lengths stand for all; a lockstep
-    # step plays every episode still running: as episodes end, fewer share a pass
+            seconds[mode].append(time.perf_counter() - start)
+            frames_played[mode] += counting[0]
+        lengths.append(frames.ravel())   # both modes play the same episodes
+    fps = {m: frames_played[m] / sum(seconds[m]) for m in modes}
+    ratios = np.array(seconds["one by one"]) / np.array(seconds["lockstep"])
+    print(f"{name}: one by one {fps['one by one']:,.0f} frames/s, lockstep "
+          f"{fps['lockstep']:,.0f} frames/s; lockstep / one by one: "
+          f"{fps['lockstep'] / fps['one by one']:.2f}x (per generation: median "
+          f"{np.median(ratios):.2f}x, {ratios.min():.2f}x to {ratios.max():.2f}x)")
+    # a lockstep step plays every episode still running: as episodes end, fewer share a pass
     batch = np.mean([f.sum() / f.max() for f in lengths])
     print(f"  episode lengths: median {np.median(np.concatenate(lengths)):.0f}, longest "
           f"{max(f.max() for f in lengths)} frames; episodes per lockstep step on average "
@@ -82,7 +87,7 @@ def measure(name, t, generations):
 if __name__ == "__main__":
     parser = argparse.ArgumentParser(description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--generations", type=int, default=3)
+    parser.add_argument("--generations", type=int, default=10)
     parser.add_argument("--minatar-frames", type=int, default=50_000)
     args = parser.parse_args()
     magman = FinetuneConfig(switch_episode=3, test_episodes=1, ddpg=DDPGConfig(warmup_steps=100))
