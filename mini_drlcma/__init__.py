@@ -93,7 +93,7 @@ def make_minatar(game: str):
 
     A seed reseeds the game's generator in place: MinAtar's own ``seed`` builds a
     new ``RandomState`` (about 0.1 ms, the time of a few frames of play), and
-    reseeding the one it has gives the same numbers (the test checks)."""
+    reseeding the one it has gives the same numbers (tests/test_lockstep.py checks)."""
     from minatar.gym import BaseEnv
 
     class FreshStickyAction(BaseEnv):
