@@ -99,10 +99,12 @@ def make_minatar(game: str):
     class FreshStickyAction(BaseEnv):
         def reset(self, seed=None, options=None):
             self.game.last_action = 0
+            return super().reset(seed=seed, options=options)
+
+        def seed(self, seed=None):          # BaseEnv.reset calls it for a seeded reset
             if seed is not None:
                 self.game.random.seed(seed)
                 self.game.env.random = self.game.random   # as MinAtar's seed: one generator
-            return super().reset(options=options)
     return FreshStickyAction(game, use_minimal_action_set=True)
 
 
