@@ -5,10 +5,11 @@ learns at c₁ ≈ 8e-8 per generation, far too slowly for a 2000-episode
 budget; keeping C diagonal lets the rates grow by (n + 2)/3 and makes a
 generation O(n) in time and memory, as pycma's ``CMA_diagonal=True``.
 
-:class:`SepCMAES` overrides five steps of :class:`~mini_drlcma.cmaes.CMAES`:
-the learning rates, C₀ (its diagonal), the decomposition (a diagonal C is its own: D = sqrt(C),
-B = I), the sampling and whitening (y = D z, z = y / D), and the covariance
-update (only C's diagonal). ``tell`` is the same code.
+:class:`SepCMAES` overrides four steps of :class:`~mini_drlcma.cmaes.CMAES`:
+the learning rates, C₀ (its diagonal), the decomposition (a diagonal C is its own:
+D = sqrt(C), and B stays None, the base class's B = I, so that sampling and
+whitening are y = D z and z = y / D), and the covariance update (only C's
+diagonal). ``tell`` is the same code.
 """
 
 from __future__ import annotations
@@ -38,13 +39,6 @@ class SepCMAES(CMAES):
 
     def _update_eigen(self) -> None:
         self.D = np.sqrt(self.C)                           # B = I
-
-    def directions(self, Z):
-        return Z * self.D
-
-    def whiten(self, Y, w_mu):
-        Z = Y / self.D
-        return Z, w_mu @ Z[:len(w_mu)]
 
     def add_to_covariance(self, vectors, coefs):
         self.C += coefs @ (vectors * vectors)              # the diagonal of Σ_k c_k v_k v_kᵀ

@@ -218,6 +218,24 @@ def test_same_seed_same_trajectory_and_other_seed_differs():
     assert not np.array_equal(a[-1][1], c[-1][1])
 
 
+def test_the_identity_before_the_first_eigendecomposition_is_skipped_bit_for_bit():
+    n = 400                                       # eigen_every = 3
+    skipped, multiplied = CMAES(np.ones(n), 0.5, seed=4), CMAES(np.ones(n), 0.5, seed=4)
+    multiplied.B = np.eye(n)                      # B = I as a matrix: every product done
+    every = skipped.strategy.eigen_every
+    assert every > 1
+    for generation in range(every + 3):
+        X, X_multiplied = skipped.ask(), multiplied.ask()
+        assert (skipped.B is None) == (generation < every)   # the first eigh, then as before
+        np.testing.assert_array_equal(X, X_multiplied)
+        fx = [rosenbrock(x) for x in X]
+        skipped.tell(X, fx)
+        multiplied.tell(X_multiplied, fx)
+        for name in ("mean", "C", "p_sigma", "p_c"):
+            np.testing.assert_array_equal(getattr(skipped, name), getattr(multiplied, name))
+        assert skipped.sigma == multiplied.sigma
+
+
 @pytest.mark.parametrize("mid_generation", [False, True])
 def test_resume_from_saved_state_is_bit_identical(tmp_path, mid_generation):
     es = CMAES(np.ones(N), 0.5, seed=5, popsize=8)

@@ -35,7 +35,8 @@ def check(fn=mean_and_path) -> bool:
         for _ in range(8):
             mean, sigma, p_sigma = es.mean.copy(), es.sigma, es.p_sigma.copy()
             X = es.ask()
-            B, D = es.B.copy(), es.D.copy()  # the eigendecomposition this generation sampled with
+            # the eigendecomposition this generation sampled with (B None: B = I, not stored)
+            B, D = (np.eye(6) if es.B is None else es.B.copy()), es.D.copy()
             fx = np.array([f(x) for x in X])
             Y_sorted = es._asked[1][np.argsort(fx, kind="stable")]
             new_mean, new_path = fn(mean, sigma, p_sigma, Y_sorted, es.strategy, B, D)
