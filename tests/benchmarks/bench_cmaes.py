@@ -88,6 +88,26 @@ def generation_time(n, generations):
           f"({eig_time:.1f} s in ask() calls that refreshed B, D); peak RSS {peak_gb:.2f} GB")
 
 
+def identity_skip_time(n, generations):
+    """Seconds per generation before the first eigendecomposition, B = I skipped (B None,
+    as CMAES starts) against B = I stored and multiplied, the two taking turns."""
+    skipped, multiplied = CMAES(np.zeros(n), 0.1, seed=0), CMAES(np.zeros(n), 0.1, seed=0)
+    multiplied.B = np.eye(n)
+    generations = min(generations, skipped.strategy.eigen_every)
+    seconds = {"skipped": 0.0, "multiplied": 0.0}
+    for _ in range(generations):
+        for name, es in (("skipped", skipped), ("multiplied", multiplied)):
+            t = time.perf_counter()
+            X = es.ask()
+            es.tell(X, np.sum(X * X, axis=1))
+            seconds[name] += time.perf_counter() - t
+    assert np.array_equal(skipped.C, multiplied.C)
+    print(f"first {generations} generations (before the first eigendecomposition): "
+          f"B = I skipped {seconds['skipped'] / generations:.3f} s per generation, "
+          f"multiplied {seconds['multiplied'] / generations:.3f} s; "
+          f"ratio {seconds['multiplied'] / seconds['skipped']:.2f}x (the same C)")
+
+
 if __name__ == "__main__":
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--seeds", type=int, default=7)
@@ -103,3 +123,4 @@ if __name__ == "__main__":
     if not args.skip_convergence:
         convergence(args.seeds)
     generation_time(args.big_n, args.generations)
+    identity_skip_time(args.big_n, args.generations)
