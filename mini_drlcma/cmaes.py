@@ -152,8 +152,9 @@ class CMAES:
 
     def directions(self, Z: np.ndarray) -> np.ndarray:
         """y_k = B D z_k ~ N(0, C) for the rows of Z (λ, n)."""
-        Y = Z * self.D
-        return Y if self.B is None else Y @ self.B.T                 # (λ, n) @ (n, n)
+        if self.B is None:                                           # B = I: y_k = D z_k
+            return Z * self.D
+        return (Z * self.D) @ self.B.T                               # (λ, n) @ (n, n)
 
     # --- the update -------------------------------------------------------
 
@@ -219,9 +220,11 @@ class CMAES:
         """(Z, C^{-1/2} ⟨y⟩_w): the rows of Y (λ, n) as z_i = D⁻¹ Bᵀ y_i (so ‖z_i‖ is the
         Mahalanobis length of y_i), and C^{-1/2} = B D⁻¹ Bᵀ applied to the weighted mean of
         the best μ rows with weights ``w_mu``. C^{-1/2} itself is never formed."""
-        Z = (Y if self.B is None else Y @ self.B) / self.D      # (λ, n) @ (n, n)
-        z_w = w_mu @ Z[:len(w_mu)]
-        return Z, z_w if self.B is None else self.B @ z_w       # C^{-1/2} ⟨y⟩_w = B z_w
+        if self.B is None:                                      # B = I: z_i = y_i / D
+            Z = Y / self.D
+            return Z, w_mu @ Z[:len(w_mu)]
+        Z = (Y @ self.B) / self.D                               # (λ, n) @ (n, n)
+        return Z, self.B @ (w_mu @ Z[:len(w_mu)])               # C^{-1/2} ⟨y⟩_w = B z_w
 
     def add_to_covariance(self, vectors: np.ndarray, coefs: np.ndarray) -> None:
         """C += Σ_k coefs_k v_k v_kᵀ for the rows v_k of ``vectors`` (λ+1, n)."""
