@@ -22,22 +22,26 @@ method as the paper states it and nothing else):
 12. ``config``      the configuration of one run
 13. ``finetune``    the method: DRL → switch → CMA-ES → test (``run_method``)
 
-Around it, each variant in a module of its own, extending the paper's classes
-by subclasses that override one step each, then the bookkeeping:
+The variants (``mini_drlcma.variants``), each extending the paper's classes
+by subclasses that override whole steps of the method:
 
-14. ``seeds``         the seed streams every random number comes from
-15. ``results``       what a trial produced; result and policy files
-16. ``additions``     sep-CMA-ES, a fixed σ₀, a zero head, the re-scored pick (not in the paper)
-17. ``sep_cmaes``     sep-CMA-ES: a diagonal covariance
-18. ``released_code`` what the authors' released code does differently
-19. ``conv``          a convolution (im2col) for image observations
-20. ``distill``       the distilled policy head ([dB20] sec. 5, Atari)
-21. ``pixels``        the pixel variant: DQN on images, the distilled head, MinAtar
-22. ``runtime``       variants by name, worker processes, checkpoints, presets
-23. ``lockstep``      a CMA-ES generation's episodes played together
-24. ``branching``     several switch points (episodes or frames) from one DRL run
-25. ``experiment``    trials in worker processes, their files and plots
-26. ``__main__``      ``python -m mini_drlcma``: the main job and the experiments
+14. ``variants.additions``     sep-CMA-ES, a fixed σ₀, a zero head, the re-scored pick (not in the paper)
+15. ``variants.sep_cmaes``     sep-CMA-ES: a diagonal covariance
+16. ``variants.released_code`` what the authors' released code does differently
+17. ``variants.conv``          a convolution (im2col) for image observations
+18. ``variants.distill``       the distilled policy head ([dB20] sec. 5, Atari)
+19. ``variants.pixels``        the pixel variant: DQN on images, the distilled head, MinAtar
+
+The study machinery (``mini_drlcma.study``), which runs trials and keeps their files:
+
+20. ``study.results``     a trial's result and policy files
+21. ``study.lockstep``    a CMA-ES generation's episodes played together
+22. ``study.runtime``     variants by name, worker processes, checkpoints, presets
+23. ``study.branching``   several switch points (episodes or frames) from one DRL run
+24. ``study.experiment``  trials in worker processes, their tables and plots
+25. ``__main__``          ``python -m mini_drlcma``: the main job and the experiments
+
+No module of the paper's path imports from ``variants`` or ``study``.
 
 References (the keys cited in comments throughout the code):
 

@@ -33,12 +33,12 @@ import gymnasium as gym
 import numpy as np
 
 from . import MAGMAN_ID, check_minatar
-from .experiment import plot_learning_curve, run_trials, trial_files, write_results
-from .additions import with_additions
+from .study.experiment import plot_learning_curve, run_trials, trial_files, write_results
+from .variants.additions import with_additions
 from .config import FinetuneConfig
 from .finetune import make_env
-from .results import write_json_atomic
-from .runtime import PRESETS, checkpoint_generation, config_from_json
+from .study.results import write_json_atomic
+from .study.runtime import PRESETS, checkpoint_generation, config_from_json
 
 RESULT_FILES = ("episodes.csv", "summary.json", "config.json")
 # The main job's budget (no --preset): half the paper's 2000 episodes, so that it finishes in

@@ -3,7 +3,7 @@
 The (μ/μ_W, λ)-CMA-ES with active covariance update (negative recombination
 weights), cumulative step-size adaptation (CSA) and a lazy
 eigendecomposition, as in pycma — the implementation the paper uses
-([dB20] sec. 4.4). Read it beside [H16], "Algorithm summary" (eqs. 38–58).
+([dB20] sec. 5). Read it beside [H16], "Algorithm summary" (eqs. 38–58).
 
 Usage::
 
@@ -16,7 +16,7 @@ Usage::
 The search distribution is N(m, σ² C) with C = B D² Bᵀ (B orthonormal
 eigenvectors, D the square roots of the eigenvalues).
 
-sep-CMA-ES (a diagonal C) is :class:`mini_drlcma.sep_cmaes.SepCMAES`, a
+sep-CMA-ES (a diagonal C) is :class:`mini_drlcma.variants.sep_cmaes.SepCMAES`, a
 subclass that overrides the sampling and the covariance update below.
 
 Differences from the paper's pycma

@@ -4,8 +4,8 @@
 DRL learner's own config (``ddpg`` or ``dqn``), the switch and the CMA-ES
 phase; ``to_json``/``from_json`` carry it into worker processes,
 checkpoints and ``config.json``. A variant's configuration is a subclass
-that adds its own fields (:mod:`mini_drlcma.additions`,
-:mod:`mini_drlcma.released_code`, :mod:`mini_drlcma.pixels`); its
+that adds its own fields (:mod:`mini_drlcma.variants.additions`,
+:mod:`mini_drlcma.variants.released_code`, :mod:`mini_drlcma.variants.pixels`); its
 :attr:`variant` name, written into the JSON, says which it is.
 """
 
@@ -23,7 +23,8 @@ from .dqn import DQNConfig
 
 @dataclass(frozen=True)
 class FinetuneConfig:
-    """One run of the method; defaults are the paper's Magman setting ([dB20] sec. 5)."""
+    """One run of the method; defaults are the paper's Magman run ([dB20] sec. 5) with
+    ε₀ = σ_a0 = 0.5, the authors' released command (Fig. 3's caption has 0.25)."""
     variant: ClassVar[str] = "paper"
     env_id: str = MAGMAN_ID
     """gymnasium id of the environment"""

@@ -31,7 +31,7 @@ Differences from the paper
    with 1e-4 (float64 training; docs/results.md).
 
 What the authors' released code does differently (its TD target, reward
-scaling, update schedule, ε-greedy floor) is :mod:`mini_drlcma.released_code`:
+scaling, update schedule, ε-greedy floor) is :mod:`mini_drlcma.variants.released_code`:
 a subclass of :class:`DDPG` that overrides the steps below.
 """
 
@@ -41,14 +41,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .learner import History, check_box, check_config, drl_episodes
+from .learner import (AGENT_STREAM, EPISODE_SEED_STREAM, History, check_box, check_config,
+                      drl_episodes, stream)
 from .losses import huber
 from .mlp import MLP, ParamVector
 from .optim import Adam, clip_flat_by_norm
 from .param_noise import AdaptiveSigma, ddpg_distance, perturb
 from .policy import Policy, action_scale, scale_action
 from .replay import ReplayBuffer
-from .seeds import AGENT_STREAM, EPISODE_SEED_STREAM, stream
 
 
 @dataclass(frozen=True)
@@ -276,7 +276,7 @@ class DDPG:
 
 def train_ddpg(env, cfg: DDPGConfig = DDPGConfig(), seed: int = 0):
     """Train DDPG for ``cfg.episodes`` episodes (or ``cfg.max_steps`` steps): the DRL
-    phase of a trial with this seed (the same seed streams, :mod:`mini_drlcma.seeds`).
+    phase of a trial with this seed (the same seed streams, :func:`mini_drlcma.learner.stream`).
 
     Returns ``(policy, history)``: the greedy policy of the final actor and a
     :class:`~mini_drlcma.learner.History` (``history.best_policy`` is θ*).

@@ -8,7 +8,7 @@ head Q(s̄, ·; θ_Q) and a linear policy head π(s̄; θ_a) = softmax(logits).
 Every ``train_every`` env steps, one update from a uniform minibatch:
 
     y = r + (1 − T) γ Q⁻(s̄', argmax π⁻(s̄'))        target [dB20 sec. 4.2]
-    Q:      minimise Huber(Q(s̄, a) − y) + c‖θ_{Q,a}‖²  (encoder and Q head)
+    Q:      minimise Huber(Q(s̄, a) − y) + c‖θ_{Q,a}‖²  (L2 on the Q and policy heads' weights)
     policy: minimise cross-entropy(π(s̄), argmax_a Q(s̄, a)), with s̄ held
             fixed: its gradient stops at the encoder
     targets: θ⁻ ← θ every ``target_every`` env steps
@@ -20,7 +20,7 @@ which argmax π̃ ≠ argmax π, and δ = ε.
 Differences from the paper
 --------------------------
 1. A small MLP encoder for vector observations instead of the Atari/CarRacing
-   networks (the pixel DQN, with a convolution, is :mod:`mini_drlcma.pixels`).
+   networks (the pixel DQN, with a convolution, is :mod:`mini_drlcma.variants.pixels`).
 2. The first ``warmup_steps`` env steps (1000) use uniform random actions, and
    never count as θ*.
 3. The L2 penalty c‖θ_{Q,a}‖² is applied to the weight matrices of the Q and
@@ -38,14 +38,14 @@ from dataclasses import dataclass
 import gymnasium as gym
 import numpy as np
 
-from .learner import History, check_box, check_config, drl_episodes
+from .learner import (AGENT_STREAM, EPISODE_SEED_STREAM, History, check_box, check_config,
+                      drl_episodes, stream)
 from .losses import huber, l2_penalty, softmax_cross_entropy
 from .mlp import MLP, ParamVector
 from .optim import Adam, clip_by_norm
 from .param_noise import AdaptiveSigma, perturb
 from .policy import Policy
 from .replay import ReplayBuffer
-from .seeds import AGENT_STREAM, EPISODE_SEED_STREAM, stream
 
 
 @dataclass(frozen=True)
@@ -289,7 +289,7 @@ class DQN:
 
 def train_dqn(env, cfg: DQNConfig = DQNConfig(), seed: int = 0):
     """Train DQN for ``cfg.episodes`` episodes (or ``cfg.max_steps`` steps): the DRL
-    phase of a trial with this seed (the same seed streams, :mod:`mini_drlcma.seeds`).
+    phase of a trial with this seed (the same seed streams, :func:`mini_drlcma.learner.stream`).
 
     Returns ``(policy, history)``: the greedy policy-head policy of the final
     networks and a :class:`~mini_drlcma.learner.History` (``best_policy`` is θ*).

@@ -2,8 +2,8 @@
 
 :func:`run_method` is the method on one screen; :class:`Trial` holds its
 steps, each a method a variant may override
-(:mod:`mini_drlcma.released_code`, :mod:`mini_drlcma.pixels`,
-:mod:`mini_drlcma.additions`):
+(:mod:`mini_drlcma.variants.released_code`, :mod:`mini_drlcma.variants.pixels`,
+:mod:`mini_drlcma.variants.additions`):
 
 1. **Gradient-based phase.** DDPG or DQN with parameter-space noise for
    ``switch_episode`` episodes (:mod:`mini_drlcma.ddpg`, :mod:`mini_drlcma.dqn`).
@@ -27,8 +27,9 @@ alone (its σ₀ calibrated on the observations of one greedy episode of the
 initial policy, which counts as an episode); ``switch_episode ≥ episodes``
 is DRL alone.
 
-The paper writes the search distribution N(μ, σ² C); with C₀ = I its first
-samples are N(θ_a*, σ₀² I), the same form as the perturbations of eq. 1.
+The paper writes the search distribution N(μ, σC) (eq. 1); the code reads it
+as N(μ, σ² C), as [H16] and pycma do, so with C₀ = I its first samples are
+N(θ_a*, σ₀² I), the same form as the perturbations of eq. 1.
 
 Differences from the paper
 --------------------------
@@ -43,21 +44,56 @@ Differences from the paper
 
 from __future__ import annotations
 
+from dataclasses import dataclass, field
+
 import gymnasium as gym
 import numpy as np
 
-from . import check_minatar
 from .cmaes import CMAES
 from .config import FinetuneConfig
 from .ddpg import DDPG
 from .dqn import DQN
 from .evaluate import evaluate, play_episode, rollout
-from .learner import drl_episodes
+from .learner import AGENT_STREAM, EPISODE_SEED_STREAM, drl_episodes, episode_seed, stream
 from .param_noise import calibrate_sigma
-from .policy import split_head
-from .results import TrialResult
-from .seeds import (AGENT_STREAM, CMAES_STREAM, EPISODE_SEED_STREAM, TEST_STREAM, episode_seed,
-                    integer_seed, rollout_seeds, stream)
+from .policy import Policy, split_head
+
+# The seed streams of a trial beyond the DRL phase's (1 and 2, mini_drlcma.learner):
+CMAES_STREAM = 3         # CMA-ES's own sampling
+TEST_STREAM = 4          # env seeds of the test episodes
+ROLLOUT_STREAM = 7       # env seeds of a generation's rollouts: SeedSequence([seed, 7, generation])
+
+
+def integer_seed(seed: int, number: int) -> int:
+    """One integer drawn from stream ``number`` (CMA-ES's seed, the test episodes' seed)."""
+    return int(stream(seed, number).integers(2**31))
+
+
+def rollout_seeds(seed: int, generation: int, n: int) -> np.ndarray:
+    """The env seeds of one CMA-ES generation's ``n`` rollouts, fixed before they are
+    played (so they do not depend on which worker plays which)."""
+    return np.random.SeedSequence([seed, ROLLOUT_STREAM, generation]).generate_state(n) % (2**31 - 1)
+
+
+@dataclass
+class TrialResult:
+    """What one trial produced (its files: :mod:`mini_drlcma.study.results`)."""
+    returns: list = field(default_factory=list)  # undiscounted return of every episode
+    phases: list = field(default_factory=list)   # "drl" or "cmaes", per episode
+    best_return: float = -np.inf                 # best training return (an episode or a candidate's mean)
+    switch_return: float = -np.inf               # θ*'s training return at the switch
+    best_policy: Policy | None = None
+    sigma0: float = float("nan")                 # CMA-ES σ₀ (nan for DRL alone)
+    test_mean: float = float("nan")
+    test_std: float = float("nan")
+    wall_seconds: float = 0.0
+    cmaes_sha256: str = ""                       # digest of CMA-ES's final state ("" without CMA-ES)
+    distill_agreement: float = float("nan")      # held-out argmax agreement of the distilled head
+    stage_tests: dict = field(default_factory=dict)  # with test_stages: {stage: [mean, SD]}
+    drl_frames: list = field(default_factory=list)   # env steps so far at the end of each DRL episode
+    cmaes_frames: list = field(default_factory=list)  # CMA-ES's env steps so far after each generation
+    rescore_means: list = field(default_factory=list)  # re-scored rule: each finalist's mean return
+    rescore_frames: int = 0                           # re-scored rule: the env steps it played
 
 
 def run_method(trial: "Trial", score=None, after_step=None, agent=None) -> TrialResult:
@@ -86,7 +122,6 @@ def run_method(trial: "Trial", score=None, after_step=None, agent=None) -> Trial
 
 def make_env(cfg: FinetuneConfig):
     """The run's environment; the algorithm must match its action space."""
-    check_minatar(cfg.env_id)
     env = gym.make(cfg.env_id, **dict(cfg.env_kwargs))
     discrete = isinstance(env.action_space, gym.spaces.Discrete)
     if (cfg.algo == "dqn") != discrete:

@@ -7,6 +7,13 @@
 - :func:`drl_episodes`: the DRL loop, the one both ``train_*`` functions and a
   trial's DRL phase run.
 - :data:`DTYPES`: the training precisions an agent's ``dtype`` field accepts.
+- :func:`stream`, :func:`episode_seed`: where the random numbers come from.
+  Each kind of randomness has a generator of its own, made from the trial's
+  seed and a stream number, ``np.random.default_rng([seed, STREAM])``, so
+  that changing one part of the method leaves the numbers of the others
+  alone. The DRL phase uses streams 1 and 2; :mod:`mini_drlcma.finetune`
+  numbers the rest. ``train_ddpg`` / ``train_dqn`` use the same streams as a
+  trial's DRL phase, so both give the same run for the same seed.
 """
 
 from __future__ import annotations
@@ -17,9 +24,20 @@ import gymnasium as gym
 import numpy as np
 
 from .policy import Policy
-from .seeds import episode_seed
-
 DTYPES = ("float32", "float64")
+
+AGENT_STREAM = 1         # the DRL agent: initial weights, minibatches, parameter noise, σ₀
+EPISODE_SEED_STREAM = 2  # env seeds of the DRL-phase episodes
+
+
+def stream(seed: int, number: int) -> np.random.Generator:
+    """The generator of stream ``number`` of the trial with seed ``seed``."""
+    return np.random.default_rng([seed, number])
+
+
+def episode_seed(rng: np.random.Generator) -> int:
+    """An integer env seed drawn from ``rng``."""
+    return int(rng.integers(0, 2**31 - 1))
 
 
 @dataclass

@@ -2,7 +2,7 @@
 
 Clipping works on the plain parameter dicts of :mod:`mini_drlcma.mlp`; Adam on
 those or on one flat parameter vector (:class:`mini_drlcma.mlp.ParamVector`).
-(Centered RMSprop, the MinAtar DQN's optimiser, is in :mod:`mini_drlcma.pixels`.)
+(Centered RMSprop, the MinAtar DQN's optimiser, is in :mod:`mini_drlcma.variants.pixels`.)
 """
 
 from __future__ import annotations
@@ -27,7 +27,9 @@ def check_like(grads: dict, params: dict, name: str = "grads") -> None:
 def clip_by_norm(grads: dict, max_norm: float) -> dict:
     """Scale each tensor whose L2 norm exceeds ``max_norm`` down to that norm.
 
-    The paper clips each tensor separately (norm 10), not the global norm.
+    Each tensor is clipped separately (norm 10), not the global norm: the
+    supplement's "gradient clipping" as the authors' released code applies it
+    (``param_grad_clip=10``, per parameter tensor).
     Returns a new dict; tensors under the limit are passed through unchanged.
     """
     if not max_norm > 0:

@@ -4,7 +4,7 @@
 for DDPG on Magman where the whole actor is the head) and ``h`` the
 action-selection head (parameters θ_a). CMA-ES only ever sees the flat
 vector of θ_a: :meth:`Policy.head_vector` and :meth:`Policy.with_head`.
-(A policy's file is written and read by :mod:`mini_drlcma.results`.)
+(A policy's file is written and read by :mod:`mini_drlcma.study.results`.)
 """
 
 from __future__ import annotations

@@ -12,7 +12,7 @@ from mini_drlcma.losses import softmax_cross_entropy
 from mini_drlcma.mlp import MLP
 from mini_drlcma.param_noise import (AdaptiveSigma, calibrate_sigma, ddpg_distance,
                                      dqn_distance, head_distance, perturb)
-from mini_drlcma.results import load_policy, save_policy
+from mini_drlcma.study.results import load_policy, save_policy
 from mini_drlcma.policy import Policy, split_head
 from mini_drlcma.replay import Batch
 

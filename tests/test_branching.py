@@ -4,12 +4,12 @@ import dataclasses
 
 import pytest
 
-from mini_drlcma.additions import with_additions
-from mini_drlcma.branching import run_branches
+from mini_drlcma.variants.additions import with_additions
+from mini_drlcma.study.branching import run_branches
 from mini_drlcma.config import FinetuneConfig
 from mini_drlcma.ddpg import DDPGConfig
-from mini_drlcma.experiment import trial_files
-from mini_drlcma.runtime import run_trial
+from mini_drlcma.study.experiment import trial_files
+from mini_drlcma.study.runtime import run_trial
 
 BASE = FinetuneConfig(episodes=9 + 2 * 6, switch_episode=3, popsize=6, test_episodes=2,
                       env_kwargs=(("max_seconds", 0.1),),

@@ -17,9 +17,9 @@ from mini_drlcma.ddpg import DDPGConfig
 from mini_drlcma.evaluate import rollout
 from mini_drlcma.config import FinetuneConfig
 from mini_drlcma.finetune import Trial, make_env
-from mini_drlcma.runtime import run_trial, save_checkpoint
+from mini_drlcma.study.runtime import run_trial, save_checkpoint
 from trial_steps import run_to_switch
-from mini_drlcma.results import load_policy, save_policy
+from mini_drlcma.study.results import load_policy, save_policy
 from mini_drlcma.policy import Policy
 
 QUICK = ["--episodes", "12", "--switch-episode", "3", "--test-episodes", "1", "--trials", "1",
@@ -105,7 +105,7 @@ def test_resume_refuses_flags_that_would_change_the_run(tmp_path, capsys):
 
 def test_interrupt_and_resume_say_which_generation_each_trial_resumes_from(tmp_path, capsys):
     from mini_drlcma.__main__ import report_interrupt
-    from mini_drlcma.experiment import trial_files
+    from mini_drlcma.study.experiment import trial_files
     cfg = FinetuneConfig(episodes=2 + 6 * 4, switch_episode=2, popsize=6, test_episodes=1,
                          checkpoint_every=2, env_kwargs=(("max_seconds", 0.1),),
                          ddpg=DDPGConfig(hidden=(8, 8)))
@@ -131,14 +131,14 @@ def strict_json(text):
 
 
 def test_result_files_are_strict_json_and_read_back(tmp_path):
-    from mini_drlcma.results import TrialResult
+    from mini_drlcma.study.results import load_result
     out = tmp_path / "j"
     assert main(QUICK + ["--switch-episode", "50", "--out", str(out)]) == 0  # DRL alone: σ₀ NaN
     for name in ("summary.json", "trial_0.json", "config.json"):
         strict_json((out / name).read_text())
     summary = strict_json((out / "summary.json").read_text())
     assert summary["trials"][0]["sigma0"] is None and summary["trials"][0]["distill_agreement"] is None
-    back = TrialResult.load(out / "trial_0")
+    back = load_result(out / "trial_0")
     assert np.isnan(back.sigma0) and np.isnan(back.distill_agreement)
 
 
@@ -263,7 +263,7 @@ def test_same_seed_same_digest_and_another_seed_differs():
 
 def test_a_run_on_a_dask_local_cluster_writes_the_process_pools_csv(tmp_path):
     distributed = pytest.importorskip("distributed")
-    from mini_drlcma.experiment import make_pool
+    from mini_drlcma.study.experiment import make_pool
     args = ["--episodes", "30", "--switch-episode", "3", "--test-episodes", "1", "--trials", "2",
             "--quiet", "--head-layers", "1"]
     assert main(args + ["--workers", "2", "--out", str(tmp_path / "pool")]) == 0

@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 
 from mini_drlcma.cmaes import CMAES, Strategy, fmin
-from mini_drlcma.runtime import cmaes_from_state, cmaes_state
-from mini_drlcma.sep_cmaes import SepCMAES
+from mini_drlcma.study.runtime import cmaes_from_state, cmaes_state
+from mini_drlcma.variants.sep_cmaes import SepCMAES
 
 N = 6
 ROTATION, _ = np.linalg.qr(np.random.default_rng(1).standard_normal((N, N)))

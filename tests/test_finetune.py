@@ -14,7 +14,7 @@ from mini_drlcma.dqn import DQNConfig
 from mini_drlcma.config import FinetuneConfig
 from mini_drlcma.finetune import Trial, fitness
 from mini_drlcma.policy import Policy
-from mini_drlcma.runtime import load_checkpoint, lockstep_score, run_trial, save_checkpoint
+from mini_drlcma.study.runtime import load_checkpoint, lockstep_score, run_trial, save_checkpoint
 from trial_steps import run_to_switch
 
 SMALL_DDPG = DDPGConfig(hidden=(8, 8), warmup_steps=100, batch_size=16)

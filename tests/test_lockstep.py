@@ -7,11 +7,11 @@ from catch_env import CATCH_ID
 from mini_drlcma.config import FinetuneConfig
 from mini_drlcma.ddpg import DDPGConfig
 from mini_drlcma.finetune import Trial, make_env
-from mini_drlcma.lockstep import lockstep_episodes, stack_heads, stacked_forward
+from mini_drlcma.study.lockstep import lockstep_episodes, stack_heads, stacked_forward
 from mini_drlcma.mlp import MLP
-from mini_drlcma.pixels import PixelConfig, PixelTrial
+from mini_drlcma.variants.pixels import PixelConfig, PixelTrial
 from mini_drlcma.policy import Policy
-from mini_drlcma.seeds import rollout_seeds
+from mini_drlcma.finetune import rollout_seeds
 from test_pixels import CATCH_DQN
 from trial_steps import run_to_switch
 

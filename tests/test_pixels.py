@@ -10,15 +10,16 @@ import pytest
 import mini_drlcma
 from catch_env import CATCH_ID, SIZE
 from test_mlp import numeric_grad
-from mini_drlcma.conv import ConvNet, col2im, im2col
-from mini_drlcma.distill import distill_head, kl_divergence
+from mini_drlcma.variants.conv import ConvNet, col2im, im2col
+from mini_drlcma.variants.distill import distill_head, kl_divergence
 from mini_drlcma.evaluate import evaluate
-from mini_drlcma.pixels import (MINATAR, PixelConfig, PixelDQN, PixelDQNConfig, PixelTrial,
+from mini_drlcma.variants.pixels import (MINATAR, PixelConfig, PixelDQN, PixelDQNConfig, PixelTrial,
                                 PlainDQN, RMSprop)
-from mini_drlcma.results import load_policy, save_policy
+from mini_drlcma.study.results import load_policy, save_policy
 from mini_drlcma.policy import Policy
-from mini_drlcma.runtime import run_trial, save_checkpoint
-from mini_drlcma.seeds import episode_seed
+from mini_drlcma.study.runtime import run_trial, save_checkpoint
+from mini_drlcma.finetune import TEST_STREAM, integer_seed
+from mini_drlcma.learner import episode_seed
 from trial_steps import run_to_switch
 
 # DQN on Catch: learns to catch every ball in 3000 steps (about a second)
@@ -300,7 +301,7 @@ def test_the_rescored_rule_tests_the_finalist_with_the_best_mean_over_fresh_epis
     assert len(res.rescore_means) == 3 and res.rescore_frames == 3 * 4 * 4
     best = finalists[int(np.argmax(res.rescore_means))][1]
     again = evaluate(t.env, t.policy.with_head(best).act, 5,
-                     seed=mini_drlcma.seeds.integer_seed(0, mini_drlcma.seeds.TEST_STREAM))
+                     seed=integer_seed(0, TEST_STREAM))
     assert res.stage_tests["rescored"] == [again.mean, again.std]
 
 

@@ -11,10 +11,10 @@ import mini_drlcma  # noqa: F401
 from mini_drlcma.__main__ import main
 from mini_drlcma.ddpg import DDPG, DDPGConfig, td_targets
 from mini_drlcma.losses import huber
-from mini_drlcma.released_code import (RELEASED_CODE, ReleasedCodeConfig, ReleasedCodeDDPG,
+from mini_drlcma.variants.released_code import (RELEASED_CODE, ReleasedCodeConfig, ReleasedCodeDDPG,
                                        ReleasedCodeDDPGConfig, ReleasedCodeTrial,
                                        broadcast_critic_loss, broadcast_td_targets)
-from mini_drlcma.runtime import PRESETS, config_from_json
+from mini_drlcma.study.runtime import PRESETS, config_from_json
 from trial_steps import run_to_switch
 
 SMALL = dict(hidden=(8, 8), batch_size=8, dtype="float64")
@@ -158,7 +158,7 @@ def test_released_options_off_are_the_paper_bit_for_bit():
     """Every released-code option at its default gives the paper's numbers: each
     override changes one step only when its option is on."""
     from mini_drlcma.config import FinetuneConfig
-    from mini_drlcma.runtime import run_trial
+    from mini_drlcma.study.runtime import run_trial
     kw = dict(episodes=5 + 2 * 29, switch_episode=5, env_kwargs=(("max_seconds", 0.4),),
               test_episodes=1, ddpg=DDPGConfig(hidden=(16, 16), warmup_steps=40))
     paper = run_trial(FinetuneConfig(**kw), seed=1)

@@ -16,7 +16,7 @@ from mini_drlcma.losses import huber
 from mini_drlcma.mlp import MLP, ParamVector
 from mini_drlcma.optim import Adam, clip_by_norm
 from mini_drlcma.param_noise import AdaptiveSigma, calibrate_sigma, head_distance, perturb
-from mini_drlcma.results import load_policy, save_policy
+from mini_drlcma.study.results import load_policy, save_policy
 from mini_drlcma.policy import Policy
 from mini_drlcma.replay import ReplayBuffer
 

@@ -219,9 +219,9 @@ def test_switch_study_released_code_grid_is_fig3_as_the_authors_code_runs_it():
                                                   ROOT / "tutorials" / "09_when_to_switch.py")
     tutorial = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(tutorial)
-    from mini_drlcma.branching import drl_setting
-    from mini_drlcma.released_code import ReleasedCodeConfig
-    from mini_drlcma.runtime import make_trial
+    from mini_drlcma.study.branching import drl_setting
+    from mini_drlcma.variants.released_code import ReleasedCodeConfig
+    from mini_drlcma.study.runtime import make_trial
     cells = tutorial.grid(fast=False, preset="released-code")
     assert list(cells) == [f"switch {s}, eps0 {e}, all" for s in (50, 200, 1000)
                            for e in (0.25, 0.5)] + ["DDPG alone"]
@@ -238,7 +238,7 @@ def test_table2_grid_is_the_issue_of_one_dqn_run_branched_by_frames():
         "table2", ROOT / "tutorials" / "10_table2_as_the_paper_ran_it.py")
     tutorial = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(tutorial)
-    from mini_drlcma.branching import drl_setting
+    from mini_drlcma.study.branching import drl_setting
     cells = tutorial.grid(fast=False)
     assert len({drl_setting(cfg) for cfg in cells.values()}) == 1      # one DQN run per seed
     grid = {(cfg.dqn.max_steps, cfg.exploration, cfg.cmaes_frames, cfg.head_from_zero)

@@ -50,14 +50,14 @@ from dataclasses import replace
 import numpy as np
 
 from mini_drlcma import MAGMAN_DISCRETE_ID
-from mini_drlcma.additions import with_additions
+from mini_drlcma.variants.additions import with_additions
 from mini_drlcma.config import FinetuneConfig
 from mini_drlcma.dqn import CARTPOLE
-from mini_drlcma.experiment import (BEST_KNOWN_MAGMAN, bootstrap_ci, draw_curves, draw_max_returns,
+from mini_drlcma.study.experiment import (BEST_KNOWN_MAGMAN, bootstrap_ci, draw_curves, draw_max_returns,
                                     run_trials, write_results)
-from mini_drlcma.released_code import with_released_options
-from mini_drlcma.results import TrialResult
-from mini_drlcma.runtime import PRESETS, config_from_json
+from mini_drlcma.variants.released_code import with_released_options
+from mini_drlcma.finetune import TrialResult
+from mini_drlcma.study.runtime import PRESETS, config_from_json
 
 BEST_KNOWN = BEST_KNOWN_MAGMAN  # the best Magman return known (101 steps)
 MAGMAN_PRESETS = ("paper", "released-code")  # the presets for this experiment

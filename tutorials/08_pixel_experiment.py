@@ -2,7 +2,7 @@
 
 On Atari the paper trains DQN with a policy head right after the
 convolution, then a *new* policy head with a hidden layer by KL divergence to
-the old one on replay observations (``mini_drlcma.distill``), and CMA-ES tunes
+the old one on replay observations (``mini_drlcma.variants.distill``), and CMA-ES tunes
 that new head's last layer on the undiscounted return; Table 2 tests the
 best policy of each phase on 100 episodes. Here the same on MinAtar Breakout
 (10×10×4 binary frames; ``pip install '.[minatar]'``), per seed:
@@ -34,9 +34,9 @@ from dataclasses import replace
 import numpy as np
 
 from mini_drlcma import check_minatar
-from mini_drlcma.experiment import bootstrap_ci, run_trials, trial_files, write_results
-from mini_drlcma.results import TrialResult
-from mini_drlcma.runtime import PRESETS
+from mini_drlcma.study.experiment import bootstrap_ci, run_trials, trial_files, write_results
+from mini_drlcma.study.results import load_result
+from mini_drlcma.study.runtime import PRESETS
 
 STAGES = (("drl", "DQN, θ* (best training episode)"),
           ("drl final", "DQN, final networks"),
@@ -153,7 +153,7 @@ def load(out):
         t += 1
     if not stems:
         raise SystemExit(f"--replot {out}: no trial_0.json there")
-    return [TrialResult.load(stem) for stem in stems]
+    return [load_result(stem) for stem in stems]
 
 
 def main():

@@ -3,7 +3,7 @@
 The paper's title claim is about *fine-tuning*: DRL first learns a good
 policy, then CMA-ES improves it "to a performance level not obtained by
 gradient-based optimization alone". Here, on Magman, per seed one DDPG run of
-2000 episodes is branched (``mini_drlcma.branching``) at several switch
+2000 episodes is branched (``mini_drlcma.study.branching``) at several switch
 episodes; at each, CMA-ES runs with several initial explorations ε₀ (σ_a0),
 on all 4868 actor parameters (the paper) or on the last layer only (260), and
 from scratch on the frozen encoder (head at zero, σ₀ = 1: Fig. 2, middle).
@@ -34,11 +34,11 @@ from dataclasses import replace
 
 import numpy as np
 
-from mini_drlcma.additions import with_additions
-from mini_drlcma.experiment import (BEST_KNOWN_MAGMAN, bootstrap_ci, draw_curves, load_study,
+from mini_drlcma.variants.additions import with_additions
+from mini_drlcma.study.experiment import (BEST_KNOWN_MAGMAN, bootstrap_ci, draw_curves, load_study,
                                     mean_ci, run_study, write_rows)
-from mini_drlcma.results import TrialResult
-from mini_drlcma.runtime import PRESETS, make_trial
+from mini_drlcma.finetune import TrialResult
+from mini_drlcma.study.runtime import PRESETS, make_trial
 
 HEADS = {"all": None, "last layer": 1}
 COLUMNS = ("cell", "switch", "exploration", "head", "start", "trial", "seed", "max_return",

@@ -4,7 +4,7 @@ The paper gives CMA-ES as many frames as DQN had, or more (Freeway 50M after
 DQN's 50M, Enduro 200M after 50M), and compares DQN(50M) with DQN(50M) →
 CMA-ES, without a DQN that also got the extra frames. Here on MinAtar
 Breakout (``pip install '.[minatar]'``), per seed, one DQN run of 1M frames
-(``--preset minatar``'s DQN) is branched (``mini_drlcma.branching``, by
+(``--preset minatar``'s DQN) is branched (``mini_drlcma.study.branching``, by
 frames) at 0.25M, 0.5M and 1M frames; each branch distills θ*'s head and runs
 CMA-ES on the new head's last layer with a budget in frames:
 
@@ -43,10 +43,10 @@ from dataclasses import replace
 import numpy as np
 
 from mini_drlcma import check_minatar
-from mini_drlcma.additions import with_additions
-from mini_drlcma.experiment import load_study, mean_ci, run_study, write_rows
-from mini_drlcma.results import TrialResult
-from mini_drlcma.runtime import PRESETS
+from mini_drlcma.variants.additions import with_additions
+from mini_drlcma.study.experiment import load_study, mean_ci, run_study, write_rows
+from mini_drlcma.finetune import TrialResult
+from mini_drlcma.study.runtime import PRESETS
 
 COLUMNS = ("cell", "switch_frames", "exploration", "start", "cmaes_budget", "trial", "seed",
            "theta_test", "drl_final_test", "distilled_test", "paper_pick_test",

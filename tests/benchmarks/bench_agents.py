@@ -21,7 +21,7 @@ import numpy as np
 
 import mini_drlcma  # noqa: F401
 from mini_drlcma.ddpg import DDPG, DDPGConfig
-from mini_drlcma.seeds import episode_seed
+from mini_drlcma.learner import episode_seed
 from mini_drlcma.dqn import CARTPOLE, DQN
 from mini_drlcma.evaluate import evaluate
 

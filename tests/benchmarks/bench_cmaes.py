@@ -18,7 +18,7 @@ import time
 import numpy as np
 
 from mini_drlcma.cmaes import CMAES, fmin
-from mini_drlcma.sep_cmaes import SepCMAES
+from mini_drlcma.variants.sep_cmaes import SepCMAES
 
 PYCMA = {(10, "sphere"): 1493, (10, "ellipsoid"): 4131, (10, "rotated ellipsoid"): 4104,
          (10, "rosenbrock"): 5181, (40, "sphere"): 5290, (40, "ellipsoid"): 48895,

@@ -38,7 +38,7 @@ import time  # noqa: E402
 import gymnasium as gym  # noqa: E402
 import numpy as np  # noqa: E402
 
-from mini_drlcma.pixels import MINATAR, PixelDQN  # noqa: E402
+from mini_drlcma.variants.pixels import MINATAR, PixelDQN  # noqa: E402
 
 
 class FramesOnly(gym.Env):
@@ -63,7 +63,7 @@ def bench_ours(updates, dtype):
 
 def bench_denormals(steps=300, n=132_000):
     """µs per RMSprop step: moments normal, denormal (flush off), flushed."""
-    from mini_drlcma.pixels import RMSprop
+    from mini_drlcma.variants.pixels import RMSprop
     times = {}
     for label, value in (("normal moments", 1e-3), ("denormal moments", 1e-39),
                          ("flushed moments", 1e-39)):

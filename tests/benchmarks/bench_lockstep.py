@@ -30,9 +30,9 @@ import mini_drlcma  # noqa: E402,F401
 from mini_drlcma.config import FinetuneConfig  # noqa: E402
 from mini_drlcma.ddpg import DDPGConfig  # noqa: E402
 from mini_drlcma.finetune import make_env  # noqa: E402
-from mini_drlcma.lockstep import lockstep_episodes  # noqa: E402
-from mini_drlcma.runtime import PRESETS, make_trial  # noqa: E402
-from mini_drlcma.seeds import rollout_seeds  # noqa: E402
+from mini_drlcma.study.lockstep import lockstep_episodes  # noqa: E402
+from mini_drlcma.study.runtime import PRESETS, make_trial  # noqa: E402
+from mini_drlcma.finetune import rollout_seeds  # noqa: E402
 
 
 def at_switch(cfg):

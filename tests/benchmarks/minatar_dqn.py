@@ -23,10 +23,10 @@ import numpy as np
 
 import mini_drlcma  # noqa: F401  (registers the MinAtar ids)
 from mini_drlcma.evaluate import evaluate
-from mini_drlcma.experiment import make_pool
-from mini_drlcma.pixels import MINATAR, PixelDQN, PlainDQN
+from mini_drlcma.study.experiment import make_pool
+from mini_drlcma.variants.pixels import MINATAR, PixelDQN, PlainDQN
 from mini_drlcma.policy import Policy
-from mini_drlcma.seeds import episode_seed
+from mini_drlcma.learner import episode_seed
 
 WINDOW = 50_000
 

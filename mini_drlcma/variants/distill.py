@@ -21,9 +21,9 @@ from typing import NamedTuple
 import numpy as np
 
 from .conv import ConvNet
-from .mlp import MLP, ParamVector
-from .optim import Adam
-from .policy import Policy
+from ..mlp import MLP, ParamVector
+from ..optim import Adam
+from ..policy import Policy
 
 BATCH_SIZE = 256   # replay observations per Adam step
 HELD_OUT = 0.1     # fraction of the observations kept out of training, for the agreement

@@ -38,12 +38,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from .additions import AdditionsConfig, AdditionsTrial
-from .ddpg import DDPG, DDPGConfig, td_targets
-from .losses import huber
-from .mlp import flatten
-from .param_noise import Calibration, calibrate_sigma, ddpg_distance, head_distance, perturb
-from .policy import scale_action
-from .seeds import episode_seed
+from ..ddpg import DDPG, DDPGConfig, td_targets
+from ..learner import episode_seed
+from ..losses import huber
+from ..mlp import flatten
+from ..param_noise import Calibration, calibrate_sigma, ddpg_distance, head_distance, perturb
+from ..policy import scale_action
 
 TD_TARGETS = ("per-sample", "broadcast")
 CMAES_X0 = ("theta*", "perturbation")

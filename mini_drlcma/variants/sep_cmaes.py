@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .cmaes import CMAES, Strategy
+from ..cmaes import CMAES, Strategy
 
 
 class SepStrategy(Strategy):

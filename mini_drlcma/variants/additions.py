@@ -1,12 +1,12 @@
 """Two additions to the method that are not in the paper, for every variant.
 
-- ``sep``: sep-CMA-ES (:class:`~mini_drlcma.sep_cmaes.SepCMAES`, a diagonal
+- ``sep``: sep-CMA-ES (:class:`~mini_drlcma.variants.sep_cmaes.SepCMAES`, a diagonal
   covariance) instead of full CMA-ES, whose learning rates adapt n = 4868
   variances within a 2000-episode budget.
 - ``sigma0``: a fixed CMA-ES σ₀ instead of the calibrated one. The eq. 2
   calibration still runs (and draws its random numbers, so everything after
   it stays as in the calibrated run); CMA-ES alone from zero
-  (:mod:`mini_drlcma.released_code`) ignores it.
+  (:mod:`mini_drlcma.variants.released_code`) ignores it.
 - ``head_from_zero``: CMA-ES starts the head at zero, with σ₀ = ``sigma0``
   (1 if not given) and no calibration, on the frozen encoder: "from
   scratch" as the paper's Fig. 2 (middle) runs it on CarRacing.
@@ -29,10 +29,16 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .config import FinetuneConfig
-from .finetune import Trial
-from .seeds import CMAES_STREAM, integer_seed, rescore_seeds
+from ..config import FinetuneConfig
+from ..finetune import CMAES_STREAM, Trial, integer_seed
 from .sep_cmaes import SepCMAES
+
+RESCORE_STREAM = 8       # env seeds of the re-scored selection rule's episodes (streams 1-7: finetune)
+
+
+def rescore_seeds(seed: int, n: int) -> np.ndarray:
+    """The ``n`` env seeds every candidate of the re-scored selection rule plays."""
+    return np.random.SeedSequence([seed, RESCORE_STREAM]).generate_state(n) % (2**31 - 1)
 
 
 @dataclass(frozen=True)

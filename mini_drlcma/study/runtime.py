@@ -24,16 +24,18 @@ import time
 
 import numpy as np
 
-from .additions import AdditionsConfig, AdditionsTrial
-from .cmaes import CMAES
-from .config import FinetuneConfig
-from .finetune import Trial, make_env, run_method
+from .. import check_minatar
+from ..variants.additions import AdditionsConfig, AdditionsTrial
+from ..cmaes import CMAES
+from ..config import FinetuneConfig
+from ..finetune import Trial, make_env, run_method
 from .lockstep import lockstep_episodes
-from .pixels import MINATAR_BREAKOUT, PixelConfig, PixelTrial
-from .policy import Policy
-from .released_code import RELEASED_CODE, ReleasedCodeConfig, ReleasedCodeTrial
-from .results import TrialResult, policy_arrays, policy_from_arrays, save_npz_atomic
-from .sep_cmaes import SepCMAES
+from ..variants.pixels import MINATAR_BREAKOUT, PixelConfig, PixelTrial
+from ..policy import Policy
+from ..variants.released_code import RELEASED_CODE, ReleasedCodeConfig, ReleasedCodeTrial
+from ..finetune import TrialResult
+from .results import policy_arrays, policy_from_arrays, save_npz_atomic
+from ..variants.sep_cmaes import SepCMAES
 
 VARIANTS = {"paper": (FinetuneConfig, Trial), "additions": (AdditionsConfig, AdditionsTrial),
             "released-code": (ReleasedCodeConfig, ReleasedCodeTrial),
@@ -49,7 +51,9 @@ def config_from_json(text: str) -> FinetuneConfig:
 
 
 def make_trial(cfg: FinetuneConfig, seed: int = 0, trial: int = 0, log=None) -> Trial:
-    """A trial of ``cfg``'s variant."""
+    """A trial of ``cfg``'s variant (a MinAtar id without MinAtar: an error saying how to
+    install it)."""
+    check_minatar(cfg.env_id)
     return VARIANTS[cfg.variant][1](cfg, seed, trial, log)
 
 
@@ -77,7 +81,7 @@ def score_chunk(cfg_json: str, policy: Policy, X: np.ndarray, seeds: np.ndarray)
 
 def lockstep_score(trial: Trial, executor=None, chunks: int = 2):
     """A ``score(X, seeds)`` for :meth:`Trial.run_generation`: the generation in lockstep
-    (:mod:`mini_drlcma.lockstep`), in this process, or with an ``executor`` split into
+    (:mod:`mini_drlcma.study.lockstep`), in this process, or with an ``executor`` split into
     ``chunks`` chunks of candidates, one per worker (the same numbers: each episode's
     arithmetic does not depend on the others). An error names the candidates of its chunk."""
     cfg_json = trial.cfg.to_json()

@@ -4,7 +4,7 @@ Everything the paper's image experiments add to the vector-observation
 method, each as a subclass that overrides steps of the paper's classes:
 
 - :class:`PixelDQN` (a :class:`~mini_drlcma.dqn.DQN`): the encoder is a
-  convolution (:mod:`mini_drlcma.conv`) for image observations (H, W, C),
+  convolution (:mod:`mini_drlcma.variants.conv`) for image observations (H, W, C),
   bool frames stay bool in the replay buffer, the optimiser may be centered
   :class:`RMSprop`, and the ε-greedy probability may fall linearly after the
   warm-up (MinAtar's schedule).
@@ -13,7 +13,7 @@ method, each as a subclass that overrides steps of the paper's classes:
   the policy head's cost apart. Not part of the method.
 - :class:`PixelTrial` (a :class:`~mini_drlcma.finetune.Trial`): at the switch,
   θ*'s head is distilled into one with a hidden layer
-  (:mod:`mini_drlcma.distill`), which joins the frozen encoder; CMA-ES tunes
+  (:mod:`mini_drlcma.variants.distill`), which joins the frozen encoder; CMA-ES tunes
   the new head's last layer.
 - :data:`MINATAR` (MinAtar's DQN settings) and :data:`MINATAR_BREAKOUT` (the
   experiment's configuration, ``--preset minatar``).
@@ -38,8 +38,8 @@ import numpy as np
 from .additions import AdditionsConfig, AdditionsTrial
 from .conv import ConvNet
 from .distill import distill_head
-from .dqn import DQN, DQNConfig
-from .optim import Adam
+from ..dqn import DQN, DQNConfig
+from ..optim import Adam
 
 OPTIMIZERS = ("adam", "rmsprop")
 

@@ -1,4 +1,4 @@
-"""What one trial of the method produced (:class:`TrialResult`), and its files.
+"""The files of a trial: its result (:class:`~mini_drlcma.finetune.TrialResult`) and policies.
 
 A policy's file (``.npz``, no pickle) holds its parameters and its architecture
 (:func:`save_policy`, :func:`load_policy`); every file is written atomically
@@ -10,50 +10,31 @@ from __future__ import annotations
 import json
 import math
 import os
-from dataclasses import dataclass, field, fields
+from dataclasses import fields
 
 import numpy as np
 
-from .conv import ConvNet
-from .mlp import MLP
-from .policy import Policy
+from ..finetune import TrialResult
+from ..mlp import MLP
+from ..policy import Policy
+from ..variants.conv import ConvNet
 
 
-@dataclass
-class TrialResult:
-    """What one trial produced."""
-    returns: list = field(default_factory=list)  # undiscounted return of every episode
-    phases: list = field(default_factory=list)   # "drl" or "cmaes", per episode
-    best_return: float = -np.inf                 # best training return (an episode or a candidate's mean)
-    switch_return: float = -np.inf               # θ*'s training return at the switch
-    best_policy: Policy | None = None
-    sigma0: float = float("nan")                 # CMA-ES σ₀ (nan for DRL alone)
-    test_mean: float = float("nan")
-    test_std: float = float("nan")
-    wall_seconds: float = 0.0
-    cmaes_sha256: str = ""                       # digest of CMA-ES's final state ("" without CMA-ES)
-    distill_agreement: float = float("nan")      # held-out argmax agreement of the distilled head
-    stage_tests: dict = field(default_factory=dict)  # with test_stages: {stage: [mean, SD]}
-    drl_frames: list = field(default_factory=list)   # env steps so far at the end of each DRL episode
-    cmaes_frames: list = field(default_factory=list)  # CMA-ES's env steps so far after each generation
-    rescore_means: list = field(default_factory=list)  # re-scored rule: each finalist's mean return
-    rescore_frames: int = 0                           # re-scored rule: the env steps it played
+def save_result(result: TrialResult, stem) -> None:
+    """``stem.json`` (every field but the policy) and ``stem.policy.npz`` (the best
+    policy, :func:`load_policy` reads it), each written atomically."""
+    save_policy(result.best_policy, f"{stem}.policy.npz")
+    write_json_atomic(f"{stem}.json",
+                      {k: v for k, v in vars(result).items() if k != "best_policy"}, indent=None)
 
-    def save(self, stem) -> None:
-        """``stem.json`` (every field but the policy) and ``stem.policy.npz`` (the best
-        policy, :func:`load_policy` reads it), each written atomically."""
-        save_policy(self.best_policy, f"{stem}.policy.npz")
-        write_json_atomic(f"{stem}.json",
-                          {k: v for k, v in vars(self).items() if k != "best_policy"}, indent=None)
 
-    @classmethod
-    def load(cls, stem) -> "TrialResult":
-        """Inverse of :meth:`save` (a null number is read back as the field's default)."""
-        with open(f"{stem}.json") as f:
-            record = json.load(f)
-        defaults = {f.name: f.default for f in fields(cls)}
-        record = {k: defaults[k] if v is None else v for k, v in record.items()}
-        return cls(best_policy=load_policy(f"{stem}.policy.npz"), **record)
+def load_result(stem) -> TrialResult:
+    """Inverse of :func:`save_result` (a null number is read back as the field's default)."""
+    with open(f"{stem}.json") as f:
+        record = json.load(f)
+    defaults = {f.name: f.default for f in fields(TrialResult)}
+    record = {k: defaults[k] if v is None else v for k, v in record.items()}
+    return TrialResult(best_policy=load_policy(f"{stem}.policy.npz"), **record)
 
 
 def strict_json(obj):

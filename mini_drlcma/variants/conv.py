@@ -29,7 +29,7 @@ from typing import NamedTuple
 import numpy as np
 from numpy.lib.stride_tricks import sliding_window_view
 
-from .mlp import MLP
+from ..mlp import MLP
 
 
 def im2col(x: np.ndarray, k: int) -> np.ndarray:

@@ -9,7 +9,7 @@ running, then one pass of the λ·K heads, stacked along a first axis
 numbers are computed per episode; only the grouping of the arithmetic
 changes (float32 rounding may differ in the last bit, which the test bounds).
 
-:func:`lockstep_episodes` is used by :func:`mini_drlcma.runtime.run_trial`, in
+:func:`lockstep_episodes` is used by :func:`mini_drlcma.study.runtime.run_trial`, in
 the trial's process or, split in chunks of candidates, in worker processes.
 """
 
@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .mlp import MLP, activate, layer_norm
+from ..mlp import MLP, activate, layer_norm
 
 
 def stacked_forward(net: MLP, stacked: dict, x: np.ndarray) -> np.ndarray:

@@ -1,6 +1,6 @@
 """Experiments: independent trials in worker processes, and their files and plots.
 
-``run_trials`` runs T trials of :func:`mini_drlcma.runtime.run_trial`, each
+``run_trials`` runs T trials of :func:`mini_drlcma.study.runtime.run_trial`, each
 in a worker process with one BLAS thread, so that a trial's numbers do not
 depend on how it was launched: BLAS libraries round large matrix products
 (CMA-ES's n × n covariance at n = 4868) differently with different thread
@@ -12,7 +12,7 @@ leaves ``trial_N.checkpoint.npz`` to resume from. ``write_results`` writes
 ``plot_learning_curve`` draws [dB20] Figs. 3 and 4 for one method.
 
 A *study* (tutorials 09 and 10) runs, per seed in a worker, the branches of
-one DRL run (:func:`mini_drlcma.branching.run_branches`), one folder per
+one DRL run (:func:`mini_drlcma.study.branching.run_branches`), one folder per
 cell: :func:`run_study`, :func:`load_study`, and its table of rows,
 :func:`write_rows`, :func:`mean_ci`.
 """
@@ -28,10 +28,11 @@ from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
 
-from . import MAGMAN_ID
+from .. import MAGMAN_ID
 from .branching import run_branches
 from .runtime import config_from_json, run_trial
-from .results import TrialResult, write_json_atomic
+from ..finetune import TrialResult
+from .results import load_result, save_result, write_json_atomic
 
 BEST_KNOWN_MAGMAN = -0.3229  # the best Magman return known (de Bruin et al.; 101 steps)
 BLAS_THREAD_VARS = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
@@ -57,7 +58,7 @@ def trial_job(cfg_json, seed, trial, out, resume, quiet, candidate_workers=1) ->
     and its checkpoint removed."""
     files = trial_files(out, trial)
     if resume and os.path.exists(files["result"]):
-        return TrialResult.load(files["stem"])
+        return load_result(files["stem"])
     log = None if quiet else (lambda line: print(line, flush=True))
     cfg = config_from_json(cfg_json)
     if candidate_workers > 1:
@@ -66,7 +67,7 @@ def trial_job(cfg_json, seed, trial, out, resume, quiet, candidate_workers=1) ->
                                candidate_workers)
     else:
         result = run_trial(cfg, seed, None, trial, log, files["checkpoint"], resume)
-    result.save(files["stem"])
+    save_result(result, files["stem"])
     if os.path.exists(files["checkpoint"]):
         os.remove(files["checkpoint"])
     return result
@@ -270,7 +271,7 @@ def run_study(cells: dict, trials, seed, workers, out, resume=False) -> tuple:
 
 def load_study(cells, out, trials) -> dict:
     """{cell: [TrialResult per seed]} from a finished study's files."""
-    return {name: [TrialResult.load(trial_files(cell_folder(out, name), t)["stem"])
+    return {name: [load_result(trial_files(cell_folder(out, name), t)["stem"])
                    for t in range(trials)] for name in cells}
 
 

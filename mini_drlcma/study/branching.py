@@ -23,7 +23,8 @@ import dataclasses
 import os
 import time
 
-from .results import TrialResult
+from ..finetune import TrialResult
+from .results import load_result, save_result
 from .runtime import lockstep_score, make_trial, run_to_end, run_trial, save_checkpoint
 
 
@@ -63,7 +64,7 @@ def run_branches(branches: dict, seed: int, trial: int = 0, files=None, resume: 
     for name, cfg in branches.items():
         paths = files(name) if files else None
         if resume and paths and os.path.exists(paths["result"]):
-            results[name] = TrialResult.load(paths["stem"])
+            results[name] = load_result(paths["stem"])
         elif resume and paths and os.path.exists(paths["checkpoint"]):
             results[name] = finish(run_trial(cfg, seed, None, trial, log, paths["checkpoint"],
                                              True), paths)
@@ -152,7 +153,7 @@ def run_branch(drl, agent, branch, paths=None) -> TrialResult:
 def finish(result: TrialResult, paths) -> TrialResult:
     """Write a finished branch's files (if it has any) and remove its checkpoint."""
     if paths:
-        result.save(paths["stem"])
+        save_result(result, paths["stem"])
         if os.path.exists(paths["checkpoint"]):
             os.remove(paths["checkpoint"])
     return result

@@ -1,0 +1,10 @@
+"""The study machinery around the method: what runs trials and keeps their files.
+
+- :mod:`.results`: a trial's result and policy files
+- :mod:`.lockstep`: a CMA-ES generation's candidates played together
+- :mod:`.runtime`: the variants by name, worker processes, checkpoints, presets
+- :mod:`.branching`: several switch points from one DRL run
+- :mod:`.experiment`: trials in parallel, tables, bootstrap CIs, figures
+
+No module of the paper's path imports from here.
+"""
