@@ -21,7 +21,6 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import difflib
 import importlib.util
 import json
 import os
@@ -32,12 +31,13 @@ import time
 import gymnasium as gym
 import numpy as np
 
-from . import MAGMAN_ID, check_minatar
+from . import MAGMAN_ID
 from .study.experiment import plot_learning_curve, run_trials, trial_files, write_results
 from .variants.additions import with_additions
 from .config import FinetuneConfig
 from .finetune import make_env
-from .study.results import write_json_atomic
+from .study.cli import DamagedFile, Parser, at_least, env_id, out_folder, positive, read_json
+from .study.results import load_result, write_json_atomic
 from .study.runtime import PRESETS, checkpoint_generation, config_from_json
 
 RESULT_FILES = ("episodes.csv", "summary.json", "config.json")
@@ -50,57 +50,57 @@ class _Formatter(argparse.RawDescriptionHelpFormatter, argparse.ArgumentDefaults
     """Keeps the description's layout and shows every option's default."""
 
 
-def build_parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="python -m mini_drlcma", formatter_class=_Formatter,
-                                description=__doc__.replace("``", ""))
+def build_parser() -> Parser:
+    p = Parser(prog="python -m mini_drlcma", formatter_class=_Formatter,
+               description=__doc__.replace("``", ""))
     p.add_argument("--preset", default=None, metavar="NAME",
                    help=f"configuration to start from, one of: {', '.join(PRESETS)} "
                         f"(released-code: what the authors' released code does, Magman only; "
                         f"minatar: the pixel experiment, MinAtar ids only). None: minatar for "
                         f"MinAtar ids, otherwise paper with {MAIN_JOB_EPISODES} episodes")
-    p.add_argument("--env", default=MAGMAN_ID, help="gymnasium environment id")
+    p.add_argument("--env", type=env_id, default=MAGMAN_ID, help="gymnasium environment id")
     p.add_argument("--algo", choices=["ddpg", "dqn"], default=None,
                    help="DRL algorithm (None: ddpg for Box actions, dqn for Discrete)")
-    p.add_argument("--episodes", type=int, default=None,
+    p.add_argument("--episodes", type=at_least(1), default=None,
                    help=f"episode budget per trial (None: the preset's, 2000 for paper; "
                         f"{MAIN_JOB_EPISODES} without --preset)")
-    p.add_argument("--switch-episode", type=int, default=None,
+    p.add_argument("--switch-episode", type=at_least(0), default=None,
                    help="DRL episodes before CMA-ES (0: CMA-ES alone; >= --episodes: DRL "
                         "alone; None: the preset's, 50 for paper)")
-    p.add_argument("--drl-steps", type=int, default=None,
+    p.add_argument("--drl-steps", type=at_least(1), default=None,
                    help="the DRL phase ends after this many env steps at the latest (None: "
                         "the preset's, no limit for paper, 500000 for minatar)")
-    p.add_argument("--cmaes-episodes", type=int, default=None,
+    p.add_argument("--cmaes-episodes", type=at_least(0), default=None,
                    help="the CMA-ES phase's own episode budget (None: the preset's; paper: "
                         "what --episodes leaves; minatar: 2000)")
-    p.add_argument("--cmaes-frames", type=int, default=None,
+    p.add_argument("--cmaes-frames", type=at_least(1), default=None,
                    help="the CMA-ES phase's budget in env steps (frames) instead of episodes "
                         "(not with --cmaes-episodes)")
-    p.add_argument("--exploration", type=float, default=None,
+    p.add_argument("--exploration", type=positive, default=None,
                    help="initial action-space exploration σ_a0 (DDPG) or ε₀ (DQN) that "
                         "CMA-ES's σ₀ is calibrated to (None: the preset's, 0.5)")
-    p.add_argument("--sigma0", type=float, default=None,
+    p.add_argument("--sigma0", type=positive, default=None,
                    help="a fixed CMA-ES σ₀ instead of the one calibrated to --exploration "
                         "(not in the paper; the calibration still runs and draws its random "
                         "numbers; CMA-ES alone from zero ignores it)")
-    p.add_argument("--rollouts", type=int, default=1, help="K: episodes per CMA-ES candidate")
-    p.add_argument("--head-layers", type=int, default=None,
+    p.add_argument("--rollouts", type=at_least(1), default=1, help="K: episodes per CMA-ES candidate")
+    p.add_argument("--head-layers", type=at_least(1), default=None,
                    help="DDPG: CMA-ES tunes only the actor's last N layers (None: all of "
                         "them, as the paper does on Magman)")
     p.add_argument("--sep", action="store_true",
                    help="sep-CMA-ES (diagonal covariance) instead of full CMA-ES (not in the paper)")
     p.add_argument("--dtype", choices=["float32", "float64"], default="float32",
                    help="training precision of the DRL agent")
-    p.add_argument("--trials", type=int, default=2, help="independent trials (seeds)")
-    p.add_argument("--seed", type=int, default=0, help="seed of the first trial")
-    p.add_argument("--workers", type=int, default=2, help="worker processes")
+    p.add_argument("--trials", type=at_least(1), default=2, help="independent trials (seeds)")
+    p.add_argument("--seed", type=at_least(0), default=0, help="seed of the first trial")
+    p.add_argument("--workers", type=at_least(1), default=2, help="worker processes")
     p.add_argument("--dask", metavar="ADDRESS", default=None,
                    help="run the trials on the dask.distributed scheduler at ADDRESS "
                         "(pip install '.[dask]'; its workers need the --out folder)")
-    p.add_argument("--test-episodes", type=int, default=100,
+    p.add_argument("--test-episodes", type=at_least(1), default=100,
                    help="greedy test episodes of each trial's best policy")
-    p.add_argument("--out", default="runs/default", help="output folder")
-    p.add_argument("--resume", metavar="DIR", default=None,
+    p.add_argument("--out", type=out_folder, default="runs/default", help="output folder")
+    p.add_argument("--resume", type=out_folder, metavar="DIR", default=None,
                    help="continue the run stored in DIR (its finished trials are kept)")
     p.add_argument("--quiet", action="store_true", help="no per-episode progress lines")
     return p
@@ -113,26 +113,11 @@ def parse_args(argv=None):
 # The options a resumed run may change: they decide how and where it runs, not its numbers.
 RESUMABLE = ("resume", "workers", "dask", "quiet")
 
-# (flag, the args attribute, the smallest value allowed); None is always allowed (the preset's)
-COUNT_FLAGS = (("--episodes", "episodes", 1), ("--switch-episode", "switch_episode", 0),
-               ("--drl-steps", "drl_steps", 1), ("--cmaes-episodes", "cmaes_episodes", 0),
-               ("--cmaes-frames", "cmaes_frames", 1),
-               ("--rollouts", "rollouts", 1), ("--trials", "trials", 1),
-               ("--workers", "workers", 1), ("--test-episodes", "test_episodes", 1))
-
-
 def check_flags(args) -> None:
-    """Every numeric flag in its range, and the extras the flags need, before any work;
-    a ValueError names the flag as the user typed it."""
-    for flag, name, low in COUNT_FLAGS:
-        value = getattr(args, name)
-        if value is not None and value < low:
-            raise ValueError(f"{flag} must be at least {low}, got {value}")
+    """What the flags' types cannot check alone, before any work; a ValueError names the
+    flag as the user typed it."""
     if args.cmaes_frames is not None and args.cmaes_episodes is not None:
         raise ValueError("--cmaes-frames and --cmaes-episodes: give one CMA-ES budget, not both")
-    for flag, value in (("--exploration", args.exploration), ("--sigma0", args.sigma0)):
-        if value is not None and not value > 0:
-            raise ValueError(f"{flag} must be positive, got {value}")
     if args.dask is not None and importlib.util.find_spec("distributed") is None:
         raise ValueError("--dask needs the dask extra: pip install 'mini_drlcma[dask]' "
                          "(from a clone: pip install '.[dask]')")
@@ -149,26 +134,12 @@ def check_resume_flags(args) -> None:
                          f"{', '.join(changed)} (only --workers, --dask and --quiet may change)")
 
 
-def check_env_id(env_id: str) -> gym.envs.registration.EnvSpec:
-    """The registered spec of ``env_id``; an unknown id is an error naming close ids."""
-    try:
-        return gym.spec(env_id)
-    except Exception:
-        ids = list(gym.envs.registry)
-        close = [i for i in ids if i.split("/")[-1] == env_id.split("/")[-1]]
-        close += [i for i in difflib.get_close_matches(env_id, ids, n=3) if i not in close]
-        hint = f"; did you mean {' or '.join(repr(i) for i in close)}?" if close else ""
-        raise ValueError(f"unknown environment id {env_id!r}{hint}") from None
-
-
 def config_from_args(args) -> FinetuneConfig:
     """The run's config; raises ValueError/TypeError with a clear message on bad input."""
     check_flags(args)
-    check_minatar(args.env)
-    spec = check_env_id(args.env)
     algo = args.algo
     if algo is None:
-        algo = "dqn" if isinstance(gym.make(spec.id).action_space, gym.spaces.Discrete) else "ddpg"
+        algo = "dqn" if isinstance(gym.make(args.env).action_space, gym.spaces.Discrete) else "ddpg"
     preset = args.preset or ("minatar" if args.env.startswith("MinAtar/") else "paper")
     if preset not in PRESETS:
         raise ValueError(f"--preset must be one of {', '.join(PRESETS)}, got {preset!r}")
@@ -207,8 +178,7 @@ def prepare_out(out: str, cfg: FinetuneConfig, resume: bool) -> None:
         raise ValueError(f"--out {out} is a file, not a folder: choose another --out")
     config_path = os.path.join(out, "config.json")
     if os.path.exists(config_path):
-        with open(config_path) as f:
-            same = json.load(f)["config"] == json.loads(cfg.to_json())
+        same = read_json(config_path, required=("config",))["config"] == json.loads(cfg.to_json())
         if not resume or not same:
             raise ValueError(f"{out} holds another run's files: pass --resume {out} to continue "
                              f"it, or choose another --out")
@@ -247,7 +217,9 @@ def describe(cfg: FinetuneConfig) -> str:
     return f"{drl}({steps}){distilled} -> {es}({start}, {budget})"
 
 
-def print_table(summary, wall) -> None:
+def print_table(summary, wall, earlier=0.0) -> None:
+    """The trials' table; ``wall``: the run's wall time over all its sessions, ``earlier``
+    of it before the last --resume."""
     rows = summary["trials"]
     print(f"\n{'trial':>5} {'best training return':>21} {'test mean ± SD':>22} "
           f"{'episodes':>9} {'wall s':>7}")
@@ -258,7 +230,8 @@ def print_table(summary, wall) -> None:
     best = np.array([r["best_training_return"] for r in rows])
     test = np.array([r["test_mean"] for r in rows])
     print(f"{'mean':>5} {best.mean():>21.4f} {test.mean():>12.4f} {'':>9} {'':>9} "
-          f"(total wall time {wall:.1f} s)")
+          f"(total wall time {wall:.1f} s" + (f", {earlier:.1f} s of it before the resume)"
+                                               if earlier else ")"))
 
 
 def trial_status(out: str, trial: int) -> str:
@@ -271,6 +244,20 @@ def trial_status(out: str, trial: int) -> str:
         return (f"trial {trial}: resumes from its checkpoint at CMA-ES generation "
                 f"{checkpoint_generation(files['checkpoint'])} (later generations run again)")
     return f"trial {trial}: starts from the beginning (its checkpoint is first written at the switch)"
+
+
+def read_saved_run(folder: str) -> tuple:
+    """(config, its config.json's record) of the run stored in ``folder``, for --resume."""
+    path = os.path.join(folder, "config.json")
+    saved = read_json(path, required=("config", "trials", "seed"))
+    try:
+        cfg = config_from_json(json.dumps(saved["config"]))
+    except (KeyError, TypeError, ValueError) as err:
+        raise DamagedFile(f"{path}: not a configuration of this package ({err!r})") from None
+    if not (isinstance(saved["trials"], int) and saved["trials"] >= 1
+            and isinstance(saved["seed"], int) and saved["seed"] >= 0):
+        raise DamagedFile(f"{path}: trials must be an integer >= 1 and seed >= 0")
+    return cfg, saved
 
 
 def report_interrupt(out: str, trials: int, elapsed: float) -> None:
@@ -286,27 +273,32 @@ def _interrupt(signum, frame):
 
 
 def main(argv=None) -> int:
-    args = parse_args(argv)
     try:
+        args = parse_args(argv)
+    except SystemExit as stop:      # --help, or a bad flag (its one line already printed)
+        return stop.code
+    try:
+        earlier = 0.0     # wall seconds of the sessions before a --resume
         if args.resume:
             check_resume_flags(args)
             check_flags(args)
-            path = os.path.join(args.resume, "config.json")
-            if not os.path.exists(path):
+            if not os.path.exists(os.path.join(args.resume, "config.json")):
                 raise ValueError(f"--resume {args.resume}: no config.json there to resume")
-            with open(path) as f:
-                saved = json.load(f)
-            cfg = config_from_json(json.dumps(saved["config"]))
+            cfg, saved = read_saved_run(args.resume)
             args.out, args.trials, args.seed = args.resume, saved["trials"], saved["seed"]
+            earlier = float(saved.get("wall_seconds", 0.0))
+            status = [trial_status(args.out, t) for t in range(args.trials)]
+            for t in range(args.trials):    # a damaged file: one line naming it, now
+                if status[t].endswith(": finished"):
+                    load_result(trial_files(args.out, t)["stem"])
         else:
             cfg = config_from_args(args)
         prepare_out(args.out, cfg, resume=bool(args.resume))
     except (ValueError, TypeError, ModuleNotFoundError) as err:
         print(f"error: {err}", file=sys.stderr)
         return 2
-    write_json_atomic(os.path.join(args.out, "config.json"),
-                      {"config": json.loads(cfg.to_json()), "trials": args.trials,
-                       "seed": args.seed})
+    record = {"config": json.loads(cfg.to_json()), "trials": args.trials, "seed": args.seed}
+    write_json_atomic(os.path.join(args.out, "config.json"), dict(record, wall_seconds=earlier))
     method = describe(cfg)
     where = f"dask cluster {args.dask}" if args.dask else f"{args.workers} workers"
     budget = (f"{cfg.episodes} episodes x " if cfg.cmaes_episodes is None
@@ -314,20 +306,27 @@ def main(argv=None) -> int:
     print(f"{method} on {cfg.env_id}: {budget}{args.trials} trials, "
           f"{where}, output in {args.out}", flush=True)
     if args.resume:
-        print("\n".join(trial_status(args.out, t) for t in range(args.trials)), flush=True)
+        print("\n".join(status), flush=True)
+        if all(s.endswith(": finished") for s in status):
+            print(f"the run in {args.out} had finished: nothing to run", flush=True)
     start = time.perf_counter()
     signal.signal(signal.SIGTERM, _interrupt)  # `kill` stops the workers too, as Ctrl-C does
     try:
         results = run_trials(cfg, args.trials, args.seed, args.workers, args.out,
                              resume=bool(args.resume), quiet=args.quiet, dask_address=args.dask)
     except KeyboardInterrupt:
-        report_interrupt(args.out, args.trials, time.perf_counter() - start)
+        elapsed = time.perf_counter() - start
+        write_json_atomic(os.path.join(args.out, "config.json"),
+                          dict(record, wall_seconds=earlier + elapsed))
+        report_interrupt(args.out, args.trials, elapsed)
         return 130
     except (ValueError, RuntimeError) as err:
         print(f"error: {err}", file=sys.stderr)
         return 1
+    total = earlier + time.perf_counter() - start
+    write_json_atomic(os.path.join(args.out, "config.json"), dict(record, wall_seconds=total))
     summary = write_results(args.out, cfg, results, args.seed)
-    print_table(summary, time.perf_counter() - start)
+    print_table(summary, total, earlier)
     print(plot_learning_curve(args.out, results, cfg, f"{method} on {cfg.env_id}"))
     return 0
 

@@ -12,7 +12,6 @@ it teaches: all magnets off scores exactly −3.5 (the ball stays 0.035 m from
 the target for 100 steps), and the PD controller beats both others by far.
 """
 
-import argparse
 import os
 
 import gymnasium as gym
@@ -20,6 +19,7 @@ import numpy as np
 
 import mini_drlcma  # noqa: F401  (registers mini_drlcma/Magman-v0)
 from mini_drlcma.evaluate import evaluate
+from mini_drlcma.study.cli import Parser, out_folder
 
 
 def pd_controller(obs):
@@ -79,9 +79,9 @@ def main(fast=False, out="runs/tutorials"):
 
 
 if __name__ == "__main__":
-    parser = argparse.ArgumentParser(description=__doc__)
+    parser = Parser(description=__doc__)
     parser.add_argument("--fast", action="store_true",
                         help="3 episodes per controller instead of 20: seconds")
-    parser.add_argument("--out", default="runs/tutorials", help="folder for the picture")
+    parser.add_argument("--out", type=out_folder, default="runs/tutorials", help="folder for the picture")
     args = parser.parse_args()
     main(args.fast, args.out)

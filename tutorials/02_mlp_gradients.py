@@ -10,13 +10,13 @@ Runtime: ~3 s (``--fast``: ~1 s). Output to expect: relative errors around
 script checks both (an error above 1e-6 means a backward rule is wrong).
 """
 
-import argparse
 
 import numpy as np
 
 from mini_drlcma.losses import squared_error
 from mini_drlcma.mlp import MLP
 from mini_drlcma.optim import Adam
+from mini_drlcma.study.cli import Parser
 
 
 def gradient_check():
@@ -61,7 +61,7 @@ def regression(steps):
 
 
 if __name__ == "__main__":
-    parser = argparse.ArgumentParser(description=__doc__)
+    parser = Parser(description=__doc__)
     parser.add_argument("--fast", action="store_true",
                         help="500 Adam steps of the regression instead of 3000: seconds")
     fast = parser.parse_args().fast

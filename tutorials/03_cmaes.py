@@ -11,12 +11,12 @@ mode, on the sphere, below 1e-2; the script checks it), and, with matplotlib,
 ``runs/tutorials/cmaes.png``: σ, axis ratio and best f per generation.
 """
 
-import argparse
 import os
 
 import numpy as np
 
 from mini_drlcma.cmaes import CMAES
+from mini_drlcma.study.cli import Parser, out_folder
 
 
 def sphere(x):
@@ -62,10 +62,10 @@ def plot(traces, path):
 
 
 if __name__ == "__main__":
-    parser = argparse.ArgumentParser(description=__doc__)
+    parser = Parser(description=__doc__)
     parser.add_argument("--fast", action="store_true",
                         help="60 / 100 generations instead of 1000 / 3000, a looser check: seconds")
-    parser.add_argument("--out", default="runs/tutorials", help="folder for the plot")
+    parser.add_argument("--out", type=out_folder, default="runs/tutorials", help="folder for the plot")
     args = parser.parse_args()
     sphere_es, sphere_trace = run("sphere", sphere, 3 * np.ones(8), 1.0,
                                   60 if args.fast else 1000, 10)

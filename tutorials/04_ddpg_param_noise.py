@@ -15,7 +15,6 @@ seed streams); with matplotlib, ``runs/tutorials/ddpg_noise.png``.
 The script checks that σ moved by α or 1/α after every episode (eq. 2).
 """
 
-import argparse
 import os
 
 import gymnasium as gym
@@ -24,6 +23,7 @@ import numpy as np
 import mini_drlcma  # noqa: F401
 from mini_drlcma.ddpg import DDPGConfig, train_ddpg
 from mini_drlcma.evaluate import evaluate
+from mini_drlcma.study.cli import Parser, out_folder
 
 def plot(history, delta, path):
     import matplotlib
@@ -44,10 +44,10 @@ def plot(history, delta, path):
 
 
 if __name__ == "__main__":
-    parser = argparse.ArgumentParser(description=__doc__)
+    parser = Parser(description=__doc__)
     parser.add_argument("--fast", action="store_true",
                         help="5 episodes instead of 50: seconds, to check it runs; the returns are not comparable")
-    parser.add_argument("--out", default="runs/tutorials", help="folder for the plot")
+    parser.add_argument("--out", type=out_folder, default="runs/tutorials", help="folder for the plot")
     args = parser.parse_args()
     fast = args.fast
     env = gym.make("mini_drlcma/Magman-v0")

@@ -17,7 +17,6 @@ over the episode, during which the policy head itself also learns, so part
 of the difference is learning, not noise.
 """
 
-import argparse
 from dataclasses import replace
 
 import gymnasium as gym
@@ -25,9 +24,10 @@ import numpy as np
 
 from mini_drlcma.dqn import CARTPOLE, train_dqn
 from mini_drlcma.evaluate import evaluate
+from mini_drlcma.study.cli import Parser
 
 if __name__ == "__main__":
-    parser = argparse.ArgumentParser(description=__doc__)
+    parser = Parser(description=__doc__)
     parser.add_argument("--fast", action="store_true",
                         help="3000 steps instead of 30,000: seconds, to check it runs; DQN "
                              "has not learned yet")

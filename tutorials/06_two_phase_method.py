@@ -14,7 +14,6 @@ installed. The script checks that fine-tuning never ends below θ* (the best
 policy seen includes θ* itself).
 """
 
-import argparse
 import os
 from dataclasses import replace
 
@@ -24,13 +23,14 @@ from mini_drlcma.ddpg import DDPGConfig
 from mini_drlcma.evaluate import evaluate
 from mini_drlcma.config import FinetuneConfig
 from mini_drlcma.finetune import Trial, run_method
+from mini_drlcma.study.cli import Parser, out_folder
 
 if __name__ == "__main__":
-    parser = argparse.ArgumentParser(description=__doc__)
+    parser = Parser(description=__doc__)
     parser.add_argument("--fast", action="store_true",
                         help="a 16x16 actor, 120 episodes of 0.4 s: seconds, to check the "
                              "pipeline runs; its returns are not comparable with a full run's")
-    parser.add_argument("--out", default="runs/tutorials", help="folder for the plot")
+    parser.add_argument("--out", type=out_folder, default="runs/tutorials", help="folder for the plot")
     args = parser.parse_args()
     fast = args.fast
     cfg = FinetuneConfig(episodes=1000, switch_episode=50, test_episodes=10)

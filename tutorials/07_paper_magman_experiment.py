@@ -39,8 +39,6 @@ times are in ``docs/results.md``. ``--fast`` (a 16×16 actor, 40 short
 episodes) takes seconds.
 """
 
-import argparse
-import csv
 import json
 import math
 import os
@@ -57,6 +55,8 @@ from mini_drlcma.study.experiment import (BEST_KNOWN_MAGMAN, bootstrap_ci, draw_
                                     run_trials, write_results)
 from mini_drlcma.variants.released_code import with_released_options
 from mini_drlcma.finetune import TrialResult
+from mini_drlcma.study.cli import (DamagedFile, Parser, at_least, out_folder, positive, read_csv,
+                                   read_json, refuse_other_run)
 from mini_drlcma.study.runtime import PRESETS, config_from_json
 
 BEST_KNOWN = BEST_KNOWN_MAGMAN  # the best Magman return known (101 steps)
@@ -187,33 +187,40 @@ def folder_of(out, name):
 
 def read_arm(folder):
     """The results of an arm run before, from its summary.json and episodes.csv."""
-    with open(os.path.join(folder, "summary.json")) as f:
-        summary = json.load(f)
-    with open(os.path.join(folder, "episodes.csv")) as f:
-        rows = list(csv.DictReader(f))
+    summary_path = os.path.join(folder, "summary.json")
+    summary = read_json(summary_path, required=("config", "trials"))
+    rows = read_csv(os.path.join(folder, "episodes.csv"), ("trial", "episode", "phase", "return"))
     results = []
-    for t in summary["trials"]:
-        mine = [r for r in rows if int(r["trial"]) == t["trial"]]
-        results.append(TrialResult(returns=[float(r["return"]) for r in mine],
-                                   phases=[r["phase"] for r in mine],
-                                   test_mean=t["test_mean"], test_std=t["test_std"]))
-    return results, config_from_json(json.dumps(summary["config"]))
+    try:
+        for t in summary["trials"]:
+            mine = [r for r in rows if int(r["trial"]) == t["trial"]]
+            if not mine:
+                raise DamagedFile(f"{folder}/episodes.csv: no episode of trial {t['trial']}")
+            results.append(TrialResult(returns=[float(r["return"]) for r in mine],
+                                       phases=[r["phase"] for r in mine],
+                                       test_mean=t["test_mean"], test_std=t["test_std"]))
+        return results, config_from_json(json.dumps(summary["config"]))
+    except (KeyError, TypeError, ValueError) as err:
+        if isinstance(err, DamagedFile):
+            raise
+        raise DamagedFile(f"{folder}: summary.json and episodes.csv do not fit together "
+                          f"({type(err).__name__}: {err})") from None
 
 
 def main():
-    parser = argparse.ArgumentParser(description=__doc__,
-                                     formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--trials", type=int, default=5)
-    parser.add_argument("--workers", type=int, default=2)
-    parser.add_argument("--episodes", type=int, default=2000)
-    parser.add_argument("--switch", type=int, nargs="+", default=None,
+    parser = Parser(description=__doc__)
+    parser.add_argument("--trials", type=at_least(1), default=5)
+    parser.add_argument("--workers", type=at_least(1), default=2)
+    parser.add_argument("--episodes", type=at_least(1), default=2000)
+    parser.add_argument("--switch", type=at_least(0), nargs="+", default=None,
                         help="switch episode(s) of the fine-tuned arms (default 50; "
                              "the paper's Fig. 3 shows several)")
-    parser.add_argument("--exploration", type=float, nargs="+", default=[0.5, 0.25],
+    parser.add_argument("--exploration", type=positive, nargs="+", default=[0.5, 0.25],
                         help="initial exploration(s) σ_a0 of the fine-tuned arms")
-    parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--out", default="runs/paper")
-    parser.add_argument("--head-layers", type=int, default=None,
+    parser.add_argument("--seed", type=at_least(0), default=0)
+    parser.add_argument("--out", type=out_folder, default=None,
+                        help="output folder (default runs/paper; with --fast runs/tutorials/paper_fast)")
+    parser.add_argument("--head-layers", type=at_least(1), default=None,
                         help="CMA-ES tunes only the actor's last N layers (default: all)")
     parser.add_argument("--preset", choices=MAGMAN_PRESETS, default="paper",
                         help="the configuration the arms start from (default: %(default)s)")
@@ -229,6 +236,14 @@ def main():
     parser.add_argument("--replot", action="store_true",
                         help="run nothing: redraw the table and figures from the arms' files in --out")
     args = parser.parse_args()
+    if args.out is None:
+        args.out = os.path.join("runs", "tutorials", "paper_fast") if args.fast else "runs/paper"
+    if args.head_layers is not None and args.head_layers > 3:
+        parser.error(f"--head-layers must be 1..3 (the actor's layers), got {args.head_layers}")
+    if args.replot and not os.path.isdir(args.out):
+        parser.error(f"--replot: no folder {args.out} (give the --out of an earlier run)")
+    if not args.replot:
+        refuse_other_run(parser, args.out, "tutorial 07", args.fast)
     if args.fast:
         args.trials, args.episodes = min(args.trials, 2), 40
     args.switch = args.switch or ([5] if args.fast else [50])
@@ -240,7 +255,10 @@ def main():
         out = folder_of(args.out, name)
         if args.replot:
             if os.path.exists(os.path.join(out, "summary.json")):
-                results, cfg = read_arm(out)
+                try:
+                    results, cfg = read_arm(out)
+                except DamagedFile as err:
+                    parser.error(f"--replot: {err}")
                 rows.append((name, results, None, cfg))
             continue
         os.makedirs(out, exist_ok=True)
@@ -250,6 +268,10 @@ def main():
         write_results(out, cfg, results, args.seed)
         rows.append((name, results, wall, cfg))
         print(f"{name}: {args.trials} trials in {wall:.0f} s", flush=True)
+    if not rows:
+        parser.error(f"--replot: {args.out} holds none of these arms' summary.json "
+                     f"({', '.join(name for name, _ in chosen)}): not a run of this tutorial "
+                     f"with these flags?")
     report(rows, args.discrete, args.fast)
     if args.fast:
         print("fast mode: tiny budgets on 0.4 s episodes; these returns compare with nothing "

@@ -26,16 +26,15 @@ MinAtar/Breakout-v1 --trials 4`` (``--preset minatar``); ``--replot`` reads
 either's folder. What it showed here is in docs/results.md, "The pixel experiments".
 """
 
-import argparse
 import os
-import sys
 from dataclasses import replace
 
 import numpy as np
 
-from mini_drlcma import check_minatar
 from mini_drlcma.study.experiment import bootstrap_ci, run_trials, trial_files, write_results
 from mini_drlcma.study.results import load_result
+from mini_drlcma.study.cli import (DamagedFile, Parser, at_least, env_id, out_folder,
+                                   refuse_other_run)
 from mini_drlcma.study.runtime import PRESETS
 
 STAGES = (("drl", "DQN, θ* (best training episode)"),
@@ -46,19 +45,22 @@ STAGES = (("drl", "DQN, θ* (best training episode)"),
 
 
 def parse_args():
-    p = argparse.ArgumentParser(description=__doc__,
-                                formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--env", default="MinAtar/Breakout-v1", help="a MinAtar id")
-    p.add_argument("--trials", type=int, default=4, help="seeds")
-    p.add_argument("--workers", type=int, default=2, help="trials run at the same time")
-    p.add_argument("--frames", type=int, default=500_000, help="DQN frames per seed")
-    p.add_argument("--cmaes-episodes", type=int, default=2000, help="CMA-ES episodes per seed")
-    p.add_argument("--out", default="runs/pixels_breakout", help="output folder")
+    p = Parser(description=__doc__)
+    p.add_argument("--env", type=env_id, default="MinAtar/Breakout-v1", help="a MinAtar id")
+    p.add_argument("--trials", type=at_least(1), default=4, help="seeds")
+    p.add_argument("--workers", type=at_least(1), default=2, help="trials run at the same time")
+    p.add_argument("--frames", type=at_least(1), default=500_000, help="DQN frames per seed")
+    p.add_argument("--cmaes-episodes", type=at_least(0), default=2000,
+                   help="CMA-ES episodes per seed")
+    p.add_argument("--out", type=out_folder, default="runs/pixels_breakout", help="output folder")
     p.add_argument("--replot", metavar="DIR", help="table and figure from DIR's trial files")
     p.add_argument("--fast", action="store_true",
                    help="one seed, 1000 frames, 42 CMA-ES episodes, 5 test episodes: seconds, "
                         "to check the pipeline runs; its numbers compare with nothing")
-    return p.parse_args()
+    args = p.parse_args()
+    if not args.env.startswith("MinAtar/"):
+        p.error(f"--env must be a MinAtar id (MinAtar/Breakout-v1, ...), got {args.env!r}")
+    return p, args
 
 
 def config(args):
@@ -152,22 +154,20 @@ def load(out):
         stems.append(trial_files(out, t)["stem"])
         t += 1
     if not stems:
-        raise SystemExit(f"--replot {out}: no trial_0.json there")
+        raise DamagedFile(f"{out}: no trial_0.json there")
     return [load_result(stem) for stem in stems]
 
 
 def main():
-    args = parse_args()
-    try:
-        check_minatar(args.env)
-    except ModuleNotFoundError as err:
-        print(f"error: {err}", file=sys.stderr)
-        sys.exit(2)
+    parser, args = parse_args()
     cfg = config(args)
     if args.replot:
-        args.out, results = args.replot, load(args.replot)
+        try:
+            args.out, results = args.replot, load(args.replot)
+        except DamagedFile as err:
+            parser.error(f"--replot: {err}")
     else:
-        os.makedirs(args.out, exist_ok=True)
+        refuse_other_run(parser, args.out, "tutorial 08", args.fast)
         results = run_trials(cfg, args.trials, 0, args.workers, args.out, quiet=True)
         write_results(args.out, cfg, results, 0)
     agree = print_table(results, args.frames, cfg.test_episodes)

@@ -24,8 +24,6 @@ figures ``switch_fig3.png`` (mean return per episode, one line per switch),
     python tutorials/09_when_to_switch.py --preset released-code --trials 10   # the authors' code
 """
 
-import argparse
-import csv
 import json
 import math
 import os
@@ -38,6 +36,7 @@ from mini_drlcma.variants.additions import with_additions
 from mini_drlcma.study.experiment import (BEST_KNOWN_MAGMAN, bootstrap_ci, draw_curves, load_study,
                                     mean_ci, run_study, write_rows)
 from mini_drlcma.finetune import TrialResult
+from mini_drlcma.study.cli import DamagedFile, Parser, at_least, out_folder, read_csv, refuse_other_run
 from mini_drlcma.study.runtime import PRESETS, make_trial
 
 HEADS = {"all": None, "last layer": 1}
@@ -119,14 +118,18 @@ def report(rows, fast=False) -> list:
     return table
 
 
-def read_csv(path) -> list:
-    with open(path) as f:
-        rows = list(csv.DictReader(f))
-    for row in rows:
-        for key in COLUMNS[5:]:
-            row[key] = float(row[key])
-        row["trial"], row["switch"] = int(row["trial"]), int(row["switch"])
-        row["exploration"] = float(row["exploration"])
+def read_cells(path) -> list:
+    """The rows of a study's ``cells.csv``, numbers as numbers; a damaged file is a
+    DamagedFile error naming it."""
+    rows = read_csv(path, COLUMNS)
+    try:
+        for row in rows:
+            for key in COLUMNS[5:]:
+                row[key] = float(row[key])
+            row["trial"], row["switch"] = int(row["trial"]), int(row["switch"])
+            row["exploration"] = float(row["exploration"])
+    except ValueError as err:
+        raise DamagedFile(f"{path}: {err}") from None
     return rows
 
 
@@ -209,12 +212,11 @@ def plot(cells, results, table, out, fast, lowest=-2.0) -> None:
 
 
 def main():
-    parser = argparse.ArgumentParser(description=__doc__,
-                                     formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--trials", type=int, default=10, help="seeds, one DDPG run each")
-    parser.add_argument("--workers", type=int, default=2, help="seeds run at the same time")
-    parser.add_argument("--seed", type=int, default=0, help="the first seed")
-    parser.add_argument("--out", default=None,
+    parser = Parser(description=__doc__)
+    parser.add_argument("--trials", type=at_least(1), default=10, help="seeds, one DDPG run each")
+    parser.add_argument("--workers", type=at_least(1), default=2, help="seeds run at the same time")
+    parser.add_argument("--seed", type=at_least(0), default=0, help="the first seed")
+    parser.add_argument("--out", type=out_folder, default=None,
                         help="output folder (default runs/switch, runs/switch_released)")
     parser.add_argument("--resume", action="store_true",
                         help="keep the finished branches in --out, run the others")
@@ -234,13 +236,16 @@ def main():
     elif args.out is None:
         args.out = f"runs/switch{suffix}"
     cells = grid(args.fast, args.preset)
-    os.makedirs(args.out, exist_ok=True)
     csv_path = os.path.join(args.out, "cells.csv")
     if args.replot:
-        rows = read_csv(csv_path)
-        trials = 1 + max(r["trial"] for r in rows)
-        results = load_study(cells, args.out, trials)
+        try:
+            rows = read_cells(csv_path)
+            trials = 1 + max(r["trial"] for r in rows)
+            results = load_study(cells, args.out, trials)
+        except DamagedFile as err:
+            parser.error(f"--replot: {err}")
     else:
+        refuse_other_run(parser, args.out, f"tutorial 09 ({args.preset})", args.fast, args.resume)
         start = time.perf_counter()
         results, clocks = run_study(cells, args.trials, args.seed, args.workers, args.out,
                                     args.resume)

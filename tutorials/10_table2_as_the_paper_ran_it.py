@@ -32,11 +32,8 @@ test gains over θ*).
     python tutorials/10_table2_as_the_paper_ran_it.py --fast                # seconds (the tests)
 """
 
-import argparse
-import csv
 import os
 import re
-import sys
 import time
 from dataclasses import replace
 
@@ -46,6 +43,7 @@ from mini_drlcma import check_minatar
 from mini_drlcma.variants.additions import with_additions
 from mini_drlcma.study.experiment import load_study, mean_ci, run_study, write_rows
 from mini_drlcma.finetune import TrialResult
+from mini_drlcma.study.cli import DamagedFile, Parser, at_least, out_folder, read_csv, refuse_other_run
 from mini_drlcma.study.runtime import PRESETS
 
 COLUMNS = ("cell", "switch_frames", "exploration", "start", "cmaes_budget", "trial", "seed",
@@ -102,13 +100,17 @@ def rows_of(cells, results, seed) -> list:
     return rows
 
 
-def read_csv(path) -> list:
-    with open(path) as f:
-        rows = list(csv.DictReader(f))
-    for row in rows:
-        for key in COLUMNS[1:]:
-            if key != "start":
-                row[key] = float(row[key])
+def read_cells(path) -> list:
+    """The rows of a study's ``cells.csv``, numbers as numbers; a damaged file is a
+    DamagedFile error naming it."""
+    rows = read_csv(path, COLUMNS)
+    try:
+        for row in rows:
+            for key in COLUMNS[1:]:
+                if key != "start":
+                    row[key] = float(row[key])
+    except ValueError as err:
+        raise DamagedFile(f"{path}: {err}") from None
     return rows
 
 
@@ -117,9 +119,7 @@ def merged_rows(paths) -> list:
     e.g. with ``--seed``); a seed found in two files is an error."""
     rows, files_of_seed = [], {}
     for path in paths:
-        if not os.path.exists(path):
-            raise ValueError(f"--table {path}: no such file")
-        part = read_csv(path)
+        part = read_cells(path)
         for seed in sorted({int(r["seed"]) for r in part}):
             if seed in files_of_seed:
                 raise ValueError(f"--table: seed {seed} is in both {files_of_seed[seed]} and {path}")
@@ -250,12 +250,11 @@ def generation_curve(result: TrialResult, switch_frames: int, measure: str) -> t
 
 
 def main():
-    parser = argparse.ArgumentParser(description=__doc__,
-                                     formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--trials", type=int, default=4, help="seeds, one DQN run each")
-    parser.add_argument("--workers", type=int, default=2, help="seeds run at the same time")
-    parser.add_argument("--seed", type=int, default=0, help="the first seed")
-    parser.add_argument("--out", default="runs/table2", help="output folder")
+    parser = Parser(description=__doc__)
+    parser.add_argument("--trials", type=at_least(1), default=4, help="seeds, one DQN run each")
+    parser.add_argument("--workers", type=at_least(1), default=2, help="seeds run at the same time")
+    parser.add_argument("--seed", type=at_least(0), default=0, help="the first seed")
+    parser.add_argument("--out", type=out_folder, default="runs/table2", help="output folder")
     parser.add_argument("--resume", action="store_true",
                         help="keep the finished branches in --out, run the others")
     parser.add_argument("--replot", action="store_true",
@@ -270,25 +269,27 @@ def main():
     try:
         check_minatar("MinAtar/Breakout-v1")
     except ModuleNotFoundError as err:
-        sys.exit(str(err))
+        parser.error(str(err))
     if args.table:
         try:
             rows = merged_rows(args.table)
         except ValueError as err:
-            print(f"error: {err}", file=sys.stderr)
-            sys.exit(2)
+            parser.error(f"--table: {err}")
         os.makedirs(args.out, exist_ok=True)
         plot_map(report(rows), args.out)
         return
     if args.fast:
         args.trials, args.out = min(args.trials, 2), os.path.join("runs", "tutorials", "table2_fast")
     cells = grid(args.fast)
-    os.makedirs(args.out, exist_ok=True)
     csv_path = os.path.join(args.out, "cells.csv")
     if args.replot:
-        trials = 1 + int(max(r["trial"] for r in read_csv(csv_path)))
-        results = load_study(cells, args.out, trials)
+        try:
+            trials = 1 + int(max(r["trial"] for r in read_cells(csv_path)))
+            results = load_study(cells, args.out, trials)
+        except DamagedFile as err:
+            parser.error(f"--replot: {err}")
     else:
+        refuse_other_run(parser, args.out, "tutorial 10", args.fast, args.resume)
         start = time.perf_counter()
         results, _ = run_study(cells, args.trials, args.seed, args.workers, args.out, args.resume)
         print(f"{len(cells)} cells x {args.trials} seeds in {time.perf_counter() - start:.0f} s")

@@ -32,6 +32,7 @@ from .. import MAGMAN_ID
 from .branching import run_branches
 from .runtime import config_from_json, run_trial
 from ..finetune import TrialResult
+from .cli import DamagedFile
 from .results import load_result, save_result, write_json_atomic
 
 BEST_KNOWN_MAGMAN = -0.3229  # the best Magman return known (de Bruin et al.; 101 steps)
@@ -63,8 +64,11 @@ def trial_job(cfg_json, seed, trial, out, resume, quiet, candidate_workers=1) ->
     cfg = config_from_json(cfg_json)
     if candidate_workers > 1:
         with make_pool(candidate_workers) as pool:
+            # the main process stops this worker with SIGTERM: its own workers go with it
+            signal.signal(signal.SIGTERM, lambda *_: stop_workers_and_exit(pool))
             result = run_trial(cfg, seed, pool, trial, log, files["checkpoint"], resume,
                                candidate_workers)
+            signal.signal(signal.SIGTERM, signal.SIG_DFL)
     else:
         result = run_trial(cfg, seed, None, trial, log, files["checkpoint"], resume)
     save_result(result, files["stem"])
@@ -98,6 +102,8 @@ def collect(futures) -> list:
     for t, fut in enumerate(futures):
         try:
             results.append(fut.result())
+        except DamagedFile as err:   # already names its file
+            raise RuntimeError(f"trial {t}: {err}") from None
         except Exception as err:
             raise RuntimeError(f"trial {t} failed: {err!r}") from err
     return results
@@ -136,6 +142,14 @@ def stop_workers(pool: ProcessPoolExecutor) -> None:
     for process in processes:
         process.terminate()
     pool.shutdown(wait=False, cancel_futures=True)
+
+
+def stop_workers_and_exit(pool: ProcessPoolExecutor) -> None:
+    """A trial worker's SIGTERM handler: end its candidate workers, then itself."""
+    stop_workers(pool)
+    for process in multiprocessing.active_children():
+        process.join(timeout=2)
+    os._exit(143)
 
 
 def write_results(out, cfg, results, seed) -> dict:

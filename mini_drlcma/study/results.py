@@ -18,6 +18,7 @@ from ..finetune import TrialResult
 from ..mlp import MLP
 from ..policy import Policy
 from ..variants.conv import ConvNet
+from .cli import DamagedFile, read_json
 
 
 def save_result(result: TrialResult, stem) -> None:
@@ -29,11 +30,18 @@ def save_result(result: TrialResult, stem) -> None:
 
 
 def load_result(stem) -> TrialResult:
-    """Inverse of :func:`save_result` (a null number is read back as the field's default)."""
-    with open(f"{stem}.json") as f:
-        record = json.load(f)
-    defaults = {f.name: f.default for f in fields(TrialResult)}
+    """Inverse of :func:`save_result` (a null number is read back as the field's default);
+    a damaged or foreign file is a DamagedFile error naming it."""
+    path = f"{stem}.json"
+    defaults = {f.name: f.default for f in fields(TrialResult) if f.name != "best_policy"}
+    record = read_json(path, required=("returns", "phases", "best_return", "test_mean"))
+    unknown = sorted(set(record) - set(defaults))
+    if unknown:
+        raise DamagedFile(f"{path}: unknown field(s) {', '.join(unknown)} (not a trial's result?)")
     record = {k: defaults[k] if v is None else v for k, v in record.items()}
+    if len(record["returns"]) != len(record["phases"]):
+        raise DamagedFile(f"{path}: {len(record['returns'])} returns but "
+                          f"{len(record['phases'])} phases")
     return TrialResult(best_policy=load_policy(f"{stem}.policy.npz"), **record)
 
 
@@ -88,9 +96,16 @@ def save_policy(policy: Policy, path) -> None:
 
 
 def load_policy(path) -> Policy:
-    """Read a policy written by :func:`save_policy`."""
-    with np.load(path, allow_pickle=False) as data:
-        return policy_from_arrays({k: data[k] for k in data.files})
+    """Read a policy written by :func:`save_policy`; a damaged or foreign file is a
+    DamagedFile error naming it."""
+    try:
+        with np.load(path, allow_pickle=False) as data:
+            return policy_from_arrays({k: data[k] for k in data.files})
+    except FileNotFoundError:
+        raise DamagedFile(f"{path}: no such file") from None
+    except Exception as err:   # a truncated zip, a missing array, a foreign architecture
+        raise DamagedFile(f"{path}: not a readable policy file ({type(err).__name__}: "
+                          f"{err})") from None
 
 
 def _describe(net):

@@ -29,6 +29,7 @@ from ..variants.additions import AdditionsConfig, AdditionsTrial
 from ..cmaes import CMAES
 from ..config import FinetuneConfig
 from ..finetune import Trial, make_env, run_method
+from .cli import DamagedFile
 from .lockstep import lockstep_episodes
 from ..variants.pixels import MINATAR_BREAKOUT, PixelConfig, PixelTrial
 from ..policy import Policy
@@ -206,8 +207,12 @@ def save_checkpoint(t: Trial, path, wall_seconds: float) -> None:
 
 def checkpoint_generation(path) -> int:
     """The CMA-ES generation a checkpoint written by :func:`save_checkpoint` resumes from."""
-    with np.load(path, allow_pickle=False) as f:
-        return int(f["generation"])
+    try:
+        with np.load(path, allow_pickle=False) as f:
+            return int(f["generation"])
+    except Exception as err:   # a truncated zip, a foreign .npz
+        raise DamagedFile(f"{path}: not a readable checkpoint ({type(err).__name__}: "
+                          f"{err})") from None
 
 
 def load_checkpoint(path, cfg: FinetuneConfig, log=None) -> tuple:
@@ -218,7 +223,8 @@ def load_checkpoint(path, cfg: FinetuneConfig, log=None) -> tuple:
             data = {k: f[k] for k in f.files}
         saved_cfg = str(data["config"])
     except Exception as err:
-        raise ValueError(f"cannot read checkpoint {path}: {err}") from err
+        raise DamagedFile(f"{path}: not a readable checkpoint ({type(err).__name__}: "
+                          f"{err})") from None
     if saved_cfg != cfg.to_json():
         raise ValueError(f"checkpoint {path} was written by a run with another configuration")
     t = make_trial(cfg, int(data["seed"]), int(data["trial"]), log)
