@@ -2,8 +2,11 @@
 
 CMA-ES searches over one vector; the network wants a dict of arrays. Task:
 ``flatten_head(params)`` concatenates every array of the dict, in key
-order, into one 1-D vector; ``unflatten_head(vec, like)`` cuts a vector back
-into a new dict with the keys and shapes of ``like``.
+order (each array row by row), into one new 1-D vector;
+``unflatten_head(vec, like)`` cuts a vector (N,) back into a new dict with
+the keys and shapes of ``like`` holding **copies**, not views of ``vec``:
+CMA-ES reuses and changes its vectors (its mean moves in place), and a head
+made of views would change with them. Neither function changes its input.
 
 Run ``python ex09_flatten_head.py`` to check against the layout written out in
 ``check`` (exit code 0 on PASS, 1 on FAIL).
@@ -32,17 +35,24 @@ def check(flatten=flatten_head, unflatten=unflatten_head) -> bool:
         for shapes in ({"W0": (2, 3), "b0": (3,), "gain0": (3,), "W1": (3, 4), "b1": (4,)},
                        {"W0": (3, 5), "b0": (5,)}):
             params = {k: rng.standard_normal(shape) for k, shape in shapes.items()}
-            expected = []
+            expected, pieces = [], {}
             for k in shapes:  # key order, each array row by row
+                pieces[k] = (len(expected), len(expected) + params[k].size)
                 expected.extend(params[k].ravel().tolist())
-            assert_close(flatten(params), np.array(expected), "flat vector")
+            flat = flatten(params)
+            assert_close(flat, np.array(expected), "flat vector")
+            flat[:] = 0.0   # the flat vector is CMA-ES's to change: the network must not change
+            for k in shapes:
+                assert_close(params[k].ravel(), np.array(expected[slice(*pieces[k])]),
+                             f"params[{k!r}] after writing into flatten's vector (copy it)")
             vec = rng.standard_normal(len(expected))
-            mine, start = unflatten(vec, params), 0
+            kept = vec.copy()
+            mine = unflatten(vec, params)
             assert list(mine) == list(shapes), "same keys, same order"
+            vec += 1.0      # CMA-ES moves its vector in place: the head must not move with it
             for k, shape in shapes.items():
-                size = int(np.prod(shape))
-                assert_close(mine[k], vec[start:start + size].reshape(shape), k)
-                start += size
+                assert not np.shares_memory(mine[k], vec), f"unflatten: {k!r} is a view of vec"
+                assert_close(mine[k], kept[slice(*pieces[k])].reshape(shape), k)
     return run_check("flatten and unflatten the head", compare)
 
 
