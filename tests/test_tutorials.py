@@ -1,16 +1,15 @@
-"""Every tutorial's fast mode runs; every exercise fails as shipped and passes when solved."""
+"""Every tutorial's fast mode runs; the package's functions pass the exercises they match
+(the exercises themselves: tests/test_exercises.py)."""
 
 import importlib
-import math
 import os
 import subprocess
 import sys
 from pathlib import Path
 
-import numpy as np
 import pytest
 
-from mini_drlcma import ddpg, dqn, mlp
+from mini_drlcma import ddpg, dqn, mlp, param_noise
 from mini_drlcma.param_noise import AdaptiveSigma
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -39,12 +38,6 @@ def test_tutorials_write_their_pictures_under_runs_tutorials(tmp_path):
                                                                             "cmaes.png"}
 
 
-def test_an_unsolved_exercise_exits_1_for_graders():
-    done = subprocess.run([sys.executable, "ex08_adaptive_sigma.py"], cwd=EXERCISES,
-                          capture_output=True, text=True, timeout=60)
-    assert done.returncode == 1 and "FAIL" in done.stdout
-
-
 def run_paper_experiment(tmp_path, *args):
     """Tutorial 07 in fast mode with ``args``; returns its stdout (after checking it exited 0)."""
     script = ROOT / "tutorials" / "07_paper_magman_experiment.py"
@@ -66,48 +59,19 @@ def test_paper_experiment_runs_one_arm_per_switch_and_exploration(tmp_path):
     assert "gap to best" in out and "θ* at the switch" in out
 
 
-# --- reference answers: the package's own functions, adapted to each blank ------
+# --- the package's own functions against the exercises' written-out references ----
+# (tests/test_exercises.py holds the exercises' own tests and the lecturer's solutions;
+# here the exercises serve as independent references for the package functions that
+# have the same contract as an exercise's blank, so a wrong package function fails.)
 
-def dense_backward(x, W, dz):
-    net = mlp.MLP([W.shape[0], W.shape[1]], activation="identity", layer_norm=False)
-    params = {"W0": W, "b0": np.zeros(W.shape[1])}
-    _, cache = net.forward(params, x)
-    grads, dx = net.backward(params, cache, dz)
-    return grads["W0"], grads["b0"], dx
-
-
-def mean_and_path(mean, sigma, p_sigma, Y_sorted, s, B, D):
-    y_w = s.weights[:s.mu] @ Y_sorted[:s.mu]
-    c_inv_half_yw = B @ ((B.T @ y_w) / D)
-    path = (1 - s.c_sigma) * p_sigma + math.sqrt(s.c_sigma * (2 - s.c_sigma) * s.mu_eff) * c_inv_half_yw
-    return mean + s.c_m * sigma * y_w, path
-
-
-def csa_step_size(sigma, p_sigma, s):
-    return sigma * math.exp(min(1.0, s.c_sigma / s.d_sigma
-                                * (np.linalg.norm(p_sigma) / s.chi_n - 1)))
-
-
-def soft_update(target, online, tau):
-    for k, t in target.items():
-        t *= 1 - tau
-        t += tau * online[k]
-
-
-def adapt_sigma(sigma, distance, delta, alpha=1.01):
-    return AdaptiveSigma(sigma, delta, alpha).update(distance)
-
-
-SOLUTIONS = {
-    "ex01_dense_backward": (dense_backward,),
-    "ex02_layer_norm_backward": (mlp.layer_norm_backward,),
-    "ex03_td_target": (dqn.td_target,),
-    "ex04_soft_update": (soft_update,),
-    "ex05_actor_gradient": (ddpg.actor_gradient,),
-    "ex06_cmaes_mean_and_path": (mean_and_path,),
-    "ex07_csa_step_size": (csa_step_size,),
-    "ex08_adaptive_sigma": (adapt_sigma,),
-    "ex09_flatten_head": (mlp.flatten, lambda vec, like: mlp.unflatten(vec, like=like)),
+PACKAGE_ANSWERS = {
+    "ex02_layer_norm_backward": lambda: (mlp.layer_norm_backward,),
+    "ex03_td_target": lambda: (dqn.td_target,),
+    "ex05_actor_gradient": lambda: (ddpg.actor_gradient,),
+    "ex08_adaptive_sigma": lambda: (lambda sigma, d, delta, alpha=1.01:
+                                    AdaptiveSigma(sigma, delta, alpha).update(d),),
+    "ex09_flatten_head": lambda: (mlp.flatten, lambda vec, like: mlp.unflatten(vec, like=like)),
+    "ex10_action_distances": lambda: (param_noise.ddpg_distance, param_noise.dqn_distance),
 }
 
 
@@ -119,50 +83,10 @@ def load(name):
         sys.path.remove(str(EXERCISES))
 
 
-def test_every_exercise_has_a_solution():
-    assert {p.stem for p in EXERCISES.glob("ex*.py")} == set(SOLUTIONS)
-    assert len(SOLUTIONS) >= 7
-
-
-@pytest.mark.parametrize("name", sorted(SOLUTIONS))
-def test_exercise_fails_on_stub_and_passes_when_solved(name, capsys):
-    module = load(name)
-    assert module.check() is False            # shipped unsolved
-    assert "FAIL" in capsys.readouterr().out
-    assert module.check(*SOLUTIONS[name]) is True
-    assert "PASS" in capsys.readouterr().out
-
-
-def test_check_catches_a_wrong_answer(capsys):
-    module = load("ex03_td_target")
-    wrong = lambda r, t, g, q, logits: r + g * q.max(axis=1)  # noqa: E731  (ignores T and π⁻)
-    assert module.check(wrong) is False
-    assert "FAIL" in capsys.readouterr().out
-
-
-def test_every_batch_of_the_td_target_check_catches_the_classic_mistakes():
-    module = load("ex03_td_target")
-    mistakes = {
-        "max Q⁻ instead of Q⁻ at argmax π⁻":
-            lambda r, t, g, q, logits: r + (1 - t) * g * q.max(axis=1),
-        "bootstraps from terminal states":
-            lambda r, t, g, q, logits: r + g * q[np.arange(len(r)), logits.argmax(axis=1)],
-    }
-    for args in module.check_batches():
-        expected = module.reference(*args)
-        np.testing.assert_allclose(dqn.td_target(*args), expected)
-        for what, wrong in mistakes.items():
-            assert not np.allclose(wrong(*args), expected), (what, len(args[0]))
-
-
-def test_a_fail_message_is_cut_at_a_line_end_not_inside_a_number():
-    checking = load("checking")
-    lines = [f"row {i}: 0.{'7' * 40}" for i in range(20)]       # 20 lines of 48 characters
-    short = checking.shorten("\n".join(lines))
-    kept = short.split("\n")
-    assert len(short) <= 300 + len("\n  [...]") and kept[-1] == "  [...]"
-    assert kept[:-1] == lines[:len(kept) - 1]                     # whole lines only
-    assert checking.shorten("one line") == "one line"
+@pytest.mark.parametrize("name", sorted(PACKAGE_ANSWERS))
+def test_the_packages_functions_pass_the_exercises_they_match(name, capsys):
+    assert load(name).check(*PACKAGE_ANSWERS[name]()) is True
+    assert capsys.readouterr().out.startswith("PASS")
 
 
 def test_without_minatar_the_tutorials_say_how_to_install_it(tmp_path):
