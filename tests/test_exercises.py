@@ -179,7 +179,7 @@ def test_grader_fails_the_shipped_set_and_passes_a_folder_of_solved_copies(tmp_p
     solved.mkdir(parents=True)
     for name in NAMES:
         solved_copy(name, solved)
-    done = run_grader(EXERCISES, solved, cwd=tmp_path)
+    done = run_grader(EXERCISES, "students/solved", cwd=tmp_path)     # as in students/*/
     rows = table_rows(done.stdout)
     assert len(rows) == 2 * len(NAMES), done.stdout + done.stderr
     shipped, copies = rows[:len(NAMES)], rows[len(NAMES):]

@@ -86,7 +86,7 @@ def grade(path: Path, timeout: float) -> tuple:
         [str(HERE), str(ROOT)] + [p for p in [os.environ.get("PYTHONPATH")] if p]))
     try:
         done = subprocess.run([sys.executable, str(Path(__file__).resolve()), "--check-one",
-                               str(path)], cwd=path.resolve().parent, env=env,
+                               str(path.resolve())], cwd=path.resolve().parent, env=env,
                               capture_output=True, text=True, timeout=timeout)
     except subprocess.TimeoutExpired:
         return False, f"timed out after {timeout:g} s"
