@@ -7,7 +7,9 @@ CMA-ES ([dB20] sec. 5, after Parisotto et al. 2015): a softmax student
 
     L = (1/B) Σ_b Σ_a π(a|s̄_b) (log π(a|s̄_b) − log π'(a|s̄_b))     (mean KL(π ‖ π'))
 
-The teacher is a constant. Task: return ``(loss, dW, db)`` for features
+The teacher is a constant. (The paper's teacher is the original policy head's
+softmax over its logits, τ = 1; Parisotto et al. distil from Q values with a
+temperature τ, the general form used here.) Task: return ``(loss, dW, db)`` for features
 (B, d), teacher Q values q_teacher (B, K), temperature tau > 0, W (d, K),
 b (K,): dW (d, K) and db (K,) are ∂L/∂W and ∂L/∂b. Hint: first find
 ∂L/∂z for the student's logits z = s̄ W + b (softmax's Jacobian and the
