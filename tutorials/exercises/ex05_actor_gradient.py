@@ -24,9 +24,9 @@ def actor_gradient(actor, critic, actor_params, critic_params, obs):
 
 
 def check(fn=actor_gradient) -> bool:
-    from mini_drlcma.mlp import MLP
-
     def compare():
+        from mini_drlcma.mlp import MLP   # the networks (not the answer); no package: one FAIL line
+
         rng = np.random.default_rng(4)
         for n_obs, n_act in ((2, 4), (3, 1)):
             actor = MLP([n_obs, 8, n_act], "tanh", True, "tanh")
