@@ -108,7 +108,7 @@ def test_resume_from_checkpoint_is_identical(tmp_path):
     with pytest.raises(ValueError, match="another configuration"):
         load_checkpoint(ckpt, ddpg_cfg(episodes=99))
     (tmp_path / "bad.npz").write_bytes(b"not a checkpoint")
-    with pytest.raises(ValueError, match="cannot read"):
+    with pytest.raises(ValueError, match="not a readable checkpoint"):
         load_checkpoint(tmp_path / "bad.npz", cfg)
 
 

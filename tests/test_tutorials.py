@@ -96,8 +96,8 @@ def test_without_minatar_the_tutorials_say_how_to_install_it(tmp_path):
     done = subprocess.run([sys.executable, "-c", hide], cwd=tmp_path, capture_output=True,
                           text=True, timeout=60)
     assert done.returncode == 2 and "Traceback" not in done.stderr
-    assert done.stderr.startswith("error: MinAtar/Breakout-v1 needs MinAtar") and \
-        "pip install 'mini_drlcma[minatar]'" in done.stderr
+    assert done.stderr.startswith("error: --env MinAtar/Breakout-v1 needs MinAtar") and \
+        "pip install 'mini_drlcma[minatar]'" in done.stderr and done.stderr.count("\n") == 1
     help_07 = subprocess.run([sys.executable, str(ROOT / "tutorials" /
                                                   "07_paper_magman_experiment.py"), "--help"],
                              capture_output=True, text=True, timeout=60).stdout

@@ -119,7 +119,10 @@ def merged_rows(paths) -> list:
     e.g. with ``--seed``); a seed found in two files is an error."""
     rows, files_of_seed = [], {}
     for path in paths:
-        part = read_cells(path)
+        try:
+            part = read_cells(path)
+        except DamagedFile as err:
+            raise ValueError(f"--table {err}") from None
         for seed in sorted({int(r["seed"]) for r in part}):
             if seed in files_of_seed:
                 raise ValueError(f"--table: seed {seed} is in both {files_of_seed[seed]} and {path}")
@@ -274,7 +277,7 @@ def main():
         try:
             rows = merged_rows(args.table)
         except ValueError as err:
-            parser.error(f"--table: {err}")
+            parser.error(str(err))
         os.makedirs(args.out, exist_ok=True)
         plot_map(report(rows), args.out)
         return

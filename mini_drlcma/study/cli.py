@@ -61,7 +61,7 @@ def positive(text: str) -> float:
     except ValueError:
         raise argparse.ArgumentTypeError(f"must be a number, got {text!r}") from None
     if not (math.isfinite(value) and value > 0):
-        raise argparse.ArgumentTypeError(f"must be a positive number, got {text}")
+        raise argparse.ArgumentTypeError(f"must be positive, got {text}")
     return value
 
 
@@ -94,7 +94,7 @@ def env_id(text: str) -> str:
         close = [i for i in ids if i.split("/")[-1] == text.split("/")[-1]]
         close += [i for i in difflib.get_close_matches(text, ids, n=3) if i not in close]
         hint = f"; did you mean {' or '.join(repr(i) for i in close)}?" if close else ""
-        raise argparse.ArgumentTypeError(f"{text!r} is not a registered environment id"
+        raise argparse.ArgumentTypeError(f"unknown environment id {text!r}"
                                          f"{hint}") from None
     return text
 
