@@ -26,6 +26,7 @@ def grid():
             "drl alone": dataclasses.replace(BASE, switch_episode=BASE.episodes)}
 
 
+@pytest.mark.slow
 def test_a_branch_writes_the_episodes_of_a_direct_run():
     branched = run_branches(grid(), seed=4)
     for name, cfg in grid().items():
@@ -38,6 +39,7 @@ def test_a_branch_writes_the_episodes_of_a_direct_run():
     assert branched["switch 9, from zero"].sigma0 == 1.0
 
 
+@pytest.mark.slow
 def test_branches_resume_from_their_files(tmp_path):
     files = lambda name: trial_files(tmp_path, name.replace(" ", "_").replace(",", ""))  # noqa: E731
     first = run_branches(grid(), seed=1, files=files)
@@ -51,6 +53,7 @@ def test_branches_must_share_their_drl_run():
         run_branches({"a": BASE, "b": dataclasses.replace(BASE, episodes=30)}, seed=0)
 
 
+@pytest.mark.slow
 def test_a_branch_by_frames_is_the_direct_run_that_stops_there():
     from test_pixels import FRAMES_CFG
     frames = lambda n, **kw: dataclasses.replace(  # noqa: E731

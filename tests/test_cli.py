@@ -26,6 +26,7 @@ QUICK = ["--episodes", "12", "--switch-episode", "3", "--test-episodes", "1", "-
          "--workers", "1", "--quiet", "--head-layers", "1"]
 
 
+@pytest.mark.slow
 def test_a_finished_run_leaves_small_files_and_a_loadable_policy(tmp_path):
     out = tmp_path / "run"
     assert main(QUICK + ["--out", str(out)]) == 0
@@ -41,6 +42,7 @@ def test_a_finished_run_leaves_small_files_and_a_loadable_policy(tmp_path):
     assert rollout(env, policy.act, 0) == pytest.approx(summary["trials"][0]["test_mean"])
 
 
+@pytest.mark.slow
 def test_drl_alone_saves_its_best_policy_and_says_what_runs(tmp_path, capsys):
     out = tmp_path / "drl"
     assert main(QUICK[:2] + ["--switch-episode", "50"] + QUICK[4:] + ["--out", str(out)]) == 0
@@ -48,6 +50,7 @@ def test_drl_alone_saves_its_best_policy_and_says_what_runs(tmp_path, capsys):
     assert (out / "trial_0.policy.npz").exists()
 
 
+@pytest.mark.slow
 def test_resume_keeps_finished_trials(tmp_path):
     out = tmp_path / "r"
     assert main(QUICK + ["--out", str(out)]) == 0
@@ -92,6 +95,7 @@ def test_dask_without_the_extra_writes_nothing(tmp_path, capsys, monkeypatch):
     assert not out.exists()
 
 
+@pytest.mark.slow
 def test_resume_refuses_flags_that_would_change_the_run(tmp_path, capsys):
     out = tmp_path / "r"
     assert main(QUICK + ["--out", str(out)]) == 0
@@ -130,6 +134,7 @@ def strict_json(text):
     return json.loads(text, parse_constant=refuse)
 
 
+@pytest.mark.slow
 def test_result_files_are_strict_json_and_read_back(tmp_path):
     from mini_drlcma.study.results import load_result
     out = tmp_path / "j"
@@ -142,6 +147,7 @@ def test_result_files_are_strict_json_and_read_back(tmp_path):
     assert np.isnan(back.sigma0) and np.isnan(back.distill_agreement)
 
 
+@pytest.mark.slow
 def test_every_file_of_a_run_gets_the_umask_mode(tmp_path):
     old = os.umask(0o022)
     try:
@@ -171,6 +177,7 @@ def test_help_shows_defaults_without_rest_markup(capsys):
     assert "paper, released-code" in text
 
 
+@pytest.mark.slow
 def test_progress_lines_name_the_trial_and_the_sigma(tmp_path, capfd):
     args = ["--episodes", str(6 + 20), "--switch-episode", "6", "--test-episodes", "1",
             "--trials", "1", "--workers", "1", "--head-layers", "1", "--out", str(tmp_path / "p")]
@@ -216,6 +223,7 @@ def running(pid):
 
 
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=["ctrl-c", "kill"])
+@pytest.mark.slow
 def test_ctrl_c_or_kill_says_how_to_resume_and_stops_the_workers(tmp_path, sig):
     out = tmp_path / "c"
     # as from a terminal: Ctrl-C's default action (a test runner's worker may ignore SIGINT,
@@ -246,6 +254,7 @@ def cmaes_digest_of(tmp_path, name, trials, workers):
     return json.loads((out / "summary.json").read_text())["trials"][0]["cmaes_sha256"]
 
 
+@pytest.mark.slow
 def test_same_numbers_wherever_the_trial_runs(tmp_path):
     # n = 4868: CMA-ES's covariance update is a BLAS product that rounds differently with
     # 1 and 2 threads; every trial runs in a one-thread worker, however it was launched
@@ -261,6 +270,7 @@ def test_same_seed_same_digest_and_another_seed_differs():
     assert np.isfinite(a.test_mean)
 
 
+@pytest.mark.slow
 def test_a_run_on_a_dask_local_cluster_writes_the_process_pools_csv(tmp_path):
     distributed = pytest.importorskip("distributed")
     from mini_drlcma.study.experiment import make_pool
@@ -276,6 +286,7 @@ def test_a_run_on_a_dask_local_cluster_writes_the_process_pools_csv(tmp_path):
         (tmp_path / "pool" / "episodes.csv").read_text()
 
 
+@pytest.mark.slow
 def test_a_cmaes_budget_in_frames_from_the_command_line(tmp_path, capsys):
     out = tmp_path / "frames"
     args = ["--episodes", "1000", "--switch-episode", "3", "--cmaes-frames", "250",

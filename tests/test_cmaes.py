@@ -43,6 +43,7 @@ BUDGETS = {
 
 
 @pytest.mark.parametrize("name", BUDGETS)
+@pytest.mark.slow
 def test_converges_within_the_expected_number_of_evaluations(name):
     f, start, sigma0, budget = BUDGETS[name]
     used = []
@@ -75,6 +76,7 @@ def test_sep_cmaes_on_the_separable_ellipsoid():
 SEP_PYCMA_MEDIAN_10 = 2280  # pycma 4.6 CMA_diagonal=True, n = 10, 21 seeds (bench_cmaes.py --sep)
 
 
+@pytest.mark.slow
 def test_runs_long_past_convergence_without_overflow():
     # seed 6 ends in Rosenbrock's local optimum; thousands of generations later σ used to overflow
     es = CMAES(np.zeros(10), 0.5, seed=6)
@@ -218,6 +220,7 @@ def test_same_seed_same_trajectory_and_other_seed_differs():
     assert not np.array_equal(a[-1][1], c[-1][1])
 
 
+@pytest.mark.slow
 def test_the_identity_before_the_first_eigendecomposition_is_skipped_bit_for_bit():
     n = 400                                       # eigen_every = 3
     skipped, multiplied = CMAES(np.ones(n), 0.5, seed=4), CMAES(np.ones(n), 0.5, seed=4)

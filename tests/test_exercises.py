@@ -174,6 +174,7 @@ def table_rows(out):
     return [line.split() for line in out.splitlines() if line.split()[1:2] in (["PASS"], ["FAIL"])]
 
 
+@pytest.mark.slow
 def test_grader_fails_the_shipped_set_and_passes_a_folder_of_solved_copies(tmp_path):
     solved = tmp_path / "students" / "solved"
     solved.mkdir(parents=True)
@@ -190,6 +191,7 @@ def test_grader_fails_the_shipped_set_and_passes_a_folder_of_solved_copies(tmp_p
     assert f"{len(NAMES)} of {2 * len(NAMES)} passed" in done.stdout
 
 
+@pytest.mark.slow
 def test_grader_fails_crashes_hangs_and_edited_checks_with_one_line_each(tmp_path):
     source = (EXERCISES / "ex08_adaptive_sigma.py").read_text()
     (tmp_path / "ex08_adaptive_sigma.py").write_text(    # an edited check cannot pass a stub

@@ -50,6 +50,7 @@ def test_encoder_is_frozen_and_best_is_tracked():
     assert t.es.best_f == pytest.approx(-cmaes_returns.max())  # K = 1: fitness = −return
 
 
+@pytest.mark.slow
 def test_head_layers_freezes_the_first_actor_layers():
     t = Trial(ddpg_cfg(head_layers=1), seed=0)
     run_to_switch(t)
@@ -64,6 +65,7 @@ def test_head_layers_freezes_the_first_actor_layers():
     assert drl_only.returns[:3] == t.result.returns[:3]
 
 
+@pytest.mark.slow
 def test_episode_accounting_and_phases():
     res = run_trial(ddpg_cfg(episodes=3 + 2 * 6 + 4), seed=1)  # 4 episodes too few for a generation
     assert len(res.returns) == 3 + 2 * 6
@@ -71,11 +73,13 @@ def test_episode_accounting_and_phases():
     assert np.isfinite(res.test_mean) and res.sigma0 > 0
 
 
+@pytest.mark.slow
 def test_rollouts_per_candidate():
     res = run_trial(ddpg_cfg(episodes=3 + 2 * 6 * 2, rollouts=2), seed=1)
     assert len(res.returns) == 3 + 24
 
 
+@pytest.mark.slow
 def test_switch_zero_is_cmaes_alone_and_past_budget_is_drl_alone():
     alone = run_trial(ddpg_cfg(switch_episode=0, episodes=1 + 2 * 6), seed=0)
     assert alone.phases == ["cmaes"] * 13  # one greedy episode to calibrate σ₀, then CMA-ES
@@ -84,6 +88,7 @@ def test_switch_zero_is_cmaes_alone_and_past_budget_is_drl_alone():
     assert np.isfinite(drl.test_mean)
 
 
+@pytest.mark.slow
 def test_results_do_not_depend_on_workers():
     cfg = ddpg_cfg()
     serial = run_trial(cfg, seed=2)
@@ -93,6 +98,7 @@ def test_results_do_not_depend_on_workers():
     assert serial.test_mean == parallel.test_mean
 
 
+@pytest.mark.slow
 def test_resume_from_checkpoint_is_identical(tmp_path):
     cfg = ddpg_cfg(episodes=3 + 4 * 6, checkpoint_every=1)
     full = run_trial(cfg, seed=3)
@@ -140,6 +146,7 @@ CLI = ["--env", "CartPole-v1", "--episodes", "25", "--switch-episode", "2",
        "--test-episodes", "2", "--trials", "2", "--workers", "1", "--quiet"]
 
 
+@pytest.mark.slow
 def test_cli_writes_documented_files(tmp_path, capsys):
     assert main(CLI + ["--out", str(tmp_path / "a")]) == 0
     with open(tmp_path / "a" / "episodes.csv") as f:
@@ -157,6 +164,7 @@ def test_cli_writes_documented_files(tmp_path, capsys):
         (tmp_path / "b" / "episodes.csv").read_text()
 
 
+@pytest.mark.slow
 def test_cli_fixed_sigma0_replaces_the_calibration(tmp_path):
     assert main(CLI + ["--sigma0", "0.3", "--out", str(tmp_path / "s")]) == 0
     with open(tmp_path / "s" / "summary.json") as f:
@@ -179,6 +187,7 @@ def test_cli_bad_input(tmp_path, capsys, extra, message):
     assert not (tmp_path / "x").exists()  # nothing half-written
 
 
+@pytest.mark.slow
 def test_cli_refuses_other_runs_folder_and_missing_resume(tmp_path, capsys):
     assert main(CLI + ["--out", str(tmp_path / "a")]) == 0
     assert main(CLI + ["--episodes", "26", "--out", str(tmp_path / "a")]) == 2

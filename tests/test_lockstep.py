@@ -42,6 +42,7 @@ def test_the_actions_of_a_batch_are_to_env_row_by_row():
 
 
 @pytest.mark.parametrize("variant", ["magman", "catch"])
+@pytest.mark.slow
 def test_lockstep_episodes_are_the_one_by_one_episodes(variant):
     if variant == "magman":   # float32 actions: the returns agree to float32 rounding
         cfg = FinetuneConfig(episodes=3 + 2 * 29, switch_episode=3, rollouts=2, test_episodes=1,
@@ -70,6 +71,7 @@ def test_lockstep_episodes_are_the_one_by_one_episodes(variant):
     np.testing.assert_array_equal(halves, together)
 
 
+@pytest.mark.slow
 def test_minatar_episodes_depend_on_their_seed_alone_whatever_the_env_played_before():
     import mini_drlcma
     if not mini_drlcma.MINATAR_INSTALLED:

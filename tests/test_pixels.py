@@ -128,6 +128,7 @@ def test_rmsprop_flushes_denormal_moments():
 
 # --- DQN on images --------------------------------------------------------------
 
+@pytest.mark.slow
 def test_dqn_on_images_stores_bool_frames_and_learns_catch():
     env = gym.make(CATCH_ID)
     agent = PixelDQN(env, CATCH_DQN, np.random.default_rng(0))
@@ -178,6 +179,7 @@ def trained_catch_agent():
     return train(PixelDQN(gym.make(CATCH_ID), CATCH_DQN, np.random.default_rng(0)))
 
 
+@pytest.mark.slow
 def test_distilled_head_agrees_with_the_original_and_leaves_it_alone(trained_catch_agent):
     agent = trained_catch_agent
     policy = agent.policy()
@@ -206,6 +208,7 @@ def test_a_policy_with_a_conv_encoder_saves_and_loads(trained_catch_agent, tmp_p
         policy.act(np.zeros(SIZE * SIZE * 2))
 
 
+@pytest.mark.slow
 def test_pipeline_dqn_then_distilled_head_then_cmaes():
     cfg = PixelConfig(env_id=CATCH_ID, algo="dqn", dqn=CATCH_DQN, episodes=10**6,
                          switch_episode=10**6, cmaes_episodes=45, distill_hidden=8,
@@ -219,6 +222,7 @@ def test_pipeline_dqn_then_distilled_head_then_cmaes():
     assert res.best_policy.head.sizes == [8, 3]       # CMA-ES tuned the new head's last layer
 
 
+@pytest.mark.slow
 def test_pixel_pipeline_resumes_from_its_checkpoint_bit_for_bit(tmp_path):
     cfg = PixelConfig(env_id=CATCH_ID, algo="dqn", dqn=CATCH_DQN, episodes=10**6,
                          switch_episode=10**6, cmaes_episodes=39, distill_hidden=8,
@@ -249,6 +253,7 @@ def test_without_minatar_the_error_says_how_to_install_it(monkeypatch):
         mini_drlcma.check_minatar("MinAtar/Breakout-v1")
 
 
+@pytest.mark.slow
 def test_minatar_breakout_smoke():
     pytest.importorskip("minatar")
     env = gym.make("MinAtar/Breakout-v1")
@@ -260,6 +265,7 @@ def test_minatar_breakout_smoke():
     assert agent.history.updates == 200 and agent.encoder.out_size == 8 * 8 * 16
 
 
+@pytest.mark.slow
 def test_plain_dqn_control_acts_on_q_without_parameter_noise():
     env = gym.make(CATCH_ID)
     agent = train(PlainDQN(env, CATCH_DQN, np.random.default_rng(0)))
@@ -275,6 +281,7 @@ FRAMES_CFG = PixelConfig(env_id=CATCH_ID, algo="dqn", dqn=CATCH_DQN, episodes=10
                          rescore_top=3, rescore_episodes=4)
 
 
+@pytest.mark.slow
 def test_a_cmaes_budget_in_frames_runs_generations_while_fewer_frames_are_played():
     res = run_trial(FRAMES_CFG, seed=0)
     cmaes = res.phases.count("cmaes")
@@ -285,6 +292,7 @@ def test_a_cmaes_budget_in_frames_runs_generations_while_fewer_frames_are_played
         dataclasses.replace(FRAMES_CFG, cmaes_episodes=10)
 
 
+@pytest.mark.slow
 def test_the_rescored_rule_tests_the_finalist_with_the_best_mean_over_fresh_episodes():
     t = PixelTrial(FRAMES_CFG, seed=0)
     run_to_switch(t)
@@ -305,6 +313,7 @@ def test_the_rescored_rule_tests_the_finalist_with_the_best_mean_over_fresh_epis
     assert res.stage_tests["rescored"] == [again.mean, again.std]
 
 
+@pytest.mark.slow
 def test_the_rescored_rule_resumes_from_a_checkpoint(tmp_path):
     full = run_trial(FRAMES_CFG, seed=0)
     t = PixelTrial(FRAMES_CFG, seed=0)

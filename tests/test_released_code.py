@@ -137,6 +137,7 @@ def test_buffer_topup_before_calibration():
     assert len(trial.result.returns) == 5      # the top-up is not part of the budget
 
 
+@pytest.mark.slow
 def test_preset_round_trips_through_config_json(tmp_path):
     assert config_from_json(RELEASED_CODE.to_json()) == RELEASED_CODE
     assert PRESETS["released-code"] is RELEASED_CODE

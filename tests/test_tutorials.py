@@ -18,6 +18,7 @@ EXERCISES = ROOT / "tutorials" / "exercises"
 
 
 @pytest.mark.parametrize("script", TUTORIALS, ids=lambda p: p.name)
+@pytest.mark.slow
 def test_tutorial_fast_mode_runs(script, tmp_path):
     env = dict(os.environ, MPLBACKEND="Agg")
     done = subprocess.run([sys.executable, str(script), "--fast"], cwd=tmp_path, env=env,
@@ -27,6 +28,7 @@ def test_tutorial_fast_mode_runs(script, tmp_path):
     assert not list(tmp_path.glob("*.png"))            # pictures go under runs/tutorials/
 
 
+@pytest.mark.slow
 def test_tutorials_write_their_pictures_under_runs_tutorials(tmp_path):
     pytest.importorskip("matplotlib")  # the pictures need the plot extra
     for script in TUTORIALS[0], TUTORIALS[2]:
@@ -49,6 +51,7 @@ def run_paper_experiment(tmp_path, *args):
     return done.stdout
 
 
+@pytest.mark.slow
 def test_paper_experiment_runs_one_arm_per_switch_and_exploration(tmp_path):
     out = run_paper_experiment(tmp_path, "--trials", "1", "--switch", "3", "6", "--exploration",
                                "0.5", "--head-layers", "1")
@@ -104,6 +107,7 @@ def test_without_minatar_the_tutorials_say_how_to_install_it(tmp_path):
     assert "{paper,released-code}" in help_07 and "minatar" not in help_07
 
 
+@pytest.mark.slow
 def test_pixel_experiment_fast_mode_prints_table_2(tmp_path):
     pytest.importorskip("minatar")
     script = ROOT / "tutorials" / "08_pixel_experiment.py"
@@ -123,6 +127,7 @@ def test_pixel_experiment_fast_mode_prints_table_2(tmp_path):
     assert again.returncode == 0 and table(again.stdout) == table(done.stdout) != []
 
 
+@pytest.mark.slow
 def test_switch_study_fast_mode_and_replot(tmp_path):
     script = ROOT / "tutorials" / "09_when_to_switch.py"
     run = lambda *extra: subprocess.run([sys.executable, str(script), "--fast", *extra],  # noqa: E731
