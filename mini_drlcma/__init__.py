@@ -60,8 +60,26 @@ References (the keys cited in comments throughout the code):
 """
 
 import importlib.util
+import os
+import platform
+import sys
 
-import gymnasium
+# The same seed gives the same bits on every x86-64 CPU with AVX2 (Intel since 2013, AMD
+# since 2015): OpenBLAS and NumPy otherwise pick their kernels by the CPU they find
+# (AVX-512 ones where it has AVX-512), and those sum in another order. Pinned to the
+# AVX2 kernels here, before NumPy loads; worker processes inherit the pins. A value the
+# user set is kept. KERNELS_PINNED says whether NumPy loaded after the pins (a script
+# that imports NumPy before mini_drlcma computes with the CPU's own kernels in its own
+# process; its trials' worker processes are still pinned).
+PINNED_KERNELS = {"OPENBLAS_CORETYPE": "Haswell",
+                  "NPY_DISABLE_CPU_FEATURES": "X86_V4 AVX512_ICL AVX512_SPR"}
+if platform.machine().lower() in ("x86_64", "amd64"):
+    for _name, _value in PINNED_KERNELS.items():
+        os.environ.setdefault(_name, _value)
+KERNELS_PINNED = "numpy" not in sys.modules and all(
+    os.environ.get(k) == v for k, v in PINNED_KERNELS.items())
+
+import gymnasium  # noqa: E402  (after the pins: it loads NumPy)
 
 __version__ = "0.1.0"
 

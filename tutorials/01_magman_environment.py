@@ -12,12 +12,12 @@ it teaches: all magnets off scores exactly −3.5 (the ball stays 0.035 m from
 the target for 100 steps), and the PD controller beats both others by far.
 """
 
+import mini_drlcma  # noqa: F401  (first: pins the CPU kernels before NumPy loads)
 import os
 
 import gymnasium as gym
 import numpy as np
 
-import mini_drlcma  # noqa: F401  (registers mini_drlcma/Magman-v0)
 from mini_drlcma.evaluate import evaluate
 from mini_drlcma.study.cli import Parser, out_folder
 

@@ -11,6 +11,7 @@ script checks both (an error above 1e-6 means a backward rule is wrong).
 """
 
 
+import mini_drlcma  # noqa: F401  (first: pins the CPU kernels before NumPy loads)
 import numpy as np
 
 from mini_drlcma.losses import squared_error

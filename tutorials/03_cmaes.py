@@ -11,6 +11,7 @@ mode, on the sphere, below 1e-2; the script checks it), and, with matplotlib,
 ``runs/tutorials/cmaes.png``: σ, axis ratio and best f per generation.
 """
 
+import mini_drlcma  # noqa: F401  (first: pins the CPU kernels before NumPy loads)
 import os
 
 import numpy as np

@@ -15,12 +15,12 @@ seed streams); with matplotlib, ``runs/tutorials/ddpg_noise.png``.
 The script checks that σ moved by α or 1/α after every episode (eq. 2).
 """
 
+import mini_drlcma  # noqa: F401  (first: pins the CPU kernels before NumPy loads)
 import os
 
 import gymnasium as gym
 import numpy as np
 
-import mini_drlcma  # noqa: F401
 from mini_drlcma.ddpg import DDPGConfig, train_ddpg
 from mini_drlcma.evaluate import evaluate
 from mini_drlcma.study.cli import Parser, out_folder

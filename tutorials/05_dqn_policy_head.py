@@ -17,6 +17,7 @@ over the episode, during which the policy head itself also learns, so part
 of the difference is learning, not noise.
 """
 
+import mini_drlcma  # noqa: F401  (first: pins the CPU kernels before NumPy loads)
 from dataclasses import replace
 
 import gymnasium as gym

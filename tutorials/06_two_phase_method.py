@@ -14,6 +14,7 @@ installed. The script checks that fine-tuning never ends below θ* (the best
 policy seen includes θ* itself).
 """
 
+import mini_drlcma  # noqa: F401  (first: pins the CPU kernels before NumPy loads)
 import os
 from dataclasses import replace
 

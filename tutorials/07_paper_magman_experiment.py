@@ -39,6 +39,7 @@ times are in ``docs/results.md``. ``--fast`` (a 16×16 actor, 40 short
 episodes) takes seconds.
 """
 
+import mini_drlcma  # noqa: F401  (first: pins the CPU kernels before NumPy loads)
 import json
 import math
 import os

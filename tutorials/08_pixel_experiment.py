@@ -26,6 +26,7 @@ MinAtar/Breakout-v1 --trials 4`` (``--preset minatar``); ``--replot`` reads
 either's folder. What it showed here is in docs/results.md, "The pixel experiments".
 """
 
+import mini_drlcma  # noqa: F401  (first: pins the CPU kernels before NumPy loads)
 import os
 from dataclasses import replace
 

@@ -24,6 +24,7 @@ figures ``switch_fig3.png`` (mean return per episode, one line per switch),
     python tutorials/09_when_to_switch.py --preset released-code --trials 10   # the authors' code
 """
 
+import mini_drlcma  # noqa: F401  (first: pins the CPU kernels before NumPy loads)
 import json
 import math
 import os

@@ -32,6 +32,7 @@ test gains over θ*).
     python tutorials/10_table2_as_the_paper_ran_it.py --fast                # seconds (the tests)
 """
 
+import mini_drlcma  # noqa: F401  (first: pins the CPU kernels before NumPy loads)
 import os
 import re
 import time
