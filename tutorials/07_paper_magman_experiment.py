@@ -53,11 +53,11 @@ from mini_drlcma.variants.additions import with_additions
 from mini_drlcma.config import FinetuneConfig
 from mini_drlcma.dqn import CARTPOLE
 from mini_drlcma.study.experiment import (BEST_KNOWN_MAGMAN, bootstrap_ci, draw_curves, draw_max_returns,
-                                    run_trials, write_results)
+                                          mean_ci, run_trials, write_results)
 from mini_drlcma.variants.released_code import with_released_options
 from mini_drlcma.finetune import TrialResult
 from mini_drlcma.study.cli import (DamagedFile, Parser, at_least, out_folder, positive, read_csv,
-                                   read_json, refuse_other_run)
+                                   read_json, refuse_other_run, write_text)
 from mini_drlcma.study.runtime import PRESETS, config_from_json
 
 BEST_KNOWN = BEST_KNOWN_MAGMAN  # the best Magman return known (101 steps)
@@ -65,6 +65,16 @@ MAGMAN_PRESETS = ("paper", "released-code")  # the presets for this experiment
 
 
 ARMS = ("fine-tuned", "ddpg-alone", "cmaes-initial", "cmaes-zero", "sep")
+LAB_EPISODES = 300                                  # --lab: the episode budget per trial
+LAB_ARMS = {"DDPG(50) -> CMA-ES(0.5)", "DDPG alone"}
+
+
+def check_lab_finding(rows) -> None:
+    """What --lab teaches, checked: at the lab budget DDPG alone reaches a higher maximum
+    return than DDPG(50) → CMA-ES, on average over the seeds."""
+    mean_max = {name: np.mean([max(r.returns) for r in results]) for name, results, *_ in rows}
+    assert mean_max["DDPG alone"] > mean_max["DDPG(50) -> CMA-ES(0.5)"], mean_max
+    print("as documented: DDPG alone above DDPG(50) -> CMA-ES(0.5) (docs/results.md, the lab)")
 
 
 def methods(episodes, switches, explorations, fast, head_layers=None, preset="paper",
@@ -130,7 +140,7 @@ def report(rows, discrete, fast=False):
     returns, θ* at the switch and the wall time of each arm."""
     print(f"\n{'method':<40} {'max return per trial (95 % CI)':>32} {'gap to best':>12} "
           f"{'test mean ± SD':>20} {'wall s':>7}")
-    for name, results, wall, cfg in rows:
+    for name, results, wall, cfg, _ in rows:
         best = np.array([max(r.returns) for r in results])
         lo, hi = bootstrap_ci(best, np.random.default_rng(0))
         gap = "-" if discrete or fast else f"{best.mean() - BEST_KNOWN:.4f}"
@@ -139,7 +149,7 @@ def report(rows, discrete, fast=False):
         wall = "-" if wall is None else f"{wall:.0f}"
         print(f"{name:<40} {best.mean():>12.4f} [{lo:.4f}, {hi:.4f}] {gap:>12} "
               f"{test.mean():>10.4f} ± {sd.mean():<7.4f} {wall:>7}")
-    for name, results, _, cfg in rows:
+    for name, results, _, cfg, _ in rows:
         print(f"{name}: per trial " + ", ".join(f"{max(r.returns):.4f}" for r in results))
         length = min(len(r.returns) for r in results)
         spans = [(50, 500), (500, 1000), (1500, length)] if length > 1500 else [(0, length)]
@@ -160,15 +170,13 @@ def plot(rows, out, discrete, fast=False):
     except ImportError:
         print("matplotlib is not installed: no plot")
         return
-    runs = {name: results for name, results, _, _ in rows}
-    switches = [cfg.switch_episode for _, _, _, cfg in rows
+    runs = {name: results for name, results, *_ in rows}
+    switches = [cfg.switch_episode for _, _, _, cfg, _ in rows
                 if 0 < cfg.switch_episode < cfg.episodes]
     best_known = None if discrete or fast else BEST_KNOWN
     tag = "discrete" if discrete else "magman"
     fig, ax = plt.subplots(figsize=(8, 4.5))
     draw_curves(ax, runs, switches, best_known)
-    if not discrete:
-        ax.set_ylim(-4, 0)
     ax.set_title(f"{os.path.basename(os.path.normpath(out))}: mean return per episode, "
                  f"95 % bootstrapped CI", fontsize=10)
     fig.tight_layout()
@@ -187,9 +195,8 @@ def folder_of(out, name):
 
 
 def read_arm(folder):
-    """The results of an arm run before, from its summary.json and episodes.csv."""
-    summary_path = os.path.join(folder, "summary.json")
-    summary = read_json(summary_path, required=("config", "trials"))
+    """(results, config, seeds) of an arm run before, from its summary.json and episodes.csv."""
+    summary = read_json(os.path.join(folder, "summary.json"), required=("config", "trials"))
     rows = read_csv(os.path.join(folder, "episodes.csv"), ("trial", "episode", "phase", "return"))
     results = []
     try:
@@ -200,12 +207,73 @@ def read_arm(folder):
             results.append(TrialResult(returns=[float(r["return"]) for r in mine],
                                        phases=[r["phase"] for r in mine],
                                        test_mean=t["test_mean"], test_std=t["test_std"]))
-        return results, config_from_json(json.dumps(summary["config"]))
+        seeds = [int(t["seed"]) for t in summary["trials"]]
+        return results, config_from_json(json.dumps(summary["config"])), seeds
+    except DamagedFile:
+        raise
     except (KeyError, TypeError, ValueError) as err:
-        if isinstance(err, DamagedFile):
-            raise
         raise DamagedFile(f"{folder}: summary.json and episodes.csv do not fit together "
                           f"({type(err).__name__}: {err})") from None
+
+
+def pooled_rows(folders, names) -> list:
+    """The arms ``names`` of several runs (each student's ``--out``) as one run: each arm's
+    trials from every folder that has it, a seed found twice an error."""
+    rows = []
+    for name in names:
+        results, seeds, cfg, where = [], [], None, {}
+        for folder in folders:
+            arm = folder_of(folder, name)
+            if not os.path.exists(os.path.join(arm, "summary.json")):
+                continue
+            more, cfg, more_seeds = read_arm(arm)
+            for s in more_seeds:
+                if s in where:
+                    raise DamagedFile(f"seed {s} of {name} is in both {where[s]} and {folder}: "
+                                      f"give each student other seeds (--seed)")
+                where[s] = folder
+            results += more
+            seeds += more_seeds
+        if results:
+            rows.append((name, results, None, cfg, seeds))
+    return rows
+
+
+def paired_differences(rows) -> None:
+    """Each arm's maximum return minus DDPG alone's, paired by seed (mean [95 % CI])."""
+    alone = {s: max(r.returns) for name, results, _, _, seeds in rows if name == "DDPG alone"
+             for s, r in zip(seeds, results)}
+    if not alone:
+        return
+    for name, results, _, _, seeds in rows:
+        pairs = [(max(r.returns), alone[s]) for s, r in zip(seeds, results) if s in alone]
+        if name != "DDPG alone" and pairs:
+            diffs = [mine - base for mine, base in pairs]
+            print(f"{name} minus DDPG alone (max return, paired by seed, {len(diffs)} seeds): "
+                  f"{mean_ci(diffs)}")
+
+
+def arm_rows(args, chosen, parser) -> list:
+    """Run (or, with --replot, read back) each chosen arm: (name, results, wall, cfg, seeds)."""
+    rows = []
+    for name, cfg in chosen:
+        out = folder_of(args.out, name)
+        if args.replot:
+            if os.path.exists(os.path.join(out, "summary.json")):
+                try:
+                    results, cfg, seeds = read_arm(out)
+                except DamagedFile as err:
+                    parser.error(f"--replot: {err}")
+                rows.append((name, results, None, cfg, seeds))
+            continue
+        os.makedirs(out, exist_ok=True)
+        start = time.perf_counter()
+        results = run_trials(cfg, args.trials, args.seed, args.workers, out, quiet=True)
+        wall = time.perf_counter() - start
+        write_results(out, cfg, results, args.seed)
+        rows.append((name, results, wall, cfg, [args.seed + t for t in range(args.trials)]))
+        print(f"{name}: {args.trials} trials in {wall:.0f} s", flush=True)
+    return rows
 
 
 def main():
@@ -220,68 +288,75 @@ def main():
                         help="initial exploration(s) σ_a0 of the fine-tuned arms")
     parser.add_argument("--seed", type=at_least(0), default=0)
     parser.add_argument("--out", type=out_folder, default=None,
-                        help="output folder (default runs/paper; with --fast runs/tutorials/paper_fast)")
+                        help="output folder (default runs/paper; runs/tutorials/paper_fast, "
+                             "_lab or _pooled with --fast, --lab or --pool)")
     parser.add_argument("--head-layers", type=at_least(1), default=None,
                         help="CMA-ES tunes only the actor's last N layers (default: all)")
     parser.add_argument("--preset", choices=MAGMAN_PRESETS, default="paper",
                         help="the configuration the arms start from (default: %(default)s)")
-    parser.add_argument("--arms", nargs="+", choices=ARMS, default=list(ARMS[:4]),
-                        help="which arms to run (default: %(default)s)")
+    parser.add_argument("--arms", nargs="+", choices=ARMS, default=None,
+                        help=f"which arms to run (default: {' '.join(ARMS[:4])})")
     parser.add_argument("--td-target", choices=["per-sample", "broadcast"], default=None,
                         help="override the preset's DDPG TD target (for the ablations)")
     parser.add_argument("--discrete", action="store_true", help="the DQN experiment instead")
-    parser.add_argument("--fast", action="store_true",
-                        help="a 16x16 actor, 0.4 s episodes, 40 episodes, at most 2 trials: "
-                             "seconds, to check the experiment runs; its returns are not "
-                             "comparable with the full runs' or the best known")
+    mode = parser.add_mutually_exclusive_group()
+    mode.add_argument("--fast", action="store_true",
+                      help="a 16x16 actor, 0.4 s episodes, 40 episodes, at most 2 trials: "
+                           "seconds, to check the experiment runs; its returns are not "
+                           "comparable with the full runs' or the best known")
+    mode.add_argument("--lab", action="store_true",
+                      help=f"the lab budget: DDPG alone against DDPG(50) -> CMA-ES(0.5), "
+                           f"{LAB_EPISODES} episodes, 2 trials (minutes; see the docstring)")
+    mode.add_argument("--pool", nargs="+", metavar="DIR", type=out_folder,
+                      help="run nothing: one table and figure from several runs' folders "
+                           "(a class's --lab runs, each with its own --seed)")
     parser.add_argument("--replot", action="store_true",
                         help="run nothing: redraw the table and figures from the arms' files in --out")
     args = parser.parse_args()
+    kind = "fast" if args.fast else "lab" if args.lab else "pooled" if args.pool else None
     if args.out is None:
-        args.out = os.path.join("runs", "tutorials", "paper_fast") if args.fast else "runs/paper"
+        args.out = os.path.join("runs", "tutorials", f"paper_{kind}") if kind else "runs/paper"
     if args.head_layers is not None and args.head_layers > 3:
         parser.error(f"--head-layers must be 1..3 (the actor's layers), got {args.head_layers}")
     if args.replot and not os.path.isdir(args.out):
         parser.error(f"--replot: no folder {args.out} (give the --out of an earlier run)")
-    if not args.replot:
-        refuse_other_run(parser, args.out, "tutorial 07", args.fast)
+    if args.lab:
+        args.episodes, args.switch, args.exploration = LAB_EPISODES, [50], [0.5]
+        args.arms = args.arms or ["fine-tuned", "ddpg-alone"]
     if args.fast:
         args.trials, args.episodes = min(args.trials, 2), 40
     args.switch = args.switch or ([5] if args.fast else [50])
     chosen = (discrete_methods(args.fast) if args.discrete
               else methods(args.episodes, args.switch, args.exploration, args.fast,
-                           args.head_layers, args.preset, args.arms, args.td_target))
-    rows = []
-    for name, cfg in chosen:
-        out = folder_of(args.out, name)
-        if args.replot:
-            if os.path.exists(os.path.join(out, "summary.json")):
-                try:
-                    results, cfg = read_arm(out)
-                except DamagedFile as err:
-                    parser.error(f"--replot: {err}")
-                rows.append((name, results, None, cfg))
-            continue
-        os.makedirs(out, exist_ok=True)
-        start = time.perf_counter()
-        results = run_trials(cfg, args.trials, args.seed, args.workers, out, quiet=True)
-        wall = time.perf_counter() - start
-        write_results(out, cfg, results, args.seed)
-        rows.append((name, results, wall, cfg))
-        print(f"{name}: {args.trials} trials in {wall:.0f} s", flush=True)
+                           args.head_layers, args.preset, args.arms or list(ARMS[:4]),
+                           args.td_target))
+    if args.pool:
+        try:
+            rows = pooled_rows(args.pool, [name for name, _ in chosen])
+        except DamagedFile as err:
+            parser.error(f"--pool: {err}")
+    else:
+        if not args.replot:
+            refuse_other_run(parser, args.out, "tutorial 07", args.fast or args.lab)
+        rows = arm_rows(args, chosen, parser)
     if not rows:
-        parser.error(f"--replot: {args.out} holds none of these arms' summary.json "
+        parser.error(f"{args.pool or args.out} holds none of these arms' summary.json "
                      f"({', '.join(name for name, _ in chosen)}): not a run of this tutorial "
                      f"with these flags?")
+    if args.pool:
+        refuse_other_run(parser, args.out, "tutorial 07 (pooled)", True)
     report(rows, args.discrete, args.fast)
+    paired_differences(rows)
     if args.fast:
         print("fast mode: tiny budgets on 0.4 s episodes; these returns compare with nothing "
               "(not with full runs, nor with the best known return)")
     plot(rows, args.out, args.discrete, args.fast)
-    if not args.replot:
-        with open(os.path.join(args.out, "experiment.json"), "w") as f:
-            json.dump({name: {"max_returns": [max(r.returns) for r in results], "wall_seconds": wall}
-                       for name, results, wall, _ in rows}, f)
+    if not args.replot and not args.pool:
+        write_text(os.path.join(args.out, "experiment.json"), json.dumps(
+            {name: {"max_returns": [max(r.returns) for r in results], "wall_seconds": wall}
+             for name, results, wall, _, _ in rows}))
+    if args.lab or (args.pool and LAB_ARMS <= {name for name, *_ in rows}):
+        check_lab_finding(rows)
 
 
 if __name__ == "__main__":

@@ -28,6 +28,7 @@ import mini_drlcma  # noqa: F401  (first: pins the CPU kernels before NumPy load
 import json
 import math
 import os
+import sys
 import time
 from dataclasses import replace
 
@@ -45,7 +46,10 @@ COLUMNS = ("cell", "switch", "exploration", "head", "start", "trial", "seed", "m
            "switch_return", "test_mean", "sigma0", "episodes", "wall_seconds")
 
 
-def grid(fast: bool, preset: str = "paper") -> dict:
+LAB_EPISODES, LAB_SWITCHES = 400, (50, 200)   # --lab: an early and a late switch
+
+
+def grid(fast: bool, preset: str = "paper", lab: bool = False) -> dict:
     """{cell name: config}: switch × ε₀ × head, DDPG alone, CMA-ES alone, from scratch.
 
     With ``preset="released-code"``: the paper's Fig. 3 as the authors' code
@@ -61,6 +65,9 @@ def grid(fast: bool, preset: str = "paper") -> dict:
                        ddpg=replace(base.ddpg, hidden=(16, 16),
                                      warmup_steps=min(base.ddpg.warmup_steps, 40)))
         switches, explorations, scratch = (3, 10), (0.25, 0.5), scratch and (10,)
+    if lab:   # one DDPG run of 400 episodes per seed, branched at 50 and 200
+        base = replace(base, episodes=LAB_EPISODES)
+        switches, explorations, scratch, heads = LAB_SWITCHES, (0.5,), (), {"all": None}
     cells = {}
     for s in switches:
         for e in explorations:
@@ -68,7 +75,7 @@ def grid(fast: bool, preset: str = "paper") -> dict:
                 cells[f"switch {s}, eps0 {e}, {head}"] = replace(
                     base, switch_episode=s, exploration=e, head_layers=layers)
     cells["DDPG alone"] = replace(base, switch_episode=base.episodes)
-    if preset == "paper":
+    if preset == "paper" and not lab:
         cells["CMA-ES alone"] = replace(base, switch_episode=0, exploration=0.5)
     for s in scratch:
         cells[f"switch {s}, from zero, last layer"] = with_additions(
@@ -144,7 +151,7 @@ def generation_best(result: TrialResult) -> tuple:
     return first + lam * np.arange(1, generations + 1), best
 
 
-def plot(cells, results, table, out, fast, lowest=-2.0) -> None:
+def plot(cells, results, table, out, fast) -> None:
     try:
         import matplotlib
         matplotlib.use("Agg")
@@ -155,8 +162,19 @@ def plot(cells, results, table, out, fast, lowest=-2.0) -> None:
     best_known = None if fast else BEST_KNOWN_MAGMAN
     explorations = sorted({cfg.exploration for n, cfg in cells.items() if "eps0" in n})
     switches = sorted({cfg.switch_episode for n, cfg in cells.items() if "eps0" in n})
+    heads = [h for h in HEADS if f"switch {switches[0]}, eps0 {explorations[-1]}, {h}" in cells]
+    if results is not None:
+        draw_learning_figures(plt, cells, results, out, best_known, switches, explorations,
+                              heads)
+    draw_map(plt, table, out, switches, explorations, heads)
+    print(f"figures: {out}/" + ("switch_fig3.png, switch_fig2.png, " if results else "")
+          + "switch_map.png")
+
+
+def draw_learning_figures(plt, cells, results, out, best_known, switches, explorations,
+                          heads) -> None:
+    """switch_fig3.png (mean return per episode) and switch_fig2.png (best per generation)."""
     e_top = explorations[-1]
-    heads = [h for h in HEADS if f"switch {switches[0]}, eps0 {e_top}, {h}" in cells]
     panels = [(h, e) for h in heads for e in (explorations if len(heads) == 1 else [e_top])]
     fig, axes = plt.subplots(1, len(panels), figsize=(6.5 * len(panels), 4.5), squeeze=False)
     for ax, (head, e) in zip(axes[0], panels):
@@ -164,8 +182,6 @@ def plot(cells, results, table, out, fast, lowest=-2.0) -> None:
                 for s in switches}
         runs["DDPG alone"] = results["DDPG alone"]
         draw_curves(ax, runs, switches, best_known)
-        if not fast:
-            ax.set_ylim(lowest, 0)
         ax.set_title(f"mean return per episode, 95 % CI ({head}, eps0 {e})", fontsize=9)
     fig.tight_layout()
     fig.savefig(os.path.join(out, "switch_fig3.png"), dpi=110)
@@ -191,6 +207,11 @@ def plot(cells, results, table, out, fast, lowest=-2.0) -> None:
     fig.tight_layout()
     fig.savefig(os.path.join(out, "switch_fig2.png"), dpi=110)
     plt.close(fig)
+
+
+def draw_map(plt, table, out, switches, explorations, heads) -> None:
+    """switch_map.png: switch × ε₀ per head, the mean max return and the paired difference
+    to DDPG alone written on each cell in black or white, whichever reads on its colour."""
     means = {row[0]: row for row in table}
     fig, axes = plt.subplots(1, len(heads), figsize=(6 * len(heads), 4), squeeze=False)
     for ax, head in zip(axes[0], heads):
@@ -200,8 +221,9 @@ def plot(cells, results, table, out, fast, lowest=-2.0) -> None:
         for i, s in enumerate(switches):
             for j, e in enumerate(explorations):
                 _, mean, diff, lo, hi = means[f"switch {s}, eps0 {e}, {head}"]
+                light = image.norm(mean) > 0.5            # viridis: yellow at the top
                 ax.text(j, i, f"{mean:.3f}\nvs DDPG {diff:+.3f}\n[{lo:+.3f}, {hi:+.3f}]",
-                        ha="center", va="center", fontsize=7, color="w")
+                        ha="center", va="center", fontsize=7, color="k" if light else "w")
         ax.set_xticks(range(len(explorations)), [f"eps0 {e}" for e in explorations])
         ax.set_yticks(range(len(switches)), [f"switch {s}" for s in switches])
         ax.set_title(f"mean max return per trial ({head})", fontsize=9)
@@ -209,7 +231,6 @@ def plot(cells, results, table, out, fast, lowest=-2.0) -> None:
     fig.tight_layout()
     fig.savefig(os.path.join(out, "switch_map.png"), dpi=110)
     plt.close(fig)
-    print(f"figures: {out}/switch_fig3.png, switch_fig2.png, switch_map.png")
 
 
 def main():
@@ -226,25 +247,40 @@ def main():
     parser.add_argument("--preset", choices=("paper", "released-code"), default="paper",
                         help="paper: the whole grid; released-code: the authors' code's "
                              "Fig. 3, switch x sigma_a0 in {0.25, 0.5}, all parameters")
-    parser.add_argument("--fast", action="store_true",
-                        help="a 16x16 actor, 60 episodes of 0.4 s, 2 trials: seconds, to "
-                             "check the study runs; its numbers compare with nothing")
+    mode = parser.add_mutually_exclusive_group()
+    mode.add_argument("--fast", action="store_true",
+                      help="a 16x16 actor, 60 episodes of 0.4 s, 2 trials: seconds, to "
+                           "check the study runs; its numbers compare with nothing")
+    mode.add_argument("--lab", action="store_true",
+                      help=f"the lab budget: one DDPG run of {LAB_EPISODES} episodes per seed "
+                           f"switched at {LAB_SWITCHES[0]} and {LAB_SWITCHES[1]}, 2 trials "
+                           f"(minutes; see the docstring)")
     args = parser.parse_args()
     suffix = "" if args.preset == "paper" else "_released"
     if args.fast:
         args.trials = min(args.trials, 2)
         args.out = os.path.join("runs", "tutorials", f"switch_fast{suffix}")
     elif args.out is None:
-        args.out = f"runs/switch{suffix}"
-    cells = grid(args.fast, args.preset)
+        args.out = os.path.join("runs", "tutorials", "switch_lab") if args.lab else \
+            f"runs/switch{suffix}"
+    if args.lab and args.preset != "paper":
+        parser.error("--lab runs the paper preset only")
+    if args.lab and "--trials" not in sys.argv:
+        args.trials = 2
+    cells = grid(args.fast, args.preset, args.lab)
     csv_path = os.path.join(args.out, "cells.csv")
     if args.replot:
         try:
             rows = read_cells(csv_path)
-            trials = 1 + max(r["trial"] for r in rows)
-            results = load_study(cells, args.out, trials)
+            cells = {name: cfg for name, cfg in cells.items()
+                     if name in {r["cell"] for r in rows}}
+            results = load_study(cells, args.out, 1 + max(r["trial"] for r in rows))
         except DamagedFile as err:
-            parser.error(f"--replot: {err}")
+            if not (os.path.exists(csv_path) and "no such file" in str(err)):
+                parser.error(f"--replot: {err}")
+            print(f"{args.out} holds the table, not the per-trial files (a shipped study): "
+                  f"the table and switch_map.png only")
+            results = None
     else:
         refuse_other_run(parser, args.out, f"tutorial 09 ({args.preset})", args.fast, args.resume)
         start = time.perf_counter()
@@ -264,8 +300,17 @@ def main():
     table = report(rows, args.fast)
     if args.fast:
         print("fast mode: tiny budgets on 0.4 s episodes; these returns compare with nothing")
-    plot(cells, results, table, args.out, args.fast,
-         lowest=-2.0 if args.preset == "paper" else -3.5)    # the authors' DDPG starts lower
+    plot(cells, results, table, args.out, args.fast)
+    if args.lab:
+        check_lab_finding(table)
+
+
+def check_lab_finding(table) -> None:
+    """What --lab teaches, checked: the later switch, from a better θ*, ends higher."""
+    mean_max = {cell: mean for cell, mean, *_ in table}
+    early, late = (f"switch {s}, eps0 0.5, all" for s in LAB_SWITCHES)
+    assert mean_max[late] > mean_max[early], mean_max
+    print(f"as documented: {late} above {early} (docs/results.md, the lab)")
 
 
 if __name__ == "__main__":

@@ -35,6 +35,7 @@ test gains over θ*).
 import mini_drlcma  # noqa: F401  (first: pins the CPU kernels before NumPy loads)
 import os
 import re
+import sys
 import time
 from dataclasses import replace
 
@@ -54,11 +55,19 @@ COLUMNS = ("cell", "switch_frames", "exploration", "start", "cmaes_budget", "tri
 WINDOW = 50_000
 
 
-def grid(fast: bool) -> dict:
+LAB_FRAMES = 80_000   # --lab: DQN's frames; switched at half and at the end
+
+
+def grid(fast: bool, lab: bool = False) -> dict:
     """{cell name: config} of one DQN run's branches (see the module's docstring)."""
     switches, explorations, short, long_ = (250_000, 500_000, 1_000_000), (0.1, 0.25, 0.5), \
         500_000, 2_000_000
     base = replace(PRESETS["minatar"], cmaes_episodes=None, cmaes_frames=short)
+    if lab:   # DQN to 80k frames (ε-greedy 1 → 0.1 over 40k), switched at 40k and 80k
+        half = LAB_FRAMES // 2
+        switches, explorations, short = (half, LAB_FRAMES), (0.5,), half
+        base = replace(base, cmaes_frames=short,
+                       dqn=replace(base.dqn, epsilon_decay_steps=half))
     if fast:
         switches, explorations, short, long_ = (750, 1500, 3000), (0.25, 0.5), 1500, 3000
         base = replace(base, cmaes_frames=short, test_episodes=3, distill_steps=50,
@@ -70,6 +79,8 @@ def grid(fast: bool) -> dict:
     for s in switches:
         for e in explorations:
             cells[f"switch {s}, eps0 {e}"] = at(s, exploration=e)
+    if lab:
+        return cells
     for e in explorations:
         cells[f"switch {switches[1]}, eps0 {e}, {long_} frames"] = at(switches[1], exploration=e,
                                                                       cmaes_frames=long_)
@@ -133,7 +144,13 @@ def merged_rows(paths) -> list:
 
 
 def ci(values) -> str:
-    return mean_ci(values, digits=2)      # test returns of Breakout: two decimals
+    """A test return of Breakout: mean [95 % CI], two decimals."""
+    return mean_ci(values, digits=2, signed=False)
+
+
+def dci(values) -> str:
+    """A difference of test returns: mean [95 % CI], two decimals, with its sign."""
+    return mean_ci(values, digits=2)
 
 
 def report(rows) -> dict:
@@ -148,10 +165,10 @@ def report(rows) -> dict:
         col = lambda key: np.array([r[key] for r in rs])  # noqa: E731
         theta, paper, rescored = col("theta_test"), col("paper_pick_test"), col("rescored_test")
         print(f"{cell:<44} {ci(theta):>22} {ci(paper):>22} {ci(rescored):>22} "
-              f"{ci(paper - theta):>22} {ci(rescored - theta):>22} {ci(col('cmaes_mean_test')):>22}")
+              f"{dci(paper - theta):>22} {dci(rescored - theta):>22} {ci(col('cmaes_mean_test')):>22}")
         gains[cell] = (float(np.mean(paper - theta)), float(np.mean(rescored - theta)))
     one_m = max(r["switch_frames"] for r in rows)
-    half = sorted({r["switch_frames"] for r in rows})[1]
+    half = sorted({r["switch_frames"] for r in rows})[-2]
     dqn = {r["seed"]: r for r in by_cell[f"switch {int(one_m)}, eps0 0.5"]}
     print(f"\nthe equal-budget control: DQN at {int(one_m)} frames against DQN({int(half)}) -> "
           f"CMA-ES(+{int(one_m - half)} frames), paired by seed")
@@ -164,7 +181,7 @@ def report(rows) -> dict:
         for pick, key in (("paper pick", "paper_pick_test"), ("re-scored", "rescored_test")):
             theta = [r[key] - dqn[r["seed"]]["theta_test"] for r in rs]
             final = [r[key] - dqn[r["seed"]]["drl_final_test"] for r in rs]
-            print(f"{cell + ', ' + pick:<44} {ci(theta):>22} {ci(final):>22}")
+            print(f"{cell + ', ' + pick:<44} {dci(theta):>22} {dci(final):>22}")
     frames = {int(r["switch_frames"]): [] for r in rows}
     for r in rows:
         frames[int(r["switch_frames"])].append(r["drl_last_50k"])
@@ -232,7 +249,9 @@ def plot_map(gains, out) -> None:
         image = ax.imshow(values, cmap="RdBu", vmin=-abs(values).max(), vmax=abs(values).max())
         for i in range(len(switches)):
             for j in range(len(explorations)):
-                ax.text(j, i, f"{values[i, j]:+.2f}", ha="center", va="center", fontsize=8)
+                dark = abs(image.norm(values[i, j]) - 0.5) > 0.3   # RdBu: dark at both ends
+                ax.text(j, i, f"{values[i, j]:+.2f}", ha="center", va="center", fontsize=8,
+                        color="w" if dark else "k")
         ax.set_xticks(range(len(explorations)), [f"eps0 {e}" for e in explorations])
         ax.set_yticks(range(len(switches)), [f"switch {s}" for s in switches])
         ax.set_title(f"test gain over θ* of its switch ({pick}), mean over seeds", fontsize=8)
@@ -266,9 +285,14 @@ def main():
     parser.add_argument("--table", nargs="+", metavar="CSV",
                         help="run nothing: the table and table2_map.png (into --out) from these "
                              "cells.csv files, one study whose seeds ran in several folders")
-    parser.add_argument("--fast", action="store_true",
-                        help="DQN for 3000 frames, CMA-ES 1500-3000, 2 seeds: seconds, to check "
-                             "the experiment runs; its numbers compare with nothing")
+    mode = parser.add_mutually_exclusive_group()
+    mode.add_argument("--fast", action="store_true",
+                      help="DQN for 3000 frames, CMA-ES 1500-3000, 2 seeds: seconds, to check "
+                           "the experiment runs; its numbers compare with nothing")
+    mode.add_argument("--lab", action="store_true",
+                      help=f"the lab budget: DQN to {LAB_FRAMES} frames switched at half, "
+                           f"CMA-ES the other half, against DQN at {LAB_FRAMES} (minutes; see "
+                           f"the docstring)")
     args = parser.parse_args()
     try:
         check_minatar("MinAtar/Breakout-v1")
@@ -284,7 +308,10 @@ def main():
         return
     if args.fast:
         args.trials, args.out = min(args.trials, 2), os.path.join("runs", "tutorials", "table2_fast")
-    cells = grid(args.fast)
+    if args.lab:
+        args.trials = args.trials if "--trials" in sys.argv else 2
+        args.out = args.out if "--out" in sys.argv else os.path.join("runs", "tutorials", "table2_lab")
+    cells = grid(args.fast, args.lab)
     csv_path = os.path.join(args.out, "cells.csv")
     if args.replot:
         try:
@@ -304,6 +331,12 @@ def main():
     if args.fast:
         print("fast mode: tiny budgets; these returns compare with nothing")
     plot(cells, results, gains, args.out)
+    if args.lab:
+        check_lab_finding(rows)
+
+
+def check_lab_finding(rows) -> None:
+    """What --lab teaches, checked: TODO after measuring."""
 
 
 if __name__ == "__main__":

@@ -176,7 +176,8 @@ def draw_curves(ax, runs: dict, switches=(), best_known=None) -> None:
     """[dB20] Fig. 3: mean return per episode with 95 % bootstrapped bounds, one line per
     entry of ``runs`` (a label → a list of TrialResult); ``switches`` episodes are marked
     with dotted lines, ``best_known`` with a dashed one. Curves are smoothed with a moving
-    average over 1 % of the episodes before the bootstrap."""
+    average over 1 % of the episodes before the bootstrap; the y axis fits the bands."""
+    bottom, top = np.inf, -np.inf
     for label, results in runs.items():
         length = min(len(r.returns) for r in results)
         window = max(1, length // 100)
@@ -186,6 +187,9 @@ def draw_curves(ax, runs: dict, switches=(), best_known=None) -> None:
         x = np.arange(curves.shape[1]) + window
         ax.plot(x, curves.mean(axis=0), lw=1, label=f"{label} ({len(results)} trials)")
         ax.fill_between(x, lo, hi, alpha=0.25)
+        bottom, top = min(bottom, lo.min()), max(top, hi.max(), best_known or -np.inf)
+    margin = 0.05 * (top - bottom) or 0.05
+    ax.set_ylim(bottom - margin, top + margin)
     for episode in sorted(set(switches)):
         ax.axvline(episode, ls=":", color="k", lw=1)
     if best_known is not None:
@@ -298,11 +302,13 @@ def write_rows(path, rows: list, columns) -> None:
     os.replace(f"{path}.tmp", path)
 
 
-def mean_ci(values, digits: int = 4) -> str:
+def mean_ci(values, digits: int = 4, signed: bool = True) -> str:
     """"mean [95 % bootstrapped CI]" of ``values``; the mean alone for fewer than two
-    values or a non-finite one, "-" for none."""
+    values or a non-finite one, "-" for none. ``signed``: a "+" before positive numbers
+    (for differences; returns are printed without it)."""
     values = np.asarray(values, dtype=float)
+    form = f"{'+' if signed else ''}.{digits}f"
     if len(values) < 2 or not np.all(np.isfinite(values)):
-        return f"{np.mean(values):+.{digits}f}" if len(values) else "-"
+        return f"{np.mean(values):{form}}" if len(values) else "-"
     lo, hi = bootstrap_ci(values, np.random.default_rng(0))
-    return f"{values.mean():+.{digits}f} [{lo:+.{digits}f}, {hi:+.{digits}f}]"
+    return f"{values.mean():{form}} [{lo:{form}}, {hi:{form}}]"
