@@ -16,8 +16,12 @@ Usage::
 The search distribution is N(m, σ² C) with C = B D² Bᵀ (B orthonormal
 eigenvectors, D the square roots of the eigenvalues).
 
-sep-CMA-ES (a diagonal C) is :class:`mini_drlcma.variants.sep_cmaes.SepCMAES`, a
-subclass that overrides the sampling and the covariance update below.
+Read :meth:`CMAES.tell` first: it is where all the real work is done, in five
+headed steps, each line with its [H16] equation; :class:`Strategy` holds the
+constants it reads. sep-CMA-ES (a diagonal C) is
+:class:`mini_drlcma.variants.sep_cmaes.SepCMAES`, a subclass that overrides the
+decomposition (:meth:`CMAES._update_eigen`) and step 4 of ``tell``
+(:meth:`CMAES.update_covariance`) whole.
 
 Differences from the paper's pycma
 ----------------------------------
@@ -92,9 +96,6 @@ class CMAES:
         Stopping thresholds (see :meth:`stop`); None switches a criterion off.
     """
 
-    diagonal = False      # a full covariance matrix C (SepCMAES: its diagonal only)
-    strategy_class = Strategy
-
     def __init__(self, x0, sigma0, popsize=None, seed=0, *, ftarget=None,
                  maxfevals=None, tolfun=1e-11, tolx=1e-11, tolconditioncov=1e14):
         x0 = np.array(x0, dtype=np.float64)
@@ -105,12 +106,14 @@ class CMAES:
         if popsize is not None and popsize < 2:
             raise ValueError(f"popsize must be at least 2 (or None), got {popsize}")
         n = x0.size
-        self.strategy = self.strategy_class(n, popsize)
+        self.strategy = Strategy(n, popsize)
         self.options = dict(ftarget=ftarget, maxfevals=maxfevals, tolfun=tolfun, tolx=tolx,
                             tolconditioncov=tolconditioncov)
         self.rng = np.random.default_rng(seed)
         self.seed, self.mean, self.sigma = seed, x0, float(sigma0)
-        self.C, self.B, self.D = self.initial_covariance(n)          # C₀ = I
+        # C₀ = I = B D² Bᵀ; B = None stands for B = I until the first eigendecomposition:
+        # its (n, n) products are skipped, which gives the same numbers
+        self.C, self.B, self.D = np.eye(n), None, np.ones(n)
         self.p_sigma, self.p_c = np.zeros(n), np.zeros(n)           # evolution paths
         self.generation, self.evaluations, self.eigen_generation = 0, 0, 0
         self.best_x, self.best_f = x0.copy(), math.inf
@@ -122,11 +125,6 @@ class CMAES:
         return self.strategy.popsize
 
     # --- sampling ---------------------------------------------------------
-
-    def initial_covariance(self, n: int) -> tuple:
-        """(C, B, D) with C₀ = I = B D² Bᵀ. B = None stands for B = I until the first
-        eigendecomposition: its (n, n) products are skipped, which gives the same numbers."""
-        return np.eye(n), None, np.ones(n)
 
     def _update_eigen(self) -> None:
         """B, D from the symmetrised C (lazy: only every ``eigen_every`` generations)."""
@@ -203,14 +201,8 @@ class CMAES:
         self.p_c = ((1 - s.c_c) * self.p_c
                     + h_sigma * math.sqrt(s.c_c * (2 - s.c_c) * s.mu_eff) * y_w)  # eq. 45
 
-        # 4. covariance update: rank-one + active rank-μ, as one matrix product into C
-        mahalanobis_sq = np.einsum("ij,ij->i", Z, Z)            # ‖C^{-1/2} y_i‖² = ‖z_i‖²
-        w_circ = np.where(w >= 0, w, w * n / mahalanobis_sq)    # eq. 46
-        delta_h = (1 - h_sigma) * s.c_c * (2 - s.c_c)           # [H16] p. 28
-        self.C *= 1 + s.c_1 * delta_h - s.c_1 - s.c_mu * w.sum()  # eq. 47, decay term
-        vectors = np.vstack([Y, self.p_c])                      # (λ+1, n)
-        coefs = np.append(s.c_mu * w_circ, s.c_1)               # rank-μ and rank-one weights
-        self.add_to_covariance(vectors, coefs)                  # eq. 47
+        # 4. covariance update: rank-one + active rank-μ (eqs. 46–47)
+        self.update_covariance(Y, Z, h_sigma)
 
         # 5. step-size update (CSA), its change capped at a factor e as in purecma
         self.sigma *= math.exp(min(1.0, s.c_sigma / s.d_sigma * (norm_ps / s.chi_n - 1)))  # eq. 44
@@ -226,9 +218,18 @@ class CMAES:
         Z = (Y @ self.B) / self.D                               # (λ, n) @ (n, n)
         return Z, self.B @ (w_mu @ Z[:len(w_mu)])               # C^{-1/2} ⟨y⟩_w = B z_w
 
-    def add_to_covariance(self, vectors: np.ndarray, coefs: np.ndarray) -> None:
-        """C += Σ_k coefs_k v_k v_kᵀ for the rows v_k of ``vectors`` (λ+1, n)."""
-        self.C += (vectors.T * coefs) @ vectors                 # (n, λ+1) @ (λ+1, n)
+    def update_covariance(self, Y: np.ndarray, Z: np.ndarray, h_sigma: float) -> None:
+        """Step 4 of :meth:`tell`: C ← decay·C + c₁ p_c p_cᵀ + c_μ Σ_i w°_i y_i y_iᵀ
+        [H16 eqs. 46–47], the rank-one and active rank-μ terms as one matrix product.
+        Y, Z (λ, n): the sorted steps and their whitened z_i; ``h_sigma`` 0 or 1."""
+        s, w, n = self.strategy, self.strategy.weights, self.mean.size
+        mahalanobis_sq = np.einsum("ij,ij->i", Z, Z)            # ‖C^{-1/2} y_i‖² = ‖z_i‖²
+        w_circ = np.where(w >= 0, w, w * n / mahalanobis_sq)    # eq. 46
+        delta_h = (1 - h_sigma) * s.c_c * (2 - s.c_c)           # [H16] p. 28
+        self.C *= 1 + s.c_1 * delta_h - s.c_1 - s.c_mu * w.sum()  # eq. 47, decay term
+        vectors = np.vstack([Y, self.p_c])                      # (λ+1, n)
+        coefs = np.append(s.c_mu * w_circ, s.c_1)               # rank-μ and rank-one weights
+        self.C += (vectors.T * coefs) @ vectors                 # eq. 47: (n, λ+1) @ (λ+1, n)
 
     def variances(self) -> np.ndarray:
         """The diagonal of C (n,)."""
@@ -272,15 +273,13 @@ class CMAES:
         return fired
 
 
-def fmin(f, x0, sigma0, popsize=None, seed=0, es_class=None, **stop_options) -> CMAES:
+def fmin(f, x0, sigma0, popsize=None, seed=0, **stop_options) -> CMAES:
     """Minimise ``f`` (maps an (n,) array to a float) until a stopping criterion fires.
 
     ``stop_options`` are the thresholds of :class:`CMAES`; give ``maxfevals``
-    or ``ftarget`` for a budget. ``es_class``: another ask/tell class with the
-    same arguments (default :class:`CMAES`). Returns the optimiser (see
-    ``best_x``, ``best_f``).
+    or ``ftarget`` for a budget. Returns the optimiser (see ``best_x``, ``best_f``).
     """
-    es = (es_class or CMAES)(x0, sigma0, popsize=popsize, seed=seed, **stop_options)
+    es = CMAES(x0, sigma0, popsize=popsize, seed=seed, **stop_options)
     while not es.stop():
         X = es.ask()
         es.tell(X, np.array([f(x) for x in X]))

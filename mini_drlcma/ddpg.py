@@ -32,7 +32,8 @@ Differences from the paper
 
 What the authors' released code does differently (its TD target, reward
 scaling, update schedule, ε-greedy floor) is :mod:`mini_drlcma.variants.released_code`:
-a subclass of :class:`DDPG` that overrides the steps below.
+a subclass of :class:`DDPG` that overrides its two steps, :meth:`DDPG.update` and
+:meth:`DDPG.run_episode`, whole. Read those two first: they are the algorithm.
 """
 
 from __future__ import annotations
@@ -168,15 +169,7 @@ class DDPG:
         return Policy(None, {}, self.actor_net, {k: v.copy() for k, v in params.items()},
                       self.env.action_space.low, self.env.action_space.high)
 
-    # --- one gradient update ----------------------------------------------
-
-    def target(self, b, q_next: np.ndarray) -> np.ndarray:
-        """The TD target of minibatch ``b`` given Q⁻(o', π⁻(o')) ``q_next`` (B,)."""
-        return td_targets(b.rewards, b.terminated, self.cfg.gamma, q_next)
-
-    def critic_loss(self, q: np.ndarray, y: np.ndarray):
-        """Huber(Q − y), mean over the batch: ``(loss, dq)``, dq (B,)."""
-        return huber(q, y)
+    # --- one gradient update (variants.released_code overrides it whole) --------
 
     def update(self) -> tuple:
         """One critic and one actor step on a minibatch; returns (critic loss, actor loss)."""
@@ -185,10 +178,10 @@ class DDPG:
         # training target y = r + (1 − T) γ Q⁻(o', π⁻(o'))   [dB20 sec. 4.2]
         next_a = actor_net.predict(self.actor_target.views, b.next_obs)
         q_next = critic_net.predict(self.critic_target.views, np.hstack([b.next_obs, next_a]))
-        y = self.target(b, q_next[:, 0])
+        y = td_targets(b.rewards, b.terminated, cfg.gamma, q_next[:, 0])
         # critic: Huber(Q(o, a) − y) + c‖θ_Q‖²
         q, cache = critic_net.forward(self.critic.views, np.hstack([b.obs, b.actions]))
-        loss_q, dq = self.critic_loss(q[:, 0], y)
+        loss_q, dq = huber(q[:, 0], y)
         _check_finite("critic", loss_q, self.history.updates + 1)
         grads, _ = critic_net.backward(self.critic.views, cache, dq[:, None])
         weights = self.critic.vector * self.critic.weight_mask         # the W entries of θ_Q
@@ -207,22 +200,7 @@ class DDPG:
         self.history.updates += 1
         return loss_q + loss_l2, loss_pi
 
-    # --- one episode ------------------------------------------------------------
-
-    def in_warmup(self) -> bool:
-        """Whether the next env step is a uniform-random warm-up step."""
-        return self.history.steps < self.cfg.warmup_steps
-
-    def should_update(self) -> bool:
-        """One update per env step once the warm-up is over."""
-        return self.history.steps > self.cfg.warmup_steps and len(self.buffer) >= self.cfg.batch_size
-
-    def explore(self, actor_params: dict, obs) -> np.ndarray:
-        """The training action in [−1, 1]: uniform random in warm-up, else the actor
-        ``actor_params``'s."""
-        if self.in_warmup():
-            return self.rng.uniform(-1.0, 1.0, self.n_act)
-        return self.actor_net.predict(actor_params, np.asarray(obs, self.cfg.dtype))
+    # --- one episode (variants.released_code overrides it whole) ----------------
 
     def out_of_steps(self) -> bool:
         """Whether ``max_steps`` env steps are taken (checked before every step: the DRL
@@ -230,48 +208,41 @@ class DDPG:
         return self.cfg.max_steps is not None and self.history.steps >= self.cfg.max_steps
 
     def run_episode(self, seed=None):
-        """Play one training episode (learning as it goes); returns its return, or None if cut short."""
-        cfg, history = self.cfg, self.history
-        started_in_warmup = self.in_warmup()
-        noisy = perturb(self.actor.views, self.adaptive_sigma.sigma, self.rng)  # eq. 1
+        """Play one training episode (learning as it goes), then keep θ* and adapt σ;
+        returns its return, or None if cut short by ``max_steps``."""
+        cfg, history, sigma = self.cfg, self.history, self.adaptive_sigma
+        counts = history.steps >= cfg.warmup_steps       # begun after warm-up: θ* and eq. 2
+        noisy = perturb(self.actor.views, sigma.sigma, self.rng)        # eq. 1
         obs, _ = self.env.reset(seed=seed)
         total, done = 0.0, False
         while not done:
             if self.out_of_steps():
                 return None
-            a = self.explore(noisy, obs)
-            env_action = scale_action(a, *self.action_scale)
-            next_obs, r, terminated, truncated, _ = self.env.step(env_action)
+            if history.steps < cfg.warmup_steps:                        # uniform warm-up
+                a = self.rng.uniform(-1.0, 1.0, self.n_act)
+            else:                                                       # the perturbed actor
+                a = self.actor_net.predict(noisy, np.asarray(obs, cfg.dtype))
+            next_obs, r, terminated, truncated, _ = self.env.step(scale_action(a, *self.action_scale))
             self.buffer.add(obs, a, r, next_obs, terminated)  # bootstrap on terminated only
             history.steps += 1
             total += float(r)
-            if self.should_update():
-                self.update()
+            if history.steps > cfg.warmup_steps and len(self.buffer) >= cfg.batch_size:
+                self.update()                                           # one per env step
             obs, done = next_obs, terminated or truncated
-        self._end_episode(total, noisy, counts=not started_in_warmup)
-        return total
-
-    def _end_episode(self, total: float, noisy: dict, counts: bool) -> None:
-        """Record the return; for an episode that ``counts`` (not begun in warm-up),
-        keep θ* if best and adapt σ by eq. 2."""
-        history = self.history
         history.returns.append(total)
-        history.sigmas.append(self.adaptive_sigma.sigma if counts else 0.0)
+        history.sigmas.append(sigma.sigma if counts else 0.0)
         if counts:
-            history.keep_if_best(total, lambda: self.policy(noisy))  # θ*: the perturbed θ_ā
-        d = self.noise_distance()
+            history.keep_if_best(total, lambda: self.policy(noisy))    # θ*: the perturbed θ_ā
+        # d(π, π̃) of eq. 2: the RMS action change of a fresh perturbation of the
+        # current actor on ``distance_batch`` replay observations
+        obs = self.buffer.sample(cfg.distance_batch, self.rng).obs
+        fresh = perturb(self.actor.views, sigma.sigma, self.rng)
+        d = ddpg_distance(self.actor_net.predict(self.actor.views, obs),
+                          self.actor_net.predict(fresh, obs))
         history.distances.append(d)
         if counts:
-            self.adaptive_sigma.update(d)  # eq. 2 with δ = σ_a
-
-
-    def noise_distance(self) -> float:
-        """d(π, π̃) of eq. 2: the RMS action change a fresh perturbation of the current
-        actor makes on ``distance_batch`` replay observations."""
-        obs = self.buffer.sample(self.cfg.distance_batch, self.rng).obs
-        fresh = perturb(self.actor.views, self.adaptive_sigma.sigma, self.rng)
-        return ddpg_distance(self.actor_net.predict(self.actor.views, obs),
-                             self.actor_net.predict(fresh, obs))
+            sigma.update(d)                                             # eq. 2 with δ = σ_a
+        return total
 
 
 def train_ddpg(env, cfg: DDPGConfig = DDPGConfig(), seed: int = 0):

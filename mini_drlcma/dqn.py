@@ -43,7 +43,7 @@ from .learner import (AGENT_STREAM, EPISODE_SEED_STREAM, History, check_box, che
 from .losses import huber, l2_penalty, softmax_cross_entropy
 from .mlp import MLP, ParamVector
 from .optim import Adam, clip_by_norm
-from .param_noise import AdaptiveSigma, perturb
+from .param_noise import AdaptiveSigma, dqn_distance, perturb
 from .policy import Policy
 from .replay import ReplayBuffer
 
@@ -120,14 +120,19 @@ def td_target(rewards, terminated, gamma, q_next_target, logits_next_target):
 
 
 class DQN:
-    """A DQN learner on one env; :meth:`run_episode` plays and learns one episode."""
+    """A DQN learner on one env; :meth:`run_episode` plays and learns one episode.
+
+    Read :meth:`gradients` (the losses of one update) and :meth:`run_episode` (eqs. 1
+    and 2) first; :mod:`mini_drlcma.variants.pixels` overrides those two steps whole.
+    """
 
     def __init__(self, env, cfg: DQNConfig, rng: np.random.Generator):
         if not isinstance(env.action_space, gym.spaces.Discrete):
             raise TypeError(f"DQN needs a Discrete action space, got {env.action_space}")
         self.env, self.cfg, self.rng = env, cfg, rng
         space, self.n_act = env.observation_space, int(env.action_space.n)
-        self.encoder = self.make_encoder(space)
+        check_box(space, "observation space")
+        self.encoder = MLP([space.shape[0], *cfg.hidden], "tanh", True, "tanh")    # g
         n_feat = self.encoder.out_size                                 # size of s̄
         self.q_head = MLP([n_feat, *cfg.q_hidden, self.n_act], "relu", layer_norm=False,
                           out_activation="identity")
@@ -137,24 +142,12 @@ class DQN:
         self.params = {part: ParamVector(net.init(rng), cfg.dtype) for part, net in
                        (("enc", self.encoder), ("q", self.q_head), ("pi", self.pi_head))}
         self.target = {part: p.copy() for part, p in self.params.items()}
-        self.opts = {part: self.make_optimizer(p.vector) for part, p in self.params.items()}
+        self.opts = {part: Adam(p.vector, cfg.lr, eps=cfg.adam_eps)
+                     for part, p in self.params.items()}
         self.buffer = ReplayBuffer(cfg.buffer_size, space.shape, (), discrete=True,
-                                   dtype=cfg.dtype, obs_dtype=self.obs_dtype(space))
+                                   dtype=cfg.dtype)
         self.adaptive_sigma = AdaptiveSigma(cfg.sigma_init, cfg.epsilon, cfg.noise_alpha)
         self.history = History()
-
-    def make_encoder(self, space):
-        """g: an MLP on a 1-D Box of observations."""
-        check_box(space, "observation space")
-        return MLP([space.shape[0], *self.cfg.hidden], "tanh", True, "tanh")
-
-    def make_optimizer(self, vector: np.ndarray):
-        """The optimiser of one part's flat parameter vector: Adam."""
-        return Adam(vector, self.cfg.lr, eps=self.cfg.adam_eps)
-
-    def obs_dtype(self, space):
-        """The dtype observations are stored in: the training dtype."""
-        return self.cfg.dtype
 
     def policy(self, pi_params=None, enc_params=None) -> Policy:
         """The greedy policy argmax π(g(o)) with copies of the given (default: current) parameters."""
@@ -165,10 +158,6 @@ class DQN:
 
     # --- one gradient update ----------------------------------------------
 
-    def bootstrap_scores(self, target_pi: dict, feat_next, q_next) -> np.ndarray:
-        """The scores whose argmax picks the bootstrap action: π⁻(s̄') [dB20 sec. 4.2]."""
-        return self.pi_head.forward(target_pi, feat_next)[0]
-
     def gradients(self, b):
         """Losses and gradients on a minibatch ``b``: ``(td_loss, ce_loss, grads)``.
 
@@ -177,11 +166,11 @@ class DQN:
         cfg = self.cfg
         p = {part: v.views for part, v in self.params.items()}
         t = {part: v.views for part, v in self.target.items()}
-        # target: y = r + (1 − T) γ Q⁻(s̄', argmax π⁻(s̄'))
+        # target: y = r + (1 − T) γ Q⁻(s̄', argmax π⁻(s̄'))   [dB20 sec. 4.2]
         feat_next = self.encoder.forward(t["enc"], b.next_obs)[0]
         q_next = self.q_head.forward(t["q"], feat_next)[0]
         y = td_target(b.rewards, b.terminated, cfg.gamma, q_next,
-                      self.bootstrap_scores(t["pi"], feat_next, q_next))
+                      self.pi_head.forward(t["pi"], feat_next)[0])
         # Q loss through the Q head into the encoder
         feat, enc_cache = self.encoder.forward(p["enc"], b.obs)
         q, q_cache = self.q_head.forward(p["q"], feat)                # (B, n_actions)
@@ -215,29 +204,12 @@ class DQN:
         self.history.updates += 1
         return td_loss, ce_loss
 
-    def _copy_targets(self) -> None:
+    def copy_targets(self) -> None:
         """θ⁻ ← θ, every part at once."""
         for part, params in self.params.items():
             self.target[part].vector[...] = params.vector
 
     # --- one episode ------------------------------------------------------------
-
-    def in_warmup(self) -> bool:
-        """Whether the next env step is a uniform-random warm-up step."""
-        return self.history.steps < self.cfg.warmup_steps
-
-    def random_action_probability(self) -> float:
-        """ε of the ε-greedy random actions at the next env step (after warm-up)."""
-        return self.cfg.epsilon_floor
-
-    def episode_head(self):
-        """The policy head of this episode: θ_ā ~ N(θ_a, σ² I) [dB20 eq. 1]."""
-        return perturb(self.params["pi"].views, self.adaptive_sigma.sigma, self.rng)
-
-    def greedy(self, feat, noisy) -> tuple:
-        """(the perturbed head's greedy action, whether the clean head's differs)."""
-        action = int(np.argmax(self.pi_head.predict(noisy, feat)))
-        return action, action != int(np.argmax(self.pi_head.predict(self.params["pi"].views, feat)))
 
     def out_of_steps(self) -> bool:
         """Whether ``max_steps`` env steps are taken (checked before every step: the DRL
@@ -245,23 +217,24 @@ class DQN:
         return self.cfg.max_steps is not None and self.history.steps >= self.cfg.max_steps
 
     def run_episode(self, seed=None):
-        """Play one training episode (learning as it goes); returns its return, or None if cut short."""
+        """Play one training episode (learning as it goes), then keep θ* and adapt σ;
+        returns its return, or None if cut short by ``max_steps``."""
         cfg, history = self.cfg, self.history
-        enc = self.params["enc"].views
-        started_in_warmup = self.in_warmup()
-        noisy = self.episode_head()                                      # eq. 1
+        enc, pi = self.params["enc"].views, self.params["pi"].views
+        counts = history.steps >= cfg.warmup_steps       # begun after warm-up: θ* and eq. 2
+        noisy = perturb(pi, self.adaptive_sigma.sigma, self.rng)       # eq. 1 on θ_a
         obs, _ = self.env.reset(seed=seed)
-        total, done, differing, seen = 0.0, False, 0, 0
+        total, done, logits, noisy_logits = 0.0, False, [], []
         while not done:
             if self.out_of_steps():
                 return None
             feat = self.encoder.predict(enc, np.asarray(obs, cfg.dtype))
-            greedy_noisy, differs = self.greedy(feat, noisy)
-            differing, seen = differing + differs, seen + 1
-            if self.in_warmup() or self.rng.random() < self.random_action_probability():
-                a = int(self.rng.integers(self.n_act))
+            noisy_logits.append(self.pi_head.predict(noisy, feat))     # π̃(o)
+            logits.append(self.pi_head.predict(pi, feat))              # π(o), for eq. 2's d
+            if history.steps < cfg.warmup_steps or self.rng.random() < cfg.epsilon_floor:
+                a = int(self.rng.integers(self.n_act))                  # warm-up, ε floor
             else:
-                a = greedy_noisy
+                a = int(np.argmax(noisy_logits[-1]))
             next_obs, r, terminated, truncated, _ = self.env.step(a)
             self.buffer.add(obs, a, r, next_obs, terminated)  # bootstrap on terminated only
             history.steps += 1
@@ -269,22 +242,19 @@ class DQN:
             if history.steps > cfg.warmup_steps and history.steps % cfg.train_every == 0:
                 self.update()
             if history.steps % cfg.target_every == 0:
-                self._copy_targets()
+                self.copy_targets()
             obs, done = next_obs, terminated or truncated
-        self.end_episode(total, noisy, differing / seen, counts=not started_in_warmup)
-        return total
-
-    def end_episode(self, total: float, noisy: dict, distance: float, counts: bool) -> None:
-        """Record the return and d (the fraction of this episode's observations whose
-        greedy action the noise changed); for an episode that ``counts`` (not begun in
-        warm-up), keep θ* if best and adapt σ by eq. 2."""
-        history = self.history
+        # d of eq. 2: the fraction of this episode's observations whose greedy action
+        # the noise changed
+        steps = len(logits)
+        d = dqn_distance(np.reshape(logits, (steps, -1)), np.reshape(noisy_logits, (steps, -1)))
         history.returns.append(total)
         history.sigmas.append(self.adaptive_sigma.sigma if counts else 0.0)
-        history.distances.append(distance)
+        history.distances.append(d)
         if counts:
             history.keep_if_best(total, lambda: self.policy(noisy))    # θ*: the perturbed θ_ā
-            self.adaptive_sigma.update(distance)                        # eq. 2, δ = ε
+            self.adaptive_sigma.update(d)                               # eq. 2, δ = ε
+        return total
 
 
 def train_dqn(env, cfg: DQNConfig = DQNConfig(), seed: int = 0):

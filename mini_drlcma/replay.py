@@ -9,7 +9,7 @@ import numpy as np
 
 class Batch(NamedTuple):
     """A minibatch of transitions (B is the batch size)."""
-    obs: np.ndarray         # (B, *obs_shape), the buffer's observation dtype
+    obs: np.ndarray         # (B, *obs_shape)
     actions: np.ndarray     # (B, *action_shape) the buffer's dtype, or (B,) int64 for discrete
     rewards: np.ndarray     # (B,)
     next_obs: np.ndarray    # (B, *obs_shape)
@@ -30,22 +30,19 @@ class ReplayBuffer:
         observation (an image (H, W, C))
     action_shape : tuple, shape of one action; ``()`` for a discrete action
     discrete : bool, store actions as int64 (DQN) instead of floats
-    dtype : float dtype of everything else (the agent's training dtype)
-    obs_dtype : dtype of the stored observations (default ``dtype``); ``bool`` keeps
-        MinAtar's binary images at one byte per pixel
+    dtype : float dtype of the stored arrays (the agent's training dtype)
     """
 
     def __init__(self, capacity: int, obs_dim, action_shape=(), discrete=False,
-                 dtype=np.float64, obs_dtype=None):
+                 dtype=np.float64):
         if capacity < 1:
             raise ValueError(f"capacity must be at least 1, got {capacity}")
         self.capacity = int(capacity)
         obs_shape = tuple(obs_dim) if isinstance(obs_dim, (tuple, list)) else (int(obs_dim),)
-        obs_dtype = dtype if obs_dtype is None else obs_dtype
-        self.obs = np.zeros((capacity, *obs_shape), obs_dtype)
+        self.obs = np.zeros((capacity, *obs_shape), dtype)
         self.actions = np.zeros((capacity, *action_shape), np.int64 if discrete else dtype)
         self.rewards = np.zeros(capacity, dtype)
-        self.next_obs = np.zeros((capacity, *obs_shape), obs_dtype)
+        self.next_obs = np.zeros((capacity, *obs_shape), dtype)
         self.terminated = np.zeros(capacity, dtype)
         self.size = 0   # number of stored transitions
         self.next = 0   # index the next transition is written to

@@ -23,6 +23,15 @@ PROBLEMS = {
 }
 
 
+def until_stop(es, f):
+    """ask/tell ``es`` on ``f`` until a stopping criterion fires (``fmin`` for any class)."""
+    while not es.stop():
+        X = es.ask()
+        es.tell(X, np.array([f(x) for x in X]))
+    return es
+
+
+
 def ellipsoid(x):
     return float(1e6 ** (np.arange(x.size) / (x.size - 1)) @ (x * x))
 
@@ -58,8 +67,8 @@ def test_converges_within_the_expected_number_of_evaluations(name):
 
 
 def test_sep_cmaes_on_the_separable_ellipsoid():
-    used = [fmin(ellipsoid, 3 * np.ones(10), 1.0, seed=s, es_class=SepCMAES, ftarget=1e-8,
-                 maxfevals=20_000).evaluations for s in range(3)]
+    used = [until_stop(SepCMAES(3 * np.ones(10), 1.0, seed=s, ftarget=1e-8,
+                               maxfevals=20_000), ellipsoid).evaluations for s in range(3)]
     assert np.median(used) <= 1.5 * SEP_PYCMA_MEDIAN_10, used
     es = SepCMAES(np.ones(40), 1.0, seed=0)
     assert es.C.shape == (40,) and es.B is None      # O(n) memory: the diagonal only

@@ -158,7 +158,7 @@ def cmaes_state(es: CMAES) -> dict:
     """All of CMA-ES's changing state as arrays and plain numbers/strings (no pickle needed)."""
     d = {k: getattr(es, k).copy() for k in CMAES_ARRAYS if getattr(es, k) is not None}
     d.update(sigma=es.sigma, generation=es.generation, evaluations=es.evaluations,
-             diagonal=es.diagonal, eigen_generation=es.eigen_generation, best_f=es.best_f,
+             diagonal=isinstance(es, SepCMAES), eigen_generation=es.eigen_generation, best_f=es.best_f,
              popsize=es.popsize, f_history=np.array(es.f_history),
              options=json.dumps(es.options), rng_state=json.dumps(es.rng.bit_generator.state))
     if es._asked is not None:

@@ -38,8 +38,13 @@ import numpy as np
 from .additions import AdditionsConfig, AdditionsTrial
 from .conv import ConvNet
 from .distill import distill_head
-from ..dqn import DQN, DQNConfig
+from ..dqn import DQN, DQNConfig, td_target
+from ..learner import History, check_box
+from ..losses import huber, l2_penalty, softmax_cross_entropy
+from ..mlp import MLP, ParamVector
 from ..optim import Adam
+from ..param_noise import AdaptiveSigma, dqn_distance, perturb
+from ..replay import ReplayBuffer
 
 OPTIMIZERS = ("adam", "rmsprop")
 
@@ -95,25 +100,41 @@ MINATAR = PixelDQNConfig(episodes=10**7, max_steps=500_000, hidden=(), q_hidden=
 
 
 class PixelDQN(DQN):
-    """DQN with a convolutional encoder for images (H, W, C)."""
+    """DQN with a convolutional encoder for images (H, W, C). It overrides two steps of
+    :class:`~mini_drlcma.dqn.DQN` whole: building the networks (:meth:`__init__`) and
+    the training episode (:meth:`run_episode`)."""
 
-    def make_encoder(self, space):
-        """g: a :class:`ConvNet` for images (a Box of shape (H, W, C)), else the MLP."""
-        if isinstance(space, gym.spaces.Box) and len(space.shape) == 3:
-            return ConvNet(space.shape, self.cfg.conv_channels, self.cfg.conv_kernel,
-                           self.cfg.hidden)
-        return super().make_encoder(space)
-
-    def make_optimizer(self, vector: np.ndarray):
-        """Centered RMSprop with ``optimizer="rmsprop"`` (MinAtar's), else Adam."""
-        cfg = self.cfg
-        if cfg.optimizer == "rmsprop":
-            return RMSprop(vector, cfg.lr, cfg.rmsprop_alpha, cfg.rmsprop_eps)
-        return Adam(vector, cfg.lr, eps=cfg.adam_eps)
-
-    def obs_dtype(self, space):
-        """Bool frames stay bool (MinAtar's: a quarter of the memory of float32)."""
-        return bool if space.dtype == bool else self.cfg.dtype
+    def __init__(self, env, cfg: PixelDQNConfig, rng: np.random.Generator):
+        """:class:`~mini_drlcma.dqn.DQN`'s networks, with three differences: the encoder g
+        is a :class:`ConvNet` for images (a Box of shape (H, W, C); else the MLP), the
+        optimiser is centered :class:`RMSprop` with ``optimizer="rmsprop"``, and bool
+        frames stay bool in the replay buffer (a quarter of float32's memory)."""
+        if not isinstance(env.action_space, gym.spaces.Discrete):
+            raise TypeError(f"DQN needs a Discrete action space, got {env.action_space}")
+        self.env, self.cfg, self.rng = env, cfg, rng
+        space, self.n_act = env.observation_space, int(env.action_space.n)
+        if isinstance(space, gym.spaces.Box) and len(space.shape) == 3:     # differs: conv
+            self.encoder = ConvNet(space.shape, cfg.conv_channels, cfg.conv_kernel, cfg.hidden)
+        else:
+            check_box(space, "observation space")
+            self.encoder = MLP([space.shape[0], *cfg.hidden], "tanh", True, "tanh")
+        n_feat = self.encoder.out_size
+        self.q_head = MLP([n_feat, *cfg.q_hidden, self.n_act], "relu", layer_norm=False,
+                          out_activation="identity")
+        self.pi_head = MLP([n_feat, self.n_act], out_activation="identity")
+        self.params = {part: ParamVector(net.init(rng), cfg.dtype) for part, net in
+                       (("enc", self.encoder), ("q", self.q_head), ("pi", self.pi_head))}
+        self.target = {part: p.copy() for part, p in self.params.items()}
+        self.opts = {part: RMSprop(p.vector, cfg.lr, cfg.rmsprop_alpha, cfg.rmsprop_eps)  # differs
+                     if cfg.optimizer == "rmsprop" else Adam(p.vector, cfg.lr, eps=cfg.adam_eps)
+                     for part, p in self.params.items()}
+        self.buffer = ReplayBuffer(cfg.buffer_size, space.shape, (), discrete=True,
+                                   dtype=cfg.dtype)
+        if space.dtype == bool:                                             # differs: bool frames
+            self.buffer.obs = np.zeros(self.buffer.obs.shape, bool)
+            self.buffer.next_obs = np.zeros(self.buffer.next_obs.shape, bool)
+        self.adaptive_sigma = AdaptiveSigma(cfg.sigma_init, cfg.epsilon, cfg.noise_alpha)
+        self.history = History()
 
     def random_action_probability(self) -> float:
         """ε falls linearly from ``epsilon_start`` to ``epsilon_floor`` over
@@ -124,22 +145,108 @@ class PixelDQN(DQN):
         left = max(0.0, 1.0 - (self.history.steps - cfg.warmup_steps) / cfg.epsilon_decay_steps)
         return cfg.epsilon_floor + (cfg.epsilon_start - cfg.epsilon_floor) * left
 
+    def run_episode(self, seed=None):
+        """:meth:`DQN.run_episode <mini_drlcma.dqn.DQN.run_episode>` with MinAtar's falling
+        ε-greedy probability (:meth:`random_action_probability`) for the paper's fixed
+        ``epsilon_floor``; the rest is the paper's step."""
+        cfg, history = self.cfg, self.history
+        enc, pi = self.params["enc"].views, self.params["pi"].views
+        counts = history.steps >= cfg.warmup_steps
+        noisy = perturb(pi, self.adaptive_sigma.sigma, self.rng)
+        obs, _ = self.env.reset(seed=seed)
+        total, done, logits, noisy_logits = 0.0, False, [], []
+        while not done:
+            if self.out_of_steps():
+                return None
+            feat = self.encoder.predict(enc, np.asarray(obs, cfg.dtype))
+            noisy_logits.append(self.pi_head.predict(noisy, feat))
+            logits.append(self.pi_head.predict(pi, feat))
+            if (history.steps < cfg.warmup_steps
+                    or self.rng.random() < self.random_action_probability()):   # differs
+                a = int(self.rng.integers(self.n_act))
+            else:
+                a = int(np.argmax(noisy_logits[-1]))
+            next_obs, r, terminated, truncated, _ = self.env.step(a)
+            self.buffer.add(obs, a, r, next_obs, terminated)
+            history.steps += 1
+            total += float(r)
+            if history.steps > cfg.warmup_steps and history.steps % cfg.train_every == 0:
+                self.update()
+            if history.steps % cfg.target_every == 0:
+                self.copy_targets()
+            obs, done = next_obs, terminated or truncated
+        steps = len(logits)
+        d = dqn_distance(np.reshape(logits, (steps, -1)), np.reshape(noisy_logits, (steps, -1)))
+        history.returns.append(total)
+        history.sigmas.append(self.adaptive_sigma.sigma if counts else 0.0)
+        history.distances.append(d)
+        if counts:
+            history.keep_if_best(total, lambda: self.policy(noisy))
+            self.adaptive_sigma.update(d)
+        return total
+
 
 class PlainDQN(PixelDQN):
     """Plain DQN [M15], the control: acts ε-greedily on argmax Q without parameter noise
-    and bootstraps on max Q⁻. The policy head is still trained; no θ* is kept."""
+    and bootstraps on max Q⁻. The policy head is still trained; no θ* is kept, σ never
+    moves. It overrides both steps of :class:`~mini_drlcma.dqn.DQN` whole."""
 
-    def episode_head(self):
-        return None                                   # no parameter noise
+    def gradients(self, b):
+        """:meth:`DQN.gradients <mini_drlcma.dqn.DQN.gradients>` with the bootstrap action
+        argmax Q⁻(s̄') (so the target is max Q⁻) instead of argmax π⁻(s̄')."""
+        cfg = self.cfg
+        p = {part: v.views for part, v in self.params.items()}
+        t = {part: v.views for part, v in self.target.items()}
+        feat_next = self.encoder.forward(t["enc"], b.next_obs)[0]
+        q_next = self.q_head.forward(t["q"], feat_next)[0]
+        y = td_target(b.rewards, b.terminated, cfg.gamma, q_next, q_next)   # differs: max Q⁻
+        feat, enc_cache = self.encoder.forward(p["enc"], b.obs)
+        q, q_cache = self.q_head.forward(p["q"], feat)
+        rows = np.arange(len(y))
+        td_loss, dq_taken = huber(q[rows, b.actions], y)
+        dq = np.zeros_like(q)
+        dq[rows, b.actions] = dq_taken
+        q_grads, dfeat = self.q_head.backward(p["q"], q_cache, dq)
+        enc_grads, _ = self.encoder.backward(p["enc"], enc_cache, dfeat)
+        logits, pi_cache = self.pi_head.forward(p["pi"], feat)
+        ce_loss, dlogits = softmax_cross_entropy(logits, np.argmax(q, axis=1))
+        pi_grads, _ = self.pi_head.backward(p["pi"], pi_cache, dlogits)
+        for part, grads in (("q", q_grads), ("pi", pi_grads)) if cfg.l2 else ():
+            _, l2_grads = l2_penalty(p[part], cfg.l2)
+            for k, g in l2_grads.items():
+                grads[k] += g
+        return td_loss, ce_loss, {"enc": enc_grads, "q": q_grads, "pi": pi_grads}
 
-    def greedy(self, feat, noisy) -> tuple:
-        return int(np.argmax(self.q_head.predict(self.params["q"].views, feat))), False
-
-    def bootstrap_scores(self, target_pi, feat_next, q_next):
-        return q_next                                 # argmax Q⁻: max Q⁻
-
-    def end_episode(self, total, noisy, distance, counts) -> None:
-        super().end_episode(total, noisy, distance, counts=False)
+    def run_episode(self, seed=None):
+        """:meth:`PixelDQN.run_episode` acting ε-greedily on argmax Q: no perturbation, no
+        distance (recorded as 0), no θ*, no eq. 2."""
+        cfg, history = self.cfg, self.history
+        enc, q_params = self.params["enc"].views, self.params["q"].views
+        obs, _ = self.env.reset(seed=seed)
+        total, done = 0.0, False
+        while not done:
+            if self.out_of_steps():
+                return None
+            feat = self.encoder.predict(enc, np.asarray(obs, cfg.dtype))
+            greedy = int(np.argmax(self.q_head.predict(q_params, feat)))   # differs: argmax Q
+            if (history.steps < cfg.warmup_steps
+                    or self.rng.random() < self.random_action_probability()):
+                a = int(self.rng.integers(self.n_act))
+            else:
+                a = greedy
+            next_obs, r, terminated, truncated, _ = self.env.step(a)
+            self.buffer.add(obs, a, r, next_obs, terminated)
+            history.steps += 1
+            total += float(r)
+            if history.steps > cfg.warmup_steps and history.steps % cfg.train_every == 0:
+                self.update()
+            if history.steps % cfg.target_every == 0:
+                self.copy_targets()
+            obs, done = next_obs, terminated or truncated
+        history.returns.append(total)
+        history.sigmas.append(0.0)
+        history.distances.append(0.0)
+        return total
 
 
 @dataclass(frozen=True)

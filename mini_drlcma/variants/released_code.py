@@ -38,11 +38,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from .additions import AdditionsConfig, AdditionsTrial
-from ..ddpg import DDPG, DDPGConfig, td_targets
+from ..ddpg import DDPG, DDPGConfig, _check_finite, actor_gradient, soft_update, td_targets
 from ..learner import episode_seed
 from ..losses import huber
 from ..mlp import flatten
 from ..param_noise import Calibration, calibrate_sigma, ddpg_distance, head_distance, perturb
+from ..optim import clip_flat_by_norm
 from ..policy import scale_action
 
 TD_TARGETS = ("per-sample", "broadcast")
@@ -119,25 +120,54 @@ class ReleasedCodeDDPG(DDPG):
                     params.views[f"b{i}"][...] = rng.uniform(-bound, bound, width)
                 target.vector[...] = params.vector
 
-    def target(self, b, q_next):
-        cfg = self.cfg
+    def update(self) -> tuple:
+        """:meth:`DDPG.update <mini_drlcma.ddpg.DDPG.update>` with the released code's
+        target: rewards scaled (row 3) and, with ``td_target="broadcast"``, the (B, B)
+        target and its loss over B² pairs (row 1). The rest is the paper's step."""
+        cfg, actor_net, critic_net = self.cfg, self.actor_net, self.critic_net
+        b = self.buffer.sample(cfg.batch_size, self.rng)
+        next_a = actor_net.predict(self.actor_target.views, b.next_obs)
+        q_next = critic_net.predict(self.critic_target.views, np.hstack([b.next_obs, next_a]))
         if self.reward_scale is None:   # row 3: the largest |r| so far, once
             self.reward_scale = float(np.abs(self.buffer.rewards[:len(self.buffer)]).max()) or 1.0
         form = broadcast_td_targets if cfg.td_target == "broadcast" else td_targets   # row 1
-        return form(b.rewards / self.reward_scale, b.terminated, cfg.gamma, q_next)
+        y = form(b.rewards / self.reward_scale, b.terminated, cfg.gamma, q_next[:, 0])
+        q, cache = critic_net.forward(self.critic.views, np.hstack([b.obs, b.actions]))
+        loss_q, dq = broadcast_critic_loss(q[:, 0], y) if y.ndim == 2 else huber(q[:, 0], y)
+        _check_finite("critic", loss_q, self.history.updates + 1)
+        grads, _ = critic_net.backward(self.critic.views, cache, dq[:, None])
+        weights = self.critic.vector * self.critic.weight_mask
+        loss_l2 = cfg.critic_l2 * float(np.dot(weights, weights))
+        grad = self.critic.flat(grads) + (2 * cfg.critic_l2) * weights
+        self.critic_opt.step(self.critic.vector, clip_flat_by_norm(grad, self.critic, cfg.clip_norm))
+        loss_pi, grads = actor_gradient(actor_net, critic_net, self.actor.views,
+                                        self.critic.views, b.obs)
+        _check_finite("actor", loss_pi, self.history.updates + 1)
+        self.actor_opt.step(self.actor.vector,
+                            clip_flat_by_norm(self.actor.flat(grads), self.actor, cfg.clip_norm))
+        soft_update(self.actor_target, self.actor, cfg.tau)
+        soft_update(self.critic_target, self.critic, cfg.tau)
+        self.history.updates += 1
+        return loss_q + loss_l2, loss_pi
 
-    def critic_loss(self, q, y):
-        return broadcast_critic_loss(q, y) if y.ndim == 2 else super().critic_loss(q, y)
-
-    def should_update(self) -> bool:
-        history, cfg = self.history, self.cfg
-        return (super().should_update() and len(history.returns) >= cfg.update_after_episodes
-                and history.steps % cfg.train_every == 0)             # rows 4 and 5
+    def explore(self, actor_params, obs) -> np.ndarray:
+        """The training action: uniform in warm-up, 1 % uniform after it (row 6), else the
+        actor ``actor_params``'s."""
+        cfg = self.cfg
+        if self.history.steps < cfg.warmup_steps or (
+                cfg.epsilon_floor > 0 and self.rng.random() < cfg.epsilon_floor):
+            return self.rng.uniform(-1.0, 1.0, self.n_act)
+        return self.actor_net.predict(actor_params, np.asarray(obs, cfg.dtype))
 
     def noise_distance(self) -> float:
-        cfg = self.cfg                                                  # row 15
+        """Row 15: eq. 2's d, the mean over ``distance_batches`` fresh replay batches of one
+        fresh perturbation's RMS action change (1 batch: the paper's)."""
+        cfg = self.cfg
         if cfg.distance_batches == 1:
-            return super().noise_distance()
+            obs = self.buffer.sample(cfg.distance_batch, self.rng).obs
+            fresh = perturb(self.actor.views, self.adaptive_sigma.sigma, self.rng)
+            return ddpg_distance(self.actor_net.predict(self.actor.views, obs),
+                                 self.actor_net.predict(fresh, obs))
         fresh = perturb(self.actor.views, self.adaptive_sigma.sigma, self.rng)
         distances = []
         for _ in range(cfg.distance_batches):                           # fresh observations
@@ -146,11 +176,37 @@ class ReleasedCodeDDPG(DDPG):
                                            self.actor_net.predict(fresh, obs)))
         return float(np.mean(distances))
 
-    def explore(self, actor_params, obs):
-        cfg = self.cfg                                                  # row 6
-        if not self.in_warmup() and cfg.epsilon_floor > 0 and self.rng.random() < cfg.epsilon_floor:
-            return self.rng.uniform(-1.0, 1.0, self.n_act)
-        return super().explore(actor_params, obs)
+    def run_episode(self, seed=None):
+        """:meth:`DDPG.run_episode <mini_drlcma.ddpg.DDPG.run_episode>` with the released
+        code's ε floor (row 6, :meth:`explore`), update schedule (rows 4 and 5) and
+        distance (row 15, :meth:`noise_distance`)."""
+        cfg, history, sigma = self.cfg, self.history, self.adaptive_sigma
+        counts = history.steps >= cfg.warmup_steps
+        noisy = perturb(self.actor.views, sigma.sigma, self.rng)
+        obs, _ = self.env.reset(seed=seed)
+        total, done = 0.0, False
+        while not done:
+            if self.out_of_steps():
+                return None
+            a = self.explore(noisy, obs)                                       # row 6
+            next_obs, r, terminated, truncated, _ = self.env.step(scale_action(a, *self.action_scale))
+            self.buffer.add(obs, a, r, next_obs, terminated)
+            history.steps += 1
+            total += float(r)
+            if (history.steps > cfg.warmup_steps and len(self.buffer) >= cfg.batch_size
+                    and len(history.returns) >= cfg.update_after_episodes
+                    and history.steps % cfg.train_every == 0):                 # rows 4 and 5
+                self.update()
+            obs, done = next_obs, terminated or truncated
+        history.returns.append(total)
+        history.sigmas.append(sigma.sigma if counts else 0.0)
+        if counts:
+            history.keep_if_best(total, lambda: self.policy(noisy))
+        d = self.noise_distance()                                              # row 15
+        history.distances.append(d)
+        if counts:
+            sigma.update(d)
+        return total
 
 
 def calibrate_on_fresh_batches(policy, buffer, delta, rng, sigma, batches, batch_size,

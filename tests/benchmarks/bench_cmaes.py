@@ -25,6 +25,15 @@ PYCMA = {(10, "sphere"): 1493, (10, "ellipsoid"): 4131, (10, "rotated ellipsoid"
          (40, "rotated ellipsoid"): 48490, (40, "rosenbrock"): 61018}
 
 
+def until_stop(es, f):
+    """ask/tell ``es`` on ``f`` until a stopping criterion fires (``fmin`` for any class)."""
+    while not es.stop():
+        X = es.ask()
+        es.tell(X, np.array([f(x) for x in X]))
+    return es
+
+
+
 def problems(n):
     scales = 1e6 ** (np.arange(n) / (n - 1))
     rotation, _ = np.linalg.qr(np.random.default_rng(1).standard_normal((n, n)))
@@ -57,8 +66,8 @@ def sep_against_pycma(seeds, python):
     script = os.path.join(os.path.dirname(os.path.abspath(__file__)), "pycma_reference.py")
     for n in (10, 40):
         f = problems(n)["ellipsoid"]
-        evals = [fmin(f, 3 * np.ones(n), 1.0, seed=s, es_class=SepCMAES, ftarget=1e-8,
-                      maxfevals=300_000).evaluations for s in range(seeds)]
+        evals = [until_stop(SepCMAES(3 * np.ones(n), 1.0, seed=s, ftarget=1e-8,
+                                    maxfevals=300_000), f).evaluations for s in range(seeds)]
         line = f"n = {n}: ours {np.median(evals):.0f}"
         if python:
             out = subprocess.run([python, script, "--n", str(n), "--seeds", str(seeds)],
