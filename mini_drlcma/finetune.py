@@ -1,9 +1,9 @@
 """The two-phase method of [dB20] sec. 4: DRL → switch → CMA-ES → test.
 
-:func:`run_method` is the method on one screen; :class:`Trial` holds its
-steps, each a method a variant may override
-(:mod:`mini_drlcma.variants.released_code`, :mod:`mini_drlcma.variants.pixels`,
-:mod:`mini_drlcma.variants.additions`):
+:func:`run_method` is the method on one screen: read it first, then the
+:class:`Trial` steps it calls (:meth:`Trial.switch` and :meth:`Trial.run_generation`
+hold the paper's sec. 4.4). A variant overrides a whole step
+(:mod:`mini_drlcma.variants.additions`, ``.released_code``, ``.pixels``):
 
 1. **Gradient-based phase.** DDPG or DQN with parameter-space noise for
    ``switch_episode`` episodes (:mod:`mini_drlcma.ddpg`, :mod:`mini_drlcma.dqn`).
@@ -96,26 +96,14 @@ class TrialResult:
     rescore_frames: int = 0                           # re-scored rule: the env steps it played
 
 
-def run_method(trial: "Trial", score=None, after_step=None, agent=None) -> TrialResult:
-    """One trial of [dB20] sec. 4: DRL → switch → CMA-ES → test.
-
-    ``score(X, seeds)`` plays a generation's candidates (default: one after
-    another in this process, :meth:`Trial.score`); ``after_step(trial)`` runs
-    after the switch and after every generation (checkpoints). ``agent``: a
-    learner to go on with instead of a new one (a branch's copy, whose DRL
-    episodes the trial already holds). A trial restored from a checkpoint has
-    switched already and continues with CMA-ES.
-    """
-    if not trial.switched:
-        agent = agent or trial.make_agent()
-        trial.drl_phase(agent)       # 1. DRL with parameter noise, θ* kept
-        trial.switch(agent)          # 2. restore θ*, freeze θ_s, σ₀, CMA-ES at θ*
-        if after_step is not None:
-            after_step(trial)
+def run_method(trial: "Trial") -> TrialResult:
+    """One trial of [dB20] sec. 4: DRL → switch → CMA-ES → test. (The study machinery
+    runs the same steps with checkpoints and lockstep scoring: ``study.runtime.run_to_end``.)"""
+    agent = trial.make_agent()
+    trial.drl_phase(agent)           # 1. DRL with parameter noise, θ* kept
+    trial.switch(agent)              # 2. restore θ*, freeze θ_s, σ₀, CMA-ES at θ*
     while trial.generation_fits():   # 3. CMA-ES on θ_a, whole generations within the budget
-        trial.run_generation(score)
-        if after_step is not None:
-            after_step(trial)
+        trial.run_generation()
     trial.test()                     # 4. the best policy, greedy, on the test episodes
     return trial.result
 
@@ -136,7 +124,9 @@ def fitness(returns) -> float:
 
 
 class Trial:
-    """One run of the method, step by step (see :func:`run_method`)."""
+    """One run of the method, step by step (see :func:`run_method`). A variant overrides
+    a whole step: :meth:`make_agent`, :meth:`switch`, :meth:`run_generation`,
+    :meth:`test` (and :meth:`drl_length`, where phase 1 ends)."""
 
     def __init__(self, cfg: FinetuneConfig, seed: int = 0, trial: int = 0, log=None):
         self.cfg, self.seed, self.trial = cfg, seed, trial
@@ -146,7 +136,7 @@ class Trial:
         self.rng = stream(seed, AGENT_STREAM)                  # agent, noise, σ₀
         self.episode_seeds = stream(seed, EPISODE_SEED_STREAM)
         self.es, self.policy, self.generation = None, None, 0
-        self.switched, self.stop_reported = False, False
+        self.budget, self.stop_reported = cfg.episodes, False  # budget: set at the switch
 
     # --- phase 1: DRL -------------------------------------------------------
 
@@ -160,11 +150,10 @@ class Trial:
         """The number of DRL episodes before the switch."""
         return min(self.cfg.switch_episode, self.cfg.episodes)
 
-    def drl_phase(self, agent, until: int | None = None) -> None:
-        """Train ``agent`` until ``until`` DRL episodes are done (default: the switch,
-        :meth:`drl_length`), or until it reaches its ``max_steps``; every episode is logged."""
+    def drl_phase(self, agent) -> None:
+        """Train ``agent`` until :meth:`drl_length` DRL episodes are done, or until it
+        reaches its ``max_steps``; every episode is logged."""
         res = self.result
-        until = self.drl_length() if until is None else until
 
         def record(_, ret):
             res.returns.append(ret)
@@ -174,46 +163,32 @@ class Trial:
             self.log(f"trial {self.trial} | episode {len(res.returns)} | drl | return {ret:.4f} | "
                      + (f"best {best:.4f}" if np.isfinite(best) else "warm-up")
                      + f" | noise sigma {agent.adaptive_sigma.sigma:.4g}")
-        drl_episodes(agent, until - len(res.returns), self.episode_seeds, record)
+        drl_episodes(agent, self.drl_length() - len(res.returns), self.episode_seeds, record)
 
     # --- the switch [dB20 sec. 4.4] ------------------------------------------------
 
     def switch(self, agent) -> None:
-        """Restore θ*, freeze the encoder θ_s, find σ₀, start CMA-ES at θ_a*."""
-        res, history = self.result, agent.history
+        """Restore θ*, freeze the encoder θ_s, find σ₀, start CMA-ES at μ₀ = θ_a*, C₀ = I."""
+        cfg, res, history = self.cfg, self.result, agent.history
         self.policy = history.best_policy or agent.policy()            # θ*
-        if self.cfg.test_stages:
+        if cfg.test_stages:
             self.test_stage("drl final", agent.policy())
             self.test_stage("drl", self.policy)
-        self.policy = self.freeze_encoder(self.policy, agent)          # θ_s frozen
+        if cfg.head_layers is not None:        # θ_s frozen: all of the actor is θ_a on Magman,
+            self.policy = split_head(self.policy, cfg.head_layers)     # or its last layers
         res.best_return, res.best_policy = history.best_return, self.policy
         res.switch_return = history.best_return
-        self.switched = True
-        if len(res.returns) >= self.budget():
+        if cfg.cmaes_episodes is not None:     # the CMA-ES phase's own budget
+            self.budget = len(res.drl_frames) + cfg.cmaes_episodes
+        if len(res.returns) >= self.budget:
             return                                                     # DRL alone
-        x0, res.sigma0 = self.initial_distribution(agent)              # μ₀ = θ_a*, σ₀
-        self.es = self.make_es(x0, res.sigma0)                         # C₀ = I
+        # σ₀ from the eq. 2 loop against the desired initial exploration ε₀
+        res.sigma0 = calibrate_sigma(self.policy, self.calibration_observations(agent),
+                                     cfg.exploration, self.rng)
+        self.es = CMAES(self.policy.head_vector(), res.sigma0, popsize=cfg.popsize,  # μ₀ = θ_a*
+                        seed=integer_seed(self.seed, CMAES_STREAM))   # C₀ = I, λ = 4 + ⌊3 ln n⌋
         self.log(f"trial {self.trial} | switch after {len(res.returns)} episodes | "
                  f"n = {self.es.mean.size} | lambda = {self.es.popsize} | sigma0 = {res.sigma0:.4g}")
-
-    def freeze_encoder(self, policy, agent):
-        """θ* as encoder θ_s (frozen) and head θ_a (for CMA-ES): the whole actor is the
-        head on Magman; ``head_layers`` keeps only its last layers."""
-        if self.cfg.head_layers is None:
-            return policy
-        return split_head(policy, self.cfg.head_layers)
-
-    def initial_distribution(self, agent) -> tuple:
-        """(μ₀, σ₀): μ₀ = θ_a*, and σ₀ from the eq. 2 loop against the desired initial
-        exploration ε₀ on replay observations [dB20 sec. 4.4]."""
-        calibration = calibrate_sigma(self.policy, self.calibration_observations(agent),
-                                      self.cfg.exploration, self.rng)
-        return self.policy.head_vector(), calibration.sigma
-
-    def make_es(self, x0: np.ndarray, sigma0: float) -> CMAES:
-        """CMA-ES at mean x0 with step size σ₀ and C₀ = I (λ = 4 + ⌊3 ln n⌋ by default)."""
-        return CMAES(x0, sigma0, popsize=self.cfg.popsize,
-                     seed=integer_seed(self.seed, CMAES_STREAM))
 
     def calibration_observations(self, agent) -> np.ndarray:
         """Replay observations for σ₀; for CMA-ES alone (an empty buffer) those of one
@@ -234,13 +209,6 @@ class Trial:
 
     # --- phase 2: CMA-ES ----------------------------------------------------------
 
-    def budget(self) -> int:
-        """The number of episodes the trial may use: ``episodes``, or the DRL episodes
-        plus ``cmaes_episodes``."""
-        if self.cfg.cmaes_episodes is None:
-            return self.cfg.episodes
-        return len(self.result.drl_frames) + self.cfg.cmaes_episodes
-
     def generation_fits(self) -> bool:
         """Whether another generation may start: whole generations within the episode
         budget; with ``cmaes_frames``, while the CMA-ES phase has played fewer frames
@@ -249,7 +217,7 @@ class Trial:
             return False
         if self.cfg.cmaes_frames is not None:
             return self.cmaes_frames() < self.cfg.cmaes_frames
-        return len(self.result.returns) + self.es.popsize * self.cfg.rollouts <= self.budget()
+        return len(self.result.returns) + self.es.popsize * self.cfg.rollouts <= self.budget
 
     def cmaes_frames(self) -> int:
         """The env steps of the CMA-ES generations played so far."""
@@ -264,7 +232,8 @@ class Trial:
         return played[..., 0], played[..., 1].astype(np.int64)
 
     def run_generation(self, score=None) -> None:
-        """Ask, score (K rollouts per candidate), tell; log the generation."""
+        """Ask, score (K rollouts per candidate; ``score`` default :meth:`score`), tell;
+        keep the best policy (a tie goes to the candidate); log the generation."""
         cfg, res, es = self.cfg, self.result, self.es
         X = es.ask()
         seeds = rollout_seeds(self.seed, self.generation, len(X) * cfg.rollouts)
@@ -274,7 +243,9 @@ class Trial:
         res.phases.extend(["cmaes"] * returns.size)
         res.cmaes_frames.append(self.cmaes_frames() + int(frames.sum()))
         means = returns.mean(axis=1)
-        self.keep_best(X, means)
+        if means.max() >= res.best_return:                         # the best policy so far
+            res.best_return = float(means.max())
+            res.best_policy = self.policy.with_head(X[int(np.argmax(means))])
         self.generation += 1
         self.log(f"trial {self.trial} | episode {len(res.returns)} | cmaes | gen {self.generation} "
                  f"| return {means.mean():.4f} | best {res.best_return:.4f} "
@@ -285,37 +256,25 @@ class Trial:
             self.log(f"trial {self.trial} | CMA-ES stopping criteria fired at generation "
                      f"{self.generation}: {', '.join(fired)} (the run goes on to its budget)")
 
-    def keep_best(self, X: np.ndarray, means: np.ndarray) -> None:
-        """The best policy so far: a generation's best candidate if its mean return is at
-        least the best so far (a tie goes to the candidate)."""
-        res = self.result
-        if means.max() >= res.best_return:
-            res.best_return = float(means.max())
-            res.best_policy = self.policy.with_head(X[int(np.argmax(means))])
-
     # --- test -------------------------------------------------------------------------
-
-    def _evaluate(self, policy):
-        """Greedy returns of ``policy`` on the ``test_episodes`` test episodes (the same
-        env seeds for every policy of the trial)."""
-        return evaluate(self.env, policy.act, self.cfg.test_episodes,
-                        seed=integer_seed(self.seed, TEST_STREAM))
 
     def test_stage(self, stage: str, policy) -> None:
         """``test_stages``: the test of one stage's policy, kept in ``stage_tests``."""
-        ev = self._evaluate(policy)
+        ev = evaluate(self.env, policy.act, self.cfg.test_episodes,
+                      seed=integer_seed(self.seed, TEST_STREAM))
         self.result.stage_tests[stage] = [ev.mean, ev.std]
         self.log(f"trial {self.trial} | test of {stage} over {self.cfg.test_episodes} episodes: "
                  f"{ev.mean:.4f} ± {ev.std:.4f}")
 
     def test(self) -> None:
-        """Greedy evaluation of the best policy on ``test_episodes`` episodes (with
-        ``test_stages``, CMA-ES's final mean first: the search's result, not a lucky
-        candidate)."""
+        """Greedy evaluation of the best policy on ``test_episodes`` episodes, the same env
+        seeds for every policy of the trial (with ``test_stages``, CMA-ES's final mean
+        first: the search's result, not a lucky candidate)."""
         res = self.result
         if self.cfg.test_stages and self.es is not None:
             self.test_stage("cmaes mean", self.policy.with_head(self.es.mean))
-        ev = self._evaluate(res.best_policy)
+        ev = evaluate(self.env, res.best_policy.act, self.cfg.test_episodes,
+                      seed=integer_seed(self.seed, TEST_STREAM))
         res.test_mean, res.test_std = ev.mean, ev.std
         self.log(f"trial {self.trial} | test over {self.cfg.test_episodes} episodes: "
                  f"{ev.mean:.4f} ± {ev.std:.4f}")

@@ -15,8 +15,6 @@ until σ settles; the fine-tuning phase uses it to pick CMA-ES's σ₀.
 
 from __future__ import annotations
 
-from typing import NamedTuple
-
 import numpy as np
 
 
@@ -75,24 +73,15 @@ def head_distance(policy, features, head_params, discrete: bool) -> float:
     return dqn_distance(clean, noisy) if discrete else ddpg_distance(clean, noisy)
 
 
-class Calibration(NamedTuple):
-    """What :func:`calibrate_sigma` found."""
-    sigma: float              # the final σ
-    last_perturbation: dict   # the loop's last perturbed head θ_a + σ_prev ξ (σ_prev = σ · α^±1)
-
-
 def calibrate_sigma(policy, observations, delta, rng, sigma=1e-2, alpha=1.01,
-                    max_steps=3000, window=10, min_moves=4) -> Calibration:
+                    max_steps=3000, window=10, min_moves=4) -> float:
     """σ whose perturbations of the head move the actions by about ``delta``.
 
     Repeats: perturb θ_a with σ, measure d on ``observations`` (B, obs_dim),
     apply eq. 2 — until the last ``window`` moves hold at least ``min_moves``
     increases and ``min_moves`` decreases (σ oscillates around its target) or
     ``max_steps`` is reached. The distance is the DQN one for a discrete
-    policy, the DDPG one otherwise. ``sigma`` is where σ starts.
-
-    Returns a :class:`Calibration`: the final σ and the last perturbed head
-    (the authors' code starts CMA-ES there, see ``FinetuneConfig.cmaes_x0``).
+    policy, the DDPG one otherwise. ``sigma`` is where σ starts. Returns the final σ.
     """
     adaptive = AdaptiveSigma(sigma, delta, alpha)
     features = policy.features(np.asarray(observations, dtype=policy.dtype))
@@ -105,4 +94,4 @@ def calibrate_sigma(policy, observations, delta, rng, sigma=1e-2, alpha=1.01,
         recent = moves[-window:]
         if len(recent) == window and sum(recent) >= min_moves and window - sum(recent) >= min_moves:
             break
-    return Calibration(adaptive.sigma, noisy)
+    return adaptive.sigma

@@ -122,7 +122,7 @@ def test_calibrate_sigma_reaches_target_distance(discrete):
                     None if discrete else -np.ones(4), None if discrete else np.ones(4))
     obs = rng.uniform(-1, 1, (256, 2))
     target = 0.3
-    sigma = calibrate_sigma(policy, obs, target, rng).sigma
+    sigma = calibrate_sigma(policy, obs, target, rng)
     d = np.mean([head_distance(policy, obs, perturb(policy.head_params, sigma, rng), discrete)
                  for _ in range(100)])
     assert d == pytest.approx(target, rel=0.3)

@@ -169,7 +169,7 @@ def test_released_options_off_are_the_paper_bit_for_bit():
 
 def test_switch_at_the_start_of_episode_50_plays_49_drl_episodes_of_2001():
     trial = small_trial(switch_at_episode_start=True)        # switch_episode 5, 40 episodes
-    assert trial.result.phases.count("drl") == 4 and trial.budget() == 41
+    assert trial.result.phases.count("drl") == 4 and trial.budget == 41
 
 
 def test_keras_hidden_biases_are_drawn_within_the_fan_in_bound():

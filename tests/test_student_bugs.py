@@ -127,7 +127,7 @@ def test_calibrated_sigma_moves_actions_by_the_target_distance():
     head = MLP([2, 16, 4], "tanh", True, "tanh")
     policy = Policy(None, {}, head, head.init(rng), -np.ones(4), np.ones(4))
     obs = rng.uniform(-1, 1, (256, 2))
-    sigma = calibrate_sigma(policy, obs, 0.3, rng).sigma
+    sigma = calibrate_sigma(policy, obs, 0.3, rng)
     assert rms_action_change(policy, obs, sigma, rng) == pytest.approx(0.3, rel=0.15)
 
 
@@ -256,7 +256,7 @@ def test_calibrated_sigma_changes_the_greedy_action_on_the_target_fraction():
     params["W1"] *= 20            # large logits: their RMS change says little about argmax
     policy = Policy(None, {}, head, params)                 # discrete: argmax of 6 logits
     obs = rng.uniform(-1, 1, (512, 2))
-    sigma = calibrate_sigma(policy, obs, 0.3, rng).sigma
+    sigma = calibrate_sigma(policy, obs, 0.3, rng)
     clean = np.argmax(head.forward(policy.head_params, obs)[0], axis=1)
     changed = [np.mean(np.argmax(head.forward({k: v + sigma * rng.standard_normal(v.shape)
                                                for k, v in policy.head_params.items()}, obs)[0],

@@ -23,7 +23,7 @@ import numpy as np
 from mini_drlcma.ddpg import DDPGConfig
 from mini_drlcma.evaluate import evaluate
 from mini_drlcma.config import FinetuneConfig
-from mini_drlcma.finetune import Trial, run_method
+from mini_drlcma.finetune import Trial
 
 if __name__ == "__main__":
     parser = argparse.ArgumentParser(description=__doc__)
@@ -47,7 +47,15 @@ if __name__ == "__main__":
         elif t.generation % 5 == 0:
             print(f"generation {t.generation:3d}: best return {t.result.best_return:.4f}, "
                   f"sigma {t.es.sigma:.4f}")
-    run_method(trial, after_step=report)              # DRL → switch → CMA-ES → test
+    # run_method(trial) is these steps; here we look in after the switch and each generation
+    agent = trial.make_agent()
+    trial.drl_phase(agent)                            # 1. DRL with parameter noise
+    trial.switch(agent)                               # 2. θ*, σ₀, CMA-ES at θ*
+    report(trial)
+    while trial.generation_fits():                    # 3. CMA-ES, whole generations
+        trial.run_generation()
+        report(trial)
+    trial.test()                                      # 4. the best policy, greedy
     theta_star = seen["theta*"]
     before = evaluate(trial.env, theta_star.act, 10)
     after = evaluate(trial.env, trial.result.best_policy.act, 10)

@@ -79,13 +79,14 @@ def run_branches(branches: dict, seed: int, trial: int = 0, files=None, resume: 
 
 def run_by_episodes(todo, seed, trial, log, files, drl_clock) -> dict:
     """The DRL run to the last switch episode, a pause at each switch episode."""
-    last = max(branch.drl_length() for branch in todo.values())
-    drl = make_trial(dataclasses.replace(next(iter(todo.values())).cfg, switch_episode=last),
-                     seed, trial, log)
+    drl = make_trial(next(iter(todo.values())).cfg, seed, trial, log)
     agent, drl_seconds, results = drl.make_agent(), 0.0, {}
     for switch in sorted({branch.drl_length() for branch in todo.values()}):
         start = time.perf_counter()
-        drl.drl_phase(agent, until=switch)
+        # the DRL run goes on to this switch point: its trial takes the settings of a
+        # branch that switches here (the DRL settings are the same for all)
+        drl.cfg = next(b.cfg for b in todo.values() if b.drl_length() == switch)
+        drl.drl_phase(agent)
         drl_seconds += time.perf_counter() - start
         drl_clock[switch] = drl_seconds
         results.update(run_branches_at(drl, agent, todo, files,
@@ -147,7 +148,7 @@ def run_branch(drl, agent, branch, paths=None) -> TrialResult:
     checkpoint = paths and paths["checkpoint"]
     if checkpoint and branch.es is not None:
         save_checkpoint(branch, checkpoint, time.perf_counter() - start)
-    return run_to_end(branch, lockstep_score(branch), checkpoint, start, branch_agent)
+    return run_to_end(branch, lockstep_score(branch), checkpoint, start, switched=True)
 
 
 def finish(result: TrialResult, paths) -> TrialResult:

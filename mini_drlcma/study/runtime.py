@@ -3,7 +3,7 @@ checkpoints.
 
 - :data:`VARIANTS`: each configuration class and the :class:`Trial` class that
   runs it (the paper's first); :func:`config_from_json` reads any of them.
-- :func:`run_trial`: :func:`~mini_drlcma.finetune.run_method` with a wall
+- :func:`run_trial`: the steps of :func:`~mini_drlcma.finetune.run_method` with a wall
   clock, a checkpoint at the switch and every ``checkpoint_every``
   generations, ``resume`` from it, and each CMA-ES generation played in
   lockstep (:func:`lockstep_score`), in worker processes when an ``executor``
@@ -28,7 +28,7 @@ from .. import check_minatar
 from ..variants.additions import AdditionsConfig, AdditionsTrial
 from ..cmaes import CMAES
 from ..config import FinetuneConfig
-from ..finetune import Trial, make_env, run_method
+from ..finetune import Trial, make_env
 from .lockstep import lockstep_episodes
 from ..variants.pixels import MINATAR_BREAKOUT, PixelConfig, PixelTrial
 from ..policy import Policy
@@ -116,26 +116,37 @@ def run_trial(cfg: FinetuneConfig, seed: int = 0, executor=None, trial: int = 0,
     results). A trial interrupted before the switch restarts from scratch. With an
     ``executor``, each generation is split into ``workers`` chunks of candidates.
     """
-    start = time.perf_counter()
+    start, switched = time.perf_counter(), False
     if resume and checkpoint is not None and os.path.exists(checkpoint):
         t, before = load_checkpoint(checkpoint, cfg, log)
-        start -= before
+        start, switched = start - before, True
     else:
         t = make_trial(cfg, seed, trial, log)
-    return run_to_end(t, lockstep_score(t, executor, workers), checkpoint, start)
+    return run_to_end(t, lockstep_score(t, executor, workers), checkpoint, start, switched)
 
 
-def run_to_end(t: Trial, score, checkpoint=None, start=None, agent=None) -> TrialResult:
-    """:func:`~mini_drlcma.finetune.run_method` with what is kept around it: a checkpoint
-    at the switch and every ``checkpoint_every`` generations, the wall clock since
-    ``start``, CMA-ES's digest. ``agent``: a learner to go on with (a branch's)."""
+def run_to_end(t: Trial, score, checkpoint=None, start=None, switched=False) -> TrialResult:
+    """The steps of :func:`~mini_drlcma.finetune.run_method` with what is kept around
+    them: a checkpoint at the switch and every ``checkpoint_every`` generations, each
+    generation scored by ``score`` (lockstep), the wall clock since ``start``, CMA-ES's
+    digest. A trial that has ``switched`` already (restored from a checkpoint, or a
+    branch) goes on with CMA-ES."""
     start = time.perf_counter() if start is None else start
 
-    def save(now):
-        if checkpoint is not None and now.es is not None \
-                and now.generation % now.cfg.checkpoint_every == 0:
-            save_checkpoint(now, checkpoint, time.perf_counter() - start)
-    result = run_method(t, score, save, agent)
+    def save():
+        if checkpoint is not None and t.es is not None \
+                and t.generation % t.cfg.checkpoint_every == 0:
+            save_checkpoint(t, checkpoint, time.perf_counter() - start)
+    if not switched:
+        agent = t.make_agent()
+        t.drl_phase(agent)           # 1.
+        t.switch(agent)              # 2.
+        save()
+    while t.generation_fits():       # 3.
+        t.run_generation(score)
+        save()
+    t.test()                         # 4.
+    result = t.result
     result.wall_seconds = time.perf_counter() - start
     if t.es is not None:
         result.cmaes_sha256 = cmaes_digest(t.es)
@@ -191,7 +202,7 @@ def save_checkpoint(t: Trial, path, wall_seconds: float) -> None:
     arrays.update({f"best/{k}": v for k, v in policy_arrays(res.best_policy).items()})
     arrays.update({f"es/{k}": v for k, v in cmaes_state(t.es).items()})
     arrays.update(config=t.cfg.to_json(), seed=t.seed, trial=t.trial,
-                  generation=t.generation, returns=np.array(res.returns),
+                  generation=t.generation, budget=t.budget, returns=np.array(res.returns),
                   phases=np.array(res.phases), best_return=res.best_return,
                   switch_return=res.switch_return,
                   sigma0=res.sigma0, wall_seconds=wall_seconds,
@@ -225,7 +236,7 @@ def load_checkpoint(path, cfg: FinetuneConfig, log=None) -> tuple:
     part = lambda prefix: {k[len(prefix):]: v for k, v in data.items() if k.startswith(prefix)}  # noqa: E731
     t.policy = policy_from_arrays(part("policy/"))
     t.es = cmaes_from_state(part("es/"))
-    t.generation, t.switched = int(data["generation"]), True
+    t.generation, t.budget = int(data["generation"]), int(data["budget"])
     res = t.result
     res.returns, res.phases = data["returns"].tolist(), data["phases"].tolist()
     res.best_return, res.sigma0 = float(data["best_return"]), float(data["sigma0"])

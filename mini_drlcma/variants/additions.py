@@ -17,7 +17,7 @@
   episodes, and the one with the best mean is tested too
   (``stage_tests["rescored"]``; its episodes' frames in ``rescore_frames``).
 
-:class:`AdditionsTrial` overrides the steps of the method they change;
+:class:`AdditionsTrial` overrides the whole steps of the method they change;
 the released-code and pixel variants build on it, so the additions work
 with every preset.
 """
@@ -29,8 +29,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..cmaes import CMAES
 from ..config import FinetuneConfig
-from ..finetune import CMAES_STREAM, Trial, integer_seed
+from ..finetune import CMAES_STREAM, Trial, fitness, integer_seed, rollout_seeds
+from ..param_noise import calibrate_sigma
+from ..policy import split_head
 from .sep_cmaes import SepCMAES
 
 RESCORE_STREAM = 8       # env seeds of the re-scored selection rule's episodes (streams 1-7: finetune)
@@ -80,22 +83,89 @@ def with_additions(cfg: FinetuneConfig, sep: bool = False, sigma0=None,
 
 
 class AdditionsTrial(Trial):
-    """A trial with the additions: sep-CMA-ES, a fixed σ₀, a zero head, the re-scored rule."""
+    """A trial with the additions: sep-CMA-ES, a fixed σ₀, a zero head, the re-scored rule.
+
+    It overrides three steps of :class:`~mini_drlcma.finetune.Trial` whole:
+    :meth:`switch`, :meth:`run_generation` and :meth:`test`. Its switch is built
+    from three steps of its own, which the released-code and pixel trials override:
+    :meth:`freeze_encoder`, :meth:`initial_distribution` and :meth:`episode_budget`.
+    """
 
     finalists = None   # the re-scored rule: [(training return, head)], best first
 
-    def switch(self, agent) -> None:
-        super().switch(agent)
-        if self.cfg.rescore_top and self.es is not None:    # θ* is the first finalist
-            self.finalists = [(self.result.switch_return, self.result.best_policy.head_vector())]
+    def freeze_encoder(self, policy, agent):
+        """θ* as encoder θ_s (frozen) and head θ_a: the paper's (``head_layers``)."""
+        return policy if self.cfg.head_layers is None else split_head(policy, self.cfg.head_layers)
 
-    def keep_best(self, X, means) -> None:
-        super().keep_best(X, means)
-        if self.finalists is not None:                      # a stable sort: ties, earlier first
+    def initial_distribution(self, agent) -> tuple:
+        """(μ₀, σ₀): zero and ``sigma0`` (or 1) with ``head_from_zero``; else θ_a* and the
+        eq. 2 calibration's σ (``sigma0`` instead, if given, the calibration still run)."""
+        if self.cfg.head_from_zero:
+            return np.zeros(self.policy.head_vector().size), self.cfg.sigma0 or 1.0
+        sigma0 = calibrate_sigma(self.policy, self.calibration_observations(agent),
+                                 self.cfg.exploration, self.rng)
+        return self.policy.head_vector(), self.cfg.sigma0 or sigma0
+
+    def episode_budget(self) -> int:
+        """The episodes the trial may use: ``episodes``, or the DRL episodes plus
+        ``cmaes_episodes`` (the paper's :meth:`~mini_drlcma.finetune.Trial.switch`)."""
+        if self.cfg.cmaes_episodes is None:
+            return self.cfg.episodes
+        return len(self.result.drl_frames) + self.cfg.cmaes_episodes
+
+    def switch(self, agent) -> None:
+        """:meth:`Trial.switch <mini_drlcma.finetune.Trial.switch>` with the encoder, μ₀, σ₀
+        and budget from the three steps above, sep-CMA-ES with ``sep``, and θ* as the
+        re-scored rule's first finalist."""
+        cfg, res, history = self.cfg, self.result, agent.history
+        self.policy = history.best_policy or agent.policy()
+        if cfg.test_stages:
+            self.test_stage("drl final", agent.policy())
+            self.test_stage("drl", self.policy)
+        self.policy = self.freeze_encoder(self.policy, agent)          # differs: a step
+        res.best_return, res.best_policy = history.best_return, self.policy
+        res.switch_return = history.best_return
+        self.budget = self.episode_budget()                            # differs: a step
+        if len(res.returns) >= self.budget:
+            return
+        x0, res.sigma0 = self.initial_distribution(agent)              # differs: a step
+        self.es = (SepCMAES if cfg.sep else CMAES)(x0, res.sigma0, popsize=cfg.popsize,
+                                                    seed=integer_seed(self.seed, CMAES_STREAM))
+        self.log(f"trial {self.trial} | switch after {len(res.returns)} episodes | "
+                 f"n = {self.es.mean.size} | lambda = {self.es.popsize} | sigma0 = {res.sigma0:.4g}")
+        if cfg.rescore_top:                                            # θ* is the first finalist
+            self.finalists = [(res.switch_return, res.best_policy.head_vector())]
+
+    def run_generation(self, score=None) -> None:
+        """:meth:`Trial.run_generation <mini_drlcma.finetune.Trial.run_generation>`, and
+        the generation's candidates join the re-scored rule's finalists."""
+        cfg, res, es = self.cfg, self.result, self.es
+        X = es.ask()
+        seeds = rollout_seeds(self.seed, self.generation, len(X) * cfg.rollouts)
+        returns, frames = (score or self.score)(X, seeds.reshape(len(X), cfg.rollouts))
+        es.tell(X, [fitness(r) for r in returns])
+        res.returns.extend(returns.ravel().tolist())
+        res.phases.extend(["cmaes"] * returns.size)
+        res.cmaes_frames.append(self.cmaes_frames() + int(frames.sum()))
+        means = returns.mean(axis=1)
+        if means.max() >= res.best_return:
+            res.best_return = float(means.max())
+            res.best_policy = self.policy.with_head(X[int(np.argmax(means))])
+        if self.finalists is not None:        # differs: a stable sort, ties earlier first
             self.finalists = sorted(self.finalists + list(zip(means.tolist(), X)),
-                                    key=lambda pair: -pair[0])[:self.cfg.rescore_top]
+                                    key=lambda pair: -pair[0])[:cfg.rescore_top]
+        self.generation += 1
+        self.log(f"trial {self.trial} | episode {len(res.returns)} | cmaes | gen {self.generation} "
+                 f"| return {means.mean():.4f} | best {res.best_return:.4f} "
+                 f"| step size {es.sigma:.4g}")
+        fired = es.stop()
+        if fired and not self.stop_reported:
+            self.stop_reported = True
+            self.log(f"trial {self.trial} | CMA-ES stopping criteria fired at generation "
+                     f"{self.generation}: {', '.join(fired)} (the run goes on to its budget)")
 
     def test(self) -> None:
+        """The re-scored rule's test (with ``rescore_top``), then the paper's test."""
         if self.finalists is not None:
             self.rescore()
         super().test()
@@ -108,15 +178,3 @@ class AdditionsTrial(Trial):
         means = returns.mean(axis=1)
         self.result.rescore_means, self.result.rescore_frames = means.tolist(), int(frames.sum())
         self.test_stage("rescored", self.policy.with_head(heads[int(np.argmax(means))]))
-
-    def initial_distribution(self, agent) -> tuple:
-        if self.cfg.head_from_zero:
-            return np.zeros(self.policy.head_vector().size), self.cfg.sigma0 or 1.0
-        x0, sigma0 = super().initial_distribution(agent)
-        return x0, self.cfg.sigma0 or sigma0
-
-    def make_es(self, x0, sigma0):
-        if not self.cfg.sep:
-            return super().make_es(x0, sigma0)
-        return SepCMAES(x0, sigma0, popsize=self.cfg.popsize,
-                        seed=integer_seed(self.seed, CMAES_STREAM))

@@ -2,30 +2,31 @@
 
 The authors' code is ``timdebruin/drl-gradient-free-finetuning`` (TensorFlow 1,
 GPL-3.0); ``docs/released_code.md`` lists each behaviour with its file and
-line. Here each behaviour is one override of a step of the paper's classes,
+line. :class:`ReleasedCodeDDPG` overrides DDPG's two steps whole (the update and
+the episode, copies of the paper's with the behaviours below marked by row) and
+:class:`ReleasedCodeTrial` the steps of the switch; each behaviour is
 switched by one field (all off by default, so that each can be tried alone;
 :data:`RELEASED_CODE` turns them all on, ``--preset released-code``):
 
 ====  ======================================================  ==========================
 row   behaviour                                               override
 ====  ======================================================  ==========================
-1     (B, B) TD target: y_ij = r_j + γ(1 − T_j) Q⁻_i          ``ReleasedCodeDDPG.target``,
-                                                              ``.critic_loss``
+1     (B, B) TD target: y_ij = r_j + γ(1 − T_j) Q⁻_i          ``ReleasedCodeDDPG.update``
 2     no critic L2 in effect                                  ``critic_l2=0`` (a DDPG field)
-3     rewards divided by the largest |r| at the first update  ``ReleasedCodeDDPG.target``
-4     one update every 4 env steps                            ``.should_update``
-5     no random warm-up; updates from the second episode      ``warmup_steps=0``, ``.should_update``
-6     1 % uniform random actions during DRL                   ``.explore``
+3     rewards divided by the largest |r| at the first update  ``ReleasedCodeDDPG.update``
+4     one update every 4 env steps                            ``.run_episode``
+5     no random warm-up; updates from the second episode      ``warmup_steps=0``, ``.run_episode``
+6     1 % uniform random actions during DRL                   ``.run_episode`` (``.explore``)
 7     initial parameter-noise σ = 0.2                         ``sigma_init`` (a DDPG field)
 8     buffer topped up with θ*, σ₀ loop from 0.1,             ``ReleasedCodeTrial.freeze_encoder``,
       CMA-ES at the loop's last perturbation                  ``.initial_distribution``
 10    CMA-ES alone from x0 = 0 with σ₀ = ε₀                   ``.initial_distribution``
 11    101-step episodes                                       ``env_kwargs``
-13    the switch at the start of episode 50: 49 DRL           ``ReleasedCodeTrial.drl_phase``,
-      episodes, 2001 in all                                   ``.budget``
+13    the switch at the start of episode 50: 49 DRL           ``ReleasedCodeTrial.drl_length``,
+      episodes, 2001 in all                                   ``.episode_budget``
 14    hidden biases drawn as the kernels are (Keras's         ``ReleasedCodeDDPG.__init__``
       VarianceScaling(1/3, fan_in, uniform))
-15    σ's distance on fresh observations: 4 batches of 128,   ``ReleasedCodeDDPG.noise_distance``,
+15    σ's distance on fresh observations: 4 batches of 128,   ``ReleasedCodeDDPG.run_episode``,
       averaged; σ₀'s loop up to 20,000 iterations             ``.initial_distribution``
 ====  ======================================================  ==========================
 """
@@ -42,7 +43,7 @@ from ..ddpg import DDPG, DDPGConfig, _check_finite, actor_gradient, soft_update,
 from ..learner import episode_seed
 from ..losses import huber
 from ..mlp import flatten
-from ..param_noise import Calibration, calibrate_sigma, ddpg_distance, head_distance, perturb
+from ..param_noise import AdaptiveSigma, ddpg_distance, head_distance, perturb
 from ..optim import clip_flat_by_norm
 from ..policy import scale_action
 
@@ -210,12 +211,13 @@ class ReleasedCodeDDPG(DDPG):
 
 
 def calibrate_on_fresh_batches(policy, buffer, delta, rng, sigma, batches, batch_size,
-                               max_steps, alpha=1.01, window=10, min_moves=4) -> Calibration:
+                               max_steps, alpha=1.01, window=10, min_moves=4) -> tuple:
     """Row 15: the eq. 2 loop of :func:`~mini_drlcma.param_noise.calibrate_sigma` as the
     authors' ``adjust_sigma_to_match_epsilon`` runs it (``ddpg_policy.py`` 411–432): each
     iteration one perturbation of the head, its distance averaged over ``batches`` fresh
     replay batches of ``batch_size``; σ ← α σ if that mean is below δ, else σ / α; until
-    the last ``window`` moves hold ``min_moves`` of each, or ``max_steps``."""
+    the last ``window`` moves hold ``min_moves`` of each, or ``max_steps``. Returns
+    (σ, the last perturbed head) (row 8: CMA-ES may start there)."""
     moves = []
     for _ in range(max_steps):
         noisy = perturb(policy.head_params, sigma, rng)
@@ -229,7 +231,26 @@ def calibrate_on_fresh_batches(policy, buffer, delta, rng, sigma, batches, batch
         recent = moves[-window:]
         if len(recent) == window and sum(recent) >= min_moves and window - sum(recent) >= min_moves:
             break
-    return Calibration(sigma, noisy)
+    return sigma, noisy
+
+
+def calibrate_keeping_last(policy, observations, delta, rng, sigma, alpha=1.01, max_steps=3000,
+                           window=10, min_moves=4) -> tuple:
+    """:func:`~mini_drlcma.param_noise.calibrate_sigma` on a fixed set of ``observations``,
+    returning (σ, the loop's last perturbed head θ_a + σ_prev ξ) (row 8: the authors'
+    CMA-ES starts there)."""
+    adaptive = AdaptiveSigma(sigma, delta, alpha)
+    features = policy.features(np.asarray(observations, dtype=policy.dtype))
+    moves = []
+    for _ in range(max_steps):
+        noisy = perturb(policy.head_params, adaptive.sigma, rng)
+        d = head_distance(policy, features, noisy, policy.discrete)
+        moves.append(d <= delta)
+        adaptive.update(d)
+        recent = moves[-window:]
+        if len(recent) == window and sum(recent) >= min_moves and window - sum(recent) >= min_moves:
+            break
+    return adaptive.sigma, noisy
 
 
 def top_up(agent: DDPG, actor_params: dict, size: int, seed_rng) -> int:
@@ -311,8 +332,8 @@ class ReleasedCodeTrial(AdditionsTrial):
     def drl_length(self) -> int:
         return max(0, super().drl_length() - self.cfg.switch_at_episode_start)   # row 13
 
-    def budget(self) -> int:
-        return super().budget() + (1 if self.cfg.switch_at_episode_start else 0)   # row 13
+    def episode_budget(self) -> int:
+        return super().episode_budget() + (1 if self.cfg.switch_at_episode_start else 0)  # row 13
 
     def freeze_encoder(self, policy, agent):
         if self.cfg.buffer_topup:   # row 8: top the buffer up with θ* first
@@ -325,15 +346,15 @@ class ReleasedCodeTrial(AdditionsTrial):
         if len(self.result.returns) == 0 and cfg.cmaes_alone_start == "zero":   # row 10
             return np.zeros_like(x0, dtype=np.float64), cfg.exploration
         if cfg.calibration_batches and len(agent.buffer) > 0:                  # row 15
-            calibration = calibrate_on_fresh_batches(
+            sigma, last = calibrate_on_fresh_batches(
                 self.policy, agent.buffer, cfg.exploration, self.rng, cfg.calibration_sigma,
                 cfg.calibration_batches, 128, cfg.calibration_steps)
         else:
-            calibration = calibrate_sigma(self.policy, self.calibration_observations(agent),
-                                          cfg.exploration, self.rng, sigma=cfg.calibration_sigma)
+            sigma, last = calibrate_keeping_last(self.policy, self.calibration_observations(agent),
+                                                 cfg.exploration, self.rng, cfg.calibration_sigma)
         if cfg.cmaes_x0 == "perturbation":                                      # row 8
-            x0 = flatten(calibration.last_perturbation)
-        return x0, cfg.sigma0 or calibration.sigma
+            x0 = flatten(last)
+        return x0, cfg.sigma0 or sigma
 
 
 def with_released_options(cfg, ddpg: dict | None = None, **fields) -> ReleasedCodeConfig:
