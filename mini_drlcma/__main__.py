@@ -38,7 +38,7 @@ from .variants.additions import with_additions
 from .config import FinetuneConfig
 from .finetune import make_env
 from .study.results import write_json_atomic
-from .study.runtime import PRESETS, checkpoint_generation, config_from_json
+from .study.runtime import PRESETS, checkpoint_generation, config_from_json, config_to_json
 
 RESULT_FILES = ("episodes.csv", "summary.json", "config.json")
 # The main job's budget (no --preset): half the paper's 2000 episodes, so that it finishes in
@@ -208,7 +208,7 @@ def prepare_out(out: str, cfg: FinetuneConfig, resume: bool) -> None:
     config_path = os.path.join(out, "config.json")
     if os.path.exists(config_path):
         with open(config_path) as f:
-            same = json.load(f)["config"] == json.loads(cfg.to_json())
+            same = json.load(f)["config"] == json.loads(config_to_json(cfg))
         if not resume or not same:
             raise ValueError(f"{out} holds another run's files: pass --resume {out} to continue "
                              f"it, or choose another --out")
@@ -305,7 +305,7 @@ def main(argv=None) -> int:
         print(f"error: {err}", file=sys.stderr)
         return 2
     write_json_atomic(os.path.join(args.out, "config.json"),
-                      {"config": json.loads(cfg.to_json()), "trials": args.trials,
+                      {"config": json.loads(config_to_json(cfg)), "trials": args.trials,
                        "seed": args.seed})
     method = describe(cfg)
     where = f"dask cluster {args.dask}" if args.dask else f"{args.workers} workers"

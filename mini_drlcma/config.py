@@ -2,8 +2,8 @@
 
 :class:`FinetuneConfig` holds every setting of a trial — the environment, the
 DRL learner's own config (``ddpg`` or ``dqn``), the switch and the CMA-ES
-phase; ``to_json``/``from_json`` carry it into worker processes,
-checkpoints and ``config.json``. A variant's configuration is a subclass
+phase (:mod:`mini_drlcma.study.runtime` writes it as JSON for worker processes,
+checkpoints and ``config.json``). A variant's configuration is a subclass
 that adds its own fields (:mod:`mini_drlcma.variants.additions`,
 :mod:`mini_drlcma.variants.released_code`, :mod:`mini_drlcma.variants.pixels`); its
 :attr:`variant` name, written into the JSON, says which it is.
@@ -11,8 +11,6 @@ that adds its own fields (:mod:`mini_drlcma.variants.additions`,
 
 from __future__ import annotations
 
-import dataclasses
-import json
 from dataclasses import dataclass
 from typing import ClassVar
 
@@ -57,9 +55,6 @@ class FinetuneConfig:
     cmaes_frames: int | None = None
     """the CMA-ES phase's budget in env steps (frames), as the paper counts it on Atari;
     when set, generations run while fewer frames are played, and no episode budget holds"""
-    test_stages: bool = False
-    """also test (``test_episodes`` each, same env seeds) the final DRL policy, θ* and
-    CMA-ES's final mean (and a variant's stages), into ``TrialResult.stage_tests``"""
     ddpg: DDPGConfig = DDPGConfig()
     """settings of the DDPG phase (its episodes field is ignored)"""
     dqn: DQNConfig = DQNConfig()
@@ -93,23 +88,3 @@ class FinetuneConfig:
             raise ValueError(f"cmaes_frames must be >= 1 or None, and cmaes_episodes None "
                              f"with it (one CMA-ES budget), got {self.cmaes_frames} and "
                              f"{self.cmaes_episodes}")
-
-    def to_json(self) -> str:
-        """The config as JSON, with its variant's name (for checkpoints, summaries and
-        worker processes)."""
-        return json.dumps({"variant": self.variant, **dataclasses.asdict(self)}, sort_keys=True)
-
-    @classmethod
-    def from_json(cls, text: str) -> "FinetuneConfig":
-        """Inverse of :meth:`to_json` for this class (``runtime.config_from_json`` picks the
-        class from the variant's name)."""
-        d = json.loads(text)
-        variant = d.pop("variant", cls.variant)
-        if variant != cls.variant:
-            raise ValueError(f"this JSON is a {variant!r} config, not {cls.variant!r}")
-        d["env_kwargs"] = tuple(tuple(kv) for kv in d["env_kwargs"])
-        for field in dataclasses.fields(cls):
-            if dataclasses.is_dataclass(field.default):   # ddpg, dqn: of the default's class
-                d[field.name] = type(field.default)(**{
-                    k: tuple(v) if isinstance(v, list) else v for k, v in d[field.name].items()})
-        return cls(**d)

@@ -171,9 +171,6 @@ class Trial:
         """Restore θ*, freeze the encoder θ_s, find σ₀, start CMA-ES at μ₀ = θ_a*, C₀ = I."""
         cfg, res, history = self.cfg, self.result, agent.history
         self.policy = history.best_policy or agent.policy()            # θ*
-        if cfg.test_stages:
-            self.test_stage("drl final", agent.policy())
-            self.test_stage("drl", self.policy)
         if cfg.head_layers is not None:        # θ_s frozen: all of the actor is θ_a on Magman,
             self.policy = split_head(self.policy, cfg.head_layers)     # or its last layers
         res.best_return, res.best_policy = history.best_return, self.policy
@@ -258,21 +255,10 @@ class Trial:
 
     # --- test -------------------------------------------------------------------------
 
-    def test_stage(self, stage: str, policy) -> None:
-        """``test_stages``: the test of one stage's policy, kept in ``stage_tests``."""
-        ev = evaluate(self.env, policy.act, self.cfg.test_episodes,
-                      seed=integer_seed(self.seed, TEST_STREAM))
-        self.result.stage_tests[stage] = [ev.mean, ev.std]
-        self.log(f"trial {self.trial} | test of {stage} over {self.cfg.test_episodes} episodes: "
-                 f"{ev.mean:.4f} ± {ev.std:.4f}")
-
     def test(self) -> None:
-        """Greedy evaluation of the best policy on ``test_episodes`` episodes, the same env
-        seeds for every policy of the trial (with ``test_stages``, CMA-ES's final mean
-        first: the search's result, not a lucky candidate)."""
+        """Greedy evaluation of the best policy on ``test_episodes`` episodes (the same env
+        seeds for every policy of the trial)."""
         res = self.result
-        if self.cfg.test_stages and self.es is not None:
-            self.test_stage("cmaes mean", self.policy.with_head(self.es.mean))
         ev = evaluate(self.env, res.best_policy.act, self.cfg.test_episodes,
                       seed=integer_seed(self.seed, TEST_STREAM))
         res.test_mean, res.test_std = ev.mean, ev.std

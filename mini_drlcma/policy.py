@@ -65,13 +65,6 @@ class Policy:
             return int(np.argmax(out))
         return scale_action(out, self._mid, self._half_range)
 
-    def to_env_rows(self, outputs: np.ndarray) -> list:
-        """:meth:`to_env` of each row of head outputs (N, n_out), in one array operation
-        for all rows (the lockstep path): a list of N env actions."""
-        if self.discrete:
-            return outputs.argmax(axis=1).tolist()
-        return list(scale_action(outputs, self._mid, self._half_range))
-
     def act(self, obs):
         """The greedy action for one observation (obs_dim,) or image (H, W, C), no
         exploration noise."""

@@ -14,7 +14,8 @@ from mini_drlcma.dqn import DQNConfig
 from mini_drlcma.config import FinetuneConfig
 from mini_drlcma.finetune import Trial, fitness
 from mini_drlcma.policy import Policy
-from mini_drlcma.study.runtime import load_checkpoint, lockstep_score, run_trial, save_checkpoint
+from mini_drlcma.study.runtime import (config_from_json, config_to_json, load_checkpoint, lockstep_score,
+                                      run_trial, save_checkpoint)
 from trial_steps import run_to_switch
 
 SMALL_DDPG = DDPGConfig(hidden=(8, 8), warmup_steps=100, batch_size=16)
@@ -130,7 +131,7 @@ def test_config_errors():
                      (dict(algo="dqn", head_layers=1), "head_layers")):
         with pytest.raises(ValueError, match=word):
             FinetuneConfig(**kw)
-    cfg = FinetuneConfig.from_json(ddpg_cfg().to_json())
+    cfg = config_from_json(config_to_json(ddpg_cfg()))
     assert cfg == ddpg_cfg()
 
 

@@ -7,7 +7,7 @@ from catch_env import CATCH_ID
 from mini_drlcma.config import FinetuneConfig
 from mini_drlcma.ddpg import DDPGConfig
 from mini_drlcma.finetune import Trial, make_env
-from mini_drlcma.study.lockstep import lockstep_episodes, stack_heads, stacked_forward
+from mini_drlcma.study.lockstep import env_actions, lockstep_episodes, stack_heads, stacked_forward
 from mini_drlcma.mlp import MLP
 from mini_drlcma.variants.pixels import PixelConfig, PixelTrial
 from mini_drlcma.policy import Policy
@@ -32,13 +32,13 @@ def test_the_actions_of_a_batch_are_to_env_row_by_row():
     head = MLP([2, 3], "tanh", False, "tanh")
     outputs = np.array([[0.2, -0.5, 0.9], [0.7, 0.7, -1.0], [-1.0, 0.0, 1.0]], np.float32)
     discrete = Policy(None, {}, head, head.init(np.random.default_rng(0)))
-    assert discrete.to_env_rows(outputs) == [2, 0, 2]                # a tie: the first, as argmax
-    assert discrete.to_env_rows(outputs) == [discrete.to_env(row) for row in outputs]
+    assert env_actions(discrete, outputs) == [2, 0, 2]                # a tie: the first, as argmax
+    assert env_actions(discrete, outputs) == [discrete.to_env(row) for row in outputs]
     continuous = Policy(None, {}, head, head.init(np.random.default_rng(0)),
                         action_low=[0.0, -2.0, 10.0], action_high=[1.0, 2.0, 30.0])
-    for action, row in zip(continuous.to_env_rows(outputs), outputs):
+    for action, row in zip(env_actions(continuous, outputs), outputs):
         np.testing.assert_array_equal(action, continuous.to_env(row))
-    np.testing.assert_allclose(continuous.to_env_rows(outputs)[0], [0.6, -1.0, 29.0], rtol=1e-6)
+    np.testing.assert_allclose(env_actions(continuous, outputs)[0], [0.6, -1.0, 29.0], rtol=1e-6)
 
 
 @pytest.mark.parametrize("variant", ["magman", "catch"])

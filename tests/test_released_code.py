@@ -14,7 +14,7 @@ from mini_drlcma.losses import huber
 from mini_drlcma.variants.released_code import (RELEASED_CODE, ReleasedCodeConfig, ReleasedCodeDDPG,
                                        ReleasedCodeDDPGConfig, ReleasedCodeTrial,
                                        broadcast_critic_loss, broadcast_td_targets)
-from mini_drlcma.study.runtime import PRESETS, config_from_json
+from mini_drlcma.study.runtime import PRESETS, config_from_json, config_to_json
 from trial_steps import run_to_switch
 
 SMALL = dict(hidden=(8, 8), batch_size=8, dtype="float64")
@@ -138,7 +138,7 @@ def test_buffer_topup_before_calibration():
 
 
 def test_preset_round_trips_through_config_json(tmp_path):
-    assert config_from_json(RELEASED_CODE.to_json()) == RELEASED_CODE
+    assert config_from_json(config_to_json(RELEASED_CODE)) == RELEASED_CODE
     assert PRESETS["released-code"] is RELEASED_CODE
     out = tmp_path / "run"
     args = ["--preset", "released-code", "--episodes", "2", "--switch-episode", "2",

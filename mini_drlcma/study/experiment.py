@@ -30,7 +30,7 @@ import numpy as np
 
 from .. import MAGMAN_ID
 from .branching import run_branches
-from .runtime import config_from_json, run_trial
+from .runtime import config_from_json, config_to_json, run_trial
 from ..finetune import TrialResult
 from .results import load_result, save_result, write_json_atomic
 
@@ -79,7 +79,7 @@ def run_trials(cfg, trials, seed, workers, out, resume=False, quiet=False,
     single trial, its candidates over ``workers`` processes. With ``dask_address`` the
     trials run on that dask.distributed cluster instead (one task per trial).
     Returns the TrialResults."""
-    jobs = [(cfg.to_json(), seed + t, t, out, resume, quiet) for t in range(trials)]
+    jobs = [(config_to_json(cfg), seed + t, t, out, resume, quiet) for t in range(trials)]
     if dask_address is not None:
         return run_on_dask(jobs, dask_address)
     candidate_workers = workers if trials == 1 else 1
@@ -147,7 +147,7 @@ def write_results(out, cfg, results, seed) -> dict:
             for e, (phase, ret) in enumerate(zip(res.phases, res.returns), start=1):
                 w.writerow([t, e, phase, repr(float(ret))])
     os.replace(os.path.join(out, "episodes.csv.tmp"), os.path.join(out, "episodes.csv"))
-    summary = {"config": json.loads(cfg.to_json()), "trials": [
+    summary = {"config": json.loads(config_to_json(cfg)), "trials": [
         {"trial": t, "seed": seed + t, "best_training_return": max(res.returns),
          "test_mean": res.test_mean, "test_std": res.test_std, "episodes": len(res.returns),
          "sigma0": res.sigma0, "wall_seconds": res.wall_seconds,
@@ -257,7 +257,7 @@ def study_job(cells_json, seed, trial, out, resume) -> tuple:
 def run_study(cells: dict, trials, seed, workers, out, resume=False) -> tuple:
     """Seeds ``seed`` … ``seed + trials − 1``, one worker each at a time; returns
     ({cell: [TrialResult per seed]}, [the DRL clock of each seed])."""
-    cells_json = {name: cfg.to_json() for name, cfg in cells.items()}
+    cells_json = {name: config_to_json(cfg) for name, cfg in cells.items()}
     with make_pool(min(workers, trials)) as pool:
         futures = [pool.submit(study_job, cells_json, seed + t, t, out, resume)
                    for t in range(trials)]

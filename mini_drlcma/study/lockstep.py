@@ -18,6 +18,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..mlp import MLP, activate, layer_norm
+from ..policy import action_scale, scale_action
 
 
 def stacked_forward(net: MLP, stacked: dict, x: np.ndarray) -> np.ndarray:
@@ -42,6 +43,14 @@ def stack_heads(policy, X: np.ndarray) -> dict:
     return stacked
 
 
+def env_actions(policy, outputs: np.ndarray) -> list:
+    """``policy.to_env`` of each row of head outputs (N, n_out), in one array operation
+    for all rows: a list of N env actions."""
+    if policy.discrete:
+        return outputs.argmax(axis=1).tolist()
+    return list(scale_action(outputs, *action_scale(policy.action_low, policy.action_high)))
+
+
 def lockstep_episodes(envs: list, policy, X: np.ndarray, seeds: np.ndarray) -> tuple:
     """(returns, frames), both (λ, K): the undiscounted return and the length of each
     candidate head of X (λ, n) of ``policy`` on each of its K env seeds (λ, K), all
@@ -57,7 +66,7 @@ def lockstep_episodes(envs: list, policy, X: np.ndarray, seeds: np.ndarray) -> t
         outputs = stacked_forward(policy.head, {name: p[running] for name, p in heads.items()},
                                   features)                         # (running, n_out)
         still = []
-        for e, action in zip(running.tolist(), policy.to_env_rows(outputs)):
+        for e, action in zip(running.tolist(), env_actions(policy, outputs)):
             obs[e], reward, terminated, truncated, _ = envs[e].step(action)
             totals[e] += float(reward)
             frames[e] += 1

@@ -2,7 +2,8 @@
 checkpoints.
 
 - :data:`VARIANTS`: each configuration class and the :class:`Trial` class that
-  runs it (the paper's first); :func:`config_from_json` reads any of them.
+  runs it (the paper's first); :func:`config_to_json` writes any of them,
+  :func:`config_from_json` reads it back.
 - :func:`run_trial`: the steps of :func:`~mini_drlcma.finetune.run_method` with a wall
   clock, a checkpoint at the switch and every ``checkpoint_every``
   generations, ``resume`` from it, and each CMA-ES generation played in
@@ -17,6 +18,7 @@ checkpoints.
 from __future__ import annotations
 
 import atexit
+import dataclasses
 import hashlib
 import json
 import os
@@ -42,12 +44,25 @@ VARIANTS = {"paper": (FinetuneConfig, Trial), "additions": (AdditionsConfig, Add
             "pixels": (PixelConfig, PixelTrial)}
 
 
+def config_to_json(cfg: FinetuneConfig) -> str:
+    """The config as JSON, with its variant's name (for checkpoints, summaries and
+    worker processes)."""
+    return json.dumps({"variant": cfg.variant, **dataclasses.asdict(cfg)}, sort_keys=True)
+
+
 def config_from_json(text: str) -> FinetuneConfig:
-    """The configuration written by ``to_json``, of whichever variant it is."""
-    variant = json.loads(text).get("variant", "paper")
+    """The configuration written by :func:`config_to_json`, of whichever variant it is."""
+    d = json.loads(text)
+    variant = d.pop("variant", "paper")
     if variant not in VARIANTS:
         raise ValueError(f"unknown variant {variant!r} (known: {', '.join(VARIANTS)})")
-    return VARIANTS[variant][0].from_json(text)
+    cls = VARIANTS[variant][0]
+    d["env_kwargs"] = tuple(tuple(kv) for kv in d["env_kwargs"])
+    for field in dataclasses.fields(cls):
+        if dataclasses.is_dataclass(field.default):   # ddpg, dqn: of the default's class
+            d[field.name] = type(field.default)(**{
+                k: tuple(v) if isinstance(v, list) else v for k, v in d[field.name].items()})
+    return cls(**d)
 
 
 def make_trial(cfg: FinetuneConfig, seed: int = 0, trial: int = 0, log=None) -> Trial:
@@ -84,7 +99,7 @@ def lockstep_score(trial: Trial, executor=None, chunks: int = 2):
     (:mod:`mini_drlcma.study.lockstep`), in this process, or with an ``executor`` split into
     ``chunks`` chunks of candidates, one per worker (the same numbers: each episode's
     arithmetic does not depend on the others). An error names the candidates of its chunk."""
-    cfg_json = trial.cfg.to_json()
+    cfg_json = config_to_json(trial.cfg)
 
     def score(X, seeds):
         if executor is None:
@@ -201,7 +216,7 @@ def save_checkpoint(t: Trial, path, wall_seconds: float) -> None:
     arrays = {f"policy/{k}": v for k, v in policy_arrays(t.policy).items()}
     arrays.update({f"best/{k}": v for k, v in policy_arrays(res.best_policy).items()})
     arrays.update({f"es/{k}": v for k, v in cmaes_state(t.es).items()})
-    arrays.update(config=t.cfg.to_json(), seed=t.seed, trial=t.trial,
+    arrays.update(config=config_to_json(t.cfg), seed=t.seed, trial=t.trial,
                   generation=t.generation, budget=t.budget, returns=np.array(res.returns),
                   phases=np.array(res.phases), best_return=res.best_return,
                   switch_return=res.switch_return,
@@ -230,7 +245,7 @@ def load_checkpoint(path, cfg: FinetuneConfig, log=None) -> tuple:
         saved_cfg = str(data["config"])
     except Exception as err:
         raise ValueError(f"cannot read checkpoint {path}: {err}") from err
-    if saved_cfg != cfg.to_json():
+    if saved_cfg != config_to_json(cfg):
         raise ValueError(f"checkpoint {path} was written by a run with another configuration")
     t = make_trial(cfg, int(data["seed"]), int(data["trial"]), log)
     part = lambda prefix: {k[len(prefix):]: v for k, v in data.items() if k.startswith(prefix)}  # noqa: E731

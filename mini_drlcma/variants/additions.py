@@ -10,6 +10,8 @@
 - ``head_from_zero``: CMA-ES starts the head at zero, with σ₀ = ``sigma0``
   (1 if not given) and no calibration, on the frozen encoder: "from
   scratch" as the paper's Fig. 2 (middle) runs it on CarRacing.
+- ``test_stages``: each stage's policy tested too (the final DRL policy, θ*,
+  CMA-ES's final mean, a variant's own), on the same test episodes.
 - ``rescore_top``: a selection rule that is not luck, beside the paper's. The
   paper tests the policy of the single best training episode (with K = 1, a
   lucky one); here also the ``rescore_top`` best candidates by training
@@ -31,7 +33,8 @@ import numpy as np
 
 from ..cmaes import CMAES
 from ..config import FinetuneConfig
-from ..finetune import CMAES_STREAM, Trial, fitness, integer_seed, rollout_seeds
+from ..evaluate import evaluate
+from ..finetune import CMAES_STREAM, TEST_STREAM, Trial, fitness, integer_seed, rollout_seeds
 from ..param_noise import calibrate_sigma
 from ..policy import split_head
 from .sep_cmaes import SepCMAES
@@ -54,6 +57,9 @@ class AdditionsConfig(FinetuneConfig):
     """a fixed CMA-ES σ₀ instead of the calibrated one"""
     head_from_zero: bool = False
     """CMA-ES's head starts at zero with σ₀ = ``sigma0`` (or 1), not at θ_a*"""
+    test_stages: bool = False
+    """also test (``test_episodes`` each, same env seeds) the final DRL policy, θ* and
+    CMA-ES's final mean (and a variant's stages), into ``TrialResult.stage_tests``"""
     rescore_top: int = 0
     """the re-scored selection rule's finalists (0: the paper's rule only)"""
     rescore_episodes: int = 20
@@ -164,10 +170,22 @@ class AdditionsTrial(Trial):
             self.log(f"trial {self.trial} | CMA-ES stopping criteria fired at generation "
                      f"{self.generation}: {', '.join(fired)} (the run goes on to its budget)")
 
+    def test_stage(self, stage: str, policy) -> None:
+        """``test_stages``: the test of one stage's policy, kept in ``stage_tests``."""
+        ev = evaluate(self.env, policy.act, self.cfg.test_episodes,
+                      seed=integer_seed(self.seed, TEST_STREAM))
+        self.result.stage_tests[stage] = [ev.mean, ev.std]
+        self.log(f"trial {self.trial} | test of {stage} over {self.cfg.test_episodes} episodes: "
+                 f"{ev.mean:.4f} ± {ev.std:.4f}")
+
     def test(self) -> None:
-        """The re-scored rule's test (with ``rescore_top``), then the paper's test."""
+        """The re-scored rule's test (with ``rescore_top``) and, with ``test_stages``,
+        CMA-ES's final mean's (the search's result, not a lucky candidate); then the
+        paper's test."""
         if self.finalists is not None:
             self.rescore()
+        if self.cfg.test_stages and self.es is not None:
+            self.test_stage("cmaes mean", self.policy.with_head(self.es.mean))
         super().test()
 
     def rescore(self) -> None:
