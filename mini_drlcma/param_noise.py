@@ -19,7 +19,8 @@ import numpy as np
 
 
 def perturb(head: dict, sigma: float, rng: np.random.Generator) -> dict:
-    """θ_ā = θ_a + σ ε, ε ~ N(0, I) ([dB20] eq. 1). Returns a new dict; ``head`` is untouched."""
+    """θ_ā = θ_a + σ ξ, ξ ~ N(0, I) ([dB20] eq. 1; ξ, since ε names the exploration
+    targets). Returns a new dict; ``head`` is untouched."""
     if not sigma >= 0:
         raise ValueError(f"sigma must be non-negative, got {sigma}")
     return {k: v + sigma * rng.standard_normal(v.shape, dtype=v.dtype) for k, v in head.items()}
