@@ -47,8 +47,6 @@ class FinetuneConfig:
     """replay observations used to calibrate σ₀"""
     test_episodes: int = 100
     """greedy test episodes at the end"""
-    checkpoint_every: int = 10
-    """CMA-ES generations between checkpoints (with an output folder)"""
     cmaes_episodes: int | None = None
     """the CMA-ES phase's own budget, counted from the switch (None: what ``episodes``
     leaves after the DRL phase): for a DRL phase that ends at the agent's ``max_steps``"""
@@ -79,8 +77,8 @@ class FinetuneConfig:
                              f"layer), got {self.head_layers}")
         if self.popsize is not None and self.popsize < 2:
             raise ValueError(f"popsize must be at least 2 or None, got {self.popsize}")
-        if self.test_episodes < 1 or self.calibration_obs < 1 or self.checkpoint_every < 1:
-            raise ValueError("test_episodes, calibration_obs and checkpoint_every must be >= 1")
+        if self.test_episodes < 1 or self.calibration_obs < 1:
+            raise ValueError("test_episodes and calibration_obs must be >= 1")
         if self.cmaes_episodes is not None and self.cmaes_episodes < 0:
             raise ValueError(f"cmaes_episodes must be >= 0 or None, got {self.cmaes_episodes}")
         if self.cmaes_frames is not None and (self.cmaes_frames < 1

@@ -1,4 +1,8 @@
-"""Magman: a steel ball on a 1-D track above electromagnets, simulated with pymunk."""
+"""Magman: a steel ball on a 1-D track above electromagnets, simulated with pymunk.
+
+Read :func:`rhs` (the equations of motion) and :meth:`MagmanEnv._integrate` (how
+pymunk integrates them) first; the class docstring is the spec sheet.
+"""
 
 from __future__ import annotations
 

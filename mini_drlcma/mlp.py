@@ -19,6 +19,8 @@ and for the output layer: ``y = out_act(x @ W{L} + b{L})`` (with layer norm
 before ``out_act`` only when ``out_layer_norm`` is set).
 
 Shapes: B is the batch size; every array argument is 2-D ``(B, width)``.
+Read :meth:`MLP.forward` and :meth:`MLP.backward` first, with
+:func:`layer_norm` / :func:`layer_norm_backward` beside them.
 
 Speed: the networks here are small (64 units), so the time goes into the
 number of NumPy calls, not the arithmetic. Two things keep that number low:

@@ -107,7 +107,7 @@ def test_interrupt_and_resume_say_which_generation_each_trial_resumes_from(tmp_p
     from mini_drlcma.__main__ import report_interrupt
     from mini_drlcma.study.experiment import trial_files
     cfg = FinetuneConfig(episodes=2 + 6 * 4, switch_episode=2, popsize=6, test_episodes=1,
-                         checkpoint_every=2, env_kwargs=(("max_seconds", 0.1),),
+                         env_kwargs=(("max_seconds", 0.1),),
                          ddpg=DDPGConfig(hidden=(8, 8)))
     t = Trial(cfg, seed=0)
     run_to_switch(t)

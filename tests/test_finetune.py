@@ -95,7 +95,7 @@ def test_results_do_not_depend_on_workers():
 
 
 def test_resume_from_checkpoint_is_identical(tmp_path):
-    cfg = ddpg_cfg(episodes=3 + 4 * 6, checkpoint_every=1)
+    cfg = ddpg_cfg(episodes=3 + 4 * 6)
     full = run_trial(cfg, seed=3)
     ckpt = tmp_path / "c.npz"
     t = Trial(cfg, seed=3)  # interrupted after two generations
@@ -103,7 +103,7 @@ def test_resume_from_checkpoint_is_identical(tmp_path):
     t.run_generation()
     t.run_generation()
     save_checkpoint(t, ckpt, 0.0)
-    resumed = run_trial(cfg, seed=3, checkpoint=ckpt, resume=True)
+    resumed = run_trial(cfg, seed=3, checkpoint=ckpt, resume=True, checkpoint_every=1)
     assert resumed.returns == full.returns
     assert resumed.best_return == full.best_return and resumed.test_mean == full.test_mean
     with pytest.raises(ValueError, match="another configuration"):

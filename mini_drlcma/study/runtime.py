@@ -5,7 +5,7 @@ checkpoints.
   runs it (the paper's first); :func:`config_to_json` writes any of them,
   :func:`config_from_json` reads it back.
 - :func:`run_trial`: the steps of :func:`~mini_drlcma.finetune.run_method` with a wall
-  clock, a checkpoint at the switch and every ``checkpoint_every``
+  clock, a checkpoint at the switch and every :data:`CHECKPOINT_EVERY`
   generations, ``resume`` from it, and each CMA-ES generation played in
   lockstep (:func:`lockstep_score`), in worker processes when an ``executor``
   is given.
@@ -38,6 +38,8 @@ from ..variants.released_code import RELEASED_CODE, ReleasedCodeConfig, Released
 from ..finetune import TrialResult
 from .results import policy_arrays, policy_from_arrays, save_npz_atomic
 from ..variants.sep_cmaes import SepCMAES
+
+CHECKPOINT_EVERY = 10    # CMA-ES generations between checkpoints (with an output folder)
 
 VARIANTS = {"paper": (FinetuneConfig, Trial), "additions": (AdditionsConfig, AdditionsTrial),
             "released-code": (ReleasedCodeConfig, ReleasedCodeTrial),
@@ -122,11 +124,12 @@ def lockstep_score(trial: Trial, executor=None, chunks: int = 2):
 # --- one trial, with checkpoints ---------------------------------------------------
 
 def run_trial(cfg: FinetuneConfig, seed: int = 0, executor=None, trial: int = 0,
-              log=None, checkpoint=None, resume: bool = False, workers: int = 2) -> TrialResult:
+              log=None, checkpoint=None, resume: bool = False, workers: int = 2,
+              checkpoint_every: int = CHECKPOINT_EVERY) -> TrialResult:
     """DRL → switch → CMA-ES → test (:func:`~mini_drlcma.finetune.run_method`).
 
     With a ``checkpoint`` path, the trial's state is written there at the
-    switch and every ``cfg.checkpoint_every`` generations; with ``resume``
+    switch and every ``checkpoint_every`` generations; with ``resume``
     and an existing checkpoint, the trial continues from it (bit-identical
     results). A trial interrupted before the switch restarts from scratch. With an
     ``executor``, each generation is split into ``workers`` chunks of candidates.
@@ -137,10 +140,12 @@ def run_trial(cfg: FinetuneConfig, seed: int = 0, executor=None, trial: int = 0,
         start, switched = start - before, True
     else:
         t = make_trial(cfg, seed, trial, log)
-    return run_to_end(t, lockstep_score(t, executor, workers), checkpoint, start, switched)
+    return run_to_end(t, lockstep_score(t, executor, workers), checkpoint, start, switched,
+                      checkpoint_every)
 
 
-def run_to_end(t: Trial, score, checkpoint=None, start=None, switched=False) -> TrialResult:
+def run_to_end(t: Trial, score, checkpoint=None, start=None, switched=False,
+               checkpoint_every: int = CHECKPOINT_EVERY) -> TrialResult:
     """The steps of :func:`~mini_drlcma.finetune.run_method` with what is kept around
     them: a checkpoint at the switch and every ``checkpoint_every`` generations, each
     generation scored by ``score`` (lockstep), the wall clock since ``start``, CMA-ES's
@@ -150,7 +155,7 @@ def run_to_end(t: Trial, score, checkpoint=None, start=None, switched=False) -> 
 
     def save():
         if checkpoint is not None and t.es is not None \
-                and t.generation % t.cfg.checkpoint_every == 0:
+                and t.generation % checkpoint_every == 0:
             save_checkpoint(t, checkpoint, time.perf_counter() - start)
     if not switched:
         agent = t.make_agent()
