@@ -38,7 +38,7 @@ from .config import FinetuneConfig
 from .finetune import make_env
 from .study.cli import DamagedFile, Parser, at_least, env_id, out_folder, positive, read_json
 from .study.results import load_result, write_json_atomic
-from .study.runtime import PRESETS, checkpoint_generation, config_from_json
+from .study.runtime import PRESETS, checkpoint_generation, config_from_json, config_to_json
 
 RESULT_FILES = ("episodes.csv", "summary.json", "config.json")
 # The main job's budget (no --preset): half the paper's 2000 episodes, so that it finishes in
@@ -178,7 +178,8 @@ def prepare_out(out: str, cfg: FinetuneConfig, resume: bool) -> None:
         raise ValueError(f"--out {out} is a file, not a folder: choose another --out")
     config_path = os.path.join(out, "config.json")
     if os.path.exists(config_path):
-        same = read_json(config_path, required=("config",))["config"] == json.loads(cfg.to_json())
+        saved = read_json(config_path, required=("config",))["config"]
+        same = saved == json.loads(config_to_json(cfg))
         if not resume or not same:
             raise ValueError(f"{out} holds another run's files: pass --resume {out} to continue "
                              f"it, or choose another --out")
@@ -297,7 +298,7 @@ def main(argv=None) -> int:
     except (ValueError, TypeError, ModuleNotFoundError) as err:
         print(f"error: {err}", file=sys.stderr)
         return 2
-    record = {"config": json.loads(cfg.to_json()), "trials": args.trials, "seed": args.seed}
+    record = {"config": json.loads(config_to_json(cfg)), "trials": args.trials, "seed": args.seed}
     write_json_atomic(os.path.join(args.out, "config.json"), dict(record, wall_seconds=earlier))
     method = describe(cfg)
     where = f"dask cluster {args.dask}" if args.dask else f"{args.workers} workers"

@@ -2,8 +2,8 @@
 
 :class:`FinetuneConfig` holds every setting of a trial — the environment, the
 DRL learner's own config (``ddpg`` or ``dqn``), the switch and the CMA-ES
-phase; ``to_json``/``from_json`` carry it into worker processes,
-checkpoints and ``config.json``. A variant's configuration is a subclass
+phase (:mod:`mini_drlcma.study.runtime` writes it as JSON for worker processes,
+checkpoints and ``config.json``). A variant's configuration is a subclass
 that adds its own fields (:mod:`mini_drlcma.variants.additions`,
 :mod:`mini_drlcma.variants.released_code`, :mod:`mini_drlcma.variants.pixels`); its
 :attr:`variant` name, written into the JSON, says which it is.
@@ -11,8 +11,6 @@ that adds its own fields (:mod:`mini_drlcma.variants.additions`,
 
 from __future__ import annotations
 
-import dataclasses
-import json
 from dataclasses import dataclass
 from typing import ClassVar
 
@@ -49,17 +47,12 @@ class FinetuneConfig:
     """replay observations used to calibrate σ₀"""
     test_episodes: int = 100
     """greedy test episodes at the end"""
-    checkpoint_every: int = 10
-    """CMA-ES generations between checkpoints (with an output folder)"""
     cmaes_episodes: int | None = None
     """the CMA-ES phase's own budget, counted from the switch (None: what ``episodes``
     leaves after the DRL phase): for a DRL phase that ends at the agent's ``max_steps``"""
     cmaes_frames: int | None = None
     """the CMA-ES phase's budget in env steps (frames), as the paper counts it on Atari;
     when set, generations run while fewer frames are played, and no episode budget holds"""
-    test_stages: bool = False
-    """also test (``test_episodes`` each, same env seeds) the final DRL policy, θ* and
-    CMA-ES's final mean (and a variant's stages), into ``TrialResult.stage_tests``"""
     ddpg: DDPGConfig = DDPGConfig()
     """settings of the DDPG phase (its episodes field is ignored)"""
     dqn: DQNConfig = DQNConfig()
@@ -84,8 +77,8 @@ class FinetuneConfig:
                              f"layer), got {self.head_layers}")
         if self.popsize is not None and self.popsize < 2:
             raise ValueError(f"popsize must be at least 2 or None, got {self.popsize}")
-        if self.test_episodes < 1 or self.calibration_obs < 1 or self.checkpoint_every < 1:
-            raise ValueError("test_episodes, calibration_obs and checkpoint_every must be >= 1")
+        if self.test_episodes < 1 or self.calibration_obs < 1:
+            raise ValueError("test_episodes and calibration_obs must be >= 1")
         if self.cmaes_episodes is not None and self.cmaes_episodes < 0:
             raise ValueError(f"cmaes_episodes must be >= 0 or None, got {self.cmaes_episodes}")
         if self.cmaes_frames is not None and (self.cmaes_frames < 1
@@ -93,23 +86,3 @@ class FinetuneConfig:
             raise ValueError(f"cmaes_frames must be >= 1 or None, and cmaes_episodes None "
                              f"with it (one CMA-ES budget), got {self.cmaes_frames} and "
                              f"{self.cmaes_episodes}")
-
-    def to_json(self) -> str:
-        """The config as JSON, with its variant's name (for checkpoints, summaries and
-        worker processes)."""
-        return json.dumps({"variant": self.variant, **dataclasses.asdict(self)}, sort_keys=True)
-
-    @classmethod
-    def from_json(cls, text: str) -> "FinetuneConfig":
-        """Inverse of :meth:`to_json` for this class (``runtime.config_from_json`` picks the
-        class from the variant's name)."""
-        d = json.loads(text)
-        variant = d.pop("variant", cls.variant)
-        if variant != cls.variant:
-            raise ValueError(f"this JSON is a {variant!r} config, not {cls.variant!r}")
-        d["env_kwargs"] = tuple(tuple(kv) for kv in d["env_kwargs"])
-        for field in dataclasses.fields(cls):
-            if dataclasses.is_dataclass(field.default):   # ddpg, dqn: of the default's class
-                d[field.name] = type(field.default)(**{
-                    k: tuple(v) if isinstance(v, list) else v for k, v in d[field.name].items()})
-        return cls(**d)

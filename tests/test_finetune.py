@@ -14,7 +14,8 @@ from mini_drlcma.dqn import DQNConfig
 from mini_drlcma.config import FinetuneConfig
 from mini_drlcma.finetune import Trial, fitness
 from mini_drlcma.policy import Policy
-from mini_drlcma.study.runtime import load_checkpoint, lockstep_score, run_trial, save_checkpoint
+from mini_drlcma.study.runtime import (config_from_json, config_to_json, load_checkpoint, lockstep_score,
+                                      run_trial, save_checkpoint)
 from trial_steps import run_to_switch
 
 SMALL_DDPG = DDPGConfig(hidden=(8, 8), warmup_steps=100, batch_size=16)
@@ -100,7 +101,7 @@ def test_results_do_not_depend_on_workers():
 
 @pytest.mark.slow
 def test_resume_from_checkpoint_is_identical(tmp_path):
-    cfg = ddpg_cfg(episodes=3 + 4 * 6, checkpoint_every=1)
+    cfg = ddpg_cfg(episodes=3 + 4 * 6)
     full = run_trial(cfg, seed=3)
     ckpt = tmp_path / "c.npz"
     t = Trial(cfg, seed=3)  # interrupted after two generations
@@ -108,7 +109,7 @@ def test_resume_from_checkpoint_is_identical(tmp_path):
     t.run_generation()
     t.run_generation()
     save_checkpoint(t, ckpt, 0.0)
-    resumed = run_trial(cfg, seed=3, checkpoint=ckpt, resume=True)
+    resumed = run_trial(cfg, seed=3, checkpoint=ckpt, resume=True, checkpoint_every=1)
     assert resumed.returns == full.returns
     assert resumed.best_return == full.best_return and resumed.test_mean == full.test_mean
     with pytest.raises(ValueError, match="another configuration"):
@@ -136,7 +137,7 @@ def test_config_errors():
                      (dict(algo="dqn", head_layers=1), "head_layers")):
         with pytest.raises(ValueError, match=word):
             FinetuneConfig(**kw)
-    cfg = FinetuneConfig.from_json(ddpg_cfg().to_json())
+    cfg = config_from_json(config_to_json(ddpg_cfg()))
     assert cfg == ddpg_cfg()
 
 

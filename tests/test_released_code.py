@@ -14,7 +14,7 @@ from mini_drlcma.losses import huber
 from mini_drlcma.variants.released_code import (RELEASED_CODE, ReleasedCodeConfig, ReleasedCodeDDPG,
                                        ReleasedCodeDDPGConfig, ReleasedCodeTrial,
                                        broadcast_critic_loss, broadcast_td_targets)
-from mini_drlcma.study.runtime import PRESETS, config_from_json
+from mini_drlcma.study.runtime import PRESETS, config_from_json, config_to_json
 from trial_steps import run_to_switch
 
 SMALL = dict(hidden=(8, 8), batch_size=8, dtype="float64")
@@ -139,7 +139,7 @@ def test_buffer_topup_before_calibration():
 
 @pytest.mark.slow
 def test_preset_round_trips_through_config_json(tmp_path):
-    assert config_from_json(RELEASED_CODE.to_json()) == RELEASED_CODE
+    assert config_from_json(config_to_json(RELEASED_CODE)) == RELEASED_CODE
     assert PRESETS["released-code"] is RELEASED_CODE
     out = tmp_path / "run"
     args = ["--preset", "released-code", "--episodes", "2", "--switch-episode", "2",
@@ -170,7 +170,7 @@ def test_released_options_off_are_the_paper_bit_for_bit():
 
 def test_switch_at_the_start_of_episode_50_plays_49_drl_episodes_of_2001():
     trial = small_trial(switch_at_episode_start=True)        # switch_episode 5, 40 episodes
-    assert trial.result.phases.count("drl") == 4 and trial.budget() == 41
+    assert trial.result.phases.count("drl") == 4 and trial.budget == 41
 
 
 def test_keras_hidden_biases_are_drawn_within_the_fan_in_bound():

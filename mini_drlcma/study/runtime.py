@@ -2,9 +2,10 @@
 checkpoints.
 
 - :data:`VARIANTS`: each configuration class and the :class:`Trial` class that
-  runs it (the paper's first); :func:`config_from_json` reads any of them.
-- :func:`run_trial`: :func:`~mini_drlcma.finetune.run_method` with a wall
-  clock, a checkpoint at the switch and every ``checkpoint_every``
+  runs it (the paper's first); :func:`config_to_json` writes any of them,
+  :func:`config_from_json` reads it back.
+- :func:`run_trial`: the steps of :func:`~mini_drlcma.finetune.run_method` with a wall
+  clock, a checkpoint at the switch and every :data:`CHECKPOINT_EVERY`
   generations, ``resume`` from it, and each CMA-ES generation played in
   lockstep (:func:`lockstep_score`), in worker processes when an ``executor``
   is given.
@@ -17,6 +18,7 @@ checkpoints.
 from __future__ import annotations
 
 import atexit
+import dataclasses
 import hashlib
 import json
 import os
@@ -28,7 +30,7 @@ from .. import check_minatar
 from ..variants.additions import AdditionsConfig, AdditionsTrial
 from ..cmaes import CMAES
 from ..config import FinetuneConfig
-from ..finetune import Trial, make_env, run_method
+from ..finetune import Trial, make_env
 from .cli import DamagedFile
 from .lockstep import lockstep_episodes
 from ..variants.pixels import MINATAR_BREAKOUT, PixelConfig, PixelTrial
@@ -38,17 +40,32 @@ from ..finetune import TrialResult
 from .results import policy_arrays, policy_from_arrays, save_npz_atomic
 from ..variants.sep_cmaes import SepCMAES
 
+CHECKPOINT_EVERY = 10    # CMA-ES generations between checkpoints (with an output folder)
+
 VARIANTS = {"paper": (FinetuneConfig, Trial), "additions": (AdditionsConfig, AdditionsTrial),
             "released-code": (ReleasedCodeConfig, ReleasedCodeTrial),
             "pixels": (PixelConfig, PixelTrial)}
 
 
+def config_to_json(cfg: FinetuneConfig) -> str:
+    """The config as JSON, with its variant's name (for checkpoints, summaries and
+    worker processes)."""
+    return json.dumps({"variant": cfg.variant, **dataclasses.asdict(cfg)}, sort_keys=True)
+
+
 def config_from_json(text: str) -> FinetuneConfig:
-    """The configuration written by ``to_json``, of whichever variant it is."""
-    variant = json.loads(text).get("variant", "paper")
+    """The configuration written by :func:`config_to_json`, of whichever variant it is."""
+    d = json.loads(text)
+    variant = d.pop("variant", "paper")
     if variant not in VARIANTS:
         raise ValueError(f"unknown variant {variant!r} (known: {', '.join(VARIANTS)})")
-    return VARIANTS[variant][0].from_json(text)
+    cls = VARIANTS[variant][0]
+    d["env_kwargs"] = tuple(tuple(kv) for kv in d["env_kwargs"])
+    for field in dataclasses.fields(cls):
+        if dataclasses.is_dataclass(field.default):   # ddpg, dqn: of the default's class
+            d[field.name] = type(field.default)(**{
+                k: tuple(v) if isinstance(v, list) else v for k, v in d[field.name].items()})
+    return cls(**d)
 
 
 def make_trial(cfg: FinetuneConfig, seed: int = 0, trial: int = 0, log=None) -> Trial:
@@ -85,7 +102,7 @@ def lockstep_score(trial: Trial, executor=None, chunks: int = 2):
     (:mod:`mini_drlcma.study.lockstep`), in this process, or with an ``executor`` split into
     ``chunks`` chunks of candidates, one per worker (the same numbers: each episode's
     arithmetic does not depend on the others). An error names the candidates of its chunk."""
-    cfg_json = trial.cfg.to_json()
+    cfg_json = config_to_json(trial.cfg)
 
     def score(X, seeds):
         if executor is None:
@@ -108,35 +125,49 @@ def lockstep_score(trial: Trial, executor=None, chunks: int = 2):
 # --- one trial, with checkpoints ---------------------------------------------------
 
 def run_trial(cfg: FinetuneConfig, seed: int = 0, executor=None, trial: int = 0,
-              log=None, checkpoint=None, resume: bool = False, workers: int = 2) -> TrialResult:
+              log=None, checkpoint=None, resume: bool = False, workers: int = 2,
+              checkpoint_every: int = CHECKPOINT_EVERY) -> TrialResult:
     """DRL → switch → CMA-ES → test (:func:`~mini_drlcma.finetune.run_method`).
 
     With a ``checkpoint`` path, the trial's state is written there at the
-    switch and every ``cfg.checkpoint_every`` generations; with ``resume``
+    switch and every ``checkpoint_every`` generations; with ``resume``
     and an existing checkpoint, the trial continues from it (bit-identical
     results). A trial interrupted before the switch restarts from scratch. With an
     ``executor``, each generation is split into ``workers`` chunks of candidates.
     """
-    start = time.perf_counter()
+    start, switched = time.perf_counter(), False
     if resume and checkpoint is not None and os.path.exists(checkpoint):
         t, before = load_checkpoint(checkpoint, cfg, log)
-        start -= before
+        start, switched = start - before, True
     else:
         t = make_trial(cfg, seed, trial, log)
-    return run_to_end(t, lockstep_score(t, executor, workers), checkpoint, start)
+    return run_to_end(t, lockstep_score(t, executor, workers), checkpoint, start, switched,
+                      checkpoint_every)
 
 
-def run_to_end(t: Trial, score, checkpoint=None, start=None, agent=None) -> TrialResult:
-    """:func:`~mini_drlcma.finetune.run_method` with what is kept around it: a checkpoint
-    at the switch and every ``checkpoint_every`` generations, the wall clock since
-    ``start``, CMA-ES's digest. ``agent``: a learner to go on with (a branch's)."""
+def run_to_end(t: Trial, score, checkpoint=None, start=None, switched=False,
+               checkpoint_every: int = CHECKPOINT_EVERY) -> TrialResult:
+    """The steps of :func:`~mini_drlcma.finetune.run_method` with what is kept around
+    them: a checkpoint at the switch and every ``checkpoint_every`` generations, each
+    generation scored by ``score`` (lockstep), the wall clock since ``start``, CMA-ES's
+    digest. A trial that has ``switched`` already (restored from a checkpoint, or a
+    branch) goes on with CMA-ES."""
     start = time.perf_counter() if start is None else start
 
-    def save(now):
-        if checkpoint is not None and now.es is not None \
-                and now.generation % now.cfg.checkpoint_every == 0:
-            save_checkpoint(now, checkpoint, time.perf_counter() - start)
-    result = run_method(t, score, save, agent)
+    def save():
+        if checkpoint is not None and t.es is not None \
+                and t.generation % checkpoint_every == 0:
+            save_checkpoint(t, checkpoint, time.perf_counter() - start)
+    if not switched:
+        agent = t.make_agent()
+        t.drl_phase(agent)           # 1.
+        t.switch(agent)              # 2.
+        save()
+    while t.generation_fits():       # 3.
+        t.run_generation(score)
+        save()
+    t.test()                         # 4.
+    result = t.result
     result.wall_seconds = time.perf_counter() - start
     if t.es is not None:
         result.cmaes_sha256 = cmaes_digest(t.es)
@@ -159,7 +190,7 @@ def cmaes_state(es: CMAES) -> dict:
     """All of CMA-ES's changing state as arrays and plain numbers/strings (no pickle needed)."""
     d = {k: getattr(es, k).copy() for k in CMAES_ARRAYS if getattr(es, k) is not None}
     d.update(sigma=es.sigma, generation=es.generation, evaluations=es.evaluations,
-             diagonal=es.diagonal, eigen_generation=es.eigen_generation, best_f=es.best_f,
+             diagonal=isinstance(es, SepCMAES), eigen_generation=es.eigen_generation, best_f=es.best_f,
              popsize=es.popsize, f_history=np.array(es.f_history),
              options=json.dumps(es.options), rng_state=json.dumps(es.rng.bit_generator.state))
     if es._asked is not None:
@@ -191,8 +222,8 @@ def save_checkpoint(t: Trial, path, wall_seconds: float) -> None:
     arrays = {f"policy/{k}": v for k, v in policy_arrays(t.policy).items()}
     arrays.update({f"best/{k}": v for k, v in policy_arrays(res.best_policy).items()})
     arrays.update({f"es/{k}": v for k, v in cmaes_state(t.es).items()})
-    arrays.update(config=t.cfg.to_json(), seed=t.seed, trial=t.trial,
-                  generation=t.generation, returns=np.array(res.returns),
+    arrays.update(config=config_to_json(t.cfg), seed=t.seed, trial=t.trial,
+                  generation=t.generation, budget=t.budget, returns=np.array(res.returns),
                   phases=np.array(res.phases), best_return=res.best_return,
                   switch_return=res.switch_return,
                   sigma0=res.sigma0, wall_seconds=wall_seconds,
@@ -225,13 +256,13 @@ def load_checkpoint(path, cfg: FinetuneConfig, log=None) -> tuple:
     except Exception as err:
         raise DamagedFile(f"{path}: not a readable checkpoint ({type(err).__name__}: "
                           f"{err})") from None
-    if saved_cfg != cfg.to_json():
+    if saved_cfg != config_to_json(cfg):
         raise ValueError(f"checkpoint {path} was written by a run with another configuration")
     t = make_trial(cfg, int(data["seed"]), int(data["trial"]), log)
     part = lambda prefix: {k[len(prefix):]: v for k, v in data.items() if k.startswith(prefix)}  # noqa: E731
     t.policy = policy_from_arrays(part("policy/"))
     t.es = cmaes_from_state(part("es/"))
-    t.generation, t.switched = int(data["generation"]), True
+    t.generation, t.budget = int(data["generation"]), int(data["budget"])
     res = t.result
     res.returns, res.phases = data["returns"].tolist(), data["phases"].tolist()
     res.best_return, res.sigma0 = float(data["best_return"]), float(data["sigma0"])

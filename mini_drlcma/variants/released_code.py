@@ -2,30 +2,31 @@
 
 The authors' code is ``timdebruin/drl-gradient-free-finetuning`` (TensorFlow 1,
 GPL-3.0); ``docs/released_code.md`` lists each behaviour with its file and
-line. Here each behaviour is one override of a step of the paper's classes,
+line. :class:`ReleasedCodeDDPG` overrides DDPG's two steps whole (the update and
+the episode, copies of the paper's with the behaviours below marked by row) and
+:class:`ReleasedCodeTrial` the steps of the switch; each behaviour is
 switched by one field (all off by default, so that each can be tried alone;
 :data:`RELEASED_CODE` turns them all on, ``--preset released-code``):
 
 ====  ======================================================  ==========================
 row   behaviour                                               override
 ====  ======================================================  ==========================
-1     (B, B) TD target: y_ij = r_j + γ(1 − T_j) Q⁻_i          ``ReleasedCodeDDPG.target``,
-                                                              ``.critic_loss``
+1     (B, B) TD target: y_ij = r_j + γ(1 − T_j) Q⁻_i          ``ReleasedCodeDDPG.update``
 2     no critic L2 in effect                                  ``critic_l2=0`` (a DDPG field)
-3     rewards divided by the largest |r| at the first update  ``ReleasedCodeDDPG.target``
-4     one update every 4 env steps                            ``.should_update``
-5     no random warm-up; updates from the second episode      ``warmup_steps=0``, ``.should_update``
-6     1 % uniform random actions during DRL                   ``.explore``
+3     rewards divided by the largest |r| at the first update  ``ReleasedCodeDDPG.update``
+4     one update every 4 env steps                            ``.run_episode``
+5     no random warm-up; updates from the second episode      ``warmup_steps=0``, ``.run_episode``
+6     1 % uniform random actions during DRL                   ``.run_episode`` (``.explore``)
 7     initial parameter-noise σ = 0.2                         ``sigma_init`` (a DDPG field)
 8     buffer topped up with θ*, σ₀ loop from 0.1,             ``ReleasedCodeTrial.freeze_encoder``,
       CMA-ES at the loop's last perturbation                  ``.initial_distribution``
 10    CMA-ES alone from x0 = 0 with σ₀ = ε₀                   ``.initial_distribution``
 11    101-step episodes                                       ``env_kwargs``
-13    the switch at the start of episode 50: 49 DRL           ``ReleasedCodeTrial.drl_phase``,
-      episodes, 2001 in all                                   ``.budget``
+13    the switch at the start of episode 50: 49 DRL           ``ReleasedCodeTrial.drl_length``,
+      episodes, 2001 in all                                   ``.episode_budget``
 14    hidden biases drawn as the kernels are (Keras's         ``ReleasedCodeDDPG.__init__``
       VarianceScaling(1/3, fan_in, uniform))
-15    σ's distance on fresh observations: 4 batches of 128,   ``ReleasedCodeDDPG.noise_distance``,
+15    σ's distance on fresh observations: 4 batches of 128,   ``ReleasedCodeDDPG.run_episode``,
       averaged; σ₀'s loop up to 20,000 iterations             ``.initial_distribution``
 ====  ======================================================  ==========================
 """
@@ -38,11 +39,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from .additions import AdditionsConfig, AdditionsTrial
-from ..ddpg import DDPG, DDPGConfig, td_targets
+from ..ddpg import DDPG, DDPGConfig, _check_finite, actor_gradient, soft_update, td_targets
 from ..learner import episode_seed
 from ..losses import huber
 from ..mlp import flatten
-from ..param_noise import Calibration, calibrate_sigma, ddpg_distance, head_distance, perturb
+from ..param_noise import AdaptiveSigma, ddpg_distance, head_distance, perturb
+from ..optim import clip_flat_by_norm
 from ..policy import scale_action
 
 TD_TARGETS = ("per-sample", "broadcast")
@@ -119,25 +121,54 @@ class ReleasedCodeDDPG(DDPG):
                     params.views[f"b{i}"][...] = rng.uniform(-bound, bound, width)
                 target.vector[...] = params.vector
 
-    def target(self, b, q_next):
-        cfg = self.cfg
+    def update(self) -> tuple:
+        """:meth:`DDPG.update <mini_drlcma.ddpg.DDPG.update>` with the released code's
+        target: rewards scaled (row 3) and, with ``td_target="broadcast"``, the (B, B)
+        target and its loss over B² pairs (row 1). The rest is the paper's step."""
+        cfg, actor_net, critic_net = self.cfg, self.actor_net, self.critic_net
+        b = self.buffer.sample(cfg.batch_size, self.rng)
+        next_a = actor_net.predict(self.actor_target.views, b.next_obs)
+        q_next = critic_net.predict(self.critic_target.views, np.hstack([b.next_obs, next_a]))
         if self.reward_scale is None:   # row 3: the largest |r| so far, once
             self.reward_scale = float(np.abs(self.buffer.rewards[:len(self.buffer)]).max()) or 1.0
         form = broadcast_td_targets if cfg.td_target == "broadcast" else td_targets   # row 1
-        return form(b.rewards / self.reward_scale, b.terminated, cfg.gamma, q_next)
+        y = form(b.rewards / self.reward_scale, b.terminated, cfg.gamma, q_next[:, 0])
+        q, cache = critic_net.forward(self.critic.views, np.hstack([b.obs, b.actions]))
+        loss_q, dq = broadcast_critic_loss(q[:, 0], y) if y.ndim == 2 else huber(q[:, 0], y)
+        _check_finite("critic", loss_q, self.history.updates + 1)
+        grads, _ = critic_net.backward(self.critic.views, cache, dq[:, None])
+        weights = self.critic.vector * self.critic.weight_mask
+        loss_l2 = cfg.critic_l2 * float(np.dot(weights, weights))
+        grad = self.critic.flat(grads) + (2 * cfg.critic_l2) * weights
+        self.critic_opt.step(self.critic.vector, clip_flat_by_norm(grad, self.critic, cfg.clip_norm))
+        loss_pi, grads = actor_gradient(actor_net, critic_net, self.actor.views,
+                                        self.critic.views, b.obs)
+        _check_finite("actor", loss_pi, self.history.updates + 1)
+        self.actor_opt.step(self.actor.vector,
+                            clip_flat_by_norm(self.actor.flat(grads), self.actor, cfg.clip_norm))
+        soft_update(self.actor_target, self.actor, cfg.tau)
+        soft_update(self.critic_target, self.critic, cfg.tau)
+        self.history.updates += 1
+        return loss_q + loss_l2, loss_pi
 
-    def critic_loss(self, q, y):
-        return broadcast_critic_loss(q, y) if y.ndim == 2 else super().critic_loss(q, y)
-
-    def should_update(self) -> bool:
-        history, cfg = self.history, self.cfg
-        return (super().should_update() and len(history.returns) >= cfg.update_after_episodes
-                and history.steps % cfg.train_every == 0)             # rows 4 and 5
+    def explore(self, actor_params, obs) -> np.ndarray:
+        """The training action: uniform in warm-up, 1 % uniform after it (row 6), else the
+        actor ``actor_params``'s."""
+        cfg = self.cfg
+        if self.history.steps < cfg.warmup_steps or (
+                cfg.epsilon_floor > 0 and self.rng.random() < cfg.epsilon_floor):
+            return self.rng.uniform(-1.0, 1.0, self.n_act)
+        return self.actor_net.predict(actor_params, np.asarray(obs, cfg.dtype))
 
     def noise_distance(self) -> float:
-        cfg = self.cfg                                                  # row 15
+        """Row 15: eq. 2's d, the mean over ``distance_batches`` fresh replay batches of one
+        fresh perturbation's RMS action change (1 batch: the paper's)."""
+        cfg = self.cfg
         if cfg.distance_batches == 1:
-            return super().noise_distance()
+            obs = self.buffer.sample(cfg.distance_batch, self.rng).obs
+            fresh = perturb(self.actor.views, self.adaptive_sigma.sigma, self.rng)
+            return ddpg_distance(self.actor_net.predict(self.actor.views, obs),
+                                 self.actor_net.predict(fresh, obs))
         fresh = perturb(self.actor.views, self.adaptive_sigma.sigma, self.rng)
         distances = []
         for _ in range(cfg.distance_batches):                           # fresh observations
@@ -146,20 +177,47 @@ class ReleasedCodeDDPG(DDPG):
                                            self.actor_net.predict(fresh, obs)))
         return float(np.mean(distances))
 
-    def explore(self, actor_params, obs):
-        cfg = self.cfg                                                  # row 6
-        if not self.in_warmup() and cfg.epsilon_floor > 0 and self.rng.random() < cfg.epsilon_floor:
-            return self.rng.uniform(-1.0, 1.0, self.n_act)
-        return super().explore(actor_params, obs)
+    def run_episode(self, seed=None):
+        """:meth:`DDPG.run_episode <mini_drlcma.ddpg.DDPG.run_episode>` with the released
+        code's ε floor (row 6, :meth:`explore`), update schedule (rows 4 and 5) and
+        distance (row 15, :meth:`noise_distance`)."""
+        cfg, history, sigma = self.cfg, self.history, self.adaptive_sigma
+        counts = history.steps >= cfg.warmup_steps
+        noisy = perturb(self.actor.views, sigma.sigma, self.rng)
+        obs, _ = self.env.reset(seed=seed)
+        total, done = 0.0, False
+        while not done:
+            if self.out_of_steps():
+                return None
+            a = self.explore(noisy, obs)                                       # row 6
+            next_obs, r, terminated, truncated, _ = self.env.step(scale_action(a, *self.action_scale))
+            self.buffer.add(obs, a, r, next_obs, terminated)
+            history.steps += 1
+            total += float(r)
+            if (history.steps > cfg.warmup_steps and len(self.buffer) >= cfg.batch_size
+                    and len(history.returns) >= cfg.update_after_episodes
+                    and history.steps % cfg.train_every == 0):                 # rows 4 and 5
+                self.update()
+            obs, done = next_obs, terminated or truncated
+        history.returns.append(total)
+        history.sigmas.append(sigma.sigma if counts else 0.0)
+        if counts:
+            history.keep_if_best(total, lambda: self.policy(noisy))
+        d = self.noise_distance()                                              # row 15
+        history.distances.append(d)
+        if counts:
+            sigma.update(d)
+        return total
 
 
 def calibrate_on_fresh_batches(policy, buffer, delta, rng, sigma, batches, batch_size,
-                               max_steps, alpha=1.01, window=10, min_moves=4) -> Calibration:
+                               max_steps, alpha=1.01, window=10, min_moves=4) -> tuple:
     """Row 15: the eq. 2 loop of :func:`~mini_drlcma.param_noise.calibrate_sigma` as the
     authors' ``adjust_sigma_to_match_epsilon`` runs it (``ddpg_policy.py`` 411–432): each
     iteration one perturbation of the head, its distance averaged over ``batches`` fresh
     replay batches of ``batch_size``; σ ← α σ if that mean is below δ, else σ / α; until
-    the last ``window`` moves hold ``min_moves`` of each, or ``max_steps``."""
+    the last ``window`` moves hold ``min_moves`` of each, or ``max_steps``. Returns
+    (σ, the last perturbed head) (row 8: CMA-ES may start there)."""
     moves = []
     for _ in range(max_steps):
         noisy = perturb(policy.head_params, sigma, rng)
@@ -173,7 +231,26 @@ def calibrate_on_fresh_batches(policy, buffer, delta, rng, sigma, batches, batch
         recent = moves[-window:]
         if len(recent) == window and sum(recent) >= min_moves and window - sum(recent) >= min_moves:
             break
-    return Calibration(sigma, noisy)
+    return sigma, noisy
+
+
+def calibrate_keeping_last(policy, observations, delta, rng, sigma, alpha=1.01, max_steps=3000,
+                           window=10, min_moves=4) -> tuple:
+    """:func:`~mini_drlcma.param_noise.calibrate_sigma` on a fixed set of ``observations``,
+    returning (σ, the loop's last perturbed head θ_a + σ_prev ξ) (row 8: the authors'
+    CMA-ES starts there)."""
+    adaptive = AdaptiveSigma(sigma, delta, alpha)
+    features = policy.features(np.asarray(observations, dtype=policy.dtype))
+    moves = []
+    for _ in range(max_steps):
+        noisy = perturb(policy.head_params, adaptive.sigma, rng)
+        d = head_distance(policy, features, noisy, policy.discrete)
+        moves.append(d <= delta)
+        adaptive.update(d)
+        recent = moves[-window:]
+        if len(recent) == window and sum(recent) >= min_moves and window - sum(recent) >= min_moves:
+            break
+    return adaptive.sigma, noisy
 
 
 def top_up(agent: DDPG, actor_params: dict, size: int, seed_rng) -> int:
@@ -255,8 +332,8 @@ class ReleasedCodeTrial(AdditionsTrial):
     def drl_length(self) -> int:
         return max(0, super().drl_length() - self.cfg.switch_at_episode_start)   # row 13
 
-    def budget(self) -> int:
-        return super().budget() + (1 if self.cfg.switch_at_episode_start else 0)   # row 13
+    def episode_budget(self) -> int:
+        return super().episode_budget() + (1 if self.cfg.switch_at_episode_start else 0)  # row 13
 
     def freeze_encoder(self, policy, agent):
         if self.cfg.buffer_topup:   # row 8: top the buffer up with θ* first
@@ -269,15 +346,15 @@ class ReleasedCodeTrial(AdditionsTrial):
         if len(self.result.returns) == 0 and cfg.cmaes_alone_start == "zero":   # row 10
             return np.zeros_like(x0, dtype=np.float64), cfg.exploration
         if cfg.calibration_batches and len(agent.buffer) > 0:                  # row 15
-            calibration = calibrate_on_fresh_batches(
+            sigma, last = calibrate_on_fresh_batches(
                 self.policy, agent.buffer, cfg.exploration, self.rng, cfg.calibration_sigma,
                 cfg.calibration_batches, 128, cfg.calibration_steps)
         else:
-            calibration = calibrate_sigma(self.policy, self.calibration_observations(agent),
-                                          cfg.exploration, self.rng, sigma=cfg.calibration_sigma)
+            sigma, last = calibrate_keeping_last(self.policy, self.calibration_observations(agent),
+                                                 cfg.exploration, self.rng, cfg.calibration_sigma)
         if cfg.cmaes_x0 == "perturbation":                                      # row 8
-            x0 = flatten(calibration.last_perturbation)
-        return x0, cfg.sigma0 or calibration.sigma
+            x0 = flatten(last)
+        return x0, cfg.sigma0 or sigma
 
 
 def with_released_options(cfg, ddpg: dict | None = None, **fields) -> ReleasedCodeConfig:
