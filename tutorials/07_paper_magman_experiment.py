@@ -43,6 +43,7 @@ import mini_drlcma  # noqa: F401  (first: pins the CPU kernels before NumPy load
 import json
 import math
 import os
+import sys
 import time
 from dataclasses import replace
 
@@ -322,6 +323,7 @@ def main():
         parser.error(f"--replot: no folder {args.out} (give the --out of an earlier run)")
     if args.lab:
         args.episodes, args.switch, args.exploration = LAB_EPISODES, [50], [0.5]
+        args.trials = args.trials if "--trials" in sys.argv else 2
         args.arms = args.arms or ["fine-tuned", "ddpg-alone"]
     if args.fast:
         args.trials, args.episodes = min(args.trials, 2), 40

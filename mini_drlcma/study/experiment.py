@@ -145,9 +145,13 @@ def stop_workers(pool: ProcessPoolExecutor) -> None:
 
 
 def stop_workers_and_exit(pool: ProcessPoolExecutor) -> None:
-    """A trial worker's SIGTERM handler: end its candidate workers, then itself."""
-    stop_workers(pool)
-    for process in multiprocessing.active_children():
+    """A trial worker's SIGTERM handler: end its candidate workers, then itself. (Not
+    ``pool.shutdown``: the handler may run inside ``pool.submit``, which holds the lock
+    that ``shutdown`` takes.)"""
+    processes = list((getattr(pool, "_processes", None) or {}).values())
+    for process in processes:
+        process.terminate()
+    for process in processes:
         process.join(timeout=2)
     os._exit(143)
 
