@@ -111,7 +111,7 @@ def report(rows, fast=False) -> list:
         diff = [r["max_return"] - ddpg[r["trial"]] for r in cell_rows]
         finite_theta = all(math.isfinite(v) for v in theta) and cell != "DDPG alone"
         gain = mean_ci(np.subtract(best, theta)) if finite_theta else "-"
-        print(f"{cell:<36} {mean_ci(best):>32} "
+        print(f"{cell:<36} {mean_ci(best, signed=False):>32} "
               f"{(f'{np.mean(theta):+.4f}' if finite_theta else '-'):>13} {gain:>32} "
               f"{(mean_ci(diff) if cell != 'DDPG alone' else '-'):>32}")
         lo, hi = bootstrap_ci(np.array(diff), np.random.default_rng(0)) if len(diff) > 1 else (0, 0)
