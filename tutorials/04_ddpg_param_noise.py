@@ -7,12 +7,13 @@ per episode next to the return, and keep θ*, the perturbed parameters of
 the best episode.
 
 Paper: [dB20] secs. 4.2–4.3; supplement settings (DDPGConfig defaults).
-Runtime: ~8 s for 50 episodes (``--fast``: 5 episodes, ~1 s). Output to
-expect: σ drifting around a few hundredths while d hovers around 0.2–0.3
-(mean 0.265 here); the best training return around −1.1 after 50 episodes
-(−1.1104 here, float32: the DRL phase of the main job's trial 0, the same
-seed streams); with matplotlib, ``runs/tutorials/ddpg_noise.png``.
-The script checks that σ moved by α or 1/α after every episode (eq. 2).
+Output to expect: σ drifting around a few hundredths while d hovers around
+0.2–0.3 (mean 0.261); the best training return −1.0895 after 50 episodes
+(float32: the DRL phase of the main job's trial 0, the same seed streams),
+compared with that documented value; with matplotlib,
+``runs/tutorials/ddpg_noise.png``. The script checks that σ moved by α or
+1/α after every episode (eq. 2). Runtime and the CPU it was measured on:
+docs/results.md, "The tutorials' numbers" (``--fast``: 5 episodes, seconds).
 """
 
 import mini_drlcma  # noqa: F401  (first: pins the CPU kernels before NumPy loads)
@@ -23,7 +24,7 @@ import numpy as np
 
 from mini_drlcma.ddpg import DDPGConfig, train_ddpg
 from mini_drlcma.evaluate import evaluate
-from mini_drlcma.study.cli import Parser, out_folder
+from mini_drlcma.study.cli import Parser, compare_with_documented, out_folder
 
 def plot(history, delta, path):
     import matplotlib
@@ -59,6 +60,8 @@ if __name__ == "__main__":
             print(f"{i:>7} {r:>8.3f} {s:>8.4f} {d:>9.3f}")
     print(f"{history.updates} gradient updates in {history.steps} env steps")
     print(f"best training return (θ*): {history.best_return:.4f}")
+    if not fast:
+        compare_with_documented("θ*'s training return", history.best_return, -1.0895)
     final = evaluate(env, policy.act, episodes=5)
     best = evaluate(env, history.best_policy.act, episodes=5)
     print(f"greedy test: final actor {final.mean:.4f}, θ* {best.mean:.4f}")

@@ -6,12 +6,14 @@ CMA-ES's first samples move the actions by ε₀ = 0.5 (eq. 2 loop), and let
 CMA-ES fine-tune all actor parameters on the undiscounted return. A
 before/after test table shows what the gradient-free phase added.
 
-Paper: [dB20] sec. 4.4 and sec. 5 (Magman). Runtime: ~40 s for 1000
-episodes (``--fast``: a 16×16 actor, ~2 s). Output to expect: the test return of θ*
-(−1.1104 here, float32, as tutorial 4's at the same seed) and of the
-fine-tuned policy (better: −0.8761 here after 1000 episodes), and ``runs/tutorials/tutorial6_curve.png`` when matplotlib is
-installed. The script checks that fine-tuning never ends below θ* (the best
-policy seen includes θ* itself).
+Paper: [dB20] sec. 4.4 and sec. 5 (Magman). Output to expect: the test
+return of θ* (−1.0895, float32, as tutorial 4's at the same seed) and of the
+fine-tuned policy (better: −0.9455 after 1000 episodes), each compared with
+these documented values, and ``runs/tutorials/tutorial6_curve.png`` when
+matplotlib is installed: every episode's return, θ*'s, the best so far and
+the switch. The script checks that fine-tuning never ends below θ* (the best
+policy seen includes θ* itself). Runtime and the CPU it was measured on:
+docs/results.md, "The tutorials' numbers".
 """
 
 import mini_drlcma  # noqa: F401  (first: pins the CPU kernels before NumPy loads)
@@ -24,9 +26,10 @@ from mini_drlcma.ddpg import DDPGConfig
 from mini_drlcma.evaluate import evaluate
 from mini_drlcma.config import FinetuneConfig
 from mini_drlcma.finetune import Trial
-from mini_drlcma.study.cli import Parser, out_folder
+from mini_drlcma.study.cli import Parser, compare_with_documented, out_folder
 
 if __name__ == "__main__":
+    DOCUMENTED_THETA_STAR, DOCUMENTED_FINE_TUNED = -1.0895, -0.9455
     parser = Parser(description=__doc__)
     parser.add_argument("--fast", action="store_true",
                         help="a 16x16 actor, 120 episodes of 0.4 s: seconds, to check the "
@@ -65,17 +68,25 @@ if __name__ == "__main__":
     print(f"{'after CMA-ES fine-tuning':<28} {after.mean:>18.4f} ± {after.std:.4f}")
     if fast:
         print("fast mode: 0.4 s episodes and a 16x16 actor; these returns compare with nothing")
+    else:
+        compare_with_documented("θ*'s test return", before.mean, DOCUMENTED_THETA_STAR)
+        compare_with_documented("the fine-tuned policy's", after.mean, DOCUMENTED_FINE_TUNED)
     assert after.mean >= before.mean - 1e-9, "the fine-tuned policy tests below θ*"
     try:
         import matplotlib
         matplotlib.use("Agg")
         import matplotlib.pyplot as plt
         r = np.array(trial.result.returns)
-        plt.plot(r, lw=0.5, label="episode return")
-        plt.axvline(cfg.switch_episode, color="gray", ls="--", label="switch to CMA-ES")
+        episodes = np.arange(1, len(r) + 1)
+        plt.plot(episodes, r, lw=0.5, color="0.6", label="episode return")
+        plt.plot(episodes, np.maximum.accumulate(r), color="C0", label="best so far")
+        plt.axhline(trial.result.switch_return, color="C1", ls=":",
+                    label=f"θ* at the switch ({trial.result.switch_return:.4f})")
+        plt.axvline(cfg.switch_episode, color="k", ls="--", lw=1, label="switch to CMA-ES")
+        plt.ylim(max(r.min(), 2 * trial.result.switch_return - r.max()) - 0.05, r.max() + 0.05)
         plt.xlabel("episode")
         plt.ylabel("undiscounted return")
-        plt.legend()
+        plt.legend(loc="lower right")
         os.makedirs(args.out, exist_ok=True)
         path = os.path.join(args.out, "tutorial6_curve.png")
         plt.savefig(path, dpi=100)

@@ -33,6 +33,14 @@ With ``--head-layers 1`` (not in the paper) the CMA-ES arms tune only the
 actor's last layer (260 parameters). ``--switch 50 200`` runs one fine-tuned
 arm per switch episode, ``--exploration 0.5`` keeps only that σ_a0.
 
+``--lab`` is the experiment at lab scale: DDPG alone against DDPG(50) →
+CMA-ES(σ_a0 = 0.5), 300 episodes, 2 trials (minutes). It shows the ordering
+of the paper preset's full run (DDPG alone well above the fine-tuned arm,
+asserted); it cannot show the 2000-episode maxima, nor CMA-ES alone. A class
+pools its runs: each student ``--lab --seed 2k --out DIR`` (seeds 2k and
+2k + 1), then ``--pool DIR1 DIR2 ...`` prints one table over all seeds, the
+differences paired by seed, and draws the figures.
+
 Runtime on 2 cores: DDPG alone is the slow arm (200,000 updates per trial
 with ``paper``, a quarter of them with ``released-code``); the measured wall
 times are in ``docs/results.md``. ``--fast`` (a 16×16 actor, 40 short

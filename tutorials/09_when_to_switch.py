@@ -21,7 +21,15 @@ figures ``switch_fig3.png`` (mean return per episode, one line per switch),
     python tutorials/09_when_to_switch.py --trials 10 --out runs/switch   # about an hour here
     python tutorials/09_when_to_switch.py --replot --out runs/switch      # table and figures again
     python tutorials/09_when_to_switch.py --fast                          # seconds (the tests)
+    python tutorials/09_when_to_switch.py --lab --seed 0                  # minutes: a lab
     python tutorials/09_when_to_switch.py --preset released-code --trials 10   # the authors' code
+
+``--lab``: per seed one DDPG run of 400 episodes, switched at 50 and at 200
+(ε₀ 0.5, all parameters), 2 seeds. It shows the early against the late
+switch from the same run: the later switch starts from a better θ* and
+ends higher (asserted), both below DDPG alone at this budget. It cannot show
+whether fine-tuning a *converged* DDPG helps (the study's switch at 1000):
+that needs the full run.
 """
 
 import mini_drlcma  # noqa: F401  (first: pins the CPU kernels before NumPy loads)

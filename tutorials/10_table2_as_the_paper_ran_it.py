@@ -30,6 +30,16 @@ test gains over θ*).
     python tutorials/10_table2_as_the_paper_ran_it.py --seed 2 --trials 2 --out runs/table2_more   # seeds 2, 3
     python tutorials/10_table2_as_the_paper_ran_it.py --table runs/table2/cells.csv runs/table2_more/cells.csv --out runs/table2_all
     python tutorials/10_table2_as_the_paper_ran_it.py --fast                # seconds (the tests)
+    python tutorials/10_table2_as_the_paper_ran_it.py --lab --seed 0        # minutes: a lab
+
+``--lab`` is the experiment at lab scale: per seed one DQN run of 80k frames
+(ε-greedy 1 → 0.1 over 40k instead of 100k), switched at 40k (CMA-ES gets
+the other 40k frames) and at 80k (DQN alone at the same frames), ε₀ 0.5, 2
+seeds. It shows the comparison the paper leaves out, DQN → CMA-ES against a
+DQN with the same frames, and both selection rules; it cannot show what
+happens to a converged DQN (80k frames is about a tenth of the way there),
+and two seeds give wide intervals. A class pools its seeds with ``--table``
+(each student ``--lab --seed 2k``, then ``--table DIR/cells.csv ...``).
 """
 
 import mini_drlcma  # noqa: F401  (first: pins the CPU kernels before NumPy loads)
@@ -336,7 +346,17 @@ def main():
 
 
 def check_lab_finding(rows) -> None:
-    """What --lab teaches, checked: TODO after measuring."""
+    """What --lab shows reliably, checked: DQN learns within the lab's frames (its training
+    return over the last 50k frames is higher at the end than at the switch). Whether
+    CMA-ES beats θ* or DQN alone at this budget is printed, not asserted: two seeds of
+    40k frames cannot settle it (docs/results.md, the lab)."""
+    window = {}
+    for r in rows:
+        window.setdefault(r["switch_frames"], []).append(r["drl_last_50k"])
+    early, late = (np.mean(window[frames]) for frames in sorted(window))
+    assert late > early, window
+    print(f"as documented: DQN's training return rises from {early:.2f} at the switch to "
+          f"{late:.2f} at {LAB_FRAMES} frames")
 
 
 if __name__ == "__main__":

@@ -171,3 +171,19 @@ def read_csv(path: str, columns) -> list:
     if any(None in row.values() or None in row for row in rows):
         raise DamagedFile(f"{path}: a row has too few or too many fields (truncated?)")
     return rows
+
+
+# --- the numbers a tutorial documents -------------------------------------------------
+
+def compare_with_documented(what: str, value: float, documented: float, digits: int = 4) -> bool:
+    """Print whether ``value`` is the documented number (to ``digits`` decimals), and where
+    to read why it may differ; returns whether it is."""
+    same = round(value, digits) == round(documented, digits)
+    if same:
+        print(f"{what}: {value:.{digits}f}, as documented")
+    else:
+        import mini_drlcma
+        pinned = "" if mini_drlcma.KERNELS_PINNED else " (the CPU kernels were not pinned)"
+        print(f"{what}: {value:.{digits}f}, the documentation has {documented:.{digits}f}"
+              f"{pinned}: docs/reproducibility.md says why a machine's digits can differ")
+    return same
