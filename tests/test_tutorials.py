@@ -2,6 +2,7 @@
 (the exercises themselves: tests/test_exercises.py)."""
 
 import importlib
+import json
 import os
 import subprocess
 import sys
@@ -200,3 +201,48 @@ def test_table2_merges_the_rows_of_seeds_run_in_separate_folders(tmp_path):
         tutorial.merged_rows([first, write("c.csv", [1, 4])])
     with pytest.raises(ValueError, match=r"--table .*nope.csv: no such file"):
         tutorial.merged_rows([first, str(tmp_path / "nope.csv")])
+
+
+def table_lines(stdout: str) -> list:
+    """The lines of tutorial 07's table and per-seed report, without the wall-time column."""
+    lines = []
+    for line in stdout.splitlines():
+        if line.startswith(("DDPG", "CMA-ES")) and " trials in " not in line:
+            lines.append(line.rsplit(None, 1)[0] if "±" in line else line)
+    return lines
+
+
+@pytest.mark.slow
+def test_pooling_three_one_seed_folders_gives_the_table_of_one_three_trial_run(tmp_path):
+    arms = ["--arms", "fine-tuned", "ddpg-alone", "--exploration", "0.5"]
+    for seed in range(3):
+        run_paper_experiment(tmp_path / f"student{seed}", "--trials", "1", "--seed", str(seed),
+                             *arms)
+    together = run_paper_experiment(tmp_path / "together", "--trials", "3", "--seed", "0", *arms)
+    script = ROOT / "tutorials" / "07_paper_magman_experiment.py"
+    pooled = subprocess.run([sys.executable, str(script), "--fast", *arms, "--pool",
+                             *(str(tmp_path / f"student{s}") for s in range(3)),
+                             "--out", str(tmp_path / "pooled")], capture_output=True, text=True,
+                            timeout=120, env=dict(os.environ, MPLBACKEND="Agg"))
+    assert pooled.returncode == 0, pooled.stderr[-2000:]
+    assert "paired by seed, 3 seeds" in pooled.stdout
+    assert table_lines(pooled.stdout) == table_lines(together)
+    assert len(table_lines(together)) >= 6
+
+
+def test_pooling_refuses_a_seed_found_in_two_folders(tmp_path):
+    from mini_drlcma.config import FinetuneConfig
+    from mini_drlcma.study.runtime import config_to_json
+    script = ROOT / "tutorials" / "07_paper_magman_experiment.py"
+    config = json.loads(config_to_json(FinetuneConfig()))
+    for name in ("a", "b"):
+        arm = tmp_path / name / "DDPG_alone"
+        arm.mkdir(parents=True)
+        (arm / "summary.json").write_text(json.dumps({"config": config, "trials": [
+            {"trial": 0, "seed": 4, "test_mean": 0.0, "test_std": 0.0}]}))
+        (arm / "episodes.csv").write_text("trial,episode,phase,return\n0,1,drl,-1.0\n")
+    done = subprocess.run([sys.executable, str(script), "--fast", "--arms", "ddpg-alone",
+                           "--pool", str(tmp_path / "a"), str(tmp_path / "b"),
+                           "--out", str(tmp_path / "p")], capture_output=True, text=True,
+                          timeout=60)
+    assert done.returncode == 2 and "seed 4" in done.stderr and done.stderr.count("\n") == 1

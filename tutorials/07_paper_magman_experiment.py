@@ -316,13 +316,13 @@ def main():
     mode.add_argument("--lab", action="store_true",
                       help=f"the lab budget: DDPG alone against DDPG(50) -> CMA-ES(0.5), "
                            f"{LAB_EPISODES} episodes, 2 trials (minutes; see the docstring)")
-    mode.add_argument("--pool", nargs="+", metavar="DIR", type=out_folder,
-                      help="run nothing: one table and figure from several runs' folders "
-                           "(a class's --lab runs, each with its own --seed)")
+    parser.add_argument("--pool", nargs="+", metavar="DIR", type=out_folder,
+                        help="run nothing: one table and figure from several runs' folders "
+                             "(with --lab: a class's --lab runs, each with its own --seed)")
     parser.add_argument("--replot", action="store_true",
                         help="run nothing: redraw the table and figures from the arms' files in --out")
     args = parser.parse_args()
-    kind = "fast" if args.fast else "lab" if args.lab else "pooled" if args.pool else None
+    kind = "pooled" if args.pool else "fast" if args.fast else "lab" if args.lab else None
     if args.out is None:
         args.out = os.path.join("runs", "tutorials", f"paper_{kind}") if kind else "runs/paper"
     if args.head_layers is not None and args.head_layers > 3:
@@ -334,7 +334,8 @@ def main():
         args.trials = args.trials if "--trials" in sys.argv else 2
         args.arms = args.arms or ["fine-tuned", "ddpg-alone"]
     if args.fast:
-        args.trials, args.episodes = min(args.trials, 2), 40
+        args.trials = args.trials if "--trials" in sys.argv else 2
+        args.episodes = 40
     args.switch = args.switch or ([5] if args.fast else [50])
     chosen = (discrete_methods(args.fast) if args.discrete
               else methods(args.episodes, args.switch, args.exploration, args.fast,
