@@ -39,7 +39,8 @@ The study machinery (``mini_drlcma.study``), which runs trials and keeps their f
 22. ``study.runtime``     variants by name, worker processes, checkpoints, presets
 23. ``study.branching``   several switch points (episodes or frames) from one DRL run
 24. ``study.experiment``  trials in worker processes, their tables and plots
-25. ``__main__``          ``python -m mini_drlcma``: the main job and the experiments
+25. ``study.cli``         the flags and file checks shared by the main job and the tutorials
+26. ``__main__``          ``python -m mini_drlcma``: the main job and the experiments
 
 No module of the paper's path imports from ``variants`` or ``study``.
 

@@ -5,6 +5,7 @@
 - :mod:`.runtime`: the variants by name, worker processes, checkpoints, presets
 - :mod:`.branching`: several switch points from one DRL run
 - :mod:`.experiment`: trials in parallel, tables, bootstrap CIs, figures
+- :mod:`.cli`: the flags and file checks shared by the main job and the tutorials
 
 No module of the paper's path imports from here.
 """
