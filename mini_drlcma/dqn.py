@@ -102,10 +102,13 @@ class DQNConfig:
 
 # Settings for CartPole-v1 (the defaults above are the paper's, for long
 # Atari/CarRacing budgets): used by tutorial 5, tutorial 7 --discrete and
-# tests/benchmarks/bench_agents.py.
+# tests/benchmarks/bench_agents.py. Every seed reaches a training return of 500,
+# but the final policy need not hold it: over 20 greedy episodes it tests 54.9,
+# 500.0 and 500.0 on seeds 0, 1, 2 (θ*: 500.0, 500.0, 378.1); lr 5e-4 or target
+# copies every 500 steps do not make seed 0 hold either (docs/results.md).
 CARTPOLE = DQNConfig(episodes=10**6, max_steps=50_000, lr=1e-3, batch_size=64, train_every=1,
                      target_every=100, warmup_steps=1000, buffer_size=50_000, l2=1e-4,
-                     gamma=0.99, epsilon_floor=0.0)  # γ 0.99, copies every 100: the final policy holds
+                     gamma=0.99, epsilon_floor=0.0)
 
 
 def td_target(rewards, terminated, gamma, q_next_target, logits_next_target):

@@ -7,11 +7,12 @@ target network's Q at the target *policy head's* action. Parameter noise
 perturbs the policy head; σ adapts so that a fraction ε = 0.1 of the
 episode's actions change (eq. 2).
 
-Paper: [dB20] secs. 4.2–4.3, after Plappert et al. (2018). Runtime: ~20 s
-(``--fast``: ~1 s). Output to expect: returns climbing from ~20 to several
-hundred (σ is 0 during the random warm-up), a best training return of 500,
-and a final policy head that need not hold it (232.0 here at seed 0: DQN's
-last policy can fall back between two good ones); the fraction of
+Paper: [dB20] secs. 4.2–4.3, after Plappert et al. (2018). Output to
+expect: returns climbing from ~20 to several hundred (σ is 0 during the
+random warm-up), a best training return of 500, and a final policy head
+that tests 486.2 at seed 1 after 30,000 steps (compared with that documented
+value; it need not hold the 500: DQN's last policy can fall back between two
+good ones, as seed 0 of the 50,000-step preset does, docs/results.md); the fraction of
 changed actions around 0.2–0.3 while σ keeps shrinking: the paper counts the changes
 over the episode, during which the policy head itself also learns, so part
 of the difference is learning, not noise.
@@ -25,7 +26,7 @@ import numpy as np
 
 from mini_drlcma.dqn import CARTPOLE, train_dqn
 from mini_drlcma.evaluate import evaluate
-from mini_drlcma.study.cli import Parser
+from mini_drlcma.study.cli import Parser, compare_with_documented
 
 if __name__ == "__main__":
     parser = Parser(description=__doc__)
@@ -45,7 +46,10 @@ if __name__ == "__main__":
                   f"{np.array(history.sigmas)[c].mean():>8.4f} "
                   f"{np.array(history.distances)[c].mean():>16.3f}")
     print(f"{history.updates} updates; best training return {history.best_return:.0f}")
-    print(f"greedy test of the final policy head: {evaluate(env, policy.act, 10).mean:.1f}")
+    final = evaluate(env, policy.act, 10).mean
+    print(f"greedy test of the final policy head: {final:.1f}")
+    if not fast:
+        compare_with_documented("the final policy head's test", final, 486.2, digits=1)
     # what this tutorial teaches, checked: the TD and policy-head updates ran, and the
     # changed-action fraction d of eq. 2 is a fraction of the episode's actions
     assert history.updates > 0 and all(0 <= d <= 1 for d in history.distances)
