@@ -39,12 +39,21 @@ from ..variants.released_code import RELEASED_CODE, ReleasedCodeConfig, Released
 from ..finetune import TrialResult
 from .results import policy_arrays, policy_from_arrays, save_npz_atomic
 from ..variants.sep_cmaes import SepCMAES
+from ..variants.cem_rl import CEMRLConfig, CEMRLTrial
+from ..variants.guided_cmaes import GuidedConfig, GuidedTrial
+from ..variants.shaped_exploration import ShapedConfig, ShapedTrial
 
 CHECKPOINT_EVERY = 10    # CMA-ES generations between checkpoints (with an output folder)
 
 VARIANTS = {"paper": (FinetuneConfig, Trial), "additions": (AdditionsConfig, AdditionsTrial),
             "released-code": (ReleasedCodeConfig, ReleasedCodeTrial),
-            "pixels": (PixelConfig, PixelTrial)}
+            "pixels": (PixelConfig, PixelTrial),
+            "shaped-exploration": (ShapedConfig, ShapedTrial),
+            "guided-cmaes": (GuidedConfig, GuidedTrial), "cem-rl": (CEMRLConfig, CEMRLTrial)}
+# Variants whose state past the switch is more than a checkpoint holds (a critic that
+# learns on, its replay buffer, the CEM): they run without checkpoints, and a resumed
+# run restarts them from the first episode.
+NOT_CHECKPOINTED = ("guided-cmaes", "cem-rl")
 
 
 def config_to_json(cfg: FinetuneConfig) -> str:
@@ -136,6 +145,8 @@ def run_trial(cfg: FinetuneConfig, seed: int = 0, executor=None, trial: int = 0,
     ``executor``, each generation is split into ``workers`` chunks of candidates.
     """
     start, switched = time.perf_counter(), False
+    if cfg.variant in NOT_CHECKPOINTED:
+        checkpoint = None
     if resume and checkpoint is not None and os.path.exists(checkpoint):
         t, before = load_checkpoint(checkpoint, cfg, log)
         start, switched = start - before, True
@@ -174,11 +185,14 @@ def run_to_end(t: Trial, score, checkpoint=None, start=None, switched=False,
     return result
 
 
-def cmaes_digest(es: CMAES) -> str:
-    """SHA-256 of CMA-ES's state (mean, σ, C, paths): two runs that agree on it agree
-    bit for bit, beyond the returns they printed."""
+def cmaes_digest(es) -> str:
+    """SHA-256 of CMA-ES's state (mean, σ, C, paths), or of CEM-RL's CEM (mean,
+    variances): two runs that agree on it agree bit for bit, beyond the returns they
+    printed."""
     h = hashlib.sha256()
-    for array in (es.mean, np.array(es.sigma), es.C, es.p_sigma, es.p_c):
+    state = ((es.mean, np.array(es.sigma), es.C, es.p_sigma, es.p_c) if isinstance(es, CMAES)
+             else (es.mean, es.variances))
+    for array in state:
         h.update(np.ascontiguousarray(array).tobytes())
     return h.hexdigest()
 

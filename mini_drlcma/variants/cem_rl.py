@@ -1,0 +1,170 @@
+"""CEM-RL (Pourchot & Sigaud, ICLR 2019), the anchor of the tighter combinations.
+
+Not in the paper; an established way of running an evolution strategy and
+DDPG *together* from the first episode, against which [dB20] sec. 6's hybrids
+(:mod:`.shaped_exploration`, :mod:`.guided_cmaes`) can be measured. At the
+paper's network sizes (actor 2 → 64 → 64 → 4, critic as DDPG's, [dB20] supplement):
+
+- a CEM, a diagonal Gaussian N(μ, diag(v)) over all actor parameters;
+- each generation, N actors are drawn from it; the first N/2 of them are
+  each given DDPG gradient steps [L16] from one shared critic (which learns
+  in those steps) before they are evaluated;
+- all N are evaluated, one episode each (every episode counts towards the
+  budget), every transition into one replay buffer;
+- the CEM update from the K = N/2 best, the gradient-stepped actors in
+  the ranking as they are after their steps:
+
+      μ ← Σ_i w_i z_i,   v ← Σ_i w_i (z_i − μ_old)² + ε,   ε ← τ_ε ε + (1 − τ_ε) ε_end
+
+  (Pourchot & Sigaud sec. 4; weights w_i ∝ ln((K + 1)/i), as CMA-ES's
+  [H16 eq. 49]; the variance around the old mean, as CMA-ES's rank-μ update).
+
+:class:`CEM` is the search distribution (ask/tell); :class:`CEMRLTrial` overrides
+:meth:`Trial.switch <mini_drlcma.finetune.Trial.switch>` (CEM at the initial actor,
+no DRL phase) and :meth:`Trial.run_generation
+<mini_drlcma.finetune.Trial.run_generation>` whole.
+
+Differences from CEM-RL as published
+------------------------------------
+1. A gradient actor's steps are DDPG's whole update (one critic and one actor
+   step per minibatch, :meth:`DDPG.update <mini_drlcma.ddpg.DDPG.update>`),
+   ``2 S / N`` of them for each of the N/2 actors, S the env steps of the
+   previous generation: the critic takes S steps per generation, as in
+   CEM-RL, the actors 2 S / N each instead of S (five times fewer at N = 10,
+   for the wall time: DDPG alone's one update per env step in all).
+2. DDPG, not TD3, and its Adam states are shared by all gradient actors.
+3. The first generation has no gradient steps (the buffer is empty).
+4. The results files know two phases: CEM-RL's episodes are written with
+   phase ``cmaes`` (the gradient-free search's).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..config import FinetuneConfig
+from ..finetune import CMAES_STREAM, Trial, fitness, rollout_seeds, stream
+from .guided_cmaes import play_into_buffer
+
+
+@dataclass(frozen=True)
+class CEMRLConfig(FinetuneConfig):
+    """CEM-RL's settings (Pourchot & Sigaud, their defaults), on the paper's DDPG."""
+    variant = "cem-rl"
+    switch_episode: int = 0
+    """no DRL phase: the CEM and DDPG run together from the first episode"""
+    popsize: int | None = 10
+    """N, the CEM population (half of it gradient-stepped)"""
+    cem_sigma_init: float = 1e-3
+    """initial standard deviation of every parameter"""
+    cem_noise_init: float = 1e-3
+    """ε added to the variances, at first"""
+    cem_noise_end: float = 1e-5
+    """the value ε decays towards"""
+    cem_noise_tau: float = 0.95
+    """ε's decay rate τ_ε per generation"""
+
+    def __post_init__(self):
+        super().__post_init__()
+        if self.algo != "ddpg" or self.head_layers is not None or self.rollouts != 1:
+            raise ValueError("CEM-RL needs algo 'ddpg', head_layers None and rollouts 1")
+        if self.popsize is None or self.popsize < 2:
+            raise ValueError(f"CEM-RL's popsize must be at least 2, got {self.popsize}")
+        if not (self.cem_sigma_init > 0 and self.cem_noise_init >= 0
+                and self.cem_noise_end >= 0 and 0 <= self.cem_noise_tau < 1):
+            raise ValueError("cem_sigma_init must be > 0, the noise terms >= 0, "
+                             "cem_noise_tau in [0, 1)")
+
+
+class CEM:
+    """The cross-entropy method with a diagonal Gaussian, ask/tell, minimisation.
+
+    Parameters
+    ----------
+    mean : (n,) array, initial μ
+    cfg : CEMRLConfig, its σ_init, ε schedule and N
+    rng : np.random.Generator, the source of every sample
+    """
+
+    def __init__(self, mean: np.ndarray, cfg: CEMRLConfig, rng: np.random.Generator):
+        self.mean = np.array(mean, dtype=np.float64)
+        self.variances = np.full(self.mean.size, cfg.cem_sigma_init ** 2)
+        self.noise, self.cfg, self.rng = cfg.cem_noise_init, cfg, rng
+        self.popsize, self.elites = cfg.popsize, cfg.popsize // 2
+        w = math.log(self.elites + 1) - np.log(np.arange(1, self.elites + 1))  # ln((K + 1)/i)
+        self.weights = w / w.sum()                                     # (K,), sum 1
+        self.generation, self.evaluations = 0, 0
+
+    @property
+    def sigma(self) -> float:
+        """The RMS standard deviation sqrt(mean v) (for the log)."""
+        return float(np.sqrt(self.variances.mean()))
+
+    def ask(self) -> np.ndarray:
+        """N samples z ~ N(μ, diag(v)), (N, n)."""
+        Z = self.rng.standard_normal((self.popsize, self.mean.size))
+        return self.mean + np.sqrt(self.variances) * Z
+
+    def tell(self, X: np.ndarray, f: np.ndarray) -> None:
+        """Move μ and v to the K best rows of X (N, n) by ``f`` (N,), to minimise."""
+        elite = X[np.argsort(f, kind="stable")[:self.elites]]         # (K, n), best first
+        old = self.mean
+        self.mean = self.weights @ elite                               # μ ← Σ w_i z_i
+        self.variances = self.weights @ (elite - old) ** 2 + self.noise  # v ← Σ w_i (z_i − μ)² + ε
+        c = self.cfg
+        self.noise = c.cem_noise_tau * self.noise + (1 - c.cem_noise_tau) * c.cem_noise_end
+        self.generation += 1
+        self.evaluations += len(X)
+
+
+class CEMRLTrial(Trial):
+    """CEM over the actor with half the population DDPG-stepped (see the module)."""
+
+    agent = None            # the DDPG agent: shared critic, replay buffer, gradient steps
+    last_frames = 0         # S: the env steps of the previous generation
+
+    def switch(self, agent) -> None:
+        """No DRL phase: the CEM starts at the agent's initial actor."""
+        self.agent, res = agent, self.result
+        self.policy = res.best_policy = agent.policy()
+        self.budget = self.cfg.episodes
+        self.es = CEM(self.policy.head_vector(), self.cfg, stream(self.seed, CMAES_STREAM))
+        self.log(f"trial {self.trial} | CEM-RL | n = {self.es.mean.size} | N = {self.es.popsize}")
+
+    def gradient_steps(self, x: np.ndarray, steps: int) -> np.ndarray:
+        """The actor x (n,) after ``steps`` DDPG updates from the shared critic, (n,)."""
+        agent = self.agent
+        agent.actor.vector[:] = x
+        agent.actor_target.vector[:] = x
+        for _ in range(steps):
+            agent.update()                                             # critic, actor [L16]
+        return agent.actor.vector.astype(np.float64)
+
+    def run_generation(self, score=None) -> None:
+        """Ask; DDPG steps for the first half; play all N into the replay buffer; tell.
+        (``score``, the study's lockstep scorer, is not used: the transitions are needed.)"""
+        res, es, agent = self.result, self.es, self.agent
+        X = es.ask()
+        if len(agent.buffer) >= agent.cfg.batch_size:
+            steps = 2 * self.last_frames // es.popsize                 # 2 S / N each
+            for i in range(es.popsize // 2):
+                X[i] = self.gradient_steps(X[i], steps)
+        seeds = rollout_seeds(self.seed, self.generation, len(X))
+        played = np.array([play_into_buffer(agent, self.policy.with_head(x).head_params, int(s))
+                           for x, s in zip(X, seeds)])                # (N, 2)
+        returns, frames = played[:, 0], played[:, 1].astype(np.int64)
+        es.tell(X, np.array([fitness([r]) for r in returns]))
+        res.returns.extend(returns.tolist())
+        res.phases.extend(["cmaes"] * len(returns))
+        res.cmaes_frames.append(self.cmaes_frames() + int(frames.sum()))
+        self.last_frames = int(frames.sum())
+        if returns.max() >= res.best_return:
+            res.best_return = float(returns.max())
+            res.best_policy = self.policy.with_head(X[int(np.argmax(returns))])
+        self.generation += 1
+        self.log(f"trial {self.trial} | episode {len(res.returns)} | cem-rl | gen {self.generation} "
+                 f"| return {returns.mean():.4f} | best {res.best_return:.4f} "
+                 f"| sigma {es.sigma:.4g} | updates {agent.history.updates}")
