@@ -1,0 +1,160 @@
+"""The tighter combinations of [dB20] sec. 6 and their anchor, on tiny budgets: CMA-ES
+shapes DDPG's exploration, DPG gradients guide CMA-ES's samples, CEM-RL."""
+
+import numpy as np
+import pytest
+
+from mini_drlcma.ddpg import DDPGConfig
+from mini_drlcma.study.runtime import VARIANTS, config_from_json, config_to_json, run_trial
+from mini_drlcma.variants.cem_rl import CEM, CEMRLConfig, CEMRLTrial
+from mini_drlcma.variants.guided_cmaes import GuidedCMAES, GuidedConfig, GuidedTrial, subspace
+from mini_drlcma.variants.shaped_exploration import ShapedConfig, ShapedDDPG, ShapedTrial
+from trial_steps import run_to_switch
+
+# 20-step episodes (0.4 s), an 8x8 actor, two warm-up episodes
+TINY = dict(ddpg=DDPGConfig(hidden=(8, 8), warmup_steps=40, batch_size=16),
+            env_kwargs=(("max_seconds", 0.4),), test_episodes=2)
+STEPS = 20
+
+
+def shaped_cfg(**kw):
+    return ShapedConfig(**{**dict(episodes=30, switch_episode=30, shaping_popsize=4), **TINY, **kw})
+
+
+def guided_cfg(**kw):
+    return GuidedConfig(**{**dict(episodes=10 + 4 * 5, switch_episode=10, popsize=4), **TINY, **kw})
+
+
+def cem_cfg(**kw):
+    return CEMRLConfig(**{**dict(episodes=5 * 6, popsize=6), **TINY, **kw})
+
+
+def run_all(trial):
+    """:func:`~mini_drlcma.finetune.run_method`'s steps; returns the DRL agent."""
+    agent = run_to_switch(trial)
+    while trial.generation_fits():
+        trial.run_generation()
+    trial.test()
+    return agent
+
+
+# --- 1. CMA-ES shapes DDPG's exploration ------------------------------------------------
+
+def test_shaped_exploration_tells_cmaes_every_perturbed_episode_and_learns_by_dpg():
+    t = ShapedTrial(shaped_cfg(), seed=0)
+    agent = run_all(t)
+    history, es = agent.history, agent.es
+    assert len(t.result.returns) == 30                       # the budget, exactly
+    assert history.updates > 0 and es.generation > 0
+    perturbed = [r for r, s in zip(history.returns, history.sigmas) if s > 0]
+    assert len(perturbed) == 28                              # all but the two warm-up episodes
+    assert es.evaluations + len(agent.pending) == len(perturbed)
+    # each generation's best told fitness is −(the best return of its λ episodes)
+    for g, f in enumerate(es.f_history):
+        assert f == -max(perturbed[4 * g:4 * g + 4])
+
+
+def test_shaped_noise_has_the_covariance_sigma_squared_c_around_the_actor():
+    import gymnasium as gym
+    env = gym.make("mini_drlcma/Magman-v0")
+    agent = ShapedDDPG(env, DDPGConfig(hidden=(3,)), np.random.default_rng(0), es_seed=1)
+    es, n = agent.es, agent.actor.vector.size
+    A = np.random.default_rng(2).standard_normal((n, n))
+    es.C, es.sigma = A @ A.T / n + 0.5 * np.eye(n), 0.3      # a C far from I
+    es.eigen_generation = -es.strategy.eigen_every           # decomposed at the next ask
+    agent.actor.vector += 0.1                                # the actor learned: m follows it
+    noise = np.vstack([agent.draw_generation() for _ in range(3000)])   # (3000 λ, n)
+    assert np.array_equal(es.mean, agent.actor.vector.astype(np.float64))
+    expected = es.sigma ** 2 * es.C
+    error = np.abs(np.cov(noise.T) - expected).max()
+    assert error < 0.05 * np.abs(expected).max()
+    assert np.abs(es.sigma ** 2 * np.eye(n) - expected).max() > 10 * error  # N(0, σ² I) fails
+
+
+# --- 2. DPG gradients guide CMA-ES ----------------------------------------------------
+
+def test_guided_samples_have_guided_es_covariance_on_u_and_its_complement():
+    n, k, alpha, sigma = 40, 3, 0.3, 0.2
+    es = GuidedCMAES(np.zeros(n), sigma, seed=0)
+    U = subspace(list(np.random.default_rng(1).standard_normal((k, n))), n)   # (n, k)
+    V = np.linalg.qr(np.hstack([U, np.random.default_rng(2).standard_normal((n, n - k))]))[0][:, k:]
+    X = np.vstack([es.ask_guided(U, alpha) for _ in range(2000)])            # (2000 λ, n)
+    S = np.cov(X.T)
+    sigma_g2 = sigma ** 2 * n                                # Guided ES's σ² (see the module)
+    on_u = np.diag(U.T @ S @ U)                              # (k,)
+    off_u = np.diag(V.T @ S @ V)                             # (n − k,)
+    assert np.allclose(U.T @ U, np.eye(k))
+    assert np.allclose(on_u, sigma_g2 * (alpha / n + (1 - alpha) / k), rtol=0.06)
+    assert np.allclose(off_u, sigma_g2 * alpha / n, rtol=0.06)
+    assert np.abs(U.T @ S @ V).max() < 0.2 * sigma_g2 * alpha / n     # U and V uncorrelated
+
+
+def test_guided_ask_without_gradients_is_cmaes_ask():
+    a, b = GuidedCMAES(np.ones(5), 0.5, seed=3), GuidedCMAES(np.ones(5), 0.5, seed=3)
+    assert np.array_equal(a.ask_guided(np.zeros((5, 0)), 0.5), b.ask())
+
+
+def test_guided_trial_critic_learns_from_the_population_and_guides():
+    t = GuidedTrial(guided_cfg(), seed=0)
+    agent = run_to_switch(t)
+    updates, buffered = agent.history.updates, len(agent.buffer)
+    critic = agent.critic.vector.copy()
+    while t.generation_fits():
+        t.run_generation()
+    frames = 4 * 5 * STEPS
+    assert len(t.result.returns) == 30 and t.result.phases.count("cmaes") == 20
+    assert t.es.evaluations == 20 and t.result.cmaes_frames[-1] == frames
+    assert len(agent.buffer) - buffered == frames            # every episode stored
+    assert agent.history.updates - updates == frames         # one critic step per env step
+    assert not np.array_equal(agent.critic.vector, critic)
+    assert len(t.gradients) == 2 and subspace(t.gradients, t.es.mean.size).shape == (t.es.mean.size, 2)
+
+
+# --- 3. CEM-RL ----------------------------------------------------------------------
+
+def test_cem_update_is_the_weighted_elite_mean_and_variance_plus_noise():
+    cfg = cem_cfg(popsize=4, cem_noise_init=0.1, cem_noise_end=0.0, cem_noise_tau=0.5)
+    cem = CEM(np.zeros(2), cfg, np.random.default_rng(0))
+    X = np.array([[1.0, 0.0], [3.0, 2.0], [9.0, 9.0], [2.0, 4.0]])
+    cem.tell(X, np.array([1.0, 0.0, 5.0, 2.0]))              # elites: rows 1, then 0
+    w = np.log(3) - np.log([1, 2])
+    w /= w.sum()
+    assert np.allclose(cem.mean, w[0] * X[1] + w[1] * X[0])
+    assert np.allclose(cem.variances, w[0] * X[1] ** 2 + w[1] * X[0] ** 2 + 0.1)
+    assert cem.noise == 0.05 and cem.evaluations == 4
+
+
+def test_cem_rl_steps_half_the_population_and_spends_the_budget():
+    t = CEMRLTrial(cem_cfg(), seed=0)
+    agent = run_all(t)
+    assert len(t.result.returns) == 30 and t.es.generation == 5
+    assert len(agent.buffer) == 30 * STEPS                   # one buffer for all episodes
+    # generations 2..5: N/2 = 3 actors, 2 S / N = 40 DDPG updates each (S = 6 · 20)
+    assert agent.history.updates == 4 * 3 * (2 * 6 * STEPS // 6)
+    assert np.isfinite(t.result.test_mean)
+
+
+# --- all three ------------------------------------------------------------------------
+
+CONFIGS = {"shaped-exploration": lambda: shaped_cfg(switch_episode=10, popsize=4), "guided-cmaes": guided_cfg, "cem-rl": cem_cfg}
+
+
+@pytest.mark.parametrize("name", sorted(CONFIGS))
+def test_same_seed_same_numbers_other_seed_other_numbers(name):
+    cfg = CONFIGS[name]()
+    assert VARIANTS[name][0] is type(cfg) and config_from_json(config_to_json(cfg)) == cfg
+    a, b, c = run_trial(cfg, seed=4), run_trial(cfg, seed=4), run_trial(cfg, seed=5)
+    assert a.returns == b.returns and a.cmaes_sha256 == b.cmaes_sha256 != ""
+    assert a.test_mean == b.test_mean
+    assert a.returns != c.returns
+
+
+def test_bad_settings_are_refused():
+    with pytest.raises(ValueError, match="guide_alpha"):
+        guided_cfg(guide_alpha=0.0)
+    with pytest.raises(ValueError, match="head_layers"):
+        guided_cfg(head_layers=1)
+    with pytest.raises(ValueError, match="popsize"):
+        cem_cfg(popsize=None)
+    with pytest.raises(ValueError, match="shaping_popsize"):
+        shaped_cfg(shaping_popsize=1)
