@@ -2,6 +2,7 @@
 (the exercises themselves: tests/test_exercises.py)."""
 
 import importlib
+import json
 import os
 import subprocess
 import sys
@@ -200,3 +201,18 @@ def test_table2_merges_the_rows_of_seeds_run_in_separate_folders(tmp_path):
         tutorial.merged_rows([first, write("c.csv", [1, 4])])
     with pytest.raises(ValueError, match=r"--table .*nope.csv: no such file"):
         tutorial.merged_rows([first, str(tmp_path / "nope.csv")])
+
+
+@pytest.mark.slow
+def test_tighter_combinations_fast_mode(tmp_path):
+    script = ROOT / "tutorials" / "12_tighter_combinations.py"
+    done = subprocess.run([sys.executable, str(script), "--fast", "--workers", "1"], cwd=tmp_path,
+                          env=dict(os.environ, MPLBACKEND="Agg"), capture_output=True, text=True,
+                          timeout=180)
+    assert done.returncode == 0, done.stderr[-2000:]
+    for arm in ("DDPG alone", "DDPG(5) -> CMA-ES(0.5)", "shaped: DDPG alone, CMA-ES noise",
+                "guided: DDPG(5) -> DPG-guided CMA-ES(0.5)", "CEM-RL (N = 10)"):
+        assert f"{arm}: 2 trials in " in done.stdout
+    assert done.stdout.count(" (paired, 2 seeds): max return ") == 6
+    saved = json.loads((tmp_path / "runs/tutorials/tighter_fast/experiment.json").read_text())
+    assert len(saved) == 5 and all(len(arm["areas"]) == 2 for arm in saved.values())

@@ -27,10 +27,11 @@ Modes:
     python tutorials/12_tighter_combinations.py --lab    # minutes: 300 episodes, 2 seeds
     python tutorials/12_tighter_combinations.py          # the experiment: 2000 episodes, 10 seeds
 
-``--lab`` asserts only what a 2-seed, 300-episode run shows every time: that
-each arm spent its budget as the rules say (DDPG alone, shaped and CEM-RL
-all 300 episodes; the CMA-ES arms 50 DDPG episodes and then only whole
-generations of λ = 29). At 2 seeds and 300 episodes the returns' differences
+``--lab`` (``--episodes`` sets another lab budget) asserts only what a
+2-seed, 300-episode run shows every time: that each arm spent its budget
+as the rules say (DDPG alone, shaped and CEM-RL all 300 episodes; the
+CMA-ES arms 50 DDPG episodes and then only whole generations of λ = 29,
+282 in all). At 2 seeds and a few hundred episodes the returns' differences
 are not reliable, so nothing is asserted about which arm is better: that is
 the full experiment's question (docs/results.md, "Tighter combinations").
 """
@@ -39,6 +40,7 @@ import mini_drlcma  # noqa: F401  (first: pins the CPU kernels before NumPy load
 import dataclasses
 import json
 import os
+import sys
 import time
 from dataclasses import replace
 
@@ -176,7 +178,8 @@ def main():
     if args.fast:
         args.trials, args.episodes = min(args.trials, 2), 40
     if args.lab:
-        args.trials, args.episodes = LAB_TRIALS, LAB_EPISODES
+        args.trials = LAB_TRIALS
+        args.episodes = args.episodes if "--episodes" in sys.argv else LAB_EPISODES
     refuse_other_run(parser, args.out, "tutorial 12", args.fast or args.lab)
     rows = []
     for name, cfg in methods(args.episodes, args.fast):

@@ -6,6 +6,10 @@
 - :mod:`.released_code`: what the authors' released code does on Magman
 - :mod:`.conv`, :mod:`.distill`, :mod:`.pixels`: the pixel DQN of [dB20]
   Table 2 (the conv encoder, the KL-distilled head, MinAtar)
+- :mod:`.shaped_exploration`, :mod:`.guided_cmaes`: [dB20] sec. 6's tighter
+  combinations (CMA-ES shapes DDPG's parameter noise; DPG gradients guide
+  CMA-ES's samples), and :mod:`.cem_rl`, their anchor (Pourchot & Sigaud 2019);
+  these three build on the paper's Trial, not on the additions
 
 No module of the paper's path imports from here.
 """
