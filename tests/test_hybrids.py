@@ -136,7 +136,8 @@ def test_cem_rl_steps_half_the_population_and_spends_the_budget():
 
 # --- all three ------------------------------------------------------------------------
 
-CONFIGS = {"shaped-exploration": lambda: shaped_cfg(switch_episode=10, popsize=4), "guided-cmaes": guided_cfg, "cem-rl": cem_cfg}
+CONFIGS = {"shaped-exploration": lambda: shaped_cfg(switch_episode=10, popsize=4),
+           "guided-cmaes": guided_cfg, "cem-rl": cem_cfg}
 
 
 @pytest.mark.parametrize("name", sorted(CONFIGS))

@@ -23,7 +23,7 @@ figure of the learning curves with the tuned PD controller's −0.3229
 
 Modes:
 
-    python tutorials/12_tighter_combinations.py --fast   # seconds: 16x16 actor, 40 short episodes, λ = 8
+    python tutorials/12_tighter_combinations.py --fast   # seconds: 16x16 actor, 40 short episodes
     python tutorials/12_tighter_combinations.py --lab    # minutes: 300 episodes, 2 seeds
     python tutorials/12_tighter_combinations.py          # the experiment: 2000 episodes, 10 seeds
 
@@ -77,7 +77,8 @@ def methods(episodes: int, fast: bool) -> list:
     return [
         ("DDPG alone", replace(base, switch_episode=episodes)),
         (f"DDPG({switch}) -> CMA-ES(0.5)", replace(base, switch_episode=switch, exploration=0.5)),
-        ("shaped: DDPG alone, CMA-ES noise", ShapedConfig(**fields(base, switch_episode=episodes), **shaping)),
+        ("shaped: DDPG alone, CMA-ES noise",
+         ShapedConfig(**fields(base, switch_episode=episodes), **shaping)),
         (f"guided: DDPG({switch}) -> DPG-guided CMA-ES(0.5)",
          GuidedConfig(**fields(base, switch_episode=switch, exploration=0.5))),
         ("CEM-RL (N = 10)", CEMRLConfig(**fields(base, switch_episode=0, popsize=10))),

@@ -206,4 +206,5 @@ class GuidedTrial(Trial):
         obs = agent.buffer.sample(cfg.gradient_batch, agent.rng).obs
         _, grads = actor_gradient(agent.actor_net, agent.critic_net, agent.actor.views,
                                   agent.critic.views, obs)            # of −mean Q(o, π(o))
-        self.gradients = (self.gradients + [-agent.actor.flat(grads).astype(np.float64)])[-cfg.guide_k:]
+        ascent = -agent.actor.flat(grads).astype(np.float64)          # (n,)
+        self.gradients = (self.gradients + [ascent])[-cfg.guide_k:]
