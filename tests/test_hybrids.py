@@ -48,7 +48,7 @@ def test_shaped_exploration_tells_cmaes_every_perturbed_episode_and_learns_by_dp
     assert history.updates > 0 and es.generation > 0
     perturbed = [r for r, s in zip(history.returns, history.sigmas) if s > 0]
     assert len(perturbed) == 28                              # all but the two warm-up episodes
-    assert es.evaluations + len(agent.pending) == len(perturbed)
+    assert es.evaluations == len(perturbed) and not agent.pending   # 7 generations of λ = 4
     # each generation's best told fitness is −(the best return of its λ episodes)
     for g, f in enumerate(es.f_history):
         assert f == -max(perturbed[4 * g:4 * g + 4])
@@ -122,6 +122,8 @@ def test_cem_update_is_the_weighted_elite_mean_and_variance_plus_noise():
     assert np.allclose(cem.mean, w[0] * X[1] + w[1] * X[0])
     assert np.allclose(cem.variances, w[0] * X[1] ** 2 + w[1] * X[0] ** 2 + 0.1)
     assert cem.noise == 0.05 and cem.evaluations == 4
+    with pytest.raises(ValueError, match="finite"):
+        cem.tell(X, np.array([1.0, np.nan, 0.0, 0.0]))
 
 
 def test_cem_rl_steps_half_the_population_and_spends_the_budget():
@@ -159,3 +161,10 @@ def test_bad_settings_are_refused():
         cem_cfg(popsize=None)
     with pytest.raises(ValueError, match="shaping_popsize"):
         shaped_cfg(shaping_popsize=1)
+
+
+@pytest.mark.parametrize("name", ["guided-cmaes", "cem-rl"])
+def test_variants_whose_critic_learns_on_write_no_checkpoint(name, tmp_path):
+    path = tmp_path / "trial_0.checkpoint.npz"
+    run_trial(CONFIGS[name](), seed=0, checkpoint=str(path), checkpoint_every=1)
+    assert not path.exists()          # a resume would have lost the critic and its buffer

@@ -143,6 +143,7 @@ def run_trial(cfg: FinetuneConfig, seed: int = 0, executor=None, trial: int = 0,
     and an existing checkpoint, the trial continues from it (bit-identical
     results). A trial interrupted before the switch restarts from scratch. With an
     ``executor``, each generation is split into ``workers`` chunks of candidates.
+    A variant of :data:`NOT_CHECKPOINTED` runs without checkpoints.
     """
     start, switched = time.perf_counter(), False
     if cfg.variant in NOT_CHECKPOINTED:

@@ -110,6 +110,13 @@ class CEM:
 
     def tell(self, X: np.ndarray, f: np.ndarray) -> None:
         """Move μ and v to the K best rows of X (N, n) by ``f`` (N,), to minimise."""
+        f = np.asarray(f, dtype=np.float64)
+        if np.shape(X) != (self.popsize, self.mean.size) or f.shape != (self.popsize,):
+            raise ValueError(f"X must be ({self.popsize}, {self.mean.size}) and f "
+                             f"({self.popsize},), got {np.shape(X)} and {f.shape}")
+        if not np.all(np.isfinite(f)):
+            raise ValueError(f"f must be finite; NaN/inf at indices "
+                             f"{np.flatnonzero(~np.isfinite(f)).tolist()}")
         elite = X[np.argsort(f, kind="stable")[:self.elites]]         # (K, n), best first
         old = self.mean
         self.mean = self.weights @ elite                               # μ ← Σ w_i z_i
