@@ -31,16 +31,20 @@ by subclasses that override whole steps of the method:
 17. ``variants.conv``          a convolution (im2col) for image observations
 18. ``variants.distill``       the distilled policy head ([dB20] sec. 5, Atari)
 19. ``variants.pixels``        the pixel variant: DQN on images, the distilled head, MinAtar
+20. ``variants.shaped_exploration``  DDPG's parameter noise shaped by a CMA-ES ([dB20] sec. 6)
+21. ``variants.guided_cmaes``  CMA-ES sampling guided by the DPG ([dB20] sec. 6)
+22. ``variants.cem_rl``        CEM-RL, the anchor of the tighter combinations
+23. ``variants.srl``           state representation learning objectives ([dB20] sec. 5)
 
 The study machinery (``mini_drlcma.study``), which runs trials and keeps their files:
 
-20. ``study.results``     a trial's result and policy files
-21. ``study.lockstep``    a CMA-ES generation's episodes played together
-22. ``study.runtime``     variants by name, worker processes, checkpoints, presets
-23. ``study.branching``   several switch points (episodes or frames) from one DRL run
-24. ``study.experiment``  trials in worker processes, their tables and plots
-25. ``study.cli``         the flags and file checks shared by the main job and the tutorials
-26. ``__main__``          ``python -m mini_drlcma``: the main job and the experiments
+24. ``study.results``     a trial's result and policy files
+25. ``study.lockstep``    a CMA-ES generation's episodes played together
+26. ``study.runtime``     variants by name, worker processes, checkpoints, presets
+27. ``study.branching``   several switch points (episodes or frames) from one DRL run
+28. ``study.experiment``  trials in worker processes, their tables and plots
+29. ``study.cli``         the flags and file checks shared by the main job and the tutorials
+30. ``__main__``          ``python -m mini_drlcma``: the main job and the experiments
 
 No module of the paper's path imports from ``variants`` or ``study``.
 

@@ -1,6 +1,7 @@
 """Every tutorial's fast mode runs; the package's functions pass the exercises they match
 (the exercises themselves: tests/test_exercises.py)."""
 
+import csv
 import importlib
 import json
 import os
@@ -261,3 +262,24 @@ def test_tighter_combinations_fast_mode(tmp_path):
     assert done.stdout.count(" (paired, 2 seeds): max return ") == 6
     saved = json.loads((tmp_path / "runs/tutorials/tighter_fast/experiment.json").read_text())
     assert len(saved) == 5 and all(len(arm["areas"]) == 2 for arm in saved.values())
+
+
+@pytest.mark.slow
+def test_a_class_s_switch_study_tables_pool_by_seed(tmp_path):
+    """Students' folders number their trials from 0 each: 09 --table pairs by seed."""
+    rows = list(csv.DictReader(open(ROOT / "docs" / "switch" / "cells.csv")))
+    paths = []
+    for part, seeds in enumerate(([0, 1, 2, 3, 4], [5, 6, 7, 8, 9])):
+        path = tmp_path / f"student{part}.csv"
+        with open(path, "w", newline="") as f:
+            writer = csv.DictWriter(f, rows[0].keys())
+            writer.writeheader()
+            writer.writerows(dict(r, trial=str(seeds.index(int(r["seed"])))) for r in rows
+                             if int(r["seed"]) in seeds)
+        paths.append(str(path))
+    script = ROOT / "tutorials" / "09_when_to_switch.py"
+    done = subprocess.run([sys.executable, str(script), "--table", *paths, "--out",
+                           str(tmp_path / "out")], capture_output=True, text=True, timeout=60,
+                          env=dict(os.environ, MPLBACKEND="Agg"))
+    assert done.returncode == 0, done.stderr[-2000:]
+    assert "switch 1000, eps0 0.1, all (+0.0149 [+0.0015, +0.0387])" in done.stdout

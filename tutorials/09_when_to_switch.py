@@ -109,14 +109,14 @@ def report(rows, fast=False) -> list:
     by_cell = {}
     for row in rows:
         by_cell.setdefault(row["cell"], []).append(row)
-    ddpg = {r["trial"]: r["max_return"] for r in by_cell["DDPG alone"]}
+    ddpg = {r["seed"]: r["max_return"] for r in by_cell["DDPG alone"]}
     print(f"\n{'cell':<36} {'max return per trial':>32} {'θ* at switch':>13} "
           f"{'gain over θ* (paired)':>32} {'minus DDPG alone (paired)':>32}")
     table = []
     for cell, cell_rows in by_cell.items():
         best = [r["max_return"] for r in cell_rows]
         theta = [r["switch_return"] for r in cell_rows]
-        diff = [r["max_return"] - ddpg[r["trial"]] for r in cell_rows]
+        diff = [r["max_return"] - ddpg[r["seed"]] for r in cell_rows]
         finite_theta = all(math.isfinite(v) for v in theta) and cell != "DDPG alone"
         gain = mean_ci(np.subtract(best, theta)) if finite_theta else "-"
         print(f"{cell:<36} {mean_ci(best, signed=False):>32} "
@@ -146,6 +146,20 @@ def read_cells(path) -> list:
             row["exploration"] = float(row["exploration"])
     except ValueError as err:
         raise DamagedFile(f"{path}: {err}") from None
+    return rows
+
+
+def merged_rows(paths) -> list:
+    """The rows of several runs' ``cells.csv`` as one study (a class's ``--lab --seed``
+    runs); a seed found in two files is a DamagedFile error."""
+    rows, files_of_seed = [], {}
+    for path in paths:
+        part = read_cells(path)
+        for seed in sorted({int(r["seed"]) for r in part}):
+            if seed in files_of_seed:
+                raise DamagedFile(f"seed {seed} is in both {files_of_seed[seed]} and {path}")
+            files_of_seed[seed] = path
+        rows += part
     return rows
 
 
@@ -252,6 +266,9 @@ def main():
                         help="keep the finished branches in --out, run the others")
     parser.add_argument("--replot", action="store_true",
                         help="run nothing: table and figures from --out's files")
+    parser.add_argument("--table", nargs="+", metavar="CSV",
+                        help="run nothing: the table and switch_map.png (into --out) from these "
+                             "cells.csv files, one study whose seeds ran in several folders")
     parser.add_argument("--preset", choices=("paper", "released-code"), default="paper",
                         help="paper: the whole grid; released-code: the authors' code's "
                              "Fig. 3, switch x sigma_a0 in {0.25, 0.5}, all parameters")
@@ -277,6 +294,15 @@ def main():
         args.trials = 2
     cells = grid(args.fast, args.preset, args.lab)
     csv_path = os.path.join(args.out, "cells.csv")
+    if args.table:
+        try:
+            rows = merged_rows(args.table)
+        except DamagedFile as err:
+            parser.error(f"--table: {err}")
+        os.makedirs(args.out, exist_ok=True)
+        cells = {name: cfg for name, cfg in cells.items() if name in {r["cell"] for r in rows}}
+        plot(cells, None, report(rows, args.fast), args.out, args.fast)
+        return
     if args.replot:
         try:
             rows = read_cells(csv_path)
