@@ -200,7 +200,7 @@ def test_table2_merges_the_rows_of_seeds_run_in_separate_folders(tmp_path):
     assert [r["seed"] for r in tutorial.merged_rows([first, second])] == [0, 1, 2, 3]
     with pytest.raises(ValueError, match=r"--table: seed 1 is in both"):
         tutorial.merged_rows([first, write("c.csv", [1, 4])])
-    with pytest.raises(ValueError, match=r"--table .*nope.csv: no such file"):
+    with pytest.raises(ValueError, match=r"--table: .*nope.csv: no such file"):
         tutorial.merged_rows([first, str(tmp_path / "nope.csv")])
 
 

@@ -44,7 +44,7 @@ import numpy as np
 
 from mini_drlcma.variants.additions import with_additions
 from mini_drlcma.study.experiment import (BEST_KNOWN_MAGMAN, bootstrap_ci, draw_curves, load_study,
-                                    mean_ci, run_study, write_rows)
+                                          mean_ci, merge_seed_rows, run_study, write_rows)
 from mini_drlcma.finetune import TrialResult
 from mini_drlcma.study.cli import DamagedFile, Parser, at_least, out_folder, read_csv, refuse_other_run
 from mini_drlcma.study.runtime import PRESETS, make_trial
@@ -146,20 +146,6 @@ def read_cells(path) -> list:
             row["exploration"] = float(row["exploration"])
     except ValueError as err:
         raise DamagedFile(f"{path}: {err}") from None
-    return rows
-
-
-def merged_rows(paths) -> list:
-    """The rows of several runs' ``cells.csv`` as one study (a class's ``--lab --seed``
-    runs); a seed found in two files is a DamagedFile error."""
-    rows, files_of_seed = [], {}
-    for path in paths:
-        part = read_cells(path)
-        for seed in sorted({int(r["seed"]) for r in part}):
-            if seed in files_of_seed:
-                raise DamagedFile(f"seed {seed} is in both {files_of_seed[seed]} and {path}")
-            files_of_seed[seed] = path
-        rows += part
     return rows
 
 
@@ -296,7 +282,7 @@ def main():
     csv_path = os.path.join(args.out, "cells.csv")
     if args.table:
         try:
-            rows = merged_rows(args.table)
+            rows = merge_seed_rows(args.table, read_cells)
         except DamagedFile as err:
             parser.error(f"--table: {err}")
         os.makedirs(args.out, exist_ok=True)

@@ -53,7 +53,7 @@ import numpy as np
 
 from mini_drlcma import check_minatar
 from mini_drlcma.variants.additions import with_additions
-from mini_drlcma.study.experiment import load_study, mean_ci, run_study, write_rows
+from mini_drlcma.study.experiment import load_study, mean_ci, merge_seed_rows, run_study, write_rows
 from mini_drlcma.finetune import TrialResult
 from mini_drlcma.study.cli import DamagedFile, Parser, at_least, out_folder, read_csv, refuse_other_run
 from mini_drlcma.study.runtime import PRESETS
@@ -139,18 +139,10 @@ def read_cells(path) -> list:
 def merged_rows(paths) -> list:
     """The rows of several runs' ``cells.csv`` as one study (seeds run in separate folders,
     e.g. with ``--seed``); a seed found in two files is an error."""
-    rows, files_of_seed = [], {}
-    for path in paths:
-        try:
-            part = read_cells(path)
-        except DamagedFile as err:
-            raise ValueError(f"--table {err}") from None
-        for seed in sorted({int(r["seed"]) for r in part}):
-            if seed in files_of_seed:
-                raise ValueError(f"--table: seed {seed} is in both {files_of_seed[seed]} and {path}")
-            files_of_seed[seed] = path
-        rows += part
-    return rows
+    try:
+        return merge_seed_rows(paths, read_cells)
+    except DamagedFile as err:
+        raise ValueError(f"--table: {err}") from None
 
 
 def ci(values) -> str:

@@ -297,6 +297,21 @@ def load_study(cells, out, trials) -> dict:
                    for t in range(trials)] for name in cells}
 
 
+def merge_seed_rows(paths, read_rows) -> list:
+    """The rows (dicts with a "seed") of several runs' tables, read by ``read_rows(path)``,
+    as one study (a class's runs, each with its own ``--seed``); a seed found in two
+    files is a DamagedFile error."""
+    rows, file_of_seed = [], {}
+    for path in paths:
+        part = read_rows(path)
+        for seed in sorted({int(r["seed"]) for r in part}):
+            if seed in file_of_seed:
+                raise DamagedFile(f"seed {seed} is in both {file_of_seed[seed]} and {path}")
+            file_of_seed[seed] = path
+        rows += part
+    return rows
+
+
 def write_rows(path, rows: list, columns) -> None:
     """A study's table, a row per cell and seed, as CSV (atomically)."""
     with open(f"{path}.tmp", "w", newline="") as f:
