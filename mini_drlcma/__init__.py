@@ -31,15 +31,16 @@ by subclasses that override whole steps of the method:
 17. ``variants.conv``          a convolution (im2col) for image observations
 18. ``variants.distill``       the distilled policy head ([dB20] sec. 5, Atari)
 19. ``variants.pixels``        the pixel variant: DQN on images, the distilled head, MinAtar
+20. ``variants.srl``           state representation learning objectives on s̄ ([dB18b]), DQN + SRL
 
 The study machinery (``mini_drlcma.study``), which runs trials and keeps their files:
 
-20. ``study.results``     a trial's result and policy files
-21. ``study.lockstep``    a CMA-ES generation's episodes played together
-22. ``study.runtime``     variants by name, worker processes, checkpoints, presets
-23. ``study.branching``   several switch points (episodes or frames) from one DRL run
-24. ``study.experiment``  trials in worker processes, their tables and plots
-25. ``__main__``          ``python -m mini_drlcma``: the main job and the experiments
+21. ``study.results``     a trial's result and policy files
+22. ``study.lockstep``    a CMA-ES generation's episodes played together
+23. ``study.runtime``     variants by name, worker processes, checkpoints, presets
+24. ``study.branching``   several switch points (episodes or frames) from one DRL run
+25. ``study.experiment``  trials in worker processes, their tables and plots
+26. ``__main__``          ``python -m mini_drlcma``: the main job and the experiments
 
 No module of the paper's path imports from ``variants`` or ``study``.
 
@@ -51,6 +52,9 @@ References (the keys cited in comments throughout the code):
        Nature 518, 2015.
 [L16]  T. Lillicrap et al. Continuous control with deep reinforcement learning.
        ICLR, 2016.
+[dB18b] T. de Bruin, J. Kober, K. Tuyls, R. Babuška. Integrating state representation
+       learning into deep reinforcement learning. IEEE Robotics and Automation
+       Letters 3(3), 2018.
 [P18]  M. Plappert et al. Parameter space noise for exploration. ICLR, 2018.
 [H16]  N. Hansen. The CMA evolution strategy: a tutorial. arXiv:1604.00772, 2016.
 [YT19] K. Young, T. Tian. MinAtar: an Atari-inspired testbed for thorough and
