@@ -14,6 +14,8 @@ matplotlib is installed, ``learning_curve.png`` to ``--out``.
     python -m mini_drlcma --preset released-code    # as the authors' released code does
     python -m mini_drlcma --env CartPole-v1 --algo dqn --episodes 600 --switch-episode 300
     python -m mini_drlcma --env MinAtar/Breakout-v1 --algo dqn   # pixels (pip install '.[minatar]')
+    python -m mini_drlcma --env MinAtar/Breakout-v1 --srl reward=1,forward=1,inverse=1
+                                                    # DQN + SRL objectives ([dB18b]; --preset minatar-srl: all six)
     python -m mini_drlcma --resume runs/default     # continue an interrupted run
 """
 
@@ -36,9 +38,11 @@ from .study.experiment import plot_learning_curve, run_trials, trial_files, writ
 from .variants.additions import with_additions
 from .config import FinetuneConfig
 from .finetune import make_env
-from .study.cli import DamagedFile, Parser, at_least, env_id, out_folder, positive, read_json
+from .study.cli import (DamagedFile, Parser, at_least, env_id, out_folder, positive, read_json,
+                        weights)
 from .study.results import load_result, write_json_atomic
 from .study.runtime import PRESETS, checkpoint_generation, config_from_json, config_to_json
+from .variants.srl import WEIGHTS, with_srl
 
 RESULT_FILES = ("episodes.csv", "summary.json", "config.json")
 # The main job's budget (no --preset): half the paper's 2000 episodes, so that it finishes in
@@ -56,7 +60,8 @@ def build_parser() -> Parser:
     p.add_argument("--preset", default=None, metavar="NAME",
                    help=f"configuration to start from, one of: {', '.join(PRESETS)} "
                         f"(released-code: what the authors' released code does, Magman only; "
-                        f"minatar: the pixel experiment, MinAtar ids only). None: minatar for "
+                        f"minatar: the pixel experiment, MinAtar ids only; minatar-srl: it with "
+                        f"all six SRL objectives at weight 1). None: minatar for "
                         f"MinAtar ids, otherwise paper with {MAIN_JOB_EPISODES} episodes")
     p.add_argument("--env", type=env_id, default=MAGMAN_ID, help="gymnasium environment id")
     p.add_argument("--algo", choices=["ddpg", "dqn"], default=None,
@@ -89,6 +94,11 @@ def build_parser() -> Parser:
                         "them, as the paper does on Magman)")
     p.add_argument("--sep", action="store_true",
                    help="sep-CMA-ES (diagonal covariance) instead of full CMA-ES (not in the paper)")
+    p.add_argument("--srl", type=weights(WEIGHTS, "SRL objective"), default=None,
+                   metavar="NAME=W,...",
+                   help=f"SRL objectives on the encoder during DQN, MinAtar ids only (names: "
+                        f"{', '.join(WEIGHTS)}; w > 0 trains the encoder, w < 0 only the "
+                        f"head, a probe; the rest 0, value 1; see mini_drlcma.variants.srl)")
     p.add_argument("--dtype", choices=["float32", "float64"], default="float32",
                    help="training precision of the DRL agent")
     p.add_argument("--trials", type=at_least(1), default=2, help="independent trials (seeds)")
@@ -148,8 +158,11 @@ def config_from_args(args) -> FinetuneConfig:
         base = dataclasses.replace(base, episodes=MAIN_JOB_EPISODES)
     if base.env_kwargs and (args.env != MAGMAN_ID or algo != "ddpg"):
         raise ValueError(f"--preset {preset} is for {MAGMAN_ID} with ddpg")
-    if preset == "minatar" and not (args.env.startswith("MinAtar/") and algo == "dqn"):
-        raise ValueError("--preset minatar is for MinAtar ids (MinAtar/Breakout-v1, ...) with dqn")
+    if preset.startswith("minatar") and not (args.env.startswith("MinAtar/") and algo == "dqn"):
+        raise ValueError(f"--preset {preset} is for MinAtar ids (MinAtar/Breakout-v1, ...) "
+                         f"with dqn")
+    if args.srl is not None and not preset.startswith("minatar"):
+        raise ValueError("--srl is for MinAtar ids (MinAtar/Breakout-v1, ...) with dqn")
     layers = len(base.ddpg.hidden) + 1
     if args.head_layers is not None and (algo != "ddpg" or not 1 <= args.head_layers <= layers):
         raise ValueError(f"--head-layers must be 1..{layers} (the actor's layers), and only "
@@ -167,6 +180,8 @@ def config_from_args(args) -> FinetuneConfig:
         exploration=given(args.exploration, base.exploration),
         rollouts=args.rollouts, head_layers=args.head_layers, test_episodes=args.test_episodes,
         ddpg=dataclasses.replace(base.ddpg, **agent), dqn=dataclasses.replace(base.dqn, **agent))
+    if args.srl is not None:
+        cfg = with_srl(cfg, args.srl)
     cfg = with_additions(cfg, sep=args.sep, sigma0=args.sigma0)
     make_env(cfg)  # checks that the algorithm fits the action space
     return cfg
@@ -196,7 +211,7 @@ def prepare_out(out: str, cfg: FinetuneConfig, resume: bool) -> None:
 
 def describe(cfg: FinetuneConfig) -> str:
     """What will run, e.g. "DDPG(50) -> CMA-ES(sigma_a0 = 0.5)" or "DDPG alone"."""
-    drl = cfg.algo.upper()
+    drl = cfg.algo.upper() + ("+SRL" if cfg.variant == "srl" else "")
     max_steps = (cfg.ddpg if cfg.algo == "ddpg" else cfg.dqn).max_steps
     if cfg.cmaes_episodes == 0 or (cfg.cmaes_episodes is None
                                    and cfg.switch_episode >= cfg.episodes):

@@ -5,7 +5,7 @@ checks of every file a run reads back.
   ``error: argument --trials: must be at least 1, got 0``, and exit code 2,
   before anything is written; abbreviations of a flag are not accepted
   (``--episode`` is not ``--episodes``).
-- :func:`at_least`, :func:`positive`, :func:`out_folder`, :func:`env_id`: the
+- :func:`at_least`, :func:`positive`, :func:`weights`, :func:`out_folder`, :func:`env_id`: the
   ``type=`` of the flags, each checking its value as it is parsed.
 - :func:`refuse_other_run`: an output folder that holds another run is never
   written over.
@@ -63,6 +63,29 @@ def positive(text: str) -> float:
     if not (math.isfinite(value) and value > 0):
         raise argparse.ArgumentTypeError(f"must be positive, got {text}")
     return value
+
+
+def weights(names, kind: str = "name"):
+    """The ``type=`` of a flag ``name=w,name=w,...``: {name: w}, each name one of ``names``
+    (a ``kind``, for the error) and each w a finite number."""
+    def parse(text: str) -> dict:
+        found = {}
+        for item in text.split(","):
+            name, sep, value = item.partition("=")
+            if not sep:
+                raise argparse.ArgumentTypeError(f"expected name=weight,..., got {item!r}")
+            if name not in names:
+                raise argparse.ArgumentTypeError(f"unknown {kind} {name!r} (known: "
+                                                 f"{', '.join(names)})")
+            try:
+                found[name] = float(value)
+            except ValueError:
+                raise argparse.ArgumentTypeError(f"{name}: not a number, {value!r}") from None
+            if not math.isfinite(found[name]):
+                raise argparse.ArgumentTypeError(f"{name}: must be finite, got {value}")
+        return found
+    parse.__name__ = "name=weight list"
+    return parse
 
 
 def out_folder(text: str) -> str:

@@ -39,12 +39,13 @@ from ..variants.released_code import RELEASED_CODE, ReleasedCodeConfig, Released
 from ..finetune import TrialResult
 from .results import policy_arrays, policy_from_arrays, save_npz_atomic
 from ..variants.sep_cmaes import SepCMAES
+from ..variants.srl import MINATAR_BREAKOUT_SRL, SRLConfig, SRLTrial
 
 CHECKPOINT_EVERY = 10    # CMA-ES generations between checkpoints (with an output folder)
 
 VARIANTS = {"paper": (FinetuneConfig, Trial), "additions": (AdditionsConfig, AdditionsTrial),
             "released-code": (ReleasedCodeConfig, ReleasedCodeTrial),
-            "pixels": (PixelConfig, PixelTrial)}
+            "pixels": (PixelConfig, PixelTrial), "srl": (SRLConfig, SRLTrial)}
 
 
 def config_to_json(cfg: FinetuneConfig) -> str:
@@ -279,4 +280,4 @@ def load_checkpoint(path, cfg: FinetuneConfig, log=None) -> tuple:
 
 # Named starting configurations for `python -m mini_drlcma --preset` and the tutorials.
 PRESETS = {"paper": FinetuneConfig(), "released-code": RELEASED_CODE,
-           "minatar": MINATAR_BREAKOUT}
+           "minatar": MINATAR_BREAKOUT, "minatar-srl": MINATAR_BREAKOUT_SRL}
