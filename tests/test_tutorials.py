@@ -1,6 +1,7 @@
 """Every tutorial's fast mode runs; the package's functions pass the exercises they match
 (the exercises themselves: tests/test_exercises.py)."""
 
+import dataclasses
 import importlib
 import os
 import subprocess
@@ -200,3 +201,43 @@ def test_table2_merges_the_rows_of_seeds_run_in_separate_folders(tmp_path):
         tutorial.merged_rows([first, write("c.csv", [1, 4])])
     with pytest.raises(ValueError, match=r"--table .*nope.csv: no such file"):
         tutorial.merged_rows([first, str(tmp_path / "nope.csv")])
+
+
+def srl_tutorial():
+    spec = importlib.util.spec_from_file_location(
+        "srl_tutorial", ROOT / "tutorials" / "11_state_representation_learning.py")
+    tutorial = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(tutorial)
+    return tutorial
+
+
+def test_srl_tutorial_arms_are_one_dqn_run_each_branched_by_frames():
+    from mini_drlcma.study.branching import drl_setting
+    tutorial = srl_tutorial()
+    for fast, lab, switches in ((False, False, (250_000, 500_000, 1_000_000)),
+                                (False, True, (10_000, 20_000))):
+        arms = tutorial.arms(fast, lab, {"reward": 1.0, "slowness": -0.5})
+        assert set(arms) == {"off", "on"}
+        for arm, cells in arms.items():
+            assert len({drl_setting(cfg) for cfg in cells.values()}) == 1   # one DQN run
+            assert tuple(cfg.dqn.max_steps for cfg in cells.values()) == switches
+        on, off = next(iter(arms["on"].values())), next(iter(arms["off"].values()))
+        assert (on.variant, off.variant) == ("srl", "pixels")
+        assert on.dqn.srl_weights == dict(value=1.0, reward=1.0, forward=0.0, inverse=0.0,
+                                          slowness=-0.5, diversity=0.0, autoencoder=0.0)
+        # the arms differ in the SRL weights only
+        assert {f: getattr(on.dqn, f) for f in vars(off.dqn)} == vars(off.dqn)
+        assert dataclasses.replace(on, dqn=off.dqn).__dict__ == off.__dict__
+
+
+@pytest.mark.slow
+def test_srl_tutorial_fast_mode_runs(tmp_path):
+    pytest.importorskip("minatar")
+    script = ROOT / "tutorials" / "11_state_representation_learning.py"
+    done = subprocess.run([sys.executable, str(script), "--fast"], cwd=tmp_path,
+                          env=dict(os.environ, MPLBACKEND="Agg"), capture_output=True,
+                          text=True, timeout=180)
+    assert done.returncode == 0, done.stderr[-2000:]   # --fast checks the run's structure
+    assert "SRL on − SRL off, paired by seed" in done.stdout
+    rows = (tmp_path / "runs" / "tutorials" / "srl_fast" / "cells.csv").read_text().splitlines()
+    assert len(rows) == 1 + 2 * 2 * 2                   # arms × switches × seeds
