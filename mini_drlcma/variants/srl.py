@@ -22,7 +22,7 @@ slowness and diversity have no head. Where the authors' code defines each
 (``drl_beyond_gradients/neural_networks/srl.py`` of
 timdebruin/drl-gradient-free-finetuning, commit bca23d3):
 reward 73–100 (head 93–94), forward 103–132 (124–126), inverse 135–166
-(150–153), slowness 169–183, diversity 186–204, auto-encoding 207–241
+(150–156), slowness 169–183, diversity 186–204, auto-encoding 207–241
 (vector decoder 228–230, image target 225); the scale rule 42–53, the mean
 257–258; the value function as one more objective 58–70.
 
