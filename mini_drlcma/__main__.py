@@ -15,7 +15,7 @@ matplotlib is installed, ``learning_curve.png`` to ``--out``.
     python -m mini_drlcma --env CartPole-v1 --algo dqn --episodes 600 --switch-episode 300
     python -m mini_drlcma --env MinAtar/Breakout-v1 --algo dqn   # pixels (pip install '.[minatar]')
     python -m mini_drlcma --env MinAtar/Breakout-v1 --srl reward=1,forward=1,inverse=1
-                                                    # DQN + SRL objectives ([dB18b]; --preset minatar-srl: all six)
+                                  # DQN + SRL objectives ([dB18b]; --preset minatar-srl: all six)
     python -m mini_drlcma --resume runs/default     # continue an interrupted run
 """
 

@@ -76,8 +76,9 @@ def arms(fast: bool, lab: bool, srl: dict) -> dict:
         base = replace(base, test_episodes=3, distill_steps=20, distill_obs=300,
                        dqn=replace(base.dqn, warmup_steps=300, epsilon_decay_steps=100))
     base = replace(base, cmaes_frames=budget)
-    cells = lambda cfg: {f"switch {s}": replace(cfg, dqn=replace(cfg.dqn, max_steps=s))  # noqa: E731
-                         for s in switches}
+
+    def cells(cfg):       # the branches of one DQN run: by frames
+        return {f"switch {s}": replace(cfg, dqn=replace(cfg.dqn, max_steps=s)) for s in switches}
     return {"off": cells(base), "on": cells(with_srl(base, srl))}
 
 

@@ -43,8 +43,12 @@ so every part's gradient, DQN's included, carries that 1/n.
 heads as parts of their own (``srl_reward`` …) and its :meth:`SRLDQN.gradients`
 step written whole; :data:`MINATAR_BREAKOUT_SRL` is ``--preset minatar-srl``.
 
-Differences from the authors' code
-----------------------------------
+Differences from the paper
+--------------------------
+The paper names neither the objectives nor their weights; its experiment is
+CarRacing, here MinAtar Breakout (the pixel variant's DQN). Against the
+authors' code, which is the specification here:
+
 1. ReLU hidden units in the heads, not ELU (mini_drlcma's MLP has tanh, ReLU
    and identity); widths as theirs (reward 32, forward and inverse 64, decoder 32).
 2. Reward prediction fits each sample's own reward. Their ``reward`` input is
@@ -79,7 +83,8 @@ from ..optim import Adam
 
 OBJECTIVES = ("reward", "forward", "inverse", "slowness", "diversity", "autoencoder")
 WEIGHTS = ("value", *OBJECTIVES)          # the names of ``--srl name=w,...``
-HEAD_HIDDEN = {"reward": 32, "forward": 64, "inverse": 64, "autoencoder": 32}  # srl.py 93, 124, 150, 229
+# the hidden widths of the heads, as the released code's (srl.py 93, 124, 150, 229)
+HEAD_HIDDEN = {"reward": 32, "forward": 64, "inverse": 64, "autoencoder": 32}
 
 
 class Objective(NamedTuple):
@@ -127,7 +132,7 @@ def forward_dynamics(net, params, feat, feat_next, b) -> Objective:
     y, cache = net.forward(params, x)
     loss, dy = mse(y, feat_next)
     grads, dx = net.backward(params, cache, dy)
-    return Objective(float(loss), grads, dx[:, :d], -dy)     # ∂/∂s̄' of (y − s̄')² is −∂/∂y
+    return Objective(float(loss), grads, dx[:, :d], -dy)   # ∂/∂s̄' of (y − s̄')²: −∂/∂y
 
 
 def inverse_dynamics(net, params, feat, feat_next, b) -> Objective:
@@ -139,7 +144,7 @@ def inverse_dynamics(net, params, feat, feat_next, b) -> Objective:
 
 
 def slowness(net, params, feat, feat_next, b) -> Objective:
-    """mean_b ‖s̄_b − s̄'_b‖₂ (srl.py 169–183); the gradient of a zero norm is taken as 0."""
+    """mean_b ‖s̄_b − s̄'_b‖₂ (srl.py 169–183); a zero norm's gradient is taken as 0."""
     diff = feat - feat_next                                       # (B, d)
     norm = np.sqrt((diff * diff).sum(axis=1, keepdims=True))      # (B, 1)
     dfeat = np.divide(diff, norm * len(diff), out=np.zeros_like(diff), where=norm > 0)
@@ -262,7 +267,7 @@ class SRLDQN(PixelDQN):
         weights = cfg.srl_weights
         obs_size = int(np.prod(env.observation_space.shape))
         self.srl_heads = make_heads(weights, self.encoder.out_size, self.n_act, obs_size)
-        for name, net in self.srl_heads.items():       # one part each: ParamVector, target, optimiser
+        for name, net in self.srl_heads.items():   # a part each: parameters, target, optimiser
             part = self.params[f"srl_{name}"] = ParamVector(net.init(rng), cfg.dtype)
             self.target[f"srl_{name}"] = part.copy()
             self.opts[f"srl_{name}"] = (RMSprop(part.vector, cfg.lr, cfg.rmsprop_alpha,
@@ -279,7 +284,8 @@ class SRLDQN(PixelDQN):
         t = {part: v.views for part, v in self.target.items()}
         # target: y = r + (1 − T) γ Q⁻(s̄', argmax π⁻(s̄'))   [dB20 sec. 4.2]
         feat_next_t = self.encoder.forward(t["enc"], b.next_obs)[0]
-        y = td_target(b.rewards, b.terminated, cfg.gamma, self.q_head.forward(t["q"], feat_next_t)[0],
+        q_next = self.q_head.forward(t["q"], feat_next_t)[0]
+        y = td_target(b.rewards, b.terminated, cfg.gamma, q_next,
                       self.pi_head.forward(t["pi"], feat_next_t)[0])
         both, enc_cache = self.encoder.forward(p["enc"], np.concatenate([b.obs, b.next_obs]))
         feat, feat_next = both[:batch], both[batch:]                    # s̄, s̄' (B, d) each

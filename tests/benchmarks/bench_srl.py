@@ -68,9 +68,9 @@ def main():
         print(f"round {r}: " + ", ".join(line), flush=True)
     frames = a.rounds * a.frames
     rate = {name: frames / s for name, s in seconds.items()}
+    ratio = rate["PixelDQN"] / rate["SRLDQN"]
     print(f"overall ({frames} learning frames each): PixelDQN {rate['PixelDQN']:.1f} frames/s, "
-          f"SRLDQN {rate['SRLDQN']:.1f} frames/s; SRL costs {rate['PixelDQN'] / rate['SRLDQN']:.2f}x "
-          f"the time per frame")
+          f"SRLDQN {rate['SRLDQN']:.1f} frames/s; SRL costs {ratio:.2f}x the time per frame")
     assert all(agent.history.updates == frames for agent in agents.values())
 
 
