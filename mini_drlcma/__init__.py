@@ -34,7 +34,7 @@ by subclasses that override whole steps of the method:
 20. ``variants.shaped_exploration``  DDPG's parameter noise shaped by a CMA-ES ([dB20] sec. 6)
 21. ``variants.guided_cmaes``  CMA-ES sampling guided by the DPG ([dB20] sec. 6)
 22. ``variants.cem_rl``        CEM-RL, the anchor of the tighter combinations
-23. ``variants.srl``           state representation learning objectives ([dB20] sec. 5)
+23. ``variants.srl``           state representation learning objectives on s̄ ([dB18b]), DQN + SRL
 
 The study machinery (``mini_drlcma.study``), which runs trials and keeps their files:
 
@@ -56,6 +56,9 @@ References (the keys cited in comments throughout the code):
        Nature 518, 2015.
 [L16]  T. Lillicrap et al. Continuous control with deep reinforcement learning.
        ICLR, 2016.
+[dB18b] T. de Bruin, J. Kober, K. Tuyls, R. Babuška. Integrating state representation
+       learning into deep reinforcement learning. IEEE Robotics and Automation
+       Letters 3(3), 2018.
 [P18]  M. Plappert et al. Parameter space noise for exploration. ICLR, 2018.
 [H16]  N. Hansen. The CMA evolution strategy: a tutorial. arXiv:1604.00772, 2016.
 [YT19] K. Young, T. Tian. MinAtar: an Atari-inspired testbed for thorough and

@@ -27,27 +27,27 @@ import time
 import numpy as np
 
 from .. import check_minatar
-from ..variants.additions import AdditionsConfig, AdditionsTrial
 from ..cmaes import CMAES
 from ..config import FinetuneConfig
-from ..finetune import Trial, make_env
-from .cli import DamagedFile
-from .lockstep import lockstep_episodes
-from ..variants.pixels import MINATAR_BREAKOUT, PixelConfig, PixelTrial
+from ..finetune import Trial, TrialResult, make_env
 from ..policy import Policy
-from ..variants.released_code import RELEASED_CODE, ReleasedCodeConfig, ReleasedCodeTrial
-from ..finetune import TrialResult
-from .results import policy_arrays, policy_from_arrays, save_npz_atomic
-from ..variants.sep_cmaes import SepCMAES
+from ..variants.additions import AdditionsConfig, AdditionsTrial
 from ..variants.cem_rl import CEMRLConfig, CEMRLTrial
 from ..variants.guided_cmaes import GuidedConfig, GuidedTrial
+from ..variants.pixels import MINATAR_BREAKOUT, PixelConfig, PixelTrial
+from ..variants.released_code import RELEASED_CODE, ReleasedCodeConfig, ReleasedCodeTrial
+from ..variants.sep_cmaes import SepCMAES
 from ..variants.shaped_exploration import ShapedConfig, ShapedTrial
+from ..variants.srl import MINATAR_BREAKOUT_SRL, SRLConfig, SRLTrial
+from .cli import DamagedFile
+from .lockstep import lockstep_episodes
+from .results import policy_arrays, policy_from_arrays, save_npz_atomic
 
 CHECKPOINT_EVERY = 10    # CMA-ES generations between checkpoints (with an output folder)
 
 VARIANTS = {"paper": (FinetuneConfig, Trial), "additions": (AdditionsConfig, AdditionsTrial),
             "released-code": (ReleasedCodeConfig, ReleasedCodeTrial),
-            "pixels": (PixelConfig, PixelTrial),
+            "pixels": (PixelConfig, PixelTrial), "srl": (SRLConfig, SRLTrial),
             "shaped-exploration": (ShapedConfig, ShapedTrial),
             "guided-cmaes": (GuidedConfig, GuidedTrial), "cem-rl": (CEMRLConfig, CEMRLTrial)}
 # Variants whose state past the switch is more than a checkpoint holds (a critic that
@@ -294,4 +294,4 @@ def load_checkpoint(path, cfg: FinetuneConfig, log=None) -> tuple:
 
 # Named starting configurations for `python -m mini_drlcma --preset` and the tutorials.
 PRESETS = {"paper": FinetuneConfig(), "released-code": RELEASED_CODE,
-           "minatar": MINATAR_BREAKOUT}
+           "minatar": MINATAR_BREAKOUT, "minatar-srl": MINATAR_BREAKOUT_SRL}
