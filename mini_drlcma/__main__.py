@@ -37,7 +37,9 @@ from . import MAGMAN_ID
 from .study.experiment import plot_learning_curve, run_trials, trial_files, write_results
 from .variants.additions import with_additions
 from .config import FinetuneConfig
+from .ddpg import DDPG
 from .finetune import make_env
+from .policy import split_head
 from .study.cli import (DamagedFile, Parser, at_least, env_id, out_folder, positive, read_json,
                         weights)
 from .study.results import load_result, write_json_atomic
@@ -187,6 +189,31 @@ def config_from_args(args) -> FinetuneConfig:
     return cfg
 
 
+def budget_warnings(cfg: FinetuneConfig) -> list:
+    """What a DDPG run's budget leaves out, said before it runs: a DRL phase of random
+    warm-up episodes only, or no room for one CMA-ES generation (λ·K episodes) after the
+    switch (the run is then DDPG alone)."""
+    if cfg.algo != "ddpg":
+        return []
+    env = make_env(cfg)
+    steps, warnings = env.spec.max_episode_steps or 1, []
+    if 0 < cfg.switch_episode < cfg.episodes and cfg.switch_episode * steps <= cfg.ddpg.warmup_steps:
+        warnings.append(f"--switch-episode {cfg.switch_episode}: every DRL episode before the "
+                        f"switch is random warm-up ({cfg.ddpg.warmup_steps} steps), so θ* is "
+                        f"the initial actor")
+    if cfg.switch_episode >= cfg.episodes or cfg.cmaes_episodes is not None or cfg.cmaes_frames:
+        return warnings
+    policy = DDPG(env, cfg.ddpg, np.random.default_rng(0)).policy()
+    n = (split_head(policy, cfg.head_layers) if cfg.head_layers else policy).head_vector().size
+    generation = (cfg.popsize or 4 + int(3 * np.log(n))) * cfg.rollouts      # λ·K
+    left = cfg.episodes - max(cfg.switch_episode, 1)   # CMA-ES alone: one calibration episode
+    if left < generation:
+        warnings.append(f"--episodes {cfg.episodes} leaves {left} episodes after the switch, "
+                        f"fewer than one CMA-ES generation (λ·K = {generation}): no CMA-ES "
+                        f"runs (give at least {cfg.episodes - left + generation} episodes)")
+    return warnings
+
+
 def prepare_out(out: str, cfg: FinetuneConfig, resume: bool) -> None:
     """Create ``out``; refuse a file, or a folder that holds another run's files."""
     if os.path.exists(out) and not os.path.isdir(out):
@@ -315,6 +342,8 @@ def main(argv=None) -> int:
         return 2
     record = {"config": json.loads(config_to_json(cfg)), "trials": args.trials, "seed": args.seed}
     write_json_atomic(os.path.join(args.out, "config.json"), dict(record, wall_seconds=earlier))
+    for warning in budget_warnings(cfg):
+        print(f"warning: {warning}", file=sys.stderr)
     method = describe(cfg)
     where = f"dask cluster {args.dask}" if args.dask else f"{args.workers} workers"
     budget = (f"{cfg.episodes} episodes x " if cfg.cmaes_episodes is None

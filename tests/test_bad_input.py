@@ -222,3 +222,13 @@ def test_an_interrupted_run_leaves_no_process_alive(tmp_path, trials, stop):
     run.kill()
     assert left == [], f"{len(left)} of the run's {len(tree)} processes alive after 5 s"
     assert run.wait() == 130
+
+
+def test_a_budget_with_no_room_for_cmaes_says_so_before_it_runs(tmp_path, capsys):
+    assert main(["--episodes", "55", "--trials", "1", "--workers", "1", "--test-episodes", "1",
+                 "--quiet", "--out", str(tmp_path / "r")]) == 0
+    err = capsys.readouterr().err
+    assert "leaves 5 episodes after the switch, fewer than one CMA-ES generation (λ·K = 29)" in err
+    assert main(["--episodes", "79", "--trials", "1", "--workers", "1", "--test-episodes", "1",
+                 "--quiet", "--out", str(tmp_path / "s")]) == 0
+    assert "warning" not in capsys.readouterr().err         # 50 + 29: one generation fits

@@ -99,6 +99,7 @@ def test_dask_without_the_extra_writes_nothing(tmp_path, capsys, monkeypatch):
 def test_resume_refuses_flags_that_would_change_the_run(tmp_path, capsys):
     out = tmp_path / "r"
     assert main(QUICK + ["--out", str(out)]) == 0
+    capsys.readouterr()                    # its warnings (a tiny budget) are not the resume's
     before = (out / "episodes.csv").read_text()
     assert main(["--resume", str(out), "--trials", "5", "--episodes", "100"]) == 2
     err = capsys.readouterr().err

@@ -232,22 +232,25 @@ def test_pooling_three_one_seed_folders_gives_the_table_of_one_three_trial_run(t
     assert len(table_lines(together)) >= 6
 
 
-def test_pooling_refuses_a_seed_found_in_two_folders(tmp_path):
-    from mini_drlcma.config import FinetuneConfig
-    from mini_drlcma.study.runtime import config_to_json
+@pytest.mark.slow
+def test_pooling_refuses_a_seed_twice_another_configuration_and_another_kind(tmp_path):
     script = ROOT / "tutorials" / "07_paper_magman_experiment.py"
-    config = json.loads(config_to_json(FinetuneConfig()))
+    arms = ["--arms", "ddpg-alone"]
     for name in ("a", "b"):
-        arm = tmp_path / name / "DDPG_alone"
-        arm.mkdir(parents=True)
-        (arm / "summary.json").write_text(json.dumps({"config": config, "trials": [
-            {"trial": 0, "seed": 4, "test_mean": 0.0, "test_std": 0.0}]}))
-        (arm / "episodes.csv").write_text("trial,episode,phase,return\n0,1,drl,-1.0\n")
-    done = subprocess.run([sys.executable, str(script), "--fast", "--arms", "ddpg-alone",
-                           "--pool", str(tmp_path / "a"), str(tmp_path / "b"),
-                           "--out", str(tmp_path / "p")], capture_output=True, text=True,
-                          timeout=60)
-    assert done.returncode == 2 and "seed 4" in done.stderr and done.stderr.count("\n") == 1
+        run_paper_experiment(tmp_path / name, "--trials", "1", *arms)
+    run_paper_experiment(tmp_path / "longer", "--trials", "1", "--seed", "1", "--episodes", "30",
+                         *arms)
+
+    def pool(*folders, mode="--fast"):
+        done = subprocess.run([sys.executable, str(script), mode, *arms, "--pool",
+                               *(str(tmp_path / f) for f in folders), "--out",
+                               str(tmp_path / "p")], capture_output=True, text=True, timeout=60)
+        assert done.returncode == 2 and done.stderr.count("\n") == 1, done.stderr
+        return done.stderr
+    assert "seed 0 of DDPG alone is in both" in pool("a", "b")
+    assert "ran another configuration" in pool("a", "longer")
+    assert "holds a run of tutorial 07 (fast), not of tutorial 07 (lab)" in pool("a", mode="--lab")
+    assert "no such folder" in pool("a", "missing")
 
 
 @pytest.mark.slow

@@ -66,8 +66,8 @@ from mini_drlcma.study.experiment import (BEST_KNOWN_MAGMAN, bootstrap_ci, draw_
 from mini_drlcma.variants.released_code import with_released_options
 from mini_drlcma.finetune import TrialResult
 from mini_drlcma.study.cli import (DamagedFile, Parser, at_least, out_folder, positive, read_csv,
-                                   read_json, refuse_other_run, write_text)
-from mini_drlcma.study.runtime import PRESETS, config_from_json
+                                   RUN_MARKER, read_json, refuse_other_run, write_text)
+from mini_drlcma.study.runtime import PRESETS, config_from_json, config_to_json
 
 BEST_KNOWN = BEST_KNOWN_MAGMAN  # the best Magman return known (101 steps)
 MAGMAN_PRESETS = ("paper", "released-code")  # the presets for this experiment
@@ -225,17 +225,32 @@ def read_arm(folder):
                           f"({type(err).__name__}: {err})") from None
 
 
-def pooled_rows(folders, names) -> list:
-    """The arms ``names`` of several runs (each student's ``--out``) as one run: each arm's
-    trials from every folder that has it, a seed found twice an error."""
+def mode_of(args) -> str:
+    """The kind of run the flags ask for: "fast", "lab" or "full"."""
+    return "fast" if args.fast else "lab" if args.lab else "full"
+
+
+def pooled_rows(folders, chosen, kind) -> list:
+    """The arms ``chosen`` ((name, config) pairs) of several runs of ``kind`` (each
+    student's ``--out``) as one run: each arm's trials from every folder; a folder of
+    another kind, an arm it lacks or ran with another configuration, or a seed found
+    twice is a DamagedFile error."""
+    for folder in folders:
+        if not os.path.isdir(folder):
+            raise DamagedFile(f"{folder}: no such folder")
+        held = read_json(os.path.join(folder, RUN_MARKER), required=("kind",))["kind"]
+        if held != kind:
+            raise DamagedFile(f"{folder} holds a run of {held}, not of {kind}: pool runs made "
+                              f"with the same flags")
     rows = []
-    for name in names:
-        results, seeds, cfg, where = [], [], None, {}
+    for name, wanted in chosen:
+        results, seeds, where = [], [], {}
         for folder in folders:
             arm = folder_of(folder, name)
-            if not os.path.exists(os.path.join(arm, "summary.json")):
-                continue
             more, cfg, more_seeds = read_arm(arm)
+            if config_to_json(cfg) != config_to_json(wanted):
+                raise DamagedFile(f"{arm} ran another configuration than these flags give "
+                                  f"(another --preset, --episodes or --head-layers?)")
             for s in more_seeds:
                 if s in where:
                     raise DamagedFile(f"seed {s} of {name} is in both {where[s]} and {folder}: "
@@ -335,7 +350,7 @@ def main():
         args.arms = args.arms or ["fine-tuned", "ddpg-alone"]
     if args.fast:
         args.trials = args.trials if "--trials" in sys.argv else 2
-        args.episodes = 40
+        args.episodes = args.episodes if "--episodes" in sys.argv else 40
     args.switch = args.switch or ([5] if args.fast else [50])
     chosen = (discrete_methods(args.fast) if args.discrete
               else methods(args.episodes, args.switch, args.exploration, args.fast,
@@ -343,12 +358,12 @@ def main():
                            args.td_target))
     if args.pool:
         try:
-            rows = pooled_rows(args.pool, [name for name, _ in chosen])
+            rows = pooled_rows(args.pool, chosen, f"tutorial 07 ({mode_of(args)})")
         except DamagedFile as err:
             parser.error(f"--pool: {err}")
     else:
         if not args.replot:
-            refuse_other_run(parser, args.out, "tutorial 07", args.fast or args.lab)
+            refuse_other_run(parser, args.out, f"tutorial 07 ({mode_of(args)})", args.fast or args.lab)
         rows = arm_rows(args, chosen, parser)
     if not rows:
         parser.error(f"{args.pool or args.out} holds none of these arms' summary.json "
@@ -366,7 +381,7 @@ def main():
         write_text(os.path.join(args.out, "experiment.json"), json.dumps(
             {name: {"max_returns": [max(r.returns) for r in results], "wall_seconds": wall}
              for name, results, wall, _, _ in rows}))
-    if args.lab or (args.pool and LAB_ARMS <= {name for name, *_ in rows}):
+    if args.lab and LAB_ARMS <= {name for name, *_ in rows}:
         check_lab_finding(rows)
 
 

@@ -28,6 +28,7 @@ either's folder. What it showed here is in docs/results.md, "The pixel experimen
 
 import mini_drlcma  # noqa: F401  (first: pins the CPU kernels before NumPy loads)
 import os
+import sys
 from dataclasses import replace
 
 import numpy as np
@@ -68,7 +69,7 @@ def config(args):
     base = PRESETS["minatar"]
     if args.fast:  # one seed: 1000 frames, 42 CMA-ES episodes, 5 test episodes
         args.frames, args.cmaes_episodes, args.trials, args.workers = 1000, 42, 1, 1
-        args.out = os.path.join("runs", "tutorials", "pixels_fast")
+        args.out = args.out if "--out" in sys.argv else os.path.join("runs", "tutorials", "pixels_fast")
         return replace(base, env_id=args.env, cmaes_episodes=42, test_episodes=5,
                        distill_steps=100, dqn=replace(base.dqn, max_steps=1000,
                                                       warmup_steps=500))

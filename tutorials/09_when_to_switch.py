@@ -269,8 +269,8 @@ def main():
     args = parser.parse_args()
     suffix = "" if args.preset == "paper" else "_released"
     if args.fast:
-        args.trials = min(args.trials, 2)
-        args.out = os.path.join("runs", "tutorials", f"switch_fast{suffix}")
+        args.trials = args.trials if "--trials" in sys.argv else 2
+        args.out = args.out or os.path.join("runs", "tutorials", f"switch_fast{suffix}")
     elif args.out is None:
         args.out = os.path.join("runs", "tutorials", "switch_lab") if args.lab else \
             f"runs/switch{suffix}"

@@ -309,7 +309,8 @@ def main():
         plot_map(report(rows), args.out)
         return
     if args.fast:
-        args.trials, args.out = min(args.trials, 2), os.path.join("runs", "tutorials", "table2_fast")
+        args.trials = args.trials if "--trials" in sys.argv else 2
+        args.out = args.out if "--out" in sys.argv else os.path.join("runs", "tutorials", "table2_fast")
     if args.lab:
         args.trials = args.trials if "--trials" in sys.argv else 2
         args.out = args.out if "--out" in sys.argv else os.path.join("runs", "tutorials", "table2_lab")

@@ -30,6 +30,8 @@ import time
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
+from mini_drlcma.study.cli import Parser
+
 HERE = Path(__file__).resolve().parent          # tutorials/exercises: checking.py, ex*.py
 ROOT = HERE.parent.parent                       # the project: mini_drlcma/
 MAX_EXIT = 125
@@ -111,16 +113,35 @@ def print_table(rows: list) -> None:
     width = max([len("exercise")] + [len(name) for name, _, _ in rows])
     print(f"{'exercise':<{width}}  result  the check's first line")
     for name, passed, detail in rows:
-        print(f"{name:<{width}}  {'PASS' if passed else 'FAIL':<6}  {detail[:110]}")
+        print(f"{name:<{width}}  {'PASS' if passed else 'FAIL':<6}  {shortened(detail, 110)}")
+
+
+def shortened(text: str, limit: int) -> str:
+    """``text`` cut at the last space before ``limit`` characters, "…" marking the cut."""
+    return text if len(text) <= limit else text[:text.rfind(" ", 0, limit)] + " …"
+
+
+def positive_seconds(text: str) -> float:
+    value = float(text)
+    if not value > 0:
+        raise argparse.ArgumentTypeError(f"must be positive, got {text}")
+    return value
+
+
+def at_least_one(text: str) -> int:
+    value = int(text)
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be at least 1, got {text}")
+    return value
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser = Parser(description=__doc__.split("\n\n")[0])   # one-line errors, no abbreviations
     parser.add_argument("paths", nargs="*", metavar="PATH",
                         help="exercise files or folders of ex*.py (default: the shipped ones)")
-    parser.add_argument("--timeout", type=float, default=60.0,
+    parser.add_argument("--timeout", type=positive_seconds, default=60.0,
                         help="seconds one exercise may run (default 60)")
-    parser.add_argument("--jobs", type=int, default=1,
+    parser.add_argument("--jobs", type=at_least_one, default=1,
                         help="exercises checked at the same time (default 1)")
     parser.add_argument("--check-one", metavar="FILE", help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
@@ -128,7 +149,7 @@ def main(argv=None) -> int:
         return 0 if check_one(Path(args.check_one)) else 1
     start = time.perf_counter()
     files = exercise_files(args.paths)
-    with ThreadPoolExecutor(max(1, args.jobs)) as pool:   # threads that wait on subprocesses
+    with ThreadPoolExecutor(args.jobs) as pool:   # threads that wait on subprocesses
         results = list(pool.map(lambda path: grade(path, args.timeout), files))
     rows = [(label(path), passed, detail) for path, (passed, detail) in zip(files, results)]
     if not rows:
