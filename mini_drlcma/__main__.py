@@ -348,8 +348,8 @@ def main(argv=None) -> int:
     where = f"dask cluster {args.dask}" if args.dask else f"{args.workers} workers"
     budget = (f"{cfg.episodes} episodes x " if cfg.cmaes_episodes is None
               and cfg.cmaes_frames is None else "")
-    print(f"{method} on {cfg.env_id}: {budget}{args.trials} trials, "
-          f"{where}, output in {args.out}", flush=True)
+    trials = f"{args.trials} trial{'s' * (args.trials > 1)}"
+    print(f"{method} on {cfg.env_id}: {budget}{trials}, {where}, output in {args.out}", flush=True)
     if args.resume:
         print("\n".join(status), flush=True)
         if all(s.endswith(": finished") for s in status):

@@ -21,11 +21,13 @@ Each preset (``--preset``):
 
 What to expect (docs/results.md, "Reproducing the paper"; 10 trials): with
 ``paper`` (this package's DDPG as the paper describes it) DDPG alone is the
-best arm (about −0.39) and DDPG(50) → CMA-ES(0.5) ends near −0.73; with
-``released-code`` (what the authors' code does, the (B, B) TD target first)
-DDPG alone drops to about −0.86 and the fine-tuned arms learn faster than it
-(Fig. 3), but their maximum returns (about −0.86 to −0.95) overlap DDPG
-alone's. ``--td-target`` swaps only the TD target (the ablations).
+best arm, max return −0.3367 [−0.3423, −0.3320], and DDPG(50) → CMA-ES(0.5)
+ends at −0.6508 [−0.7294, −0.5753] (the AVX2 kernels this package pins, on
+an AMD EPYC); with ``released-code`` (what the authors' code does, the
+(B, B) TD target first) DDPG alone drops to about −0.86 and the fine-tuned
+arms learn faster than it (Fig. 3), but their maximum returns (about −0.86
+to −0.95) overlap DDPG alone's (measured with AVX-512 kernels: other digits,
+the same picture). ``--td-target`` swaps only the TD target (the ablations).
 
 With ``--discrete`` it runs the discrete-action version instead: DQN alone vs
 DQN → CMA-ES on the on/off Magman and on CartPole-v1, tested on 100 episodes.
@@ -296,21 +298,25 @@ def arm_rows(args, chosen, parser) -> list:
         wall = time.perf_counter() - start
         write_results(out, cfg, results, args.seed)
         rows.append((name, results, wall, cfg, [args.seed + t for t in range(args.trials)]))
-        print(f"{name}: {args.trials} trials in {wall:.0f} s", flush=True)
+        print(f"{name}: {args.trials} trial{'s' * (args.trials > 1)} in {wall:.0f} s", flush=True)
     return rows
 
 
 def main():
     parser = Parser(description=__doc__)
-    parser.add_argument("--trials", type=at_least(1), default=5)
-    parser.add_argument("--workers", type=at_least(1), default=2)
-    parser.add_argument("--episodes", type=at_least(1), default=2000)
+    parser.add_argument("--trials", type=at_least(1), default=5,
+                        help="trials per arm, seeds --seed, --seed + 1, ... (default: %(default)s)")
+    parser.add_argument("--workers", type=at_least(1), default=2,
+                        help="worker processes, one trial each (default: %(default)s)")
+    parser.add_argument("--episodes", type=at_least(1), default=2000,
+                        help="episodes per trial, DRL and CMA-ES together (default: %(default)s)")
     parser.add_argument("--switch", type=at_least(0), nargs="+", default=None,
                         help="switch episode(s) of the fine-tuned arms (default 50; "
                              "the paper's Fig. 3 shows several)")
     parser.add_argument("--exploration", type=positive, nargs="+", default=[0.5, 0.25],
                         help="initial exploration(s) σ_a0 of the fine-tuned arms")
-    parser.add_argument("--seed", type=at_least(0), default=0)
+    parser.add_argument("--seed", type=at_least(0), default=0,
+                        help="the first trial's seed (default: %(default)s)")
     parser.add_argument("--out", type=out_folder, default=None,
                         help="output folder (default runs/paper; runs/tutorials/paper_fast, "
                              "_lab or _pooled with --fast, --lab or --pool)")
