@@ -5,7 +5,7 @@ scale of returns. We compare a uniform random policy, all magnets off and a
 simple PD-like controller, and save the rgb_array picture.
 
 Paper: [dB20] sec. 5 (Magman, de Bruin et al. JMLR 2018). Runtime: ~2 s
-(``--fast``: under a second). Output to expect: the spaces, three returns
+(``--fast``: about a second). Output to expect: the spaces, three returns
 (random ≈ −4.5, off = −3.5, PD ≈ −1.9) and ``runs/tutorials/magman.png`` (if
 matplotlib is installed; ``--out`` chooses the folder). The script checks what
 it teaches: all magnets off scores exactly −3.5 (the ball stays 0.035 m from

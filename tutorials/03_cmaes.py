@@ -5,7 +5,7 @@ Goal: watch CMA-ES adapt its step size σ and the shape of its covariance C
 
 Paper: [dB20] sec. 4.4 uses CMA-ES (Hansen and Ostermeier 2001; pycma) with
 λ = 4 + ⌊3 ln n⌋. The update is in mini_drlcma/cmaes.py, tagged with the
-equations of Hansen's tutorial [H16]. Runtime: ~2 s (``--fast``: < 1 s).
+equations of Hansen's tutorial [H16]. Runtime: ~2 s (``--fast``: about a second).
 Output to expect: a table per problem; f falls to 1e-8 or below (in ``--fast``
 mode, on the sphere, below 1e-2; the script checks it), and, with matplotlib,
 ``runs/tutorials/cmaes.png``: σ, axis ratio and best f per generation.

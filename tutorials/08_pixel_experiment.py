@@ -17,7 +17,7 @@ agreement with θ*'s head, the change CMA-ES made per seed, and draws the
 learning curves (``pixels_breakout.png``; another game with ``--env``, e.g.
 ``MinAtar/Freeway-v1``: ``pixels_freeway.png``).
 
-    python tutorials/08_pixel_experiment.py                      # 4 seeds, 2 at a time: about 1 h
+    python tutorials/08_pixel_experiment.py                      # 4 seeds, 2 at a time: about 30 min
     python tutorials/08_pixel_experiment.py --replot runs/pixels_breakout   # table again from files
     python tutorials/08_pixel_experiment.py --fast               # a few seconds (the tests)
 

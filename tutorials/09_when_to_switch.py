@@ -18,7 +18,7 @@ figures ``switch_fig3.png`` (mean return per episode, one line per switch),
 ``switch_fig2.png`` (best return in the population per generation) and
 ``switch_map.png`` (switch × ε₀ per head).
 
-    python tutorials/09_when_to_switch.py --trials 10 --out runs/switch   # about an hour here
+    python tutorials/09_when_to_switch.py --trials 10 --out runs/switch   # about 1.5 h here
     python tutorials/09_when_to_switch.py --replot --out runs/switch      # table and figures again
     python tutorials/09_when_to_switch.py --fast                          # seconds (the tests)
     python tutorials/09_when_to_switch.py --lab --seed 0                  # minutes: a lab

@@ -29,7 +29,7 @@ the lab's DQN this short. What it can show: two seeds and a
 short DQN run are far too few for a claim about SRL; the assertion under
 ``--lab`` checks only the run's structure (every branch tested, CMA-ES spent
 its budget, the pairing by seed complete), none of the gains, because no
-difference between the arms was reliable in the run we measured
+difference between the arms was reliable in the measured lab run
 (docs/results.md, "State representation learning"). The paper-scale
 question (switches at 0.25M, 0.5M and 1M frames, 4 seeds) is the command in
 that section.
