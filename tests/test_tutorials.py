@@ -58,7 +58,7 @@ def run_paper_experiment(tmp_path, *args):
 def test_paper_experiment_runs_one_arm_per_switch_and_exploration(tmp_path):
     out = run_paper_experiment(tmp_path, "--trials", "1", "--switch", "3", "6", "--exploration",
                                "0.5", "--head-layers", "1")
-    arms = [line.split(":")[0] for line in out.splitlines() if " trials in " in line]
+    arms = [line.split(":")[0] for line in out.splitlines() if ": 1 trial in " in line]
     assert arms == ["DDPG(3) -> CMA-ES(0.5, last 1 layer(s))", "DDPG(6) -> CMA-ES(0.5, last 1 layer(s))",
                     "DDPG alone", "CMA-ES alone (initial, last 1 layer(s))",
                     "CMA-ES alone (zero, last 1 layer(s))"]
