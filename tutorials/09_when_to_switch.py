@@ -313,7 +313,8 @@ def main():
             json.dump({"wall_seconds": wall, "drl_seconds_at_switch": clocks}, f, indent=1)
         lengths = [make_trial(cfg, args.seed).drl_length() for cfg in cells.values()]
         separate = sum(clock.get(n, 0.0) for clock in clocks for n in lengths)
-        print(f"{len(cells)} cells x {args.trials} trials in {wall:.0f} s; DRL episodes played "
+        trials = f"{args.trials} trial{'s' * (args.trials > 1)}"
+        print(f"{len(cells)} cells x {trials} in {wall:.0f} s; DRL episodes played "
               f"per seed: {max(lengths)}, as separate runs {sum(lengths)} "
               f"(their DRL time: {separate:.0f} s in all, "
               f"here {sum(max(c.values(), default=0) for c in clocks):.0f} s)")

@@ -191,7 +191,7 @@ def main():
         wall = time.perf_counter() - start
         write_results(out, cfg, results, args.seed)
         rows.append((name, results, wall, cfg))
-        print(f"{name}: {args.trials} trials in {wall:.0f} s", flush=True)
+        print(f"{name}: {args.trials} trial{'s' * (args.trials > 1)} in {wall:.0f} s", flush=True)
     report(rows, args.workers)
     paired_differences(rows)
     if args.fast:
