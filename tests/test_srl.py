@@ -208,7 +208,7 @@ def test_bad_srl_weights_are_refused():
     ("rewards=1", "unknown SRL objective 'rewards'"), ("reward=x", "not a number"),
     ("reward", "name=weight")])
 def test_a_bad_srl_flag_is_one_line_and_exit_2(value, says, capsys, tmp_path):
-    code = main(["--env", "MinAtar/Breakout-v1", "--srl", value, "--out", str(tmp_path / "r")])
+    code = main(["--srl", value, "--env", "MinAtar/Breakout-v1", "--out", str(tmp_path / "r")])
     err = capsys.readouterr().err
     assert code == 2 and says in err and len(err.strip().splitlines()) == 1, err
     assert not (tmp_path / "r").exists()
