@@ -202,10 +202,12 @@ def alive(pid: int) -> bool:
 @pytest.mark.parametrize("trials, stop", [("1", signal.SIGINT), ("2", signal.SIGINT),
                                           ("1", signal.SIGTERM)])
 def test_an_interrupted_run_leaves_no_process_alive(tmp_path, trials, stop):
+    # Ctrl-C as in a terminal, also when this suite runs in the background (which ignores it)
     run = subprocess.Popen(
         [sys.executable, "-m", "mini_drlcma", "--episodes", "120", "--switch-episode", "20",
          "--trials", trials, "--test-episodes", "5", "--out", str(tmp_path / "run")],
-        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True,
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     for line in run.stdout:                              # wait until CMA-ES runs
         if "| cmaes |" in line:
             break
