@@ -32,12 +32,12 @@ test gains over θ*).
     python tutorials/10_table2_as_the_paper_ran_it.py --fast                # seconds (the tests)
     python tutorials/10_table2_as_the_paper_ran_it.py --lab --seed 0        # minutes: a lab
 
-``--lab`` is the experiment at lab scale: per seed one DQN run of 80k frames
-(ε-greedy 1 → 0.1 over 40k instead of 100k), switched at 40k (CMA-ES gets
-the other 40k frames) and at 80k (DQN alone at the same frames), ε₀ 0.5, 2
+``--lab`` is the experiment at lab scale: per seed one DQN run of 50k frames
+(ε-greedy 1 → 0.1 over 25k instead of 100k), switched at 25k (CMA-ES gets
+the other 25k frames) and at 50k (DQN alone at the same frames), ε₀ 0.5, 2
 seeds. It shows the comparison the paper leaves out, DQN → CMA-ES against a
 DQN with the same frames, and both selection rules; it cannot show what
-happens to a converged DQN (80k frames is about a tenth of the way there),
+happens to a converged DQN (50k frames is a twentieth of the way there),
 and two seeds give wide intervals. A class pools its seeds with ``--table``
 (each student ``--lab --seed 2k``, then ``--table DIR/cells.csv ...``).
 """
@@ -65,7 +65,7 @@ COLUMNS = ("cell", "switch_frames", "exploration", "start", "cmaes_budget", "tri
 WINDOW = 50_000
 
 
-LAB_FRAMES = 80_000   # --lab: DQN's frames; switched at half and at the end
+LAB_FRAMES = 50_000   # --lab: DQN's frames; switched at half and at the end
 
 
 def grid(fast: bool, lab: bool = False) -> dict:
@@ -73,7 +73,7 @@ def grid(fast: bool, lab: bool = False) -> dict:
     switches, explorations, short, long_ = (250_000, 500_000, 1_000_000), (0.1, 0.25, 0.5), \
         500_000, 2_000_000
     base = replace(PRESETS["minatar"], cmaes_episodes=None, cmaes_frames=short)
-    if lab:   # DQN to 80k frames (ε-greedy 1 → 0.1 over 40k), switched at 40k and 80k
+    if lab:   # DQN to 50k frames (ε-greedy 1 → 0.1 over 25k), switched at 25k and 50k
         half = LAB_FRAMES // 2
         switches, explorations, short = (half, LAB_FRAMES), (0.5,), half
         base = replace(base, cmaes_frames=short,
@@ -342,7 +342,7 @@ def check_lab_finding(rows) -> None:
     """What --lab shows reliably, checked: DQN learns within the lab's frames (its training
     return over the last 50k frames is higher at the end than at the switch). Whether
     CMA-ES beats θ* or DQN alone at this budget is printed, not asserted: two seeds of
-    40k frames cannot settle it (docs/results.md, the lab)."""
+    25k frames cannot settle it (docs/results.md, the lab)."""
     window = {}
     for r in rows:
         window.setdefault(r["switch_frames"], []).append(r["drl_last_50k"])
