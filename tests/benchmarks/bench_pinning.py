@@ -7,7 +7,8 @@ CPU's own kernels, in turns in fresh processes (the pins act only before NumPy l
 Each turn runs the pinned process and the unpinned one (OPENBLAS_CORETYPE and
 NPY_DISABLE_CPU_FEATURES set empty, so that OpenBLAS and NumPy pick by the CPU)
 one after the other; the ratio is unpinned time / pinned time (below 1: pinning
-costs). Prints which kernels each ran.
+costs). Prints which kernels each ran (read with threadpoolctl: `pip install threadpoolctl`
+in the benchmark venv; it is not a dependency of the package).
 """
 
 import argparse
