@@ -4,11 +4,12 @@ import numpy as np
 
 
 def _loop(head, head_params, features, delta, rng, sigma, alpha, max_steps, window, min_moves,
-          *, use_window=True, swap=False, return_before=False, cap=True):
+          *, use_window=True, swap=False, return_before=False, cap=True, sorted_keys=False):
     clean = head(head_params, features)
     ups = []
     while not cap or len(ups) < max_steps:
-        noisy = {k: v + sigma * rng.standard_normal(v.shape) for k, v in head_params.items()}
+        items = sorted(head_params.items()) if sorted_keys else head_params.items()
+        noisy = {k: v + sigma * rng.standard_normal(v.shape) for k, v in items}
         diff = clean - head(noisy, features)
         up = np.sqrt(np.mean(diff * diff)) <= delta                 # [dB20 sec. 4.3]
         before = sigma
@@ -57,4 +58,5 @@ WRONG = {
     "returns σ before the last update": (_variant(return_before=True),),
     "no max_steps cap": (_variant(cap=False),),
     "one perturbation ξ reused for every step": (_one_perturbation,),
+    "ξ drawn in sorted key order, not the dict's": (_variant(sorted_keys=True),),
 }

@@ -6,7 +6,8 @@ the parameter-noise rule of eq. 2 until σ settles. Task: write the loop.
 Each step
 
     1. draws a perturbation θ̃_a = θ_a + σ ξ: for each array of ``head_params``,
-       in key order, ξ = rng.standard_normal(array.shape)             [dB20 eq. 1]
+       in the dict's own order (not sorted), ξ = rng.standard_normal(array.shape)
+                                                                      [dB20 eq. 1]
     2. measures d = sqrt(mean over batch and action dims of
        (head(θ_a, features) − head(θ̃_a, features))²)                 [dB20 sec. 4.3]
     3. applies eq. 2:  σ ← α σ if d ≤ δ, else σ ← σ / α               [dB20 eq. 2]

@@ -11,7 +11,7 @@ generation included), return ``(new_p_c, new_C, h_sigma)``:
     p_c ← (1 − c_c) p_c + h_σ sqrt(c_c (2 − c_c) μ_eff) ⟨y⟩_w             [H16 eq. 45]
     w°_i = w_i if w_i ≥ 0, else w_i · n / ‖C^{-1/2} y_i‖²                [H16 eq. 46]
     δ(h_σ) = (1 − h_σ) c_c (2 − c_c)                                    [H16 p. 28]
-    C ← (1 + c₁ δ(h_σ) − c₁ − c_μ Σ_j w_j) C
+    C ← (1 + c₁ δ(h_σ) − c₁ − c_μ Σ_{j=1..λ} w_j) C     (all λ weights: the sum is below 1)
         + c₁ p_c p_cᵀ                      (rank-one, with the NEW p_c)
         + c_μ Σ_{i=1..λ} w°_i y_i y_iᵀ      (rank-μ, all λ: the negative
                                            weights make it "active")   [H16 eq. 47]
