@@ -34,7 +34,8 @@ import gymnasium as gym
 import numpy as np
 
 from . import MAGMAN_ID
-from .study.experiment import plot_learning_curve, run_trials, trial_files, write_results
+from .study.experiment import (plot_learning_curve, run_trials, trial_count, trial_files,
+                               write_results)
 from .variants.additions import with_additions
 from .config import FinetuneConfig
 from .ddpg import DDPG
@@ -348,7 +349,7 @@ def main(argv=None) -> int:
     where = f"dask cluster {args.dask}" if args.dask else f"{args.workers} workers"
     budget = (f"{cfg.episodes} episodes x " if cfg.cmaes_episodes is None
               and cfg.cmaes_frames is None else "")
-    trials = f"{args.trials} trial{'s' * (args.trials > 1)}"
+    trials = trial_count(args.trials)
     print(f"{method} on {cfg.env_id}: {budget}{trials}, {where}, output in {args.out}", flush=True)
     if args.resume:
         print("\n".join(status), flush=True)

@@ -64,7 +64,7 @@ from mini_drlcma.variants.additions import with_additions
 from mini_drlcma.config import FinetuneConfig
 from mini_drlcma.dqn import CARTPOLE
 from mini_drlcma.study.experiment import (BEST_KNOWN_MAGMAN, bootstrap_ci, draw_curves, draw_max_returns,
-                                          mean_ci, run_trials, write_results)
+                                          mean_ci, run_trials, trial_count, write_results)
 from mini_drlcma.variants.released_code import with_released_options
 from mini_drlcma.finetune import TrialResult
 from mini_drlcma.study.cli import (DamagedFile, Parser, at_least, out_folder, positive, read_csv,
@@ -298,7 +298,7 @@ def arm_rows(args, chosen, parser) -> list:
         wall = time.perf_counter() - start
         write_results(out, cfg, results, args.seed)
         rows.append((name, results, wall, cfg, [args.seed + t for t in range(args.trials)]))
-        print(f"{name}: {args.trials} trial{'s' * (args.trials > 1)} in {wall:.0f} s", flush=True)
+        print(f"{name}: {trial_count(args.trials)} in {wall:.0f} s", flush=True)
     return rows
 
 

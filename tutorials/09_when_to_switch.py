@@ -44,7 +44,8 @@ import numpy as np
 
 from mini_drlcma.variants.additions import with_additions
 from mini_drlcma.study.experiment import (BEST_KNOWN_MAGMAN, bootstrap_ci, draw_curves, load_study,
-                                          mean_ci, merge_seed_rows, run_study, write_rows)
+                                          mean_ci, merge_seed_rows, run_study, trial_count,
+                                          write_rows)
 from mini_drlcma.finetune import TrialResult
 from mini_drlcma.study.cli import DamagedFile, Parser, at_least, out_folder, read_csv, refuse_other_run
 from mini_drlcma.study.runtime import PRESETS, make_trial
@@ -313,9 +314,8 @@ def main():
             json.dump({"wall_seconds": wall, "drl_seconds_at_switch": clocks}, f, indent=1)
         lengths = [make_trial(cfg, args.seed).drl_length() for cfg in cells.values()]
         separate = sum(clock.get(n, 0.0) for clock in clocks for n in lengths)
-        trials = f"{args.trials} trial{'s' * (args.trials > 1)}"
-        print(f"{len(cells)} cells x {trials} in {wall:.0f} s; DRL episodes played "
-              f"per seed: {max(lengths)}, as separate runs {sum(lengths)} "
+        print(f"{len(cells)} cells x {trial_count(args.trials)} in {wall:.0f} s; DRL episodes "
+              f"played per seed: {max(lengths)}, as separate runs {sum(lengths)} "
               f"(their DRL time: {separate:.0f} s in all, "
               f"here {sum(max(c.values(), default=0) for c in clocks):.0f} s)")
     table = report(rows, args.fast)

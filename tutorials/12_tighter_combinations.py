@@ -50,7 +50,7 @@ from mini_drlcma.cmaes import Strategy
 from mini_drlcma.mlp import MLP
 from mini_drlcma.study.cli import Parser, at_least, out_folder, refuse_other_run, write_text
 from mini_drlcma.study.experiment import (BEST_KNOWN_MAGMAN, draw_curves, mean_ci, run_trials,
-                                          write_results)
+                                          trial_count, write_results)
 from mini_drlcma.study.runtime import PRESETS
 from mini_drlcma.variants.cem_rl import CEMRLConfig
 from mini_drlcma.variants.guided_cmaes import GuidedConfig
@@ -191,7 +191,7 @@ def main():
         wall = time.perf_counter() - start
         write_results(out, cfg, results, args.seed)
         rows.append((name, results, wall, cfg))
-        print(f"{name}: {args.trials} trial{'s' * (args.trials > 1)} in {wall:.0f} s", flush=True)
+        print(f"{name}: {trial_count(args.trials)} in {wall:.0f} s", flush=True)
     report(rows, args.workers)
     paired_differences(rows)
     if args.fast:

@@ -321,6 +321,11 @@ def write_rows(path, rows: list, columns) -> None:
     os.replace(f"{path}.tmp", path)
 
 
+def trial_count(n: int) -> str:
+    """"1 trial" or "n trials", as the runs' headers and summaries print a count."""
+    return f"{n} trial{'s' * (n > 1)}"
+
+
 def mean_ci(values, digits: int = 4, signed: bool = True) -> str:
     """"mean [95 % bootstrapped CI]" of ``values``; the mean alone for fewer than two
     values or a non-finite one, "-" for none. ``signed``: a "+" before positive numbers
