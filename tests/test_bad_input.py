@@ -43,6 +43,8 @@ def run_tutorial(number, args, monkeypatch, capsys):
     ("10", ["--fast", "--seed", "-1"], "--seed must be at least 0, got -1"),
     ("08", ["--fast", "--env", "Nonsense-v0"], "unknown environment id 'Nonsense-v0'"),
     ("08", ["--fast", "--env", "CartPole-v1"], "--env must be a MinAtar id"),
+    ("11", ["--frames", "1000"], "--frames must be at least 40000, got 1000"),
+    ("11", ["--lab", "--frames", "100000"], "--frames not allowed with argument --lab"),
 ])
 def test_a_tutorials_bad_flag_is_one_line_and_exit_2(number, args, message, monkeypatch,
                                                      capsys, tmp_path):

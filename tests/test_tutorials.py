@@ -287,6 +287,7 @@ def test_a_class_s_switch_study_tables_pool_by_seed(tmp_path):
                           env=dict(os.environ, MPLBACKEND="Agg"))
     assert done.returncode == 0, done.stderr[-2000:]
     assert "switch 1000, eps0 0.1, all (+0.0149 [+0.0015, +0.0387])" in done.stdout
+
 def srl_tutorial():
     spec = importlib.util.spec_from_file_location(
         "srl_tutorial", ROOT / "tutorials" / "11_state_representation_learning.py")
@@ -298,13 +299,18 @@ def srl_tutorial():
 def test_srl_tutorial_arms_are_one_dqn_run_each_branched_by_frames():
     from mini_drlcma.study.branching import drl_setting
     tutorial = srl_tutorial()
-    for fast, lab, switches in ((False, False, (250_000, 500_000, 1_000_000)),
-                                (False, True, (10_000, 20_000))):
-        arms = tutorial.arms(fast, lab, {"reward": 1.0, "slowness": -0.5})
+    for frames, lab, switches, budget, decay in (
+            (1_000_000, False, (250_000, 500_000, 1_000_000), 500_000, 100_000),
+            (100_000, False, (25_000, 50_000, 100_000), 50_000, 10_000),
+            (1_000_000, True, (10_000, 20_000), 10_000, 10_000)):
+        arms = tutorial.arms({"reward": 1.0, "slowness": -0.5}, frames, lab)
         assert set(arms) == {"off", "on"}
         for arm, cells in arms.items():
             assert len({drl_setting(cfg) for cfg in cells.values()}) == 1   # one DQN run
             assert tuple(cfg.dqn.max_steps for cfg in cells.values()) == switches
+            for cfg in cells.values():
+                assert (cfg.cmaes_frames, cfg.dqn.epsilon_decay_steps) == (budget, decay)
+                assert (cfg.exploration, cfg.rescore_top, cfg.rescore_episodes) == (0.1, 5, 20)
         on, off = next(iter(arms["on"].values())), next(iter(arms["off"].values()))
         assert (on.variant, off.variant) == ("srl", "pixels")
         assert on.dqn.srl_weights == dict(value=1.0, reward=1.0, forward=0.0, inverse=0.0,
@@ -312,6 +318,52 @@ def test_srl_tutorial_arms_are_one_dqn_run_each_branched_by_frames():
         # the arms differ in the SRL weights only
         assert {f: getattr(on.dqn, f) for f in vars(off.dqn)} == vars(off.dqn)
         assert dataclasses.replace(on, dqn=off.dqn).__dict__ == off.__dict__
+
+
+def srl_rows():
+    """Rows of 3 seeds whose values differ widely by seed while every comparison the
+    tutorial pairs is the same for each seed: a degenerate interval when paired by seed,
+    a wide one when paired by position (the rows come in different seed orders)."""
+    level = {0: 0.0, 1: 4.0, 2: 8.0}
+    offsets = {("off", 10): (1, 2, 3), ("off", 20): (5, 4, 8),     # θ*, paper pick, re-scored
+               ("on", 10): (0, 1, 1), ("on", 20): (2, 6, 4)}
+    order = {"off": (2, 0, 1), "on": (0, 1, 2)}
+    rows = []
+    for (arm, switch), (theta, pick, rescored) in offsets.items():
+        for seed in order[arm]:
+            b = level[seed]
+            rows.append(dict(arm=arm, switch_frames=switch, seed=seed, theta_test=b + theta,
+                             pick_test=b + pick, rescored_test=b + rescored, gain=pick - theta,
+                             rescored_gain=rescored - theta))
+    return rows
+
+
+def test_srl_table_pairs_every_comparison_by_seed(capsys):
+    tutorial = srl_tutorial()
+    gains = tutorial.table(srl_rows(), budget=10)
+    out = capsys.readouterr().out
+    d = lambda x: f"{x:+.2f} [{x:+.2f}, {x:+.2f}]"  # noqa: E731
+    # on − off at each switch: θ*; paper pick; re-scored pick
+    assert f"switch       10: {d(-1)}; {d(-1)}; {d(-2)}" in out
+    assert f"switch       20: {d(-3)}; {d(2)}; {d(-4)}" in out
+    # the later switch − the first, after CMA-ES, each arm; then on − off of that change
+    assert f"SRL off       20 − 10: {d(2)}; {d(5)}" in out
+    assert f"SRL on        20 − 10: {d(5)}; {d(3)}" in out
+    assert f"SRL on − off of that change at       20: {d(3)}; {d(-2)}" in out
+    # DQN(10) → CMA-ES(+10) against DQN alone's θ* at 20
+    assert f"SRL off       10 → 20: {d(-3)}; {d(-2)}" in out
+    assert f"SRL on        10 → 20: {d(-1)}; {d(-1)}" in out
+    assert gains["paper pick"][("off", 20)] == [-1, -1, -1]
+    assert gains["re-scored pick"][("on", 10)] == [1, 1, 1]
+
+
+def test_srl_pairing_refuses_different_seeds():
+    tutorial = srl_tutorial()
+    rows = srl_rows()
+    a = [r for r in rows if (r["arm"], r["switch_frames"]) == ("on", 10)]
+    b = [r for r in rows if (r["arm"], r["switch_frames"]) == ("off", 10) and r["seed"] != 1]
+    with pytest.raises(ValueError, match="the seeds differ"):
+        tutorial.paired(a, b, "theta_test")
 
 
 @pytest.mark.slow

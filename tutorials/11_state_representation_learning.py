@@ -3,40 +3,49 @@
 On CarRacing the paper found that switching to CMA-ES later did worse, blamed
 an over-fitting encoder, and added SRL objectives to DQN's loss: "switching
 later now lead to better performance", but the final returns were lower than
-without SRL (no curves shown). This tutorial asks the same question at lab
-scale on MinAtar Breakout (``pip install '.[minatar]'``): per seed, two DQN
-runs (``--preset minatar``'s DQN), one with the SRL objectives of
+without SRL (no curves shown). This tutorial asks the same question on
+MinAtar Breakout (``pip install '.[minatar]'``): per seed, two DQN runs
+(``--preset minatar``'s DQN), one with the SRL objectives of
 :mod:`mini_drlcma.variants.srl` on (``--srl``, default all six at weight 1)
 and one without, each branched (``mini_drlcma.study.branching``, by frames) at
-two switch points; each branch distills θ*'s head and runs CMA-ES on the new
-head's last layer for a budget in frames (ε₀ = 0.5). Every stage is tested
-greedily on the same 100 episodes of the seed.
+its switch points; each branch distills θ*'s head and runs CMA-ES on the new
+head's last layer for a budget in frames (ε₀ = 0.1, Table 2's cell of
+tutorial 10). Every stage is tested greedily on the same 100 episodes of the
+seed.
 
-The measure is the gain over θ*: the test return of CMA-ES's pick (the best
-training episode, K = 1, as the paper) minus the test return of θ* at the
-same switch, paired by seed, for SRL on and SRL off; and how the gain moves
-from the early to the late switch in each arm.
+The measures, each paired by seed: the gain over θ* (the test return of
+CMA-ES's pick minus that of θ* at the same switch) for both selection rules of
+tutorial 10 (the paper's pick, the single best training episode, K = 1; the
+re-scored pick, the 5 best candidates by training return, θ* among them, each
+on 20 further episodes); SRL on − SRL off at each switch; the later switch
+against the first after CMA-ES, in each arm and SRL on − off of that change
+(the paper's "switching later now lead to better performance"); and
+DQN(s) → CMA-ES(+budget) against DQN alone at the same frames (θ*).
 
     python tutorials/11_state_representation_learning.py --fast      # seconds: a smoke test
     python tutorials/11_state_representation_learning.py --lab       # minutes (see below)
     python tutorials/11_state_representation_learning.py --lab --srl reward=1,inverse=1
+    python tutorials/11_state_representation_learning.py --frames 100000 --out runs/srl_100k
+    python tutorials/11_state_representation_learning.py --out runs/srl   # the paper's scale
 
-``--lab``: 2 seeds; DQN to 20,000 frames (the first 5000 random, ε-greedy 1 → 0.1
-over 10,000), switched at 10,000 and 20,000; the distillation 1000 Adam steps;
-CMA-ES 10,000 frames per branch. The SRL arm's DQN takes about 4× the time per
-frame of the plain one (tests/benchmarks/bench_srl.py), which is what keeps
-the lab's DQN this short. What it can show: two seeds and a
-short DQN run are far too few for a claim about SRL; the assertion under
-``--lab`` checks only the run's structure (every branch tested, CMA-ES spent
-its budget, the pairing by seed complete), none of the gains, because no
-difference between the arms was reliable in the measured lab run
-(docs/results.md, "State representation learning"). The paper-scale
-question (switches at 0.25M, 0.5M and 1M frames, 4 seeds) is the command in
-that section.
+``--frames N`` (default 1,000,000, the paper's Table 2 scale): DQN to N
+frames (ε-greedy 1 → 0.1 over N/10 after the 5000 random ones, as the preset
+at 1M), switched at N/4, N/2 and N; CMA-ES N/2 frames per branch (Freeway's
+1 : 1 at N/2), so DQN(N/2) → CMA-ES meets DQN alone at N. The SRL arm's DQN
+takes about 4× the time per frame of the plain one
+(tests/benchmarks/bench_srl.py): the paper's scale is hours per seed.
+
+``--lab``: 2 seeds; DQN to 20,000 frames (ε-greedy 1 → 0.1 over 10,000),
+switched at 10,000 and 20,000; the distillation 1000 Adam steps; CMA-ES
+10,000 frames per branch. Two seeds and a short DQN run are far too few for a
+claim about SRL; the assertion under ``--lab`` checks only the run's structure
+(every branch tested by both rules, CMA-ES spent its budget, the pairing by
+seed complete), none of the gains (docs/results.md, "State representation
+learning", has the measured runs).
 
 Files: ``off/`` and ``on/`` (a folder per cell, as tutorial 10's), ``cells.csv``
 (a row per arm, switch and seed) and ``srl_gain.png`` (the gain over θ* against
-the switch point, SRL on and off, each seed a dot).
+the switch point, SRL on and off, each seed a dot; a panel per rule).
 """
 
 import mini_drlcma  # noqa: F401  (first: pins the CPU kernels before NumPy loads)
@@ -51,31 +60,39 @@ from mini_drlcma import check_minatar
 from mini_drlcma.study.cli import Parser, at_least, out_folder, refuse_other_run, weights
 from mini_drlcma.study.experiment import mean_ci, run_study, write_rows
 from mini_drlcma.study.runtime import PRESETS
+from mini_drlcma.variants.additions import with_additions
 from mini_drlcma.variants.srl import SRL_ALL, WEIGHTS, with_srl
 
 COLUMNS = ("arm", "switch_frames", "trial", "seed", "theta_test", "pick_test", "gain",
-           "cmaes_frames", "wall_seconds")
+           "rescored_test", "rescored_gain", "cmaes_frames", "wall_seconds")
+PAPER_FRAMES = 1_000_000     # DQN's frames at the paper's scale (the default of --frames)
+EXPLORATION = 0.1            # CMA-ES's ε₀ (the issue's Table 2 cell; tutorial 10)
+RESCORE_TOP, RESCORE_EPISODES = 5, 20   # the re-scored rule, as tutorial 10 runs it
 LAB_FRAMES = 20_000          # --lab: DQN's frames, switched at half and at the end
 LAB_CMAES_FRAMES = 10_000    # --lab: CMA-ES's frames per branch
 LAB_DISTILL_STEPS = 1000     # --lab: Adam steps of the distillation (the preset's: 5000)
-PAPER_FRAMES = (250_000, 500_000, 1_000_000)   # the paper-scale switch points
-PAPER_CMAES_FRAMES = 500_000
+MIN_FRAMES = 40_000         # --frames: the first switch at 10,000 frames, after the warm-up
+PICKS = (("paper pick", "pick_test"), ("re-scored pick", "rescored_test"))
 
 
-def arms(fast: bool, lab: bool, srl: dict) -> dict:
+def arms(srl: dict, frames: int = PAPER_FRAMES, lab: bool = False, fast: bool = False) -> dict:
     """{"off": {cell: config}, "on": {cell: config}}: one DQN run per arm and seed,
     branched at its switch points (see the module's docstring)."""
-    switches, budget = PAPER_FRAMES, PAPER_CMAES_FRAMES
-    base = replace(PRESETS["minatar"], cmaes_episodes=None, exploration=0.5)
+    switches, budget, decay = (frames // 4, frames // 2, frames), frames // 2, frames // 10
     if lab:   # ε-greedy 1 → 0.1 over the first half
-        switches, budget = (LAB_FRAMES // 2, LAB_FRAMES), LAB_CMAES_FRAMES
-        base = replace(base, distill_steps=LAB_DISTILL_STEPS,
-                       dqn=replace(base.dqn, epsilon_decay_steps=LAB_FRAMES // 2))
+        switches, budget, decay = (LAB_FRAMES // 2, LAB_FRAMES), LAB_CMAES_FRAMES, LAB_FRAMES // 2
+    minatar = PRESETS["minatar"]
+    base = replace(minatar, cmaes_episodes=None, cmaes_frames=budget, exploration=EXPLORATION,
+                   dqn=replace(minatar.dqn, epsilon_decay_steps=decay))
+    if lab:
+        base = replace(base, distill_steps=LAB_DISTILL_STEPS)
     if fast:
-        switches, budget = (450, 600), 300
-        base = replace(base, test_episodes=3, distill_steps=20, distill_obs=300,
+        switches = (450, 600)
+        base = replace(base, cmaes_frames=300, test_episodes=3, distill_steps=20,
+                       distill_obs=300,
                        dqn=replace(base.dqn, warmup_steps=300, epsilon_decay_steps=100))
-    base = replace(base, cmaes_frames=budget)
+    base = with_additions(base, rescore_top=RESCORE_TOP,
+                          rescore_episodes=3 if fast else RESCORE_EPISODES)
 
     def cells(cfg):       # the branches of one DQN run: by frames
         return {f"switch {s}": replace(cfg, dqn=replace(cfg.dqn, max_steps=s)) for s in switches}
@@ -86,42 +103,75 @@ def rows_of(cells, results, arm, seed) -> list:
     rows = []
     for name, cfg in cells.items():
         for t, r in enumerate(results[name]):
-            theta = r.stage_tests["drl"][0]
+            theta, rescored = r.stage_tests["drl"][0], r.stage_tests["rescored"][0]
             rows.append(dict(arm=arm, switch_frames=cfg.dqn.max_steps, trial=t, seed=seed + t,
                              theta_test=theta, pick_test=r.test_mean, gain=r.test_mean - theta,
+                             rescored_test=rescored, rescored_gain=rescored - theta,
                              cmaes_frames=r.cmaes_frames[-1] if r.cmaes_frames else 0,
                              wall_seconds=r.wall_seconds))
     return rows
 
 
-def table(rows) -> dict:
-    """Prints the table; returns {(arm, switch): [gain per seed, in seed order]}."""
+def paired(rows_a, rows_b, key_a, key_b=None) -> list:
+    """row[key_a] of ``rows_a`` minus row[key_b] (default: key_a) of ``rows_b``, paired by
+    seed, in seed order; the two must hold the same seeds."""
+    a, b = ({r["seed"]: r for r in rows} for rows in (rows_a, rows_b))
+    if a.keys() != b.keys():
+        raise ValueError(f"the seeds differ: {sorted(a)} and {sorted(b)}")
+    return [a[s][key_a] - b[s][key_b or key_a] for s in sorted(a)]
+
+
+def table(rows, budget) -> dict:
+    """Prints the table and the paired comparisons; returns {(arm, switch): [gains over θ*
+    per seed, paper pick]} and {(arm, switch): [... re-scored pick]} as one dict per rule."""
     cell = {}
-    for r in sorted(rows, key=lambda r: r["seed"]):
+    for r in rows:
         cell.setdefault((r["arm"], r["switch_frames"]), []).append(r)
-    print(f"\n{'arm':<8} {'switch':>8} {'θ* test':>24} {'CMA-ES pick test':>24} "
-          f"{'gain over θ* (paired)':>26}")
-    for (arm, switch), rs in sorted(cell.items(), key=lambda kv: (kv[0][1], kv[0][0])):
-        col = lambda key: [r[key] for r in rs]  # noqa: E731
-        print(f"{'SRL ' + arm:<8} {switch:>8} {mean_ci(col('theta_test'), 2, False):>24} "
-              f"{mean_ci(col('pick_test'), 2, False):>24} {mean_ci(col('gain'), 2):>26}")
     switches = sorted({s for _, s in cell})
-    print("\nSRL on − SRL off, paired by seed:")
+    print(f"\n{'arm':<8} {'switch':>8} {'θ* test':>20} {'paper pick test':>20} "
+          f"{'re-scored pick test':>20} {'paper − θ*':>22} {'re-scored − θ*':>22}")
     for s in switches:
-        on, off = cell[("on", s)], cell[("off", s)]
-        diff = lambda key: [a[key] - b[key] for a, b in zip(on, off)]  # noqa: E731
-        print(f"  switch {s:>8}: θ* {mean_ci(diff('theta_test'), 2):>24}, "
-              f"gain over θ* {mean_ci(diff('gain'), 2):>24}")
+        for arm in ("off", "on"):
+            rs = sorted(cell[arm, s], key=lambda r: r["seed"])
+            col = lambda key: [r[key] for r in rs]  # noqa: E731
+            print(f"{'SRL ' + arm:<8} {s:>8} {mean_ci(col('theta_test'), 2, False):>20} "
+                  f"{mean_ci(col('pick_test'), 2, False):>20} "
+                  f"{mean_ci(col('rescored_test'), 2, False):>20} "
+                  f"{mean_ci(col('gain'), 2):>22} {mean_ci(col('rescored_gain'), 2):>22}")
+    print("\nSRL on − SRL off, paired by seed (θ*; paper pick; re-scored pick):")
+    for s in switches:
+        on, off = cell["on", s], cell["off", s]
+        print(f"  switch {s:>8}: " + "; ".join(
+            mean_ci(paired(on, off, key), 2) for key in ("theta_test", "pick_test",
+                                                         "rescored_test")))
+    print("\nThe later switch − the first, after CMA-ES, paired by seed (paper pick; re-scored):")
     for arm in ("off", "on"):
-        late = [a["gain"] - b["gain"] for a, b in zip(cell[(arm, switches[-1])],
-                                                       cell[(arm, switches[0])])]
-        print(f"  SRL {arm}: gain at switch {switches[-1]} − gain at switch {switches[0]}: "
-              f"{mean_ci(late, 2)}")
-    return {key: [r["gain"] for r in rs] for key, rs in cell.items()}
+        for s in switches[1:]:
+            late, early = cell[arm, s], cell[arm, switches[0]]
+            print(f"  SRL {arm:<3} {s:>8} − {switches[0]}: " + "; ".join(
+                mean_ci(paired(late, early, key), 2) for _, key in PICKS))
+    for s in switches[1:]:
+        change = {arm: (cell[arm, s], cell[arm, switches[0]]) for arm in ("off", "on")}
+        print(f"  SRL on − off of that change at {s:>8}: " + "; ".join(
+            mean_ci(np.subtract(paired(*change["on"], key), paired(*change["off"], key)), 2)
+            for _, key in PICKS))
+    equal = [(s, s + budget) for s in switches if s + budget in switches]
+    if equal:
+        print("\nDQN(s) → CMA-ES(+budget) − DQN alone at the same frames (θ*), paired by seed "
+              "(paper pick; re-scored):")
+    for s, total in equal:
+        for arm in ("off", "on"):
+            print(f"  SRL {arm:<3} {s:>8} → {total}: " + "; ".join(
+                mean_ci(paired(cell[arm, s], cell[arm, total], key, "theta_test"), 2)
+                for _, key in PICKS))
+    return {rule: {key: [r[gain] for r in sorted(rs, key=lambda r: r["seed"])]
+                   for key, rs in cell.items()}
+            for rule, gain in (("paper pick", "gain"), ("re-scored pick", "rescored_gain"))}
 
 
 def plot(gains, out) -> None:
-    """The gain over θ* against the switch point, SRL on and off (mean line, seed dots)."""
+    """The gain over θ* against the switch point, SRL on and off (mean line, seed dots),
+    a panel per selection rule."""
     try:
         import matplotlib
         matplotlib.use("Agg")
@@ -129,17 +179,19 @@ def plot(gains, out) -> None:
     except ImportError:
         print("matplotlib is not installed: no figure")
         return
-    fig, ax = plt.subplots(figsize=(6, 4))
-    for arm, colour in (("off", "tab:blue"), ("on", "tab:orange")):
-        switches = sorted(s for a, s in gains if a == arm)
-        ax.plot(switches, [np.mean(gains[arm, s]) for s in switches], "-o", color=colour,
-                label=f"SRL {arm} (mean over seeds)")
-        for s in switches:
-            ax.plot([s] * len(gains[arm, s]), gains[arm, s], ".", color=colour, alpha=0.5)
-    ax.axhline(0, color="gray", lw=0.8, ls=":")
-    ax.set(xlabel="switch point (DQN frames)", ylabel="test return: CMA-ES pick − θ*",
-           title="gain over θ* of its switch, MinAtar Breakout")
-    ax.legend(fontsize=8)
+    fig, axes = plt.subplots(1, 2, figsize=(10, 4), sharey=True)
+    for ax, (rule, gain) in zip(axes, gains.items()):
+        for arm, colour in (("off", "tab:blue"), ("on", "tab:orange")):
+            switches = sorted(s for a, s in gain if a == arm)
+            ax.plot(switches, [np.mean(gain[arm, s]) for s in switches], "-o", color=colour,
+                    label=f"SRL {arm} (mean over seeds)")
+            for s in switches:
+                ax.plot([s] * len(gain[arm, s]), gain[arm, s], ".", color=colour, alpha=0.5)
+        ax.axhline(0, color="gray", lw=0.8, ls=":")
+        ax.set(xlabel="switch point (DQN frames)", title=rule)
+        ax.legend(fontsize=8)
+    axes[0].set_ylabel("test return: CMA-ES's pick − θ*")
+    fig.suptitle("gain over θ* of its switch, MinAtar Breakout")
     fig.tight_layout()
     fig.savefig(os.path.join(out, "srl_gain.png"), dpi=110)
     plt.close(fig)
@@ -150,7 +202,8 @@ def check_lab_run(rows, trials, budget) -> None:
     """What --lab checks: the run's structure only (see the module's docstring)."""
     keys = {(r["arm"], r["switch_frames"], r["seed"]) for r in rows}
     assert len(keys) == len(rows) == 2 * 2 * trials, "an arm, switch or seed is missing"
-    assert all(np.isfinite(r["theta_test"]) and np.isfinite(r["pick_test"]) for r in rows)
+    assert all(np.isfinite([r["theta_test"], r["pick_test"], r["rescored_test"]]).all()
+               for r in rows), "a stage was not tested"
     assert all(r["cmaes_frames"] >= budget for r in rows), "a branch stopped short of its budget"
 
 
@@ -162,7 +215,12 @@ def main():
     parser.add_argument("--srl", type=weights(WEIGHTS, "SRL objective"), default=SRL_ALL,
                         metavar="NAME=W,...", help="the SRL arm's weights (default: all six at 1)")
     parser.add_argument("--out", type=out_folder, default="runs/srl", help="output folder")
+    parser.add_argument("--resume", action="store_true",
+                        help="continue a run in --out: finished trials are loaded, not rerun")
     mode = parser.add_mutually_exclusive_group()
+    mode.add_argument("--frames", type=at_least(MIN_FRAMES), default=PAPER_FRAMES,
+                      help=f"DQN's frames, switched at a quarter, half and the end; CMA-ES "
+                           f"half of them per branch (default {PAPER_FRAMES}, the paper's scale)")
     mode.add_argument("--fast", action="store_true",
                       help="DQN for 600 frames, CMA-ES 300, 2 seeds: seconds, to check the "
                            "experiment runs; its numbers compare with nothing")
@@ -178,22 +236,22 @@ def main():
         args.trials = args.trials if "--trials" in sys.argv else 2
         if "--out" not in sys.argv:
             args.out = os.path.join("runs", "tutorials", "srl_fast" if args.fast else "srl_lab")
-    refuse_other_run(parser, args.out, "tutorial 11", args.fast)
+    refuse_other_run(parser, args.out, "tutorial 11", args.fast, args.resume)
+    experiment = arms(args.srl, args.frames, args.lab, args.fast)
     start, rows = time.perf_counter(), []
-    for arm, cells in arms(args.fast, args.lab, args.srl).items():
+    for arm, cells in experiment.items():
         results, _ = run_study(cells, args.trials, args.seed, args.workers,
-                               os.path.join(args.out, arm))
+                               os.path.join(args.out, arm), args.resume)
         rows += rows_of(cells, results, arm, args.seed)
-    switches = len(next(iter(arms(args.fast, args.lab, args.srl).values())))
-    print(f"2 arms x {switches} switch points x {args.trials} seeds in "
+    budget = next(iter(experiment["off"].values())).cmaes_frames
+    print(f"2 arms x {len(experiment['off'])} switch points x {args.trials} seeds in "
           f"{time.perf_counter() - start:.0f} s")
     write_rows(os.path.join(args.out, "cells.csv"), rows, COLUMNS)
-    gains = table(rows)
+    gains = table(rows, budget)
     if args.fast:
         print("fast mode: tiny budgets; these returns compare with nothing")
     plot(gains, args.out)
     if args.fast or args.lab:
-        budget = next(iter(arms(args.fast, args.lab, args.srl)["off"].values())).cmaes_frames
         check_lab_run(rows, args.trials, budget)
 
 
