@@ -66,7 +66,7 @@ from mini_drlcma.variants.srl import SRL_ALL, WEIGHTS, with_srl
 COLUMNS = ("arm", "switch_frames", "trial", "seed", "theta_test", "pick_test", "gain",
            "rescored_test", "rescored_gain", "cmaes_frames", "wall_seconds")
 PAPER_FRAMES = 1_000_000     # DQN's frames at the paper's scale (the default of --frames)
-EXPLORATION = 0.1            # CMA-ES's ε₀ (the issue's Table 2 cell; tutorial 10)
+EXPLORATION = 0.1            # CMA-ES's ε₀, one of tutorial 10's Table 2 grid
 RESCORE_TOP, RESCORE_EPISODES = 5, 20   # the re-scored rule, as tutorial 10 runs it
 LAB_FRAMES = 20_000          # --lab: DQN's frames, switched at half and at the end
 LAB_CMAES_FRAMES = 10_000    # --lab: CMA-ES's frames per branch
@@ -122,8 +122,8 @@ def paired(rows_a, rows_b, key_a, key_b=None) -> list:
 
 
 def table(rows, budget) -> dict:
-    """Prints the table and the paired comparisons; returns {(arm, switch): [gains over θ*
-    per seed, paper pick]} and {(arm, switch): [... re-scored pick]} as one dict per rule."""
+    """Prints the table and the paired comparisons; returns {rule: {(arm, switch): [the
+    gain over θ* per seed, in seed order]}} for the paper's and the re-scored pick."""
     cell = {}
     for r in rows:
         cell.setdefault((r["arm"], r["switch_frames"]), []).append(r)
