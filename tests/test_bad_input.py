@@ -45,6 +45,8 @@ def run_tutorial(number, args, monkeypatch, capsys):
     ("08", ["--fast", "--env", "CartPole-v1"], "--env must be a MinAtar id"),
     ("11", ["--frames", "1000"], "--frames must be at least 40000, got 1000"),
     ("11", ["--lab", "--frames", "100000"], "--frames not allowed with argument --lab"),
+    ("11", ["--srl", "value=0"], "--srl: srl_value must be positive, got 0.0"),
+    ("11", ["--srl", "reward=1,reward=5"], "--srl reward given twice"),
 ])
 def test_a_tutorials_bad_flag_is_one_line_and_exit_2(number, args, message, monkeypatch,
                                                      capsys, tmp_path):
@@ -236,3 +238,27 @@ def test_a_budget_with_no_room_for_cmaes_says_so_before_it_runs(tmp_path, capsys
     assert main(["--episodes", "79", "--trials", "1", "--workers", "1", "--test-episodes", "1",
                  "--quiet", "--out", str(tmp_path / "s")]) == 0
     assert "warning" not in capsys.readouterr().err         # 50 + 29: one generation fits
+
+
+def test_resume_with_other_settings_is_refused_and_names_the_difference(tmp_path, capsys):
+    from mini_drlcma.study.cli import Parser, refuse_other_run
+    parser, out = Parser(prog="t"), str(tmp_path / "run")
+    settings = {"seed": 0, "cells": {"switch 10": {"dqn": {"srl_reward": 1.0}, "budget": [1, 2]}}}
+    refuse_other_run(parser, out, "tutorial 11", False, settings=settings)
+    refuse_other_run(parser, out, "tutorial 11", False, True, settings)    # the same: resumes
+    other = {"seed": 0, "cells": {"switch 10": {"dqn": {"srl_reward": 5.0}, "budget": [1, 2]}}}
+    with pytest.raises(SystemExit) as stop:
+        refuse_other_run(parser, out, "tutorial 11", False, True, other)
+    err = capsys.readouterr().err
+    assert stop.value.code == 2 and err.count("\n") == 1
+    assert "other settings (cells.switch 10.dqn.srl_reward: 1.0, now 5.0)" in err
+    with pytest.raises(SystemExit):
+        refuse_other_run(parser, out, "tutorial 11", False, True, dict(settings, seed=1))
+    assert "(seed: 0, now 1)" in capsys.readouterr().err
+
+
+def test_a_run_marked_before_settings_were_recorded_still_resumes(tmp_path):
+    from mini_drlcma.study.cli import RUN_MARKER, Parser, refuse_other_run
+    (tmp_path / RUN_MARKER).write_text(json.dumps({"kind": "tutorial 10", "fast": False}))
+    refuse_other_run(Parser(prog="t"), str(tmp_path), "tutorial 10", False, True, {"seed": 0})
+    assert json.loads((tmp_path / RUN_MARKER).read_text())["settings"] == {"seed": 0}

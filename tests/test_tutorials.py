@@ -349,7 +349,7 @@ def test_srl_table_pairs_every_comparison_by_seed(capsys):
     # the later switch − the first, after CMA-ES, each arm; then on − off of that change
     assert f"SRL off       20 − 10: {d(2)}; {d(5)}" in out
     assert f"SRL on        20 − 10: {d(5)}; {d(3)}" in out
-    assert f"SRL on − off of that change at       20: {d(3)}; {d(-2)}" in out
+    assert f"(SRL on − off) of (20 − 10): {d(3)}; {d(-2)}" in out
     # DQN(10) → CMA-ES(+10) against DQN alone's θ* at 20
     assert f"SRL off       10 → 20: {d(-3)}; {d(-2)}" in out
     assert f"SRL on        10 → 20: {d(-1)}; {d(-1)}" in out

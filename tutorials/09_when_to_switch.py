@@ -44,8 +44,8 @@ import numpy as np
 
 from mini_drlcma.variants.additions import with_additions
 from mini_drlcma.study.experiment import (BEST_KNOWN_MAGMAN, bootstrap_ci, draw_curves, load_study,
-                                          mean_ci, merge_seed_rows, run_study, trial_count,
-                                          write_rows)
+                                          mean_ci, merge_seed_rows, run_study, study_settings,
+                                          trial_count, write_rows)
 from mini_drlcma.finetune import TrialResult
 from mini_drlcma.study.cli import DamagedFile, Parser, at_least, out_folder, read_csv, refuse_other_run
 from mini_drlcma.study.runtime import PRESETS, make_trial
@@ -303,7 +303,8 @@ def main():
                   f"the table and switch_map.png only")
             results = None
     else:
-        refuse_other_run(parser, args.out, f"tutorial 09 ({args.preset})", args.fast, args.resume)
+        refuse_other_run(parser, args.out, f"tutorial 09 ({args.preset})", args.fast, args.resume,
+                         study_settings(cells, args.seed))
         start = time.perf_counter()
         results, clocks = run_study(cells, args.trials, args.seed, args.workers, args.out,
                                     args.resume)

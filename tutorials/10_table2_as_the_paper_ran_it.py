@@ -53,7 +53,8 @@ import numpy as np
 
 from mini_drlcma import check_minatar
 from mini_drlcma.variants.additions import with_additions
-from mini_drlcma.study.experiment import load_study, mean_ci, merge_seed_rows, run_study, write_rows
+from mini_drlcma.study.experiment import (load_study, mean_ci, merge_seed_rows, run_study,
+                                          study_settings, write_rows)
 from mini_drlcma.finetune import TrialResult
 from mini_drlcma.study.cli import DamagedFile, Parser, at_least, out_folder, read_csv, refuse_other_run
 from mini_drlcma.study.runtime import PRESETS
@@ -323,7 +324,8 @@ def main():
         except DamagedFile as err:
             parser.error(f"--replot: {err}")
     else:
-        refuse_other_run(parser, args.out, "tutorial 10", args.fast, args.resume)
+        refuse_other_run(parser, args.out, "tutorial 10", args.fast, args.resume,
+                         study_settings(cells, args.seed))
         start = time.perf_counter()
         results, _ = run_study(cells, args.trials, args.seed, args.workers, args.out, args.resume)
         print(f"{len(cells)} cells x {args.trials} seeds in {time.perf_counter() - start:.0f} s")

@@ -25,7 +25,7 @@ DQN(s) → CMA-ES(+budget) against DQN alone at the same frames (θ*).
     python tutorials/11_state_representation_learning.py --fast      # seconds: a smoke test
     python tutorials/11_state_representation_learning.py --lab       # minutes (see below)
     python tutorials/11_state_representation_learning.py --lab --srl reward=1,inverse=1
-    python tutorials/11_state_representation_learning.py --frames 100000 --out runs/srl_100k
+    python tutorials/11_state_representation_learning.py --frames 200000 --out runs/srl_200k
     python tutorials/11_state_representation_learning.py --out runs/srl   # the paper's scale
 
 ``--frames N`` (default 1,000,000, the paper's Table 2 scale): DQN to N
@@ -58,7 +58,7 @@ import numpy as np
 
 from mini_drlcma import check_minatar
 from mini_drlcma.study.cli import Parser, at_least, out_folder, refuse_other_run, weights
-from mini_drlcma.study.experiment import mean_ci, run_study, write_rows
+from mini_drlcma.study.experiment import mean_ci, run_study, study_settings, write_rows
 from mini_drlcma.study.runtime import PRESETS
 from mini_drlcma.variants.additions import with_additions
 from mini_drlcma.variants.srl import SRL_ALL, WEIGHTS, with_srl
@@ -152,13 +152,14 @@ def table(rows, budget) -> dict:
                 mean_ci(paired(late, early, key), 2) for _, key in PICKS))
     for s in switches[1:]:
         change = {arm: (cell[arm, s], cell[arm, switches[0]]) for arm in ("off", "on")}
-        print(f"  SRL on − off of that change at {s:>8}: " + "; ".join(
+        print(f"  (SRL on − off) of ({s} − {switches[0]}): " + "; ".join(
             mean_ci(np.subtract(paired(*change["on"], key), paired(*change["off"], key)), 2)
             for _, key in PICKS))
     equal = [(s, s + budget) for s in switches if s + budget in switches]
-    if equal:
-        print("\nDQN(s) → CMA-ES(+budget) − DQN alone at the same frames (θ*), paired by seed "
-              "(paper pick; re-scored):")
+    print("\nDQN(s) → CMA-ES(+budget) − DQN alone at the same frames (θ*), paired by seed "
+          "(paper pick; re-scored):" if equal else
+          f"\nNo switch point is {budget} frames (CMA-ES's budget) after another: no "
+          f"comparison with DQN alone at the same frames.")
     for s, total in equal:
         for arm in ("off", "on"):
             print(f"  SRL {arm:<3} {s:>8} → {total}: " + "; ".join(
@@ -185,8 +186,10 @@ def plot(gains, out) -> None:
             switches = sorted(s for a, s in gain if a == arm)
             ax.plot(switches, [np.mean(gain[arm, s]) for s in switches], "-o", color=colour,
                     label=f"SRL {arm} (mean over seeds)")
-            for s in switches:
-                ax.plot([s] * len(gain[arm, s]), gain[arm, s], ".", color=colour, alpha=0.5)
+            for s in switches:    # the arms' seed dots side by side, not on top of each other
+                shift = (0.02 if arm == "on" else -0.02) * (switches[-1] - switches[0])
+                ax.plot([s + shift] * len(gain[arm, s]), gain[arm, s], ".", color=colour,
+                        alpha=0.5)
         ax.axhline(0, color="gray", lw=0.8, ls=":")
         ax.set(xlabel="switch point (DQN frames)", title=rule)
         ax.legend(fontsize=8)
@@ -209,20 +212,31 @@ def check_lab_run(rows, trials, budget) -> None:
 
 def main():
     parser = Parser(description=__doc__)
-    parser.add_argument("--trials", type=at_least(1), default=4, help="seeds, two DQN runs each")
-    parser.add_argument("--workers", type=at_least(1), default=2, help="seeds run at the same time")
-    parser.add_argument("--seed", type=at_least(0), default=0, help="the first seed")
+    parser.add_argument("--trials", type=at_least(1), default=4,
+                        help="seeds, two DQN runs each (default 4; 2 with --fast or --lab)")
+    parser.add_argument("--workers", type=at_least(1), default=2,
+                        help="seeds run at the same time (default 2)")
+    parser.add_argument("--seed", type=at_least(0), default=0, help="the first seed (default 0)")
     parser.add_argument("--srl", type=weights(WEIGHTS, "SRL objective"), default=SRL_ALL,
-                        metavar="NAME=W,...", help="the SRL arm's weights (default: all six at 1)")
-    parser.add_argument("--out", type=out_folder, default="runs/srl", help="output folder")
+                        metavar="NAME=W,...",
+                        help=f"the SRL arm's weights, of {', '.join(WEIGHTS)} (value: the "
+                             f"Q-learning loss, above 0, 1 if not given; the others 0 if not "
+                             f"given: off; below 0: the head learns, the encoder gets no "
+                             f"gradient from it); default: the six objectives at 1")
+    parser.add_argument("--out", type=out_folder, default="runs/srl",
+                        help="output folder (default runs/srl; runs/tutorials/srl_fast or "
+                             "srl_lab with --fast or --lab, where a new run writes over the last)")
     parser.add_argument("--resume", action="store_true",
-                        help="continue a run in --out: finished trials are loaded, not rerun")
+                        help="continue the run in --out, with the same settings: finished "
+                             "trials are loaded, not rerun")
     mode = parser.add_mutually_exclusive_group()
     mode.add_argument("--frames", type=at_least(MIN_FRAMES), default=PAPER_FRAMES,
                       help=f"DQN's frames, switched at a quarter, half and the end; CMA-ES "
-                           f"half of them per branch (default {PAPER_FRAMES}, the paper's scale)")
+                           f"at least half of them per branch (at least {MIN_FRAMES}; default "
+                           f"{PAPER_FRAMES}, the paper's scale)")
     mode.add_argument("--fast", action="store_true",
-                      help="DQN for 600 frames, CMA-ES 300, 2 seeds: seconds, to check the "
+                      help="DQN for 600 frames switched at 450 and 600, CMA-ES 300 frames, 3 "
+                           "test and 3 re-scoring episodes, 2 seeds: seconds, to check the "
                            "experiment runs; its numbers compare with nothing")
     mode.add_argument("--lab", action="store_true",
                       help=f"the lab budget: DQN to {LAB_FRAMES} frames switched at half and at "
@@ -236,8 +250,12 @@ def main():
         args.trials = args.trials if "--trials" in sys.argv else 2
         if "--out" not in sys.argv:
             args.out = os.path.join("runs", "tutorials", "srl_fast" if args.fast else "srl_lab")
-    refuse_other_run(parser, args.out, "tutorial 11", args.fast, args.resume)
-    experiment = arms(args.srl, args.frames, args.lab, args.fast)
+    try:
+        experiment = arms(args.srl, args.frames, args.lab, args.fast)
+    except ValueError as err:
+        parser.error(f"--srl: {err}")
+    refuse_other_run(parser, args.out, "tutorial 11", args.fast, args.resume,
+                     {arm: study_settings(cells, args.seed) for arm, cells in experiment.items()})
     start, rows = time.perf_counter(), []
     for arm, cells in experiment.items():
         results, _ = run_study(cells, args.trials, args.seed, args.workers,

@@ -77,6 +77,8 @@ def weights(names, kind: str = "name"):
             if name not in names:
                 raise argparse.ArgumentTypeError(f"unknown {kind} {name!r} (known: "
                                                  f"{', '.join(names)})")
+            if name in found:
+                raise argparse.ArgumentTypeError(f"{name} given twice")
             try:
                 found[name] = float(value)
             except ValueError:
@@ -127,13 +129,16 @@ def env_id(text: str) -> str:
 RUN_MARKER = "run.json"  # what a tutorial's run writes first into its output folder
 
 
-def refuse_other_run(parser: Parser, out: str, kind: str, fast: bool, resume: bool = False):
-    """Mark ``out`` as a run of ``kind`` (``fast`` or not), refusing a folder that holds a
-    full run (or, for a full run, any run) unless the run continues it (``resume``).
+def refuse_other_run(parser: Parser, out: str, kind: str, fast: bool, resume: bool = False,
+                     settings=None):
+    """Mark ``out`` as a run of ``kind`` (``fast`` or not) with ``settings`` (JSON data, e.g.
+    the run's configs), refusing a folder that holds a full run (or, for a full run, any
+    run) unless the run continues it (``resume``) with the same settings.
 
     A ``--fast`` run may write over an earlier ``--fast`` run of the same kind: its
     numbers compare with nothing."""
     marker = os.path.join(out, RUN_MARKER)
+    settings = json.loads(json.dumps(settings))       # as the marker holds them
     if os.path.exists(marker):
         held = read_json(marker, required=("kind", "fast"))
         same = held["kind"] == kind and held["fast"] == fast
@@ -141,10 +146,27 @@ def refuse_other_run(parser: Parser, out: str, kind: str, fast: bool, resume: bo
             what = "a --fast run" if held["fast"] else "a full run"
             parser.error(f"--out {out} holds {what} of {held['kind']}: choose another --out"
                          + ("" if fast or not same else " (or --resume to continue it)"))
+        changed = first_difference(held.get("settings", settings), settings)
+        if resume and changed:
+            parser.error(f"--resume: --out {out} holds a run with other settings ({changed}): "
+                         f"choose another --out")
     elif os.path.isdir(out) and os.listdir(out) and not resume:
         parser.error(f"--out {out} is not empty: choose another --out")
     os.makedirs(out, exist_ok=True)
-    write_text(marker, json.dumps({"kind": kind, "fast": fast}))
+    write_text(marker, json.dumps({"kind": kind, "fast": fast, "settings": settings}))
+
+
+def first_difference(held, new, where: str = "") -> str:
+    """Where two JSON values first differ, "key.key: held, now new" ("" if they do not)."""
+    if isinstance(held, dict) and isinstance(new, dict):
+        for key in sorted(set(held) | set(new)):
+            if key not in held or key not in new:
+                return f"{where}{key}: in one run only"
+            found = first_difference(held[key], new[key], f"{where}{key}.")
+            if found:
+                return found
+        return ""
+    return "" if held == new else f"{where.rstrip('.')}: {held!r}, now {new!r}"
 
 
 def write_text(path: str, text: str) -> None:

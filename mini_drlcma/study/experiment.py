@@ -291,6 +291,14 @@ def run_study(cells: dict, trials, seed, workers, out, resume=False) -> tuple:
     return {name: [d[0][name] for d in done] for name in cells}, [d[1] for d in done]
 
 
+def study_settings(cells: dict, seed: int) -> dict:
+    """What a study's results depend on besides its number of seeds, as JSON data: the
+    first seed and each cell's config (for :func:`~mini_drlcma.study.cli.refuse_other_run`,
+    which refuses to resume a run with other settings)."""
+    return {"seed": seed, "cells": {name: json.loads(config_to_json(cfg))
+                                    for name, cfg in cells.items()}}
+
+
 def load_study(cells, out, trials) -> dict:
     """{cell: [TrialResult per seed]} from a finished study's files."""
     return {name: [load_result(trial_files(cell_folder(out, name), t)["stem"])
