@@ -6,6 +6,7 @@ import dataclasses
 import importlib
 import json
 import os
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -364,6 +365,25 @@ def test_srl_pairing_refuses_different_seeds():
     b = [r for r in rows if (r["arm"], r["switch_frames"]) == ("off", 10) and r["seed"] != 1]
     with pytest.raises(ValueError, match="the seeds differ"):
         tutorial.paired(a, b, "theta_test")
+
+
+def test_srl_replot_of_the_shipped_lab_run_prints_the_documented_table(tmp_path, capsys,
+                                                                        monkeypatch):
+    shutil.copy(ROOT / "docs" / "srl" / "cells_lab.csv", tmp_path / "cells.csv")
+    monkeypatch.setattr(sys, "argv", ["11", "--replot", "--lab", "--out", str(tmp_path)])
+    srl_tutorial().main()
+    out = capsys.readouterr().out
+    documented = (ROOT / "docs" / "results.md").read_text()
+    for line in ("switch    20000: -1.18 [-1.80, -0.56]; -1.27 [-1.80, -0.75]; -0.79 [-0.84, -0.75]",
+                 "(SRL on − off) of (20000 − 10000): -0.99 [-1.23, -0.75]; -1.04 [-1.27, -0.81]",
+                 "SRL on     10000 → 20000: -0.27 [-0.54, +0.00]; +0.26 [+0.00, +0.52]"):
+        assert line in out and line in documented
+    monkeypatch.setattr(sys, "argv", ["11", "--replot", "--out", str(tmp_path)])   # not the lab's
+    with pytest.raises(SystemExit) as stop:
+        srl_tutorial().main()
+    assert stop.value.code == 2
+    assert "has the switch points [10000, 20000], these flags [250000, 500000, 1000000]" in \
+        capsys.readouterr().err
 
 
 @pytest.mark.slow

@@ -27,6 +27,7 @@ DQN(s) → CMA-ES(+budget) against DQN alone at the same frames (θ*).
     python tutorials/11_state_representation_learning.py --lab --srl reward=1,inverse=1
     python tutorials/11_state_representation_learning.py --frames 200000 --out runs/srl_200k
     python tutorials/11_state_representation_learning.py --out runs/srl   # the paper's scale
+    python tutorials/11_state_representation_learning.py --replot --frames 200000 --out runs/srl_200k
 
 ``--frames N`` (default 1,000,000, the paper's Table 2 scale): DQN to N
 frames (ε-greedy 1 → 0.1 over N/10 after the 5000 random ones, as the preset
@@ -57,7 +58,8 @@ from dataclasses import replace
 import numpy as np
 
 from mini_drlcma import check_minatar
-from mini_drlcma.study.cli import Parser, at_least, out_folder, refuse_other_run, weights
+from mini_drlcma.study.cli import (DamagedFile, Parser, at_least, out_folder, read_csv,
+                                   refuse_other_run, weights)
 from mini_drlcma.study.experiment import mean_ci, run_study, study_settings, write_rows
 from mini_drlcma.study.runtime import PRESETS
 from mini_drlcma.variants.additions import with_additions
@@ -72,6 +74,7 @@ LAB_FRAMES = 20_000          # --lab: DQN's frames, switched at half and at the 
 LAB_CMAES_FRAMES = 10_000    # --lab: CMA-ES's frames per branch
 LAB_DISTILL_STEPS = 1000     # --lab: Adam steps of the distillation (the preset's: 5000)
 MIN_FRAMES = 40_000         # --frames: the first switch at 10,000 frames, after the warm-up
+INTEGERS = ("switch_frames", "trial", "seed", "cmaes_frames")     # the others: floats
 PICKS = (("paper pick", "pick_test"), ("re-scored pick", "rescored_test"))
 
 
@@ -110,6 +113,17 @@ def rows_of(cells, results, arm, seed) -> list:
                              cmaes_frames=r.cmaes_frames[-1] if r.cmaes_frames else 0,
                              wall_seconds=r.wall_seconds))
     return rows
+
+
+def read_cells(path) -> list:
+    """The rows of a run's ``cells.csv``, numbers as numbers (for ``--replot``); a damaged
+    file is a DamagedFile error naming it."""
+    rows = read_csv(path, COLUMNS)
+    try:
+        return [{k: r[k] if k == "arm" else int(r[k]) if k in INTEGERS else float(r[k])
+                 for k in COLUMNS} for r in rows]
+    except ValueError as err:
+        raise DamagedFile(f"{path}: {err}") from None
 
 
 def paired(rows_a, rows_b, key_a, key_b=None) -> list:
@@ -210,6 +224,21 @@ def check_lab_run(rows, trials, budget) -> None:
     assert all(r["cmaes_frames"] >= budget for r in rows), "a branch stopped short of its budget"
 
 
+def replot(parser, out, experiment, budget) -> None:
+    """``--replot``: the table and the figure of the run in ``out``, whose switch points must
+    be those of ``experiment``."""
+    try:
+        rows = read_cells(os.path.join(out, "cells.csv"))
+    except DamagedFile as err:
+        parser.error(f"--replot: {err}")
+    switches = sorted(cfg.dqn.max_steps for cfg in experiment["off"].values())
+    held = sorted({int(r["switch_frames"]) for r in rows})
+    if held != switches:
+        parser.error(f"--replot: {out}/cells.csv has the switch points {held}, these flags "
+                     f"{switches}: pass the run's --frames, --lab or --fast")
+    plot(table(rows, budget), out)
+
+
 def main():
     parser = Parser(description=__doc__)
     parser.add_argument("--trials", type=at_least(1), default=4,
@@ -229,6 +258,9 @@ def main():
     parser.add_argument("--resume", action="store_true",
                         help="continue the run in --out, with the same settings: finished "
                              "trials are loaded, not rerun")
+    parser.add_argument("--replot", action="store_true",
+                        help="the table and the figure again, from the cells.csv in --out of "
+                             "a run with the same --frames, --lab or --fast")
     mode = parser.add_mutually_exclusive_group()
     mode.add_argument("--frames", type=at_least(MIN_FRAMES), default=PAPER_FRAMES,
                       help=f"DQN's frames, switched at a quarter, half and the end; CMA-ES "
@@ -242,10 +274,6 @@ def main():
                       help=f"the lab budget: DQN to {LAB_FRAMES} frames switched at half and at "
                            f"the end, CMA-ES {LAB_CMAES_FRAMES} frames, 2 seeds (minutes)")
     args = parser.parse_args()
-    try:
-        check_minatar("MinAtar/Breakout-v1")
-    except ModuleNotFoundError as err:
-        parser.error(str(err))
     if args.fast or args.lab:
         args.trials = args.trials if "--trials" in sys.argv else 2
         if "--out" not in sys.argv:
@@ -254,6 +282,14 @@ def main():
         experiment = arms(args.srl, args.frames, args.lab, args.fast)
     except ValueError as err:
         parser.error(f"--srl: {err}")
+    budget = next(iter(experiment["off"].values())).cmaes_frames
+    if args.replot:
+        replot(parser, args.out, experiment, budget)
+        return
+    try:
+        check_minatar("MinAtar/Breakout-v1")
+    except ModuleNotFoundError as err:
+        parser.error(str(err))
     refuse_other_run(parser, args.out, "tutorial 11", args.fast, args.resume,
                      {arm: study_settings(cells, args.seed) for arm, cells in experiment.items()})
     start, rows = time.perf_counter(), []
@@ -261,7 +297,6 @@ def main():
         results, _ = run_study(cells, args.trials, args.seed, args.workers,
                                os.path.join(args.out, arm), args.resume)
         rows += rows_of(cells, results, arm, args.seed)
-    budget = next(iter(experiment["off"].values())).cmaes_frames
     print(f"2 arms x {len(experiment['off'])} switch points x {args.trials} seeds in "
           f"{time.perf_counter() - start:.0f} s")
     write_rows(os.path.join(args.out, "cells.csv"), rows, COLUMNS)
