@@ -254,7 +254,8 @@ def main():
                              f"gradient from it); default: the six objectives at 1")
     parser.add_argument("--out", type=out_folder, default="runs/srl",
                         help="output folder (default runs/srl; runs/tutorials/srl_fast or "
-                             "srl_lab with --fast or --lab, where a new run writes over the last)")
+                             "srl_lab with --fast or --lab; a --fast run writes over the last "
+                             "--fast run, any other run needs a folder of its own)")
     parser.add_argument("--resume", action="store_true",
                         help="continue the run in --out, with the same settings: finished "
                              "trials are loaded, not rerun")
