@@ -138,16 +138,8 @@ def report(rows, fast=False) -> list:
 def read_cells(path) -> list:
     """The rows of a study's ``cells.csv``, numbers as numbers; a damaged file is a
     DamagedFile error naming it."""
-    rows = read_csv(path, COLUMNS)
-    try:
-        for row in rows:
-            for key in COLUMNS[5:]:
-                row[key] = float(row[key])
-            row["trial"], row["switch"] = int(row["trial"]), int(row["switch"])
-            row["exploration"] = float(row["exploration"])
-    except ValueError as err:
-        raise DamagedFile(f"{path}: {err}") from None
-    return rows
+    numbers = {key: float for key in COLUMNS[5:]}
+    return read_csv(path, COLUMNS, dict(numbers, trial=int, switch=int, exploration=float))
 
 
 def generation_best(result: TrialResult) -> tuple:

@@ -126,15 +126,7 @@ def rows_of(cells, results, seed) -> list:
 def read_cells(path) -> list:
     """The rows of a study's ``cells.csv``, numbers as numbers; a damaged file is a
     DamagedFile error naming it."""
-    rows = read_csv(path, COLUMNS)
-    try:
-        for row in rows:
-            for key in COLUMNS[1:]:
-                if key != "start":
-                    row[key] = float(row[key])
-    except ValueError as err:
-        raise DamagedFile(f"{path}: {err}") from None
-    return rows
+    return read_csv(path, COLUMNS, {key: float for key in COLUMNS[1:] if key != "start"})
 
 
 def merged_rows(paths) -> list:

@@ -118,12 +118,8 @@ def rows_of(cells, results, arm, seed) -> list:
 def read_cells(path) -> list:
     """The rows of a run's ``cells.csv``, numbers as numbers (for ``--replot``); a damaged
     file is a DamagedFile error naming it."""
-    rows = read_csv(path, COLUMNS)
-    try:
-        return [{k: r[k] if k == "arm" else int(r[k]) if k in INTEGERS else float(r[k])
-                 for k in COLUMNS} for r in rows]
-    except ValueError as err:
-        raise DamagedFile(f"{path}: {err}") from None
+    return read_csv(path, COLUMNS, {key: int if key in INTEGERS else float
+                                    for key in COLUMNS[1:]})
 
 
 def paired(rows_a, rows_b, key_a, key_b=None) -> list:
@@ -139,36 +135,43 @@ def table(rows, budget) -> dict:
     """Prints the table and the paired comparisons; returns {rule: {(arm, switch): [the
     gain over θ* per seed, in seed order]}} for the paper's and the re-scored pick."""
     cell = {}
-    for r in rows:
+    for r in sorted(rows, key=lambda r: r["seed"]):
         cell.setdefault((r["arm"], r["switch_frames"]), []).append(r)
     switches = sorted({s for _, s in cell})
     print(f"\n{'arm':<8} {'switch':>8} {'θ* test':>20} {'paper pick test':>20} "
           f"{'re-scored pick test':>20} {'paper − θ*':>22} {'re-scored − θ*':>22}")
     for s in switches:
         for arm in ("off", "on"):
-            rs = sorted(cell[arm, s], key=lambda r: r["seed"])
-            col = lambda key: [r[key] for r in rs]  # noqa: E731
+            col = lambda key: [r[key] for r in cell[arm, s]]  # noqa: E731
             print(f"{'SRL ' + arm:<8} {s:>8} {mean_ci(col('theta_test'), 2, False):>20} "
                   f"{mean_ci(col('pick_test'), 2, False):>20} "
                   f"{mean_ci(col('rescored_test'), 2, False):>20} "
                   f"{mean_ci(col('gain'), 2):>22} {mean_ci(col('rescored_gain'), 2):>22}")
+    comparisons(cell, switches, budget)
+    return {rule: {key: [r[gain] for r in rs] for key, rs in cell.items()}
+            for rule, gain in (("paper pick", "gain"), ("re-scored pick", "rescored_gain"))}
+
+
+def comparisons(cell, switches, budget) -> None:
+    """The paired comparisons of the module's docstring, printed; ``cell``: {(arm, switch):
+    rows}."""
+    both = lambda differences: "; ".join(mean_ci(differences(key), 2)  # noqa: E731
+                                         for _, key in PICKS)
     print("\nSRL on − SRL off, paired by seed (θ*; paper pick; re-scored pick):")
     for s in switches:
-        on, off = cell["on", s], cell["off", s]
         print(f"  switch {s:>8}: " + "; ".join(
-            mean_ci(paired(on, off, key), 2) for key in ("theta_test", "pick_test",
-                                                         "rescored_test")))
+            mean_ci(paired(cell["on", s], cell["off", s], key), 2)
+            for key in ("theta_test", "pick_test", "rescored_test")))
     print("\nThe later switch − the first, after CMA-ES, paired by seed (paper pick; re-scored):")
+    first = switches[0]
+    change = lambda arm, s, key: paired(cell[arm, s], cell[arm, first], key)  # noqa: E731
     for arm in ("off", "on"):
         for s in switches[1:]:
-            late, early = cell[arm, s], cell[arm, switches[0]]
-            print(f"  SRL {arm:<3} {s:>8} − {switches[0]}: " + "; ".join(
-                mean_ci(paired(late, early, key), 2) for _, key in PICKS))
+            print(f"  SRL {arm:<3} {s:>8} − {first}: "
+                  + both(lambda key: change(arm, s, key)))
     for s in switches[1:]:
-        change = {arm: (cell[arm, s], cell[arm, switches[0]]) for arm in ("off", "on")}
-        print(f"  (SRL on − off) of ({s} − {switches[0]}): " + "; ".join(
-            mean_ci(np.subtract(paired(*change["on"], key), paired(*change["off"], key)), 2)
-            for _, key in PICKS))
+        print(f"  (SRL on − off) of ({s} − {first}): "
+              + both(lambda key: np.subtract(change("on", s, key), change("off", s, key))))
     equal = [(s, s + budget) for s in switches if s + budget in switches]
     print("\nDQN(s) → CMA-ES(+budget) − DQN alone at the same frames (θ*), paired by seed "
           "(paper pick; re-scored):" if equal else
@@ -176,12 +179,8 @@ def table(rows, budget) -> dict:
           f"comparison with DQN alone at the same frames.")
     for s, total in equal:
         for arm in ("off", "on"):
-            print(f"  SRL {arm:<3} {s:>8} → {total}: " + "; ".join(
-                mean_ci(paired(cell[arm, s], cell[arm, total], key, "theta_test"), 2)
-                for _, key in PICKS))
-    return {rule: {key: [r[gain] for r in sorted(rs, key=lambda r: r["seed"])]
-                   for key, rs in cell.items()}
-            for rule, gain in (("paper pick", "gain"), ("re-scored pick", "rescored_gain"))}
+            print(f"  SRL {arm:<3} {s:>8} → {total}: " + both(
+                lambda key: paired(cell[arm, s], cell[arm, total], key, "theta_test")))
 
 
 def plot(gains, out) -> None:

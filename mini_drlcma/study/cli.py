@@ -146,8 +146,8 @@ def refuse_other_run(parser: Parser, out: str, kind: str, fast: bool, resume: bo
             what = "a --fast run" if held["fast"] else "a full run"
             parser.error(f"--out {out} holds {what} of {held['kind']}: choose another --out"
                          + ("" if fast or not same else " (or --resume to continue it)"))
-        changed = first_difference(held.get("settings", settings), settings)
-        if resume and changed:
+        changed = resume and first_difference(held.get("settings", settings), settings)
+        if changed:
             parser.error(f"--resume: --out {out} holds a run with other settings ({changed}): "
                          f"choose another --out")
     elif os.path.isdir(out) and os.listdir(out) and not resume:
@@ -199,8 +199,9 @@ def read_json(path: str, required=()) -> dict:
     return data
 
 
-def read_csv(path: str, columns) -> list:
-    """The rows of the CSV file ``path`` (dicts), which must have ``columns`` and a row."""
+def read_csv(path: str, columns, types=None) -> list:
+    """The rows of the CSV file ``path`` (dicts), which must have ``columns`` and a row;
+    ``types`` ({column: int or float}) turns those columns' text into numbers."""
     try:
         with open(path, newline="") as f:
             rows = list(csv.DictReader(f))
@@ -215,6 +216,12 @@ def read_csv(path: str, columns) -> list:
         raise DamagedFile(f"{path}: missing the column(s) {', '.join(missing)}")
     if any(None in row.values() or None in row for row in rows):
         raise DamagedFile(f"{path}: a row has too few or too many fields (truncated?)")
+    try:
+        for row in rows:
+            for key, kind in (types or {}).items():
+                row[key] = kind(row[key])
+    except ValueError as err:
+        raise DamagedFile(f"{path}: {err}") from None
     return rows
 
 
