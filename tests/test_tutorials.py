@@ -386,6 +386,25 @@ def test_srl_replot_of_the_shipped_lab_run_prints_the_documented_table(tmp_path,
         capsys.readouterr().err
 
 
+def test_srl_weight_selection_table_and_pick_follow_from_the_shipped_rows():
+    """docs/results.md's seed-100 table is the three shipped runs' rows, and its rule (the
+    highest re-scored pick at the last switch) picks B."""
+    documented = (ROOT / "docs" / "results.md").read_text()
+    read = srl_tutorial().read_cells
+    last = {}
+    for setting in "ABC":
+        for r in read(ROOT / "docs" / "srl" / f"cells_select_{setting}.csv"):
+            assert r["seed"] == 100
+            name = "SRL off" if r["arm"] == "off" else setting
+            line = (f"{name:<10} {r['switch_frames']:>7} {r['theta_test']:>9.2f} "
+                    f"{r['pick_test']:>17.2f} {r['rescored_test']:>21.2f}")
+            assert line in documented, line
+            if r["arm"] == "on" and r["switch_frames"] == 100_000:
+                last[setting] = r["rescored_test"]
+    assert max(last, key=last.get) == "B"
+    assert "The pick is B (2.30; A and C 0.48)" in documented
+
+
 @pytest.mark.slow
 def test_srl_tutorial_fast_mode_runs(tmp_path):
     pytest.importorskip("minatar")

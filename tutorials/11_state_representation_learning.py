@@ -297,8 +297,8 @@ def main():
         results, _ = run_study(cells, args.trials, args.seed, args.workers,
                                os.path.join(args.out, arm), args.resume)
         rows += rows_of(cells, results, arm, args.seed)
-    print(f"2 arms x {len(experiment['off'])} switch points x {args.trials} seeds in "
-          f"{time.perf_counter() - start:.0f} s")
+    print(f"2 arms x {len(experiment['off'])} switch points x {args.trials} "
+          f"seed{'s' * (args.trials > 1)} in {time.perf_counter() - start:.0f} s")
     write_rows(os.path.join(args.out, "cells.csv"), rows, COLUMNS)
     gains = table(rows, budget)
     if args.fast:
