@@ -60,7 +60,8 @@ import numpy as np
 from mini_drlcma import check_minatar
 from mini_drlcma.study.cli import (DamagedFile, Parser, at_least, out_folder, read_csv,
                                    refuse_other_run, weights)
-from mini_drlcma.study.experiment import mean_ci, run_study, study_settings, write_rows
+from mini_drlcma.study.experiment import (mean_ci, run_study, study_settings, trial_count,
+                                          write_rows)
 from mini_drlcma.study.runtime import PRESETS
 from mini_drlcma.variants.additions import with_additions
 from mini_drlcma.variants.srl import SRL_ALL, WEIGHTS, with_srl
@@ -297,8 +298,8 @@ def main():
         results, _ = run_study(cells, args.trials, args.seed, args.workers,
                                os.path.join(args.out, arm), args.resume)
         rows += rows_of(cells, results, arm, args.seed)
-    print(f"2 arms x {len(experiment['off'])} switch points x {args.trials} "
-          f"seed{'s' * (args.trials > 1)} in {time.perf_counter() - start:.0f} s")
+    print(f"2 arms x {len(experiment['off'])} switch points x {trial_count(args.trials)} in "
+          f"{time.perf_counter() - start:.0f} s")
     write_rows(os.path.join(args.out, "cells.csv"), rows, COLUMNS)
     gains = table(rows, budget)
     if args.fast:
