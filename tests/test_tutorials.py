@@ -405,6 +405,22 @@ def test_srl_weight_selection_table_and_pick_follow_from_the_shipped_rows():
     assert "The pick is B (2.30; A and C 0.48)" in documented
 
 
+def test_srl_paper_scale_per_seed_rows_are_the_shipped_rows():
+    """docs/results.md's per-seed table of the paper-scale run is the shipped cells file, row
+    by row, both arms on the same seeds."""
+    documented = (ROOT / "docs" / "results.md").read_text()
+    rows = srl_tutorial().read_cells(ROOT / "docs" / "srl" / "cells_1M.csv")
+    for r in rows:
+        arm = "SRL " + r["arm"]
+        line = (f"{arm:<8} {r['switch_frames']:>7} {r['seed']:>4} {r['theta_test']:>9.2f} "
+                f"{r['pick_test']:>17.2f} {r['rescored_test']:>21.2f}")
+        assert line in documented, line
+    for switch in (250_000, 500_000, 1_000_000):
+        seeds = {arm: sorted(r["seed"] for r in rows if (r["arm"], r["switch_frames"]) ==
+                             (arm, switch)) for arm in ("off", "on")}
+        assert seeds["off"] == seeds["on"] and len(seeds["on"]) >= 2, (switch, seeds)
+
+
 @pytest.mark.slow
 def test_srl_tutorial_fast_mode_runs(tmp_path):
     pytest.importorskip("minatar")
