@@ -15,7 +15,18 @@ Every ``train_every`` env steps, one update from a uniform minibatch:
 
 Per episode: θ_ā ~ N(θ_a, σ² I) on the policy head [dB20 eq. 1]; after it, σ
 follows [dB20 eq. 2] with d = the fraction of the episode's observations on
-which argmax π̃ ≠ argmax π, and δ = ε.
+which argmax π̃ ≠ argmax π, and δ = ε ([dB20] sec. 4.3: "the fraction of
+observations per episode for which π ≠ π̃"). π there is the head as it was
+when θ_ā was drawn, so d measures the noise alone: the head learns during the
+episode, and comparing π̃ with the live head would count every action that
+learning changed as noise. Both heads read the same (live) encoder features.
+θ* is the episode's perturbed head θ_ā with the encoder as it was at the
+episode's end: the encoder learns while the episode runs, so no single
+parameter set played all of it; "restore all network parameters θ to the
+values θ* that resulted in the highest undiscounted return" (sec. 4.4) is
+read as the parameters there were when that return was known, as the
+authors' code saves them after the best episode (``training_run.py``, the
+``last_episode_was_best`` branch of its main loop).
 
 Differences from the paper
 --------------------------
@@ -219,12 +230,19 @@ class DQN:
         phase ends there, within an episode)."""
         return self.cfg.max_steps is not None and self.history.steps >= self.cfg.max_steps
 
+    def random_action_probability(self) -> float:
+        """The probability of a uniform random action on top of the parameter noise
+        (``epsilon_floor``; the pixel DQN lets it fall from a start value)."""
+        return self.cfg.epsilon_floor
+
     def run_episode(self, seed=None):
         """Play one training episode (learning as it goes), then keep θ* and adapt σ;
         returns its return, or None if cut short by ``max_steps``."""
         cfg, history = self.cfg, self.history
-        enc, pi = self.params["enc"].views, self.params["pi"].views
+        enc = self.params["enc"].views
         counts = history.steps >= cfg.warmup_steps       # begun after warm-up: θ* and eq. 2
+        # θ_a as the episode starts: Adam updates the live head in place as it learns
+        pi = {k: v.copy() for k, v in self.params["pi"].views.items()}
         noisy = perturb(pi, self.adaptive_sigma.sigma, self.rng)       # eq. 1 on θ_a
         obs, _ = self.env.reset(seed=seed)
         total, done, logits, noisy_logits = 0.0, False, [], []
@@ -234,7 +252,8 @@ class DQN:
             feat = self.encoder.predict(enc, np.asarray(obs, cfg.dtype))
             noisy_logits.append(self.pi_head.predict(noisy, feat))     # π̃(o)
             logits.append(self.pi_head.predict(pi, feat))              # π(o), for eq. 2's d
-            if history.steps < cfg.warmup_steps or self.rng.random() < cfg.epsilon_floor:
+            if (history.steps < cfg.warmup_steps
+                    or self.rng.random() < self.random_action_probability()):
                 a = int(self.rng.integers(self.n_act))                  # warm-up, ε floor
             else:
                 a = int(np.argmax(noisy_logits[-1]))
@@ -248,14 +267,14 @@ class DQN:
                 self.copy_targets()
             obs, done = next_obs, terminated or truncated
         # d of eq. 2: the fraction of this episode's observations whose greedy action
-        # the noise changed
+        # the noise changed (π and π̃ differ by the noise only: both are the start's head)
         steps = len(logits)
         d = dqn_distance(np.reshape(logits, (steps, -1)), np.reshape(noisy_logits, (steps, -1)))
         history.returns.append(total)
         history.sigmas.append(self.adaptive_sigma.sigma if counts else 0.0)
         history.distances.append(d)
         if counts:
-            history.keep_if_best(total, lambda: self.policy(noisy))    # θ*: the perturbed θ_ā
+            history.keep_if_best(total, lambda: self.policy(noisy))    # θ*: θ_ā, encoder as at the end
             self.adaptive_sigma.update(d)                               # eq. 2, δ = ε
         return total
 

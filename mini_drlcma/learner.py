@@ -49,7 +49,7 @@ class History:
     updates: int = 0                               # gradient updates performed
     steps: int = 0                                 # env steps taken
     best_return: float = -np.inf                   # highest undiscounted episode return
-    best_policy: Policy | None = None              # θ*: the (perturbed) parameters that scored it
+    best_policy: Policy | None = None              # θ*: the parameters that scored it (DQN: dqn.py)
 
     def keep_if_best(self, total: float, policy_of_episode) -> None:
         """θ*: keep the episode's (perturbed) policy if its return is the highest so far.

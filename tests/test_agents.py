@@ -244,3 +244,66 @@ def test_evaluate_scores_undiscounted_returns():
     assert res.returns.shape == (3,)
     with pytest.raises(ValueError, match="episodes"):
         evaluate(env, lambda obs: -np.ones(4), episodes=0)
+
+
+# --- eq. 2's distance and θ* of DQN -------------------------------------------------------
+
+@pytest.mark.parametrize("pixels", [False, True])
+def test_dqn_distance_counts_the_noise_not_the_learning(pixels):
+    # σ → 0: the perturbed head is the head the episode started with, so d must be 0
+    # even though the head learns at every step (the CartPole preset, 200 warm-up steps;
+    # when π was read from the live head, the first two episodes after warm-up measured
+    # d = 0.364 and 0.278 here)
+    from mini_drlcma.dqn import CARTPOLE
+    kw = {f: getattr(CARTPOLE, f) for f in ("lr", "batch_size", "train_every", "target_every",
+                                           "buffer_size", "l2", "epsilon_floor")}
+    kw.update(sigma_init=1e-9, warmup_steps=200)
+    if pixels:
+        from mini_drlcma.variants.pixels import PixelDQN, PixelDQNConfig
+        agent = PixelDQN(gym.make("CartPole-v1"),
+                         PixelDQNConfig(**kw, optimizer="adam", epsilon_decay_steps=0),
+                         np.random.default_rng(0))
+    else:
+        agent = DQN(gym.make("CartPole-v1"), DQNConfig(**kw), np.random.default_rng(0))
+    seeds = np.random.default_rng(1)
+    after_warmup = []
+    while len(agent.history.returns) < 16:
+        start = agent.history.steps
+        head = agent.params["pi"].vector.copy()
+        agent.run_episode(int(seeds.integers(2**31 - 1)))
+        if start >= 200:
+            assert not np.array_equal(agent.params["pi"].vector, head)   # the head learned
+            after_warmup.append(agent.history.distances[-1])
+    assert len(after_warmup) >= 3 and all(d == 0.0 for d in after_warmup)
+
+
+def test_dqn_distance_sees_the_noise():
+    # the other side: a large σ changes greedy actions, and d counts them
+    agent = DQN(gym.make("CartPole-v1"), DQNConfig(warmup_steps=0, sigma_init=10.0,
+                                                   epsilon_floor=0.0, train_every=10**6),
+                np.random.default_rng(0))
+    agent.run_episode(3)
+    assert agent.history.distances[-1] > 0.2
+
+
+def test_dqn_theta_star_is_the_perturbed_head_and_the_end_encoder():
+    agent = DQN(gym.make("CartPole-v1"), DQNConfig(warmup_steps=0, train_every=1, batch_size=8,
+                                                   epsilon_floor=0.0, lr=1e-3),
+                np.random.default_rng(2))
+    head_before = agent.params["pi"].vector.copy()
+    enc_before = agent.params["enc"].vector.copy()
+    rng_copy = np.random.default_rng(2)
+    rng_copy.bit_generator.state = agent.rng.bit_generator.state
+    agent.run_episode(5)
+    best = agent.history.best_policy
+    # the head: θ_a as the episode started, plus the episode's one draw σ ξ of eq. 1
+    start_views = agent.params["pi"].__class__(agent.pi_head.init(np.random.default_rng(9)),
+                                               "float32")
+    start_views.vector[...] = head_before
+    expected = perturb(start_views.views, 0.05, rng_copy)
+    for k in expected:
+        np.testing.assert_array_equal(best.head_params[k], expected[k])
+    # the encoder: as it was at the episode's end (it learned during the episode)
+    assert not np.array_equal(agent.params["enc"].vector, enc_before)
+    for k, v in agent.params["enc"].views.items():
+        np.testing.assert_array_equal(best.encoder_params[k], v)

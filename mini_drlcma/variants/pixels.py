@@ -43,7 +43,7 @@ from ..learner import History, check_box
 from ..losses import huber, l2_penalty, softmax_cross_entropy
 from ..mlp import MLP, ParamVector
 from ..optim import Adam
-from ..param_noise import AdaptiveSigma, dqn_distance, perturb
+from ..param_noise import AdaptiveSigma
 from ..replay import ReplayBuffer
 
 OPTIMIZERS = ("adam", "rmsprop")
@@ -102,7 +102,8 @@ MINATAR = PixelDQNConfig(episodes=10**7, max_steps=500_000, hidden=(), q_hidden=
 class PixelDQN(DQN):
     """DQN with a convolutional encoder for images (H, W, C). It overrides two steps of
     :class:`~mini_drlcma.dqn.DQN` whole: building the networks (:meth:`__init__`) and
-    the training episode (:meth:`run_episode`)."""
+    the probability of a random action (:meth:`random_action_probability`: MinAtar's
+    falling ε-greedy for the paper's fixed ``epsilon_floor``)."""
 
     def __init__(self, env, cfg: PixelDQNConfig, rng: np.random.Generator):
         """:class:`~mini_drlcma.dqn.DQN`'s networks, with three differences: the encoder g
@@ -144,46 +145,6 @@ class PixelDQN(DQN):
             return cfg.epsilon_floor
         left = max(0.0, 1.0 - (self.history.steps - cfg.warmup_steps) / cfg.epsilon_decay_steps)
         return cfg.epsilon_floor + (cfg.epsilon_start - cfg.epsilon_floor) * left
-
-    def run_episode(self, seed=None):
-        """:meth:`DQN.run_episode <mini_drlcma.dqn.DQN.run_episode>` with MinAtar's falling
-        ε-greedy probability (:meth:`random_action_probability`) for the paper's fixed
-        ``epsilon_floor``; the rest is the paper's step."""
-        cfg, history = self.cfg, self.history
-        enc, pi = self.params["enc"].views, self.params["pi"].views
-        counts = history.steps >= cfg.warmup_steps
-        noisy = perturb(pi, self.adaptive_sigma.sigma, self.rng)
-        obs, _ = self.env.reset(seed=seed)
-        total, done, logits, noisy_logits = 0.0, False, [], []
-        while not done:
-            if self.out_of_steps():
-                return None
-            feat = self.encoder.predict(enc, np.asarray(obs, cfg.dtype))
-            noisy_logits.append(self.pi_head.predict(noisy, feat))
-            logits.append(self.pi_head.predict(pi, feat))
-            if (history.steps < cfg.warmup_steps
-                    or self.rng.random() < self.random_action_probability()):   # differs
-                a = int(self.rng.integers(self.n_act))
-            else:
-                a = int(np.argmax(noisy_logits[-1]))
-            next_obs, r, terminated, truncated, _ = self.env.step(a)
-            self.buffer.add(obs, a, r, next_obs, terminated)
-            history.steps += 1
-            total += float(r)
-            if history.steps > cfg.warmup_steps and history.steps % cfg.train_every == 0:
-                self.update()
-            if history.steps % cfg.target_every == 0:
-                self.copy_targets()
-            obs, done = next_obs, terminated or truncated
-        steps = len(logits)
-        d = dqn_distance(np.reshape(logits, (steps, -1)), np.reshape(noisy_logits, (steps, -1)))
-        history.returns.append(total)
-        history.sigmas.append(self.adaptive_sigma.sigma if counts else 0.0)
-        history.distances.append(d)
-        if counts:
-            history.keep_if_best(total, lambda: self.policy(noisy))
-            self.adaptive_sigma.update(d)
-        return total
 
 
 class PlainDQN(PixelDQN):
