@@ -114,9 +114,8 @@ class DQNConfig:
 # Settings for CartPole-v1 (the defaults above are the paper's, for long
 # Atari/CarRacing budgets): used by tutorial 5, tutorial 7 --discrete and
 # tests/benchmarks/bench_agents.py. Every seed reaches a training return of 500,
-# but the final policy need not hold it: over 20 greedy episodes it tests 54.9,
-# 500.0 and 500.0 on seeds 0, 1, 2 (θ*: 500.0, 500.0, 378.1); lr 5e-4 or target
-# copies every 500 steps do not make seed 0 hold either (docs/results.md).
+# and over 20 greedy episodes the final policy tests 500.0 on seeds 0, 1 and 2
+# (θ*: 480.2, 496.9, 461.2; docs/results.md).
 CARTPOLE = DQNConfig(episodes=10**6, max_steps=50_000, lr=1e-3, batch_size=64, train_every=1,
                      target_every=100, warmup_steps=1000, buffer_size=50_000, l2=1e-4,
                      gamma=0.99, epsilon_floor=0.0)

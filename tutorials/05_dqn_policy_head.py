@@ -10,12 +10,14 @@ episode's actions change (eq. 2).
 Paper: [dB20] secs. 4.2–4.3, after Plappert et al. (2018). Output to
 expect: returns climbing from ~20 to several hundred (σ is 0 during the
 random warm-up), a best training return of 500, and a final policy head
-that tests 486.2 at seed 1 after 30,000 steps (compared with that documented
+that tests 500.0 at seed 1 after 30,000 steps (compared with that documented
 value; it need not hold the 500: DQN's last policy can fall back between two
-good ones, as seed 0 of the 50,000-step preset does, docs/results.md); the fraction of
-changed actions around 0.2–0.3 while σ keeps shrinking: the paper counts the changes
-over the episode, during which the policy head itself also learns, so part
-of the difference is learning, not noise.
+good ones, docs/results.md); the fraction of changed actions around 0.2
+while σ keeps shrinking. d counts only what the noise changes (the
+unperturbed head is the head as the episode started), but on CartPole many
+states have two nearly equal action values, so the head's two logits are
+close and a small perturbation flips the greedy action there: σ shrinks
+towards the scale at which only ε = 0.1 of the actions flip.
 """
 
 import mini_drlcma  # noqa: F401  (first: pins the CPU kernels before NumPy loads)
@@ -49,7 +51,7 @@ if __name__ == "__main__":
     final = evaluate(env, policy.act, 10).mean
     print(f"greedy test of the final policy head: {final:.1f}")
     if not fast:
-        compare_with_documented("the final policy head's test", final, 486.2, digits=1)
+        compare_with_documented("the final policy head's test", final, 500.0, digits=1)
     # what this tutorial teaches, checked: the TD and policy-head updates ran, and the
     # changed-action fraction d of eq. 2 is a fraction of the episode's actions
     assert history.updates > 0 and all(0 <= d <= 1 for d in history.distances)
