@@ -21,7 +21,7 @@ U_MAX = 0.6        # largest squared coil current [A²]
 DT = 0.02          # sampling time [s] (50 Hz)
 X_MIN, X_MAX = -0.035, 0.105  # position domain [m]
 TARGET = 0.035     # target position x* [m]
-SUBSTEPS = 16      # pymunk steps per env step (leapfrog: ~1.5e-6 m per step, see _integrate)
+SUBSTEPS = 16      # pymunk steps per env step (leapfrog: ~3e-6 m per step, see _integrate)
 REWARD_TYPES = ("absolute", "quadratic", "binary")
 
 
@@ -67,7 +67,7 @@ class MagmanEnv(gym.Env):
     0.02 s (50 Hz). pymunk integrates the motion: the ball is a body without
     shapes in a zero-gravity space whose damping gives the viscous friction;
     the force is recomputed before each of 16 sub-steps (leapfrog, see
-    :meth:`step`). After each env step the position is kept inside
+    :meth:`_integrate`). After each env step the position is kept inside
     [−0.035, 0.105] m: a ball that left it is put on the edge with v = 0.
 
     Action Space
@@ -186,8 +186,9 @@ class MagmanEnv(gym.Env):
         and force then split symmetrically (half damping, kick, half damping),
         which keeps the scheme second order. A half kick at each end converts
         between v_k and v_{k+½}. With 16 sub-steps the position after one env
-        step is within 1.5e-6 m of the exact solution (the original library's
-        two RK4 steps: 2.3e-6 m; ``tests/benchmarks/bench_magman.py``).
+        step is within 3.0e-6 m of a fine RK4 solution, from 200 random states
+        (the original library's two RK4 steps: 1.5e-5 m on the same states;
+        ``tests/benchmarks/bench_magman.py``).
 
         The loop calls Chipmunk's functions through pymunk's own binding: the
         Python-level ``Space.step``, ``Body.force`` and ``Body.velocity``
