@@ -27,9 +27,9 @@ def check_like(grads: dict, params: dict, name: str = "grads") -> None:
 def clip_by_norm(grads: dict, max_norm: float) -> dict:
     """Scale each tensor whose L2 norm exceeds ``max_norm`` down to that norm.
 
-    Each tensor is clipped separately (norm 10), not the global norm: the
-    supplement's "gradient clipping" as the authors' released code applies it
-    (``param_grad_clip=10``, per parameter tensor).
+    Each tensor is clipped separately, not the global norm: the supplement's
+    "gradient clipping" as the authors' released code applies it (per parameter
+    tensor, ``param_grad_clip=10``: the ``clip_norm`` default of both agents).
     Returns a new dict; tensors under the limit are passed through unchanged.
     """
     if not max_norm > 0:
