@@ -7,7 +7,7 @@ Per step: act with the perturbed actor, store (o, a, r, o', T), then one
 update from a uniform minibatch:
 
     y = r + (1 − T) γ Q⁻(o', π⁻(o'))                  training target [dB20 sec. 4.2]
-    critic:  minimise Huber(Q(o, a) − y) + c‖θ_Q‖²
+    critic:  minimise Huber(Q(o, a) − y) + c‖W_Q‖²      (L2 on the critic's weight matrices)
     actor:   ascend Q(o, π(o)), gradient ∂Q/∂a · ∂π/∂θ  deterministic policy gradient [L16]
     targets: θ⁻ ← τ θ + (1 − τ) θ⁻
 
@@ -54,8 +54,10 @@ from .replay import ReplayBuffer
 
 @dataclass(frozen=True)
 class DDPGConfig:
-    """DDPG hyper-parameters; defaults are the paper's Magman settings ([dB20] supplement)
-    except ``critic_l2`` (difference 4 above)."""
+    """DDPG hyper-parameters; defaults are the paper's Magman settings ([dB20] sec. 5 and
+    supplement) where it gives them, except ``critic_l2`` (difference 4 above). It does
+    not give ``warmup_steps`` (difference 1) or ``sigma_init``; ``episodes`` is the
+    switch point of the main job (50)."""
     episodes: int = 50
     """number of training episodes"""
     max_steps: int | None = None
@@ -179,7 +181,7 @@ class DDPG:
         next_a = actor_net.predict(self.actor_target.views, b.next_obs)
         q_next = critic_net.predict(self.critic_target.views, np.hstack([b.next_obs, next_a]))
         y = td_targets(b.rewards, b.terminated, cfg.gamma, q_next[:, 0])
-        # critic: Huber(Q(o, a) − y) + c‖θ_Q‖²
+        # critic: Huber(Q(o, a) − y) + c‖W_Q‖² (the weight matrices only)
         q, cache = critic_net.forward(self.critic.views, np.hstack([b.obs, b.actions]))
         loss_q, dq = huber(q[:, 0], y)
         _check_finite("critic", loss_q, self.history.updates + 1)
