@@ -61,7 +61,10 @@ from .replay import ReplayBuffer
 
 @dataclass(frozen=True)
 class DQNConfig:
-    """DQN hyper-parameters; defaults are the paper's ([dB20] supplement)."""
+    """DQN hyper-parameters; defaults are the paper's ([dB20] supplement, for its long
+    Atari/CarRacing budgets) where it gives them. They are not the paper's for the
+    encoder ``hidden`` (difference 1), ``warmup_steps`` (difference 2) and
+    ``epsilon_floor`` (difference 4), nor for ``sigma_init``, which it does not give."""
     episodes: int = 100
     """number of training episodes"""
     max_steps: int | None = None
@@ -95,7 +98,7 @@ class DQNConfig:
     epsilon_floor: float = 0.01
     """probability of a uniform random action on top of the parameter noise"""
     sigma_init: float = 0.05
-    """initial parameter-noise scale σ"""
+    """initial parameter-noise scale σ (the paper does not give it)"""
     noise_alpha: float = 1.01
     """eq. 2 multiplier α"""
     dtype: str = "float32"
@@ -111,8 +114,8 @@ class DQNConfig:
             raise ValueError(f"epsilon_floor must lie in [0, 1), got {self.epsilon_floor}")
 
 
-# Settings for CartPole-v1 (the defaults above are the paper's, for long
-# Atari/CarRacing budgets): used by tutorial 5, tutorial 7 --discrete and
+# Settings for CartPole-v1 (the defaults above are for the paper's long Atari/CarRacing
+# budgets): used by tutorial 5, tutorial 7 --discrete and
 # tests/benchmarks/bench_agents.py. Every seed reaches a training return of 500,
 # but the final policy need not hold it: over 20 greedy episodes it tests 54.9,
 # 500.0 and 500.0 on seeds 0, 1, 2 (θ*: 500.0, 500.0, 378.1); lr 5e-4 or target
@@ -137,7 +140,9 @@ class DQN:
     """A DQN learner on one env; :meth:`run_episode` plays and learns one episode.
 
     Read :meth:`gradients` (the losses of one update) and :meth:`run_episode` (eqs. 1
-    and 2) first; :mod:`mini_drlcma.variants.pixels` overrides those two steps whole.
+    and 2) first. :mod:`mini_drlcma.variants.pixels` overrides steps whole: its
+    ``PixelDQN`` the networks (:meth:`__init__`) and :meth:`random_action_probability`,
+    its control ``PlainDQN`` these two.
     """
 
     def __init__(self, env, cfg: DQNConfig, rng: np.random.Generator):
