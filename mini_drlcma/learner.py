@@ -12,8 +12,9 @@
   seed and a stream number, ``np.random.default_rng([seed, STREAM])``, so
   that changing one part of the method leaves the numbers of the others
   alone. The DRL phase uses streams 1 and 2; :mod:`mini_drlcma.finetune`
-  numbers the rest. ``train_ddpg`` / ``train_dqn`` use the same streams as a
-  trial's DRL phase, so both give the same run for the same seed.
+  numbers 3, 4 and 7, the variants 8 and 9 (5 and 6 are unused).
+  ``train_ddpg`` / ``train_dqn`` use the same streams as a trial's DRL
+  phase, so both give the same run for the same seed.
 """
 
 from __future__ import annotations

@@ -39,7 +39,7 @@ from ..param_noise import calibrate_sigma
 from ..policy import split_head
 from .sep_cmaes import SepCMAES
 
-RESCORE_STREAM = 8       # env seeds of the re-scored selection rule's episodes (streams 1-7: finetune)
+RESCORE_STREAM = 8       # env seeds of the re-scored rule's episodes (1-4, 7: learner, finetune)
 
 
 def rescore_seeds(seed: int, n: int) -> np.ndarray:

@@ -50,7 +50,7 @@ from ..mlp import unflatten
 from ..param_noise import ddpg_distance
 from ..policy import scale_action
 
-SHAPING_STREAM = 9       # the exploration CMA-ES's seed (streams 1-8: finetune, additions)
+SHAPING_STREAM = 9       # the exploration CMA-ES's seed (1-4, 7: learner, finetune; 8: additions)
 
 
 @dataclass(frozen=True)
