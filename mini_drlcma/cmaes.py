@@ -124,6 +124,19 @@ class CMAES:
     def popsize(self) -> int:
         return self.strategy.popsize
 
+    @property
+    def pending(self) -> tuple | None:
+        """``(X, Y)`` of the last :meth:`ask` not yet told, or None: the candidates X
+        (λ, n) and their steps Y (λ, n), x_k = m + σ y_k, which :meth:`tell` learns
+        from. Saved and set back by a checkpoint (:mod:`mini_drlcma.study.runtime`), so
+        that a generation asked before the save can be told after it."""
+        return self._asked
+
+    @pending.setter
+    def pending(self, asked: tuple | None) -> None:
+        self._asked = None if asked is None else tuple(np.array(a, dtype=np.float64)
+                                                       for a in asked)
+
     # --- sampling ---------------------------------------------------------
 
     def _update_eigen(self) -> None:

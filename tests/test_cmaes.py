@@ -263,7 +263,7 @@ def test_resume_from_saved_state_is_bit_identical(tmp_path, mid_generation):
     if mid_generation:  # finish the generation that was asked before saving
         f = PROBLEMS["ellipsoid"][0]
         for opt in (es, loaded):
-            X = opt._asked[0]
+            X = opt.pending[0]
             opt.tell(X, [f(x) for x in X])
     for (xa, ma, sa), (xb, mb, sb) in zip(trajectory(es), trajectory(loaded)):
         np.testing.assert_array_equal(xa, xb)

@@ -208,8 +208,8 @@ def cmaes_state(es: CMAES) -> dict:
              diagonal=isinstance(es, SepCMAES), eigen_generation=es.eigen_generation, best_f=es.best_f,
              popsize=es.popsize, f_history=np.array(es.f_history),
              options=json.dumps(es.options), rng_state=json.dumps(es.rng.bit_generator.state))
-    if es._asked is not None:
-        d["asked_X"], d["asked_Y"] = es._asked[0].copy(), es._asked[1].copy()
+    if es.pending is not None:
+        d["asked_X"], d["asked_Y"] = es.pending[0].copy(), es.pending[1].copy()
     return d
 
 
@@ -227,7 +227,7 @@ def cmaes_from_state(d: dict) -> CMAES:
     es.f_history = [float(v) for v in np.asarray(d["f_history"])]
     es.rng.bit_generator.state = json.loads(str(d["rng_state"]))
     if "asked_X" in d:
-        es._asked = (np.array(d["asked_X"]), np.array(d["asked_Y"]))
+        es.pending = (d["asked_X"], d["asked_Y"])
     return es
 
 

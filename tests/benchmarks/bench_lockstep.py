@@ -60,7 +60,7 @@ def measure(name, t, generations):
     populations = []
     for _ in range(generations):
         populations.append(t.es.ask())
-        t.es._asked = None
+        t.es.pending = None
     modes = {"one by one": t.score,
              "lockstep": lambda X, s: lockstep_episodes(envs, t.policy, X, s)}
     seconds, frames_played, lengths = {m: [] for m in modes}, {m: 0 for m in modes}, []
