@@ -11,13 +11,14 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from mini_drlcma import ddpg, dqn, mlp, param_noise
 from mini_drlcma.param_noise import AdaptiveSigma
 
 ROOT = Path(__file__).resolve().parent.parent
-TUTORIALS = sorted((ROOT / "tutorials").glob("0[1-6]_*.py"))
+TUTORIALS = sorted((ROOT / "tutorials").glob("0[0-6]_*.py"))
 EXERCISES = ROOT / "tutorials" / "exercises"
 
 
@@ -42,6 +43,64 @@ def test_tutorials_write_their_pictures_under_runs_tutorials(tmp_path):
         assert "runs/tutorials/" in done.stdout
     assert {p.name for p in (tmp_path / "runs" / "tutorials").iterdir()} == {"magman.png",
                                                                             "cmaes.png"}
+
+
+def tutorial_module(filename: str):
+    """A tutorial imported as a module (its ``__main__`` block not run)."""
+    spec = importlib.util.spec_from_file_location(filename[3:-3], ROOT / "tutorials" / filename)
+    tutorial = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(tutorial)
+    return tutorial
+
+
+@pytest.mark.parametrize("change", [
+    dict(),                                               # Magman, λ = 22, K = 1
+    # Pendulum starts at random: the env seeds of every phase matter; clipping acts
+    dict(env_id="Pendulum-v1", env_kwargs=(("max_episode_steps", 20),), rollouts=2,
+         popsize=6, clip_norm=0.05),
+    # binary rewards: every return is 0, so the tie rules of θ* and of the best policy decide
+    dict(env_kwargs=(("max_seconds", 0.4), ("reward_type", "binary")), popsize=6),
+], ids=["magman", "pendulum", "ties"])
+def test_the_method_in_one_file_gives_run_methods_numbers(change, monkeypatch):
+    """Tutorial 00 writes run_method out: every number of a small trial is the same."""
+    from mini_drlcma.cmaes import CMAES
+    from mini_drlcma.finetune import Trial, run_method
+    from mini_drlcma.study.runtime import cmaes_digest
+    tutorial = tutorial_module("00_the_method_in_one_file.py")
+    change = dict(change)
+    ddpg = dataclasses.replace(tutorial.FAST.ddpg, clip_norm=change.pop("clip_norm", 10.0))
+    cfg = dataclasses.replace(tutorial.FAST, episodes=80, test_episodes=3, ddpg=ddpg, **change)
+    mine = tutorial.the_method(cfg, seed=3, log=None)
+    told, tell = [], CMAES.tell
+
+    def recording_tell(es, X, f):                 # run_method's fitnesses, as told
+        told.append(np.array(f))
+        return tell(es, X, f)
+    monkeypatch.setattr(CMAES, "tell", recording_tell)
+    trial = Trial(cfg, seed=3)
+    res = run_method(trial)
+    drl = cfg.switch_episode
+    assert res.returns[:drl] == mine.drl_returns and res.phases[:drl] == ["drl"] * drl
+    assert np.isfinite(mine.theta_star_return) and res.switch_return == mine.theta_star_return
+    assert res.sigma0 == mine.sigma0
+    assert len(told) == len(mine.fitnesses) >= 3              # every generation's fitnesses
+    for theirs, ours in zip(told, mine.fitnesses):
+        np.testing.assert_array_equal(theirs, ours)
+    np.testing.assert_array_equal(res.returns[drl:], np.concatenate(
+        [r.ravel() for r in mine.cmaes_returns]))
+    assert cmaes_digest(trial.es) == cmaes_digest(mine.es)   # CMA-ES's final state, bit for bit
+    assert res.best_return == mine.best_return
+    np.testing.assert_array_equal(res.best_policy.head_vector(), mine.best_policy.head_vector())
+    assert (res.test_mean, res.test_std) == (mine.test.mean, mine.test.std)
+
+
+def test_the_method_in_one_file_refuses_what_it_does_not_write_out():
+    tutorial = tutorial_module("00_the_method_in_one_file.py")
+    for change, message in ((dict(switch_episode=0), "switch_episode must lie in 1..episodes-1"),
+                            (dict(head_layers=1), "head_layers must be None here"),
+                            (dict(algo="dqn"), "algo 'ddpg' only")):
+        with pytest.raises(ValueError, match=message):
+            tutorial.check(dataclasses.replace(tutorial.FAST, **change))
 
 
 def run_paper_experiment(tmp_path, *args):
