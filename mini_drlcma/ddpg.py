@@ -172,9 +172,16 @@ class DDPG:
     # --- one gradient update (variants.released_code overrides it whole) --------
 
     def update(self) -> tuple:
-        """One critic and one actor step on a minibatch; returns (critic loss, actor loss)."""
+        """One critic and one actor step on one minibatch; returns (critic loss, actor loss)."""
+        b = self.buffer.sample(self.cfg.batch_size, self.rng)
+        losses = self.critic_step(b), self.actor_step(b.obs)
+        self.history.updates += 1
+        return losses
+
+    def critic_step(self, b) -> float:
+        """The critic's half of an update on the minibatch ``b`` (a replay sample);
+        returns its loss."""
         cfg, actor_net, critic_net = self.cfg, self.actor_net, self.critic_net
-        b = self.buffer.sample(cfg.batch_size, self.rng)
         # training target y = r + (1 − T) γ Q⁻(o', π⁻(o'))   [dB20 sec. 4.2]
         next_a = actor_net.predict(self.actor_target.views, b.next_obs)
         q_next = critic_net.predict(self.critic_target.views, np.hstack([b.next_obs, next_a]))
@@ -188,17 +195,21 @@ class DDPG:
         loss_l2 = cfg.critic_l2 * float(np.dot(weights, weights))      # c‖W‖²
         grad = self.critic.flat(grads) + (2 * cfg.critic_l2) * weights  # its gradient 2cW
         self.critic_opt.step(self.critic.vector, clip_flat_by_norm(grad, self.critic, cfg.clip_norm))
+        soft_update(self.critic_target, self.critic, cfg.tau)         # θ⁻ ← τ θ + (1 − τ) θ⁻
+        return loss_q + loss_l2
+
+    def actor_step(self, obs) -> float:
+        """The actor's half of an update on the observations ``obs`` (B, n_obs); returns
+        its loss. (:mod:`mini_drlcma.variants.cem_rl` also takes the two halves apart.)"""
+        cfg = self.cfg
         # actor: ascend Q(o, π(o)) through the critic's input gradient ∂Q/∂a   [L16]
-        loss_pi, grads = actor_gradient(actor_net, critic_net, self.actor.views,
-                                        self.critic.views, b.obs)
+        loss_pi, grads = actor_gradient(self.actor_net, self.critic_net, self.actor.views,
+                                        self.critic.views, obs)
         _check_finite("actor", loss_pi, self.history.updates + 1)
         self.actor_opt.step(self.actor.vector,
                             clip_flat_by_norm(self.actor.flat(grads), self.actor, cfg.clip_norm))
-        # targets: θ⁻ ← τ θ + (1 − τ) θ⁻
-        soft_update(self.actor_target, self.actor, cfg.tau)
-        soft_update(self.critic_target, self.critic, cfg.tau)
-        self.history.updates += 1
-        return loss_q + loss_l2, loss_pi
+        soft_update(self.actor_target, self.actor, cfg.tau)           # θ⁻ ← τ θ + (1 − τ) θ⁻
+        return loss_pi
 
     # --- one episode (variants.released_code overrides it whole) ----------------
 
