@@ -126,14 +126,82 @@ def test_cem_update_is_the_weighted_elite_mean_and_variance_plus_noise():
         cem.tell(X, np.array([1.0, np.nan, 0.0, 0.0]))
 
 
-def test_cem_rl_steps_half_the_population_and_spends_the_budget():
-    t = CEMRLTrial(cem_cfg(), seed=0)
+def test_cem_rl_compute_matched_steps_half_the_population_and_spends_the_budget():
+    t = CEMRLTrial(cem_cfg(gradient_steps="compute-matched"), seed=0)
     agent = run_all(t)
     assert len(t.result.returns) == 30 and t.es.generation == 5
     assert len(agent.buffer) == 30 * STEPS                   # one buffer for all episodes
     # generations 2..5: N/2 = 3 actors, 2 S / N = 40 DDPG updates each (S = 6 · 20)
     assert agent.history.updates == 4 * 3 * (2 * 6 * STEPS // 6)
+    assert t.critic_steps == t.actor_steps == agent.history.updates
     assert np.isfinite(t.result.test_mean)
+
+
+def test_cem_rl_compute_matched_reproduces_the_numbers_it_shipped_with():
+    """The compute-matched form's numbers as the package computed them before the
+    published form was added (commit a1281e1, when it was CEM-RL's only form)."""
+    got = run_trial(cem_cfg(gradient_steps="compute-matched"), seed=0)
+    assert got.returns[-6:] == [-0.45361118866002814, -0.4477746034874407, -0.4439221321131236,
+                                -0.44369329438926725, -0.45420204749526655, -0.45084444332302187]
+    assert got.test_mean == -0.44369329438926725
+    assert got.cmaes_sha256 == "47dde46d6453d084a97ff2b67a0ed9bbad36714cfd98e8353a3cdc3e7da88cc5"
+
+
+def count_steps(agent) -> list:
+    """Wrap the agent's steps to record, per call, (kind, the actor's Adam, what it saw):
+    for a critic step whether the TD target's actor is the actor itself, for an actor
+    step the Adam's step count and whether its moments were still zero."""
+    calls, critic_step, actor_step, update = [], agent.critic_step, agent.actor_step, agent.update
+
+    def counted_critic(b):
+        same = np.array_equal(agent.actor_target.vector, agent.actor.vector)
+        calls.append(("critic", agent.actor_opt, same))
+        return critic_step(b)
+
+    def counted_actor(obs):
+        opt = agent.actor_opt
+        calls.append(("actor", opt, (opt.t, not opt.m.any() and not opt.v.any())))
+        return actor_step(obs)
+
+    def counted_update():
+        calls.append(("update", agent.actor_opt, None))
+        return update()
+
+    agent.critic_step, agent.actor_step, agent.update = counted_critic, counted_actor, counted_update
+    return calls
+
+
+def test_cem_rl_published_takes_es_grads_steps_per_gradient_actor():
+    """es_grad.py's counts at N = 6, S = 6 · 20 = 120 (20-step episodes): in each
+    generation after the first, for each of the N/2 = 3 gradient actors in turn, the
+    critic S / (N/2) = 40 minibatches with that actor as its target's, then the actor
+    S = 120 minibatches, from a fresh Adam; the critic's Adam kept throughout."""
+    t = CEMRLTrial(cem_cfg(), seed=0)
+    assert t.cfg.gradient_steps == "published"               # the default
+    agent = run_to_switch(t)
+    calls, critic_opt = count_steps(agent), agent.critic_opt
+    per_generation = []
+    while t.generation_fits():
+        before = len(calls)
+        t.run_generation()
+        per_generation.append(calls[before:])
+    assert len(per_generation) == 5 and per_generation[0] == []   # the buffer was empty
+    S, n_grad = 6 * STEPS, 3
+    actor_opts = []
+    for steps in per_generation[1:]:
+        assert [kind for kind, _, _ in steps] == (["critic"] * (S // n_grad) + ["actor"] * S) * n_grad
+        for i in range(n_grad):
+            block = steps[i * (S // n_grad + S):(i + 1) * (S // n_grad + S)]
+            critic, actor = block[:S // n_grad], block[S // n_grad:]
+            assert all(same for _, _, same in critic)        # y = r + γ Q⁻(o', x(o'))
+            opt = actor[0][1]
+            assert all(o is opt for _, o, _ in block)        # one Adam for the actor's steps,
+            assert [seen for _, _, seen in actor] == [(k, k == 0) for k in range(S)]  # fresh
+            actor_opts.append(opt)
+    assert len({id(o) for o in actor_opts}) == 4 * n_grad    # a new one for every actor
+    assert agent.critic_opt is critic_opt and critic_opt.t == 4 * n_grad * (S // n_grad)
+    assert (t.critic_steps, t.actor_steps) == (4 * n_grad * (S // n_grad), 4 * n_grad * S)
+    assert agent.history.updates == 0 and len(t.result.returns) == 30
 
 
 # --- all three ------------------------------------------------------------------------
@@ -159,6 +227,8 @@ def test_bad_settings_are_refused():
         guided_cfg(head_layers=1)
     with pytest.raises(ValueError, match="popsize"):
         cem_cfg(popsize=None)
+    with pytest.raises(ValueError, match="gradient_steps"):
+        cem_cfg(gradient_steps="paper")
     with pytest.raises(ValueError, match="shaping_popsize"):
         shaped_cfg(shaping_popsize=1)
 

@@ -24,18 +24,57 @@ paper's network sizes (actor 2 → 64 → 64 → 4, critic as DDPG's, [dB20] sup
 no DRL phase) and :meth:`Trial.run_generation
 <mini_drlcma.finetune.Trial.run_generation>` whole.
 
+The gradient steps, two forms (``gradient_steps``)
+--------------------------------------------------
+S is the env steps of the previous generation's N episodes.
+
+``"published"`` (the default), as Pourchot & Sigaud's code runs them
+(github.com/apourchot/CEM-RL, ``es_grad.py`` at commit 1a45822, line numbers
+of that file). For each gradient actor x in turn (ll. 418–436):
+
+1. the actor and its target are set to x (ll. 421–422) and the actor gets a
+   fresh Adam (ll. 423–424); the critic's Adam is made once and kept (l. 154);
+2. the critic takes ⌊S / (N/2)⌋ minibatch steps (ll. 427–428). The call
+   passes the actor x where ``Critic.update`` expects the target actor
+   (ll. 175, 182): the TD target is y = r + (1 − T) γ Q⁻(o', x(o')), x as
+   drawn, which its target still equals (neither has moved since ll. 421–422);
+3. then the actor takes S minibatch steps on that critic (ll. 431–433;
+   ``Actor.update``, ll. 119–138, also soft-updates its own target, which
+   nothing reads afterwards);
+4. x goes back into the population (l. 436).
+
+S is counted anew each generation (l. 437) over all the generation's
+episodes (ll. 448–453; the noisy actors of ll. 440–444 are none by default,
+l. 338), and N/2 is their ``n_grad`` at their defaults (N = 10, ``n_grad`` 5,
+ll. 326, 328). Per generation: N/2 · ⌊S / (N/2)⌋ ≈ S critic steps and
+N/2 · S actor steps (at N = 10 and Magman's 100-step episodes, S = 1000: about
+1000 critic and 5000 actor minibatches).
+
+``"compute-matched"``, the package's own form: each gradient actor gets
+⌊2 S / N⌋ whole DDPG updates (one critic and one actor step per minibatch,
+:meth:`DDPG.update <mini_drlcma.ddpg.DDPG.update>`) with the shared Adam
+states: S critic and S actor steps per generation in all, DDPG alone's one
+update per env step, five times fewer actor steps than published at N = 10.
+
 Differences from CEM-RL as published
 ------------------------------------
-1. A gradient actor's steps are DDPG's whole update (one critic and one actor
-   step per minibatch, :meth:`DDPG.update <mini_drlcma.ddpg.DDPG.update>`),
-   ``2 S / N`` of them for each of the N/2 actors, S the env steps of the
-   previous generation: the critic takes S steps per generation, as in
-   CEM-RL, the actors 2 S / N each instead of S (five times fewer at N = 10,
-   for the wall time: DDPG alone's one update per env step in all).
-2. DDPG, not TD3, and its Adam states are shared by all gradient actors.
-3. The first generation has no gradient steps (the buffer is empty).
-4. The results files know two phases: CEM-RL's episodes are written with
+1. DDPG, not TD3, and the package's DDPG steps (Huber loss, c‖W‖², per-tensor
+   clipping; ``es_grad.py``'s critic loss is a plain MSE, l. 189). CEM-TD3,
+   their main variant (``--use_td3``, l. 311: twin critics, target smoothing
+   noise and the smaller target, ll. 202–290; the actor ascends Q₁, ll. 125–126),
+   is not included: it needs a second critic with its own target and Adam,
+   a TD3 learner rather than a few lines, and against the tutorials'
+   reference arm, the paper's DDPG alone, it would change the learner as well
+   as the combination.
+2. The first generation has no gradient steps (the buffer is empty); theirs
+   start after ``start_steps`` env steps (l. 416).
+3. The results files know two phases: CEM-RL's episodes are written with
    phase ``cmaes`` (the gradient-free search's).
+4. The CEM is the one above; their code's ``sepCEM`` (``ES.py`` at the same
+   commit) differs from it: antithetic samples at even N (ll. 491–493, set by
+   ``es_grad.py`` l. 400), a further factor 1/K on the variance (ll. 517–518),
+   σ_init as the initial *variance* (l. 466), and ε decayed before it is
+   added (l. 513).
 """
 
 from __future__ import annotations
@@ -47,7 +86,11 @@ import numpy as np
 
 from ..config import FinetuneConfig
 from ..finetune import CMAES_STREAM, Trial, fitness, rollout_seeds, stream
+from ..optim import Adam
 from .guided_cmaes import play_into_buffer
+
+
+GRADIENT_STEPS = ("published", "compute-matched")
 
 
 @dataclass(frozen=True)
@@ -66,6 +109,8 @@ class CEMRLConfig(FinetuneConfig):
     """the value ε decays towards"""
     cem_noise_tau: float = 0.95
     """ε's decay rate τ_ε per generation"""
+    gradient_steps: str = "published"
+    """the gradient actors' steps: "published" or "compute-matched" (the module's docstring)"""
 
     def __post_init__(self):
         super().__post_init__()
@@ -73,6 +118,9 @@ class CEMRLConfig(FinetuneConfig):
             raise ValueError("CEM-RL needs algo 'ddpg', head_layers None and rollouts 1")
         if self.popsize is None or self.popsize < 2:
             raise ValueError(f"CEM-RL's popsize must be at least 2, got {self.popsize}")
+        if self.gradient_steps not in GRADIENT_STEPS:
+            raise ValueError(f"gradient_steps must be one of {', '.join(GRADIENT_STEPS)}, "
+                             f"got {self.gradient_steps!r}")
         if not (self.cem_sigma_init > 0 and self.cem_noise_init >= 0
                 and self.cem_noise_end >= 0 and 0 <= self.cem_noise_tau < 1):
             raise ValueError("cem_sigma_init must be > 0, the noise terms >= 0, "
@@ -132,6 +180,8 @@ class CEMRLTrial(Trial):
 
     agent = None            # the DDPG agent: shared critic, replay buffer, gradient steps
     last_frames = 0         # S: the env steps of the previous generation
+    critic_steps = 0        # the critic's minibatch steps so far
+    actor_steps = 0         # the gradient actors' minibatch steps so far, all actors
 
     def switch(self, agent) -> None:
         """No DRL phase: the CEM starts at the agent's initial actor."""
@@ -139,15 +189,36 @@ class CEMRLTrial(Trial):
         self.policy = res.best_policy = agent.policy()
         self.budget = self.cfg.episodes
         self.es = CEM(self.policy.head_vector(), self.cfg, stream(self.seed, CMAES_STREAM))
-        self.log(f"trial {self.trial} | CEM-RL | n = {self.es.mean.size} | N = {self.es.popsize}")
+        self.log(f"trial {self.trial} | CEM-RL | n = {self.es.mean.size} | N = {self.es.popsize} "
+                 f"| {self.cfg.gradient_steps} gradient steps")
 
-    def gradient_steps(self, x: np.ndarray, steps: int) -> np.ndarray:
-        """The actor x (n,) after ``steps`` DDPG updates from the shared critic, (n,)."""
-        agent = self.agent
-        agent.actor.vector[:] = x
-        agent.actor_target.vector[:] = x
+    def load_actor(self, x: np.ndarray):
+        """The agent with its actor and the actor's target set to x (n,)."""
+        self.agent.actor.vector[:] = x
+        self.agent.actor_target.vector[:] = x
+        return self.agent
+
+    def compute_matched_steps(self, x: np.ndarray) -> np.ndarray:
+        """The actor x (n,) after ⌊2 S / N⌋ whole DDPG updates, the package's own form."""
+        agent, steps = self.load_actor(x), 2 * self.last_frames // self.es.popsize
         for _ in range(steps):
             agent.update()                                             # critic, actor [L16]
+        self.critic_steps += steps
+        self.actor_steps += steps
+        return agent.actor.vector.astype(np.float64)
+
+    def published_steps(self, x: np.ndarray) -> np.ndarray:
+        """The actor x (n,) after es_grad.py's steps: a fresh actor Adam, ⌊S / (N/2)⌋ critic
+        steps with x as the TD target's actor, then S actor steps."""
+        agent, cfg = self.load_actor(x), self.agent.cfg
+        agent.actor_opt = Adam(agent.actor.vector, cfg.actor_lr, eps=cfg.adam_eps)
+        critic_steps = self.last_frames // (self.es.popsize // 2)
+        for _ in range(critic_steps):                                  # y with Q⁻(o', x(o'))
+            agent.critic_step(agent.buffer.sample(cfg.batch_size, agent.rng))
+        for _ in range(self.last_frames):                              # ascend Q(o, x(o)) [L16]
+            agent.actor_step(agent.buffer.sample(cfg.batch_size, agent.rng).obs)
+        self.critic_steps += critic_steps
+        self.actor_steps += self.last_frames
         return agent.actor.vector.astype(np.float64)
 
     def run_generation(self, score=None) -> None:
@@ -156,9 +227,10 @@ class CEMRLTrial(Trial):
         res, es, agent = self.result, self.es, self.agent
         X = es.ask()
         if len(agent.buffer) >= agent.cfg.batch_size:
-            steps = 2 * self.last_frames // es.popsize                 # 2 S / N each
+            step = (self.published_steps if self.cfg.gradient_steps == "published"
+                    else self.compute_matched_steps)
             for i in range(es.popsize // 2):
-                X[i] = self.gradient_steps(X[i], steps)
+                X[i] = step(X[i])
         seeds = rollout_seeds(self.seed, self.generation, len(X))
         played = np.array([play_into_buffer(agent, self.policy.with_head(x).head_params, int(s))
                            for x, s in zip(X, seeds)])                # (N, 2)
@@ -174,4 +246,5 @@ class CEMRLTrial(Trial):
         self.generation += 1
         self.log(f"trial {self.trial} | episode {len(res.returns)} | cem-rl | gen {self.generation} "
                  f"| return {returns.mean():.4f} | best {res.best_return:.4f} "
-                 f"| sigma {es.sigma:.4g} | updates {agent.history.updates}")
+                 f"| sigma {es.sigma:.4g} | critic steps {self.critic_steps} "
+                 f"| actor steps {self.actor_steps}")
