@@ -262,11 +262,13 @@ def test_tighter_combinations_fast_mode(tmp_path):
                           timeout=180)
     assert done.returncode == 0, done.stderr[-2000:]
     for arm in ("DDPG alone", "DDPG(5) -> CMA-ES(0.5)", "shaped: DDPG alone, CMA-ES noise",
-                "guided: DDPG(5) -> DPG-guided CMA-ES(0.5)", "CEM-RL (N = 10)"):
+                "guided: DDPG(5) -> DPG-guided CMA-ES(0.5)", "CEM-RL (N = 10, compute-matched)",
+                "CEM-RL (N = 10, published)"):
         assert f"{arm}: 2 trials in " in done.stdout
-    assert done.stdout.count(" (paired, 2 seeds): max return ") == 6
+    assert done.stdout.count(" (paired, 2 seeds): max return ") == 4 * 2 + 1
+    assert "CEM-RL (N = 10, published) minus CEM-RL (N = 10, compute-matched) (paired" in done.stdout
     saved = json.loads((tmp_path / "runs/tutorials/tighter_fast/experiment.json").read_text())
-    assert len(saved) == 5 and all(len(arm["areas"]) == 2 for arm in saved.values())
+    assert len(saved) == 6 and all(len(arm["areas"]) == 2 for arm in saved.values())
 
 
 @pytest.mark.slow

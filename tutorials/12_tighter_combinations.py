@@ -11,13 +11,22 @@ on the same seeds:
     DDPG(50) → CMA-ES(σ_a0 = 0.5)                               the paper's
     DDPG alone, its noise shaped by a CMA-ES (shaped)           variants.shaped_exploration
     DDPG(50) → CMA-ES guided by the DPG (guided)                variants.guided_cmaes
-    CEM-RL, N = 10 (half of it DDPG-stepped)                    variants.cem_rl
+    CEM-RL, N = 10, compute-matched (the package's own form)    variants.cem_rl
+    CEM-RL, N = 10, published (Pourchot & Sigaud's steps)       variants.cem_rl
+
+The two CEM-RL arms differ only in the gradient steps of the N/2 = 5
+DDPG-stepped actors, S being the env steps of the previous generation: the
+published form trains the critic S/5 minibatches with each actor and then
+that actor S minibatches from a fresh Adam (5 S actor steps per generation);
+the compute-matched form gives each actor 2 S / N whole DDPG updates (S in
+all, DDPG alone's one update per env step).
 
 Every episode counts towards the budget (2000 per trial), whoever plays it.
 Reported: each arm's maximum return per trial and its learning curve's area
 (the mean return over all of the trial's episodes), mean with 95 %
 bootstrapped CI; the paired differences by seed of each hybrid from DDPG
-alone and from DDPG(50) → CMA-ES on both; the wall time of each arm; and a
+alone and from DDPG(50) → CMA-ES on both, and of the published CEM-RL from the
+compute-matched one; the wall time of each arm; and a
 figure of the learning curves with the tuned PD controller's −0.3229
 (``BEST_KNOWN_MAGMAN``).
 
@@ -29,7 +38,7 @@ Modes:
 
 ``--lab`` (``--episodes`` sets another lab budget) asserts only what a
 2-seed, 300-episode run shows every time: that each arm spent its budget
-as the rules say (DDPG alone, shaped and CEM-RL all 300 episodes; the
+as the rules say (DDPG alone, shaped and both CEM-RL arms all 300 episodes; the
 CMA-ES arms 50 DDPG episodes and then only whole generations of λ = 29,
 282 in all). At 2 seeds and a few hundred episodes the returns' differences
 are not reliable, so nothing is asserted about which arm is better: that is
@@ -57,6 +66,7 @@ from mini_drlcma.variants.guided_cmaes import GuidedConfig
 from mini_drlcma.variants.shaped_exploration import ShapedConfig
 
 SWITCH = 50                               # the paper's switch episode (5 with --fast)
+CEM_MATCHED, CEM_PUBLISHED = "CEM-RL (N = 10, compute-matched)", "CEM-RL (N = 10, published)"
 LAB_EPISODES, LAB_TRIALS = 300, 2
 
 
@@ -81,7 +91,10 @@ def methods(episodes: int, fast: bool) -> list:
          ShapedConfig(**fields(base, switch_episode=episodes), **shaping)),
         (f"guided: DDPG({switch}) -> DPG-guided CMA-ES(0.5)",
          GuidedConfig(**fields(base, switch_episode=switch, exploration=0.5))),
-        ("CEM-RL (N = 10)", CEMRLConfig(**fields(base, switch_episode=0, popsize=10))),
+        (CEM_MATCHED, CEMRLConfig(**fields(base, switch_episode=0, popsize=10),
+                                  gradient_steps="compute-matched")),
+        (CEM_PUBLISHED, CEMRLConfig(**fields(base, switch_episode=0, popsize=10),
+                                    gradient_steps="published")),
     ]
 
 
@@ -105,18 +118,25 @@ def report(rows, workers: int) -> None:
               f"{per_episode:>10.4f}")
 
 
+def paired(name, results, reference, base) -> None:
+    """One arm minus another, paired by seed, on the max return and on the area."""
+    d_max = [max(a.returns) - max(b.returns) for a, b in zip(results, base)]
+    d_area = [area(a) - area(b) for a, b in zip(results, base)]
+    print(f"{name} minus {reference} (paired, {len(d_max)} seeds): max return "
+          f"{mean_ci(d_max)}, area {mean_ci(d_area)}")
+
+
 def paired_differences(rows) -> None:
     """Each hybrid (the rows after the first two) minus each reference arm (the first two:
-    DDPG alone, DDPG → CMA-ES), paired by seed (each row's trials are the seeds ``seed``,
-    ``seed + 1``, … in order), on the max return and on the area."""
+    DDPG alone, DDPG → CMA-ES), then the published CEM-RL minus the compute-matched one,
+    paired by seed (each row's trials are the seeds ``seed``, ``seed + 1``, … in order)."""
     references, hybrids = rows[:2], rows[2:]
     print()
     for name, results, _, _ in hybrids:
         for reference, base, _, _ in references:
-            d_max = [max(a.returns) - max(b.returns) for a, b in zip(results, base)]
-            d_area = [area(a) - area(b) for a, b in zip(results, base)]
-            print(f"{name} minus {reference} (paired, {len(d_max)} seeds): max return "
-                  f"{mean_ci(d_max)}, area {mean_ci(d_area)}")
+            paired(name, results, reference, base)
+    arms = {name: results for name, results, _, _ in rows}
+    paired(CEM_PUBLISHED, arms[CEM_PUBLISHED], CEM_MATCHED, arms[CEM_MATCHED])
 
 
 def plot(rows, out, fast: bool) -> None:
