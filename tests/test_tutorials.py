@@ -92,7 +92,9 @@ def load(name):
 
 @pytest.mark.parametrize("name", sorted(PACKAGE_ANSWERS))
 def test_the_packages_functions_pass_the_exercises_they_match(name, capsys):
-    assert load(name).check(*PACKAGE_ANSWERS[name]()) is True
+    shipped = load(f"checks.{name}")
+    assert load("checking").run_check(shipped.NAME,
+                                      lambda: shipped.compare(*PACKAGE_ANSWERS[name]())) is True
     assert capsys.readouterr().out.startswith("PASS")
 
 

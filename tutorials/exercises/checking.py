@@ -1,42 +1,62 @@
-"""The self-check shared by the exercises: compare a student's function with a reference
-written in the exercise (a formula, a loop, or central finite differences)."""
+"""What the exercises' checks share: the PASS/FAIL line, the comparisons with a reference
+written in the check (a formula, a loop, or central finite differences), and the
+student's own run of a check (``self_check``).
 
+The checks themselves are in ``checks/``, one module per exercise, outside the files the
+students fill in; grade.py runs the same checks in its own process."""
+
+import importlib
 import os
 import traceback
 
 import numpy as np
 
 
+def self_check(exercise: str, *functions) -> int:
+    """Run the check of ``exercise`` (``checks/<exercise>.py``) on the student's
+    ``functions``, print its PASS or FAIL line; the exit code: 0 on PASS, 1 on FAIL."""
+    check = importlib.import_module(f"checks.{exercise}")
+    return 0 if run_check(check.NAME, lambda: check.compare(*functions)) else 1
+
+
 def run_check(name: str, compare) -> bool:
-    """Run ``compare()`` (which raises AssertionError on a mismatch); print PASS or FAIL.
+    """Run ``compare()`` (which raises AssertionError on a mismatch); print PASS or FAIL."""
+    passed, cause = outcome(compare)
+    print(f"PASS {name}" if passed else f"FAIL {name}: {shorten(cause)}")
+    return passed
+
+
+def outcome(compare) -> tuple:
+    """(passed, cause) of ``compare()``: the cause is "" on PASS, else the whole message.
 
     A stub that still raises NotImplementedError counts as FAIL, and so does *any*
     other exception raised by the student's code (KeyError, AttributeError,
-    ZeroDivisionError, ...): it is reported as one FAIL line naming the exception,
-    its message and the line that raised it, never as a traceback.
+    ZeroDivisionError, ...): its cause is one line naming the exception, its message
+    and the line that raised it, never a traceback. An AssertionError's cause is its
+    message: a first line naming the quantity, then the values that differ.
     """
     try:
         compare()
     except NotImplementedError:
-        print(f"FAIL {name}: not implemented yet (fill in the blank)")
-        return False
+        return False, "not implemented yet (fill in the blank)"
     except AssertionError as err:
-        print(f"FAIL {name}: AssertionError: {shorten(str(err).strip())}")
-        return False
+        return False, f"AssertionError: {str(err).strip()}"
     except Exception as err:  # noqa: BLE001  a student's bug of any kind is a FAIL
-        print(f"FAIL {name}: {one_line_cause(err)}")
-        return False
-    print(f"PASS {name}")
-    return True
+        return False, one_line_cause(err)
+    return True, ""
 
 
 def one_line_cause(err: BaseException) -> str:
     """``err`` as one line: its type, the first line of its message, and where it was
-    raised (file name and line number of the innermost frame)."""
+    raised (file name and line number of the innermost frame; for an exception that
+    crossed from the student's process, the frame it names in ``raised_at``)."""
     message = str(err).strip().split("\n", 1)[0]
-    frames = traceback.extract_tb(err.__traceback__)
-    where = f" (at {os.path.basename(frames[-1].filename)} line {frames[-1].lineno})" if frames else ""
-    return f"{type(err).__name__}: {message}{where}" if message else f"{type(err).__name__}{where}"
+    where = getattr(err, "raised_at", None)
+    if where is None:
+        frames = traceback.extract_tb(err.__traceback__)
+        where = (os.path.basename(frames[-1].filename), frames[-1].lineno) if frames else None
+    at = f" (at {where[0]} line {where[1]})" if where else ""
+    return f"{type(err).__name__}: {message}{at}" if message else f"{type(err).__name__}{at}"
 
 
 def shorten(message: str, limit: int = 300) -> str:

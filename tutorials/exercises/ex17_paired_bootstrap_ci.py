@@ -19,16 +19,14 @@ Figs. 3–4). Task: return ``(low, high)`` for the mean difference A − B:
 Both bounds are Python floats.
 
 Run ``python ex17_paired_bootstrap_ci.py`` to check against the five steps
-written out with loops in ``check``, on seeds that differ much more from
-each other than the two methods do (exit code 0 on PASS, 1 on FAIL).
+written out with loops in ``checks/ex17_paired_bootstrap_ci.py``, on seeds that
+differ much more from each other than the two methods do (exit code 0 on PASS,
+1 on FAIL).
 """
 
-import math
 import sys
 
 import numpy as np
-
-from checking import assert_close, run_check
 
 
 def paired_bootstrap_ci(returns_a, returns_b, rng, n_boot=2000):
@@ -36,49 +34,7 @@ def paired_bootstrap_ci(returns_a, returns_b, rng, n_boot=2000):
     raise NotImplementedError
 
 
-def percentile(sorted_values, q):
-    """The q-th percentile of an ascending list, interpolating linearly between ranks."""
-    position = q / 100 * (len(sorted_values) - 1)
-    below = math.floor(position)
-    above = min(below + 1, len(sorted_values) - 1)
-    frac = position - below
-    return sorted_values[below] * (1 - frac) + sorted_values[above] * frac
-
-
-def reference(returns_a, returns_b, rng, n_boot):
-    """The five steps with loops."""
-    seeds = sorted(returns_a)
-    d = [returns_a[s] - returns_b[s] for s in seeds]
-    idx = rng.integers(0, len(seeds), size=(n_boot, len(seeds)))
-    means = sorted(sum(d[i] for i in row) / len(seeds) for row in idx)
-    return percentile(means, 2.5), percentile(means, 97.5)
-
-
-def results(rng, n_seeds):
-    """Final returns of two methods: a large per-seed difficulty shared by both, A better
-    than B by about 0.3. B's dict lists the seeds in another order than A's."""
-    seeds = rng.choice(1000, n_seeds, replace=False)
-    difficulty = rng.normal(0, 5, n_seeds)
-    a = {int(s): float(h + 0.3 + rng.normal(0, 0.2)) for s, h in zip(seeds, difficulty)}
-    b = {int(s): float(h + rng.normal(0, 0.2)) for s, h in zip(seeds, difficulty)}
-    b = dict(reversed(list(b.items())))
-    return a, b
-
-
-def check(fn=paired_bootstrap_ci) -> bool:
-    def compare():
-        rng = np.random.default_rng(17)
-        for n_seeds, n_boot in ((12, 2000), (5, 333), (30, 1000)):
-            a, b = results(rng, n_seeds)
-            seed = int(rng.integers(1 << 30))
-            low, high = fn(a, b, np.random.default_rng(seed), n_boot=n_boot)
-            expected = reference(a, b, np.random.default_rng(seed), n_boot)
-            what = f"({n_seeds} seeds, {n_boot} bootstrap samples)"
-            assert isinstance(low, float) and isinstance(high, float), "return two floats"
-            assert_close(low, expected[0], f"lower bound {what}")
-            assert_close(high, expected[1], f"upper bound {what}")
-    return run_check("paired bootstrap CI", compare)
-
-
 if __name__ == "__main__":
-    sys.exit(0 if check() else 1)
+    from checking import self_check   # the check: checks/ex17_paired_bootstrap_ci.py
+
+    sys.exit(self_check("ex17_paired_bootstrap_ci", paired_bootstrap_ci))

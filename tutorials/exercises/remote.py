@@ -45,6 +45,7 @@ def no_handles(index, kind):
 
 class StudentProcess:
     def __init__(self, path: Path, timeout: float, protected: list):
+        path = Path(path).resolve()
         from_grader, to_student = os.pipe()
         from_student, to_grader = os.pipe()
         self.process = subprocess.Popen(
@@ -60,7 +61,9 @@ class StudentProcess:
         self.timeout, self.timed_out, self.blocked = timeout, False, []
         self.timer = threading.Timer(timeout, self.stop_for_time)
         self.timer.start()
+        self.stage = "while its file was imported"
         first = self.receive()
+        self.stage = "during the check"
         self.import_error = rebuild(first["error"]) if first["op"] == "import_error" else None
         self.defines = {str(name) for name in first.get("defines", [])}
 
@@ -96,7 +99,8 @@ class StudentProcess:
             return TimedOut()
         code = self.process.wait()
         last = [line.decode(errors="replace").strip() for line in self.stderr if line.strip()]
-        return ProcessEnded(f"exit code {code}" + (f"; it printed {last[-1]!r}" if last else ""))
+        return ProcessEnded(f"{self.stage} (exit code {code}"
+                            + (f"; its last line on stderr {last[-1]!r})" if last else ")"))
 
     def send(self, message: dict) -> None:
         try:

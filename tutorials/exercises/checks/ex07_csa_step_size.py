@@ -1,0 +1,35 @@
+"""The check of ex07: [H16] eq. 44 with purecma's cap, on paths of every length."""
+
+import math
+from types import SimpleNamespace
+
+import numpy as np
+
+from checking import assert_close
+
+NAME = "CSA step-size update"
+FUNCTIONS = ("csa_step_size",)
+SEED = 6
+CASES = (2, 5, 12)                              # n
+# short paths (σ shrinks), about E‖N(0, I)‖, long ones (σ grows), very long (capped)
+LENGTHS = (0.2, 1.0, 1.8, 12.0, 40.0)           # ‖p_σ‖ / E‖N(0, I)‖
+
+
+def reference(sigma, p_sigma, s):
+    """[H16 eq. 44] with purecma's cap, the norm summed out by hand."""
+    length = math.sqrt(sum(p * p for p in p_sigma))
+    exponent = (s.c_sigma / s.d_sigma) * (length / s.chi_n - 1)
+    return sigma * math.exp(exponent if exponent < 1 else 1.0)
+
+
+def compare(csa_step_size, seed=SEED, cases=CASES, lengths=LENGTHS):
+    rng = np.random.default_rng(seed)
+    for n in cases:
+        s = SimpleNamespace(c_sigma=0.4, d_sigma=1.3,
+                            chi_n=math.sqrt(n) * (1 - 1 / (4 * n) + 1 / (21 * n * n)))
+        for length in lengths:
+            p_sigma = rng.standard_normal(n)
+            p_sigma *= length * s.chi_n / np.linalg.norm(p_sigma)
+            sigma = rng.uniform(0.1, 2.0)
+            assert_close(csa_step_size(sigma, p_sigma, s), reference(sigma, p_sigma, s),
+                         f"sigma (n = {n}, ‖p_σ‖ = {length} E‖N(0, I)‖)")

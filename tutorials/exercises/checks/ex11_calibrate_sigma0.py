@@ -1,0 +1,73 @@
+"""The check of ex11: the σ₀ loop written out, on a head where σ settles and on targets it
+cannot reach (the cap)."""
+
+import math
+
+import numpy as np
+
+from checking import assert_close
+
+NAME = "σ₀ calibration loop"
+FUNCTIONS = ("calibrate_sigma",)
+SEED = 11
+# (δ, σ start, α, cap): settles from below, settles from above, cap (δ out of reach),
+# cap with a short budget and a large α, and δ so small σ only shrinks
+CASES = ((0.2, 0.01, 1.05, 3000), (0.1, 0.5, 1.01, 3000), (5.0, 0.01, 1.01, 150),
+         (0.3, 0.01, 1.2, 7), (1e-9, 1.0, 1.1, 40))
+
+
+def tiny_head(params, features):
+    """h(s̄) = tanh(tanh(s̄ W0 + b0) W1 + b1): (B, d) → (B, N)."""
+    return np.tanh(np.tanh(features @ params["W0"] + params["b0"]) @ params["W1"] + params["b1"])
+
+
+def reference(head, head_params, features, delta, rng, sigma, alpha, max_steps, window,
+              min_moves):
+    """The loop as the task states it, with the distance summed out by hand."""
+    clean = head(head_params, features)
+    ups, steps = [], 0
+    while steps < max_steps:
+        noisy = {k: v + sigma * rng.standard_normal(v.shape) for k, v in head_params.items()}
+        diff = clean - head(noisy, features)
+        d = math.sqrt(float((diff ** 2).sum()) / diff.size)
+        up = d <= delta
+        sigma = sigma * alpha if up else sigma / alpha
+        ups.append(up)
+        steps += 1
+        last = ups[-window:]
+        if len(last) == window and sum(last) >= min_moves and window - sum(last) >= min_moves:
+            break
+    return sigma, steps
+
+
+def counting(head, limit):
+    """``head``, raising AssertionError once called more than ``limit`` times (a loop
+    without its cap would run for ever)."""
+    calls = [0]
+
+    def counted(params, features):
+        calls[0] += 1
+        if calls[0] > limit:
+            raise AssertionError(f"head called more than {limit} times: is the max_steps cap missing?")
+        return head(params, features)
+    return counted, calls
+
+
+def compare(calibrate_sigma, seed=SEED, cases=CASES):
+    rng = np.random.default_rng(seed)
+    d_in, hidden, n_act = 3, 5, 2
+    params = {"W0": rng.standard_normal((d_in, hidden)), "b0": rng.standard_normal(hidden) * 0.1,
+              "W1": rng.standard_normal((hidden, n_act)), "b1": rng.standard_normal(n_act) * 0.1}
+    features = rng.standard_normal((16, d_in))
+    for delta, sigma, alpha, cap in cases:
+        run_seed = int(rng.integers(1 << 30))
+        counted, calls = counting(tiny_head, 2 * cap + 1)
+        mine = calibrate_sigma(counted, params, features, delta, np.random.default_rng(run_seed),
+                               sigma=sigma, alpha=alpha, max_steps=cap)
+        expected = reference(tiny_head, params, features, delta, np.random.default_rng(run_seed),
+                             sigma, alpha, cap, 10, 4)
+        what = f"(δ = {delta}, σ start {sigma}, α = {alpha}, cap {cap})"
+        assert len(mine) == 2, "return (sigma, steps)"
+        assert mine[1] == expected[1], f"steps {what}: {mine[1]}, expected {expected[1]}"
+        assert_close(mine[0], expected[0], f"sigma {what}")
+        assert calls[0] <= 2 * expected[1] + 1, f"head called {calls[0]} times {what}"

@@ -1,0 +1,37 @@
+"""The check of ex13: [H16] eqs. 38–40 written out candidate by candidate."""
+
+import numpy as np
+
+from checking import assert_close
+
+NAME = "CMA-ES sampling"
+FUNCTIONS = ("sample_population",)
+SEED = 13
+CASES = ((4, 7, 0.3), (2, 6, 2.5), (6, 9, 1.0))    # (n, λ, σ)
+
+
+def reference(mean, sigma, B, D, lam, rng):
+    """Eqs. 38–40, one candidate and one coordinate at a time."""
+    n = len(mean)
+    Z = rng.standard_normal((lam, n))                           # [H16 eq. 38]
+    Y, X = np.zeros((lam, n)), np.zeros((lam, n))
+    for k in range(lam):
+        for i in range(n):
+            Y[k, i] = sum(B[i, j] * D[j] * Z[k, j] for j in range(n))   # [H16 eq. 39]
+            X[k, i] = mean[i] + sigma * Y[k, i]                          # [H16 eq. 40]
+    return Y, X
+
+
+def compare(sample_population, seed=SEED, cases=CASES):
+    rng = np.random.default_rng(seed)
+    for n, lam, sigma in cases:
+        B = np.linalg.qr(rng.standard_normal((n, n)))[0]    # a rotation, not symmetric
+        D = rng.uniform(0.2, 3.0, n)                        # axes of different lengths
+        mean = rng.standard_normal(n)
+        run_seed = int(rng.integers(1 << 30))
+        Y, X = sample_population(mean, sigma, B, D, lam, np.random.default_rng(run_seed))
+        Y_ref, X_ref = reference(mean, sigma, B, D, lam, np.random.default_rng(run_seed))
+        assert np.shape(Y) == (lam, n) and np.shape(X) == (lam, n), \
+            f"Y and X must be (λ, n) = {(lam, n)}, got {np.shape(Y)} and {np.shape(X)}"
+        assert_close(Y, Y_ref, f"Y = B D Z (n = {n}, λ = {lam})")
+        assert_close(X, X_ref, f"X = m + σ Y (n = {n}, λ = {lam}, σ = {sigma})")

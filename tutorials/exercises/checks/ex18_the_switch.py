@@ -1,0 +1,81 @@
+"""The check of ex18: the switch written out, on a run whose best return is tied later."""
+
+import math
+
+import numpy as np
+
+from checking import assert_close
+
+NAME = "the switch"
+FUNCTIONS = ("switch",)
+SEED = 18
+CASES = ((2, 4, 3), (3, 3, 2))                  # (n_obs, d, n_actions)
+
+
+def policy_actions(encoder, head, obs):
+    """π(o) = tanh(tanh(o W + b) W0 + b0): (B, n_obs) → (B, n_act)."""
+    return np.tanh(np.tanh(obs @ encoder["W"] + encoder["b"]) @ head["W0"] + head["b0"])
+
+
+def make_calibrate(obs, delta, calls):
+    """The eq. 2 loop (ex11) on ``obs``, from σ = 0.01, a fixed seed, a cap of 500 steps;
+    each call's (encoder, head) is recorded (copied) in ``calls``."""
+    def calibrate(encoder, head):
+        calls.append(({k: v.copy() for k, v in encoder.items()},
+                      {k: v.copy() for k, v in head.items()}))
+        rng, sigma, ups = np.random.default_rng(0), 0.01, []
+        clean = policy_actions(encoder, head, obs)
+        while len(ups) < 500:
+            noisy = {k: v + sigma * rng.standard_normal(v.shape) for k, v in head.items()}
+            d = math.sqrt(np.mean((clean - policy_actions(encoder, noisy, obs)) ** 2))
+            ups.append(d <= delta)
+            sigma = sigma * 1.01 if ups[-1] else sigma / 1.01          # [dB20 eq. 2]
+            if len(ups) >= 10 and 4 <= sum(ups[-10:]) <= 6:
+                break
+        return sigma
+    return calibrate
+
+
+def training_run(rng, n_obs, d, n_act):
+    """Six DRL episodes: the encoder changes each episode, the head is a perturbed one.
+    The best return is episode 2's; episode 4 ties it and must not win."""
+    returns = [-30.0, -12.5, -4.25, -9.0, -4.25, -6.0]
+    encoder = {"W": rng.standard_normal((n_obs, d)), "b": rng.standard_normal(d)}
+    head = {"W0": rng.standard_normal((d, n_act)), "b0": rng.standard_normal(n_act)}
+    run = []
+    for G in returns:
+        encoder = {k: v + 0.3 * rng.standard_normal(v.shape) for k, v in encoder.items()}
+        perturbed = {k: v + 0.5 * rng.standard_normal(v.shape) for k, v in head.items()}
+        run.append({"return": G, "encoder": encoder, "head": perturbed})
+    return run, 2
+
+
+def compare(switch, seed=SEED, cases=CASES):
+    rng = np.random.default_rng(seed)
+    for n_obs, d, n_act in cases:
+        run, best = training_run(rng, n_obs, d, n_act)
+        star = run[best]
+        kept = [{k: {n: v.copy() for n, v in ep[k].items()} for k in ("encoder", "head")}
+                for ep in run]
+        calls = []
+        obs = rng.standard_normal((20, n_obs))
+        calibrate = make_calibrate(obs, 0.2, calls)
+        start = switch(run, calibrate)
+        n = d * n_act + n_act
+        mu0 = np.concatenate([kept[best]["head"]["W0"].ravel(), kept[best]["head"]["b0"]])
+        assert len(calls) == 1, f"call calibrate once, it was called {len(calls)} times"
+        expected_sigma = make_calibrate(obs, 0.2, [])(kept[best]["encoder"], kept[best]["head"])
+        for part in ("encoder", "head"):
+            for k, v in kept[best][part].items():
+                assert np.array_equal(calls[0][0 if part == "encoder" else 1][k], v), \
+                    f"calibrate was not given θ*'s {part} (episode {best})"
+                assert np.array_equal(start[part][k], v), f"{part}[{k!r}] is not θ*'s (episode {best})"
+                assert not np.shares_memory(start[part][k], star[part][k]), \
+                    f"{part}[{k!r}] aliases the episode's array: copy it"
+        assert_close(start["sigma"], expected_sigma, "sigma0 (the eq. 2 loop on θ*)")
+        assert np.shape(start["C"]) == (n, n) and np.array_equal(start["C"], np.eye(n)), \
+            "C0 must be the (n, n) identity"
+        assert_close(start["mean"], mu0, "mean0 = θ_a* (key order, row by row)")
+        start["mean"] += 1.0          # CMA-ES moves its mean
+        for k, v in kept[best]["head"].items():
+            assert np.array_equal(start["head"][k], v), f"head[{k!r}] moved with the mean"
