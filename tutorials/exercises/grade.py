@@ -71,9 +71,13 @@ class Row:
 # --- what to grade ----------------------------------------------------------------
 
 def label(path: Path) -> str:
-    """The path as the report shows it: relative to the working folder when inside it."""
+    """The path as the report shows it: relative to the working folder when inside it (the
+    working folder itself by its name)."""
+    resolved = path.resolve()
+    if resolved == Path.cwd():
+        return resolved.name
     try:
-        return str(path.resolve().relative_to(Path.cwd())) or "."
+        return str(resolved.relative_to(Path.cwd()))
     except ValueError:
         return str(path)
 
@@ -127,8 +131,10 @@ def is_main_block(node) -> bool:
 
 def uses_the_check(source: str, check) -> str:
     """What of the shipped check a file uses outside its main block: an import of the checks
-    or of the lecturer's solutions, or one of the check's functions (``reference``) that the
-    file does not define itself; "" if nothing. SyntaxError if it is not Python."""
+    or of the lecturer's solutions, one of the check's functions that the file does not
+    define itself, or a ``reference`` (the checks' name for theirs) even where the file
+    holds a copy (as the exercises' files once did); "" if nothing. SyntaxError if it is
+    not Python."""
     body = [node for node in ast.parse(source).body if not is_main_block(node)]
     defined, used = set(), set()
     for node in ast.walk(ast.Module(body=body, type_ignores=[])):
@@ -146,8 +152,10 @@ def uses_the_check(source: str, check) -> str:
             defined.add(node.arg)
     own = {name for name, value in vars(check).items()
            if inspect.isfunction(value) and value.__module__ == check.__name__}
-    taken = sorted((used - defined) & own)
-    return f"uses {', '.join(taken)}, the check's own (an answer computes it itself)" if taken else ""
+    taken = sorted((used - defined) & own | {name for name in used if name.startswith("reference")})
+    if not taken:
+        return ""
+    return f"uses {', '.join(taken)}, the check's own (an answer computes it itself)"
 
 
 def judged(student: StudentProcess, check, hidden) -> tuple:
@@ -195,6 +203,8 @@ def verdict(path: Path, exercise: str, settings) -> tuple:
         return "FAIL", f"its process sent what is not plain data ({err})"
     except GraderError as err:
         return "ERROR", f"the grader could not grade it: {err}"
+    except Exception as err:  # noqa: BLE001  a defect of the grader: one row, not the class
+        return "ERROR", f"the grader failed: {one_line_cause(err)}"
     if student.blocked:
         return "FAIL", blocked_cause(student.blocked[0])
     return ("PASS" if passed else "FAIL"), cause

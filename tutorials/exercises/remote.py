@@ -57,15 +57,24 @@ class StudentProcess:
         os.close(to_grader)
         self.outgoing, self.incoming = os.fdopen(to_student, "wb"), os.fdopen(from_student, "rb")
         self.stderr = deque(maxlen=5)           # the last lines, for a process that dies
-        threading.Thread(target=self.stderr.extend, args=(self.process.stderr,), daemon=True).start()
+        threading.Thread(target=self.stderr.extend, args=(self.process.stderr,),
+                         daemon=True).start()
         self.timeout, self.timed_out, self.blocked = timeout, False, []
         self.timer = threading.Timer(timeout, self.stop_for_time)
+        self.timer.daemon = True
         self.timer.start()
         self.stage = "while its file was imported"
-        first = self.receive()
+        try:
+            first = self.receive()
+            self.import_error = rebuild(first["error"]) if first["op"] == "import_error" else None
+            defines = first.get("defines", [])
+            if not isinstance(defines, list):
+                raise WireError("a 'ready' message without a list of functions")
+            self.defines = {str(name) for name in defines}
+        except BaseException:
+            self.close()
+            raise
         self.stage = "during the check"
-        self.import_error = rebuild(first["error"]) if first["op"] == "import_error" else None
-        self.defines = {str(name) for name in first.get("defines", [])}
 
     # --- the process -----------------------------------------------------------
     def stop_for_time(self) -> None:

@@ -1,0 +1,7 @@
+"""Hidden cases of ex03 (grade.py --hidden): batches of other sizes, another seed."""
+
+from checks.ex03_td_target import compare as shipped
+
+
+def compare(td_target):
+    shipped(td_target, seed=1002, cases=((5, 4), (3, 6), (12, 2)))
