@@ -242,6 +242,7 @@ def test_the_csv_has_a_row_per_student_and_exercise(class_graded):
     assert sum(row["result"] == "PASS" for row in cheat) == 3
     assert sum(row["result"] == "MISSING" for row in cheat) == len(NAMES) - len(CHEATS) - 2
     assert "\n" not in "".join(row["cause"] for row in rows.values())
+    assert " |  | " not in "".join(row["cause"] for row in rows.values())
 
 
 def test_one_row_per_student_with_passed_of_18_and_the_missing_named(class_graded):

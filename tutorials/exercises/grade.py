@@ -230,12 +230,14 @@ def short(exercise: str) -> str:
 
 
 def print_report(hand_ins: list, rows: list, verbose: bool, seconds: float) -> None:
-    """Per student: every row that is not PASS (all of them with --verbose, and the whole
-    cause), the files not graded; then a table of one row per student."""
+    """Per student: the FAIL and ERROR rows and the MISSING ones that say more than "no
+    file" (every row with --verbose, and the whole cause), the files not graded; then a
+    table of one row per student."""
     width = max(len(name) for name in EXERCISES)
     for hand_in in hand_ins:
         mine = [row for row in rows if row.student == hand_in.student]
-        shown = [row for row in mine if verbose or row.result != "PASS"]
+        shown = [row for row in mine if verbose or row.result in ("FAIL", "ERROR")
+                 or row.result == "MISSING" and row.cause != f"no {row.exercise}.py"]
         if not shown and not hand_in.not_graded:
             continue
         print(hand_in.student)
@@ -264,13 +266,13 @@ def print_report(hand_ins: list, rows: list, verbose: bool, seconds: float) -> N
 
 def write_csv(path: Path, rows: list) -> None:
     """student, exercise, result, cause: one row per student and exercise, the cause on
-    one line (its lines joined by " | ")."""
+    one line (its lines that are not blank joined by " | ")."""
     with open(path, "w", newline="", encoding="utf-8") as f:
         out = csv.writer(f)
         out.writerow(["student", "exercise", "result", "cause"])
         for row in rows:
-            out.writerow([row.student, row.exercise, row.result,
-                          " | ".join(line.strip() for line in row.cause.splitlines())])
+            lines = [line.strip() for line in row.cause.splitlines() if line.strip()]
+            out.writerow([row.student, row.exercise, row.result, " | ".join(lines)])
 
 
 def load_hidden(folder: Path, parser) -> dict:
