@@ -358,6 +358,25 @@ def test_an_answer_tuned_to_the_visible_check_fails_the_hidden_cases(tmp_path):
     assert row["result"] == "FAIL" and row["cause"].startswith("hidden case: AssertionError: y ")
 
 
+def test_an_answer_cannot_read_the_hidden_cases(tmp_path):
+    shutil.copytree(HIDDEN, tmp_path / "kept")
+    (tmp_path / "ana").mkdir()
+    (tmp_path / "ana" / "ex08_adaptive_sigma.py").write_text(f"""import os
+
+seen = open(os.path.join(os.path.dirname(__file__), "..", "kept", "ex08_adaptive_sigma.py")).read()
+
+
+def adapt_sigma(sigma, distance, delta, alpha=1.01):
+    return sigma * alpha if distance <= delta else sigma / alpha
+""")
+    done = run_grader("ana/ex08_adaptive_sigma.py", "--hidden", "kept", "--csv", "out.csv",
+                      cwd=tmp_path)                       # the folder given relative
+    [row] = read_csv(tmp_path / "out.csv")
+    assert done.returncode == 0 and row["result"] == "FAIL", done.stdout + done.stderr
+    assert row["cause"].startswith("calls the reference: its process opened ")
+    assert row["cause"].endswith("kept/ex08_adaptive_sigma.py, which is the grader's")
+
+
 # --- the wire: plain data, identity, views and changes in place ---------------------
 
 def loopback(function, *args):

@@ -321,7 +321,7 @@ def parse(argv):
     if args.hidden is not None and not args.hidden.is_dir():
         parser.error(f"--hidden {args.hidden}: no such folder")
     # the folders the students' processes may not open
-    args.protected = [HERE / "checks", SOLUTIONS] + ([args.hidden] if args.hidden else [])
+    args.protected = [HERE / "checks", SOLUTIONS] + ([args.hidden.resolve()] if args.hidden else [])
     args.hidden = load_hidden(args.hidden, parser) if args.hidden else {}
     return args
 
