@@ -454,7 +454,7 @@ def test_every_catalogued_answer_gets_the_same_verdict_through_the_grader(name, 
         row = rows[folders[answer]]
         assert row["result"] == ("PASS" if passed else "FAIL") == \
             ("PASS" if answer == "SOLUTION" else "FAIL"), (answer, row)
-        in_process = " | ".join(line.strip() for line in cause.splitlines())
+        in_process = " | ".join(line.strip() for line in cause.splitlines() if line.strip())
         assert row["cause"] == in_process.replace(f"{name}.py line", "answers.py line"), answer
 
 
