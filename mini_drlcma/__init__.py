@@ -42,9 +42,10 @@ The study machinery (``mini_drlcma.study``), which runs trials and keeps their f
 25. ``study.lockstep``    a CMA-ES generation's episodes played together
 26. ``study.runtime``     variants by name, worker processes, checkpoints, presets
 27. ``study.branching``   several switch points (episodes or frames) from one DRL run
-28. ``study.experiment``  trials in worker processes, their tables and plots
-29. ``study.cli``         the flags and file checks shared by the main job and the tutorials
-30. ``__main__``          ``python -m mini_drlcma``: the main job and the experiments
+28. ``study.intervals``   the interval of a mean over seeds: bootstrap, Student's t, or none
+29. ``study.experiment``  trials in worker processes, their tables and plots
+30. ``study.cli``         the flags and file checks shared by the main job and the tutorials
+31. ``__main__``          ``python -m mini_drlcma``: the main job and the experiments
 
 No module of the paper's path imports from ``variants`` or ``study``.
 
