@@ -56,6 +56,17 @@ def run_paper_experiment(tmp_path, *args):
 
 
 @pytest.mark.slow
+def test_paper_experiment_with_two_seeds_prints_their_values_and_no_interval(tmp_path):
+    out = run_paper_experiment(tmp_path, "--trials", "2", "--arms", "fine-tuned", "ddpg-alone",
+                               "--exploration", "0.5")
+    lines = [line for line in out.splitlines()
+             if line.startswith(("DDPG(5) -> CMA-ES(0.5) ", "DDPG alone ")) or "paired by" in line]
+    assert len(lines) == 3 and all("(seeds " in line and "[" not in line for line in lines)
+    assert "(seeds a, b): the 2 seeds' own values, too few seeds for an interval" in out
+    assert 'docs/lab.md, "Reading the tables"' in out
+
+
+@pytest.mark.slow
 def test_paper_experiment_runs_one_arm_per_switch_and_exploration(tmp_path):
     out = run_paper_experiment(tmp_path, "--trials", "1", "--switch", "3", "6", "--exploration",
                                "0.5", "--head-layers", "1")
@@ -204,6 +215,55 @@ def test_table2_merges_the_rows_of_seeds_run_in_separate_folders(tmp_path):
         tutorial.merged_rows([first, write("c.csv", [1, 4])])
     with pytest.raises(ValueError, match=r"--table: .*nope.csv: no such file"):
         tutorial.merged_rows([first, str(tmp_path / "nope.csv")])
+
+
+def load_tutorial(name):
+    spec = importlib.util.spec_from_file_location(name, ROOT / "tutorials" / f"{name}.py")
+    tutorial = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(tutorial)
+    return tutorial
+
+
+def test_table2_lab_ends_with_its_own_difference_against_the_paper_scale_answer(capsys):
+    tutorial = load_tutorial("10_table2_as_the_paper_ran_it")
+    half, full = tutorial.LAB_FRAMES // 2, tutorial.LAB_FRAMES
+
+    def rows(picks):       # seeds 0 and 1; DQN alone's final networks test 2.0 and 3.0
+        return ([dict(switch_frames=half, seed=s, drl_last_50k=0.5, paper_pick_test=p)
+                 for s, p in enumerate(picks)]
+                + [dict(switch_frames=full, seed=s, drl_last_50k=0.9, drl_final_test=2.0 + s)
+                   for s in range(2)])
+    for picks, verdict in (((3.5, 3.5), "+1.00 (seeds +1.50, +0.50): CMA-ES ahead, the reverse of"),
+                           ((1.0, 2.0), "-1.00 (seeds -1.00, -1.00): DQN ahead, as in")):
+        tutorial.check_lab_finding(rows(picks))
+        last = capsys.readouterr().out.splitlines()[-1]
+        assert f"minus DQN alone at {full} frames" in last and verdict in last, last
+        assert "the paper-scale answer, where DQN alone at 1M frames beats" in last
+
+
+def test_every_lab_run_ends_with_what_it_shows_and_what_it_cannot(capsys):
+    from types import SimpleNamespace
+    trial = lambda best, n=1: SimpleNamespace(returns=[best] * n)  # noqa: E731
+    paper = load_tutorial("07_paper_magman_experiment")
+    paper.check_lab_finding([("DDPG alone", [trial(-0.5), trial(-0.4)]),
+                             ("DDPG(50) -> CMA-ES(0.5)", [trial(-1.0), trial(-1.1)])])
+    switch = load_tutorial("09_when_to_switch")
+    switch.check_lab_finding([("switch 50, eps0 0.5, all", -1.0, -0.6, None, None, 2),
+                              ("switch 200, eps0 0.5, all", -0.5, -0.1, None, None, 2),
+                              ("DDPG alone", -0.4, 0.0, None, None, 2)])
+    srl = load_tutorial("11_state_representation_learning")
+    srl.check_lab_run([dict(arm=a, switch_frames=f, seed=s, theta_test=1.0, pick_test=1.0,
+                            rescored_test=1.0, cmaes_frames=10) for a in ("off", "on")
+                       for f in (1, 2) for s in (0, 1)], trials=2, budget=10, lab=True)
+    tighter = load_tutorial("12_tighter_combinations")
+    tighter.check_lab([(name, [trial(0.0, tighter.expected_episodes(cfg))] * 2, 0.0, cfg)
+                       for name, cfg in tighter.methods(tighter.LAB_EPISODES, False)])
+    summaries = [line for line in capsys.readouterr().out.splitlines()
+                 if line.startswith("This run")]
+    assert len(summaries) == 4
+    assert all("; it cannot show" in line and line.endswith(".") for line in summaries)
+    assert "2 seeds give no interval" in summaries[0]
+    assert "(-0.5000 against -1.0000; DDPG alone -0.4000, at 400 episodes)" in summaries[1]
 
 
 def table_lines(stdout: str) -> list:
@@ -374,10 +434,15 @@ def test_srl_replot_of_the_shipped_lab_run_prints_the_documented_table(tmp_path,
     srl_tutorial().main()
     out = capsys.readouterr().out
     documented = (ROOT / "docs" / "results.md").read_text()
-    for line in ("switch    20000: -1.18 [-1.80, -0.56]; -1.27 [-1.80, -0.75]; -0.79 [-0.84, -0.75]",
-                 "(SRL on − off) of (20000 − 10000): -0.99 [-1.23, -0.75]; -1.04 [-1.27, -0.81]",
-                 "SRL on     10000 → 20000: -0.27 [-0.54, +0.00]; +0.26 [+0.00, +0.52]"):
+    # two seeds: each mean with the two seeds' own values, no interval
+    for line in ("switch    20000: -1.18 (seeds -0.56, -1.80); -1.27 (seeds -0.75, -1.80); "
+                 "-0.79 (seeds -0.75, -0.84)",
+                 "(SRL on − off) of (20000 − 10000): -0.99 (seeds -0.75, -1.23); "
+                 "-1.04 (seeds -1.27, -0.81)",
+                 "SRL on     10000 → 20000: -0.27 (seeds +0.00, -0.54); +0.26 (seeds +0.52, +0.00)",
+                 "(seeds a, b): the 2 seeds' own values, too few seeds for an interval"):
         assert line in out and line in documented
+    assert "[" not in out.split("re-scored − θ*", 1)[1].split("figure:")[0]
     monkeypatch.setattr(sys, "argv", ["11", "--replot", "--out", str(tmp_path)])   # not the lab's
     with pytest.raises(SystemExit) as stop:
         srl_tutorial().main()

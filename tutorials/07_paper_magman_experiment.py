@@ -8,9 +8,9 @@ Goal: compare, on Magman with a 2000-episode budget per trial (``--arms``),
     CMA-ES alone from zero, σ₀ = 0.5 (the authors' start)              "cmaes-zero"
     DDPG(50) → sep-CMA-ES(σ_a0) (not in the paper)                     "sep"
 
-reporting the maximum return per trial (mean, 95 % bootstrapped CI, per
-trial; Fig. 4 as ``fig4_magman.png``), the mean return per episode with 95 %
-bands (Fig. 3, ``fig3_magman.png``), θ* at the switch, and the gap to the
+reporting the maximum return per trial (mean, 95 % interval, per trial;
+Fig. 4 as ``fig4_magman.png``), the mean return per episode with 95 % bands
+(Fig. 3, ``fig3_magman.png``), θ* at the switch, and the gap to the
 best Magman return known (−0.3229). ``--replot`` redraws both from the files
 of an earlier run.
 
@@ -63,8 +63,9 @@ from mini_drlcma import MAGMAN_DISCRETE_ID
 from mini_drlcma.variants.additions import with_additions
 from mini_drlcma.config import FinetuneConfig
 from mini_drlcma.dqn import CARTPOLE
-from mini_drlcma.study.experiment import (BEST_KNOWN_MAGMAN, bootstrap_ci, draw_curves, draw_max_returns,
-                                          mean_ci, run_trials, trial_count, write_results)
+from mini_drlcma.study.experiment import (BEST_KNOWN_MAGMAN, draw_curves, draw_max_returns,
+                                          run_trials, trial_count, write_results)
+from mini_drlcma.study.intervals import T_SEEDS, interval_key, interval_name, mean_ci
 from mini_drlcma.variants.released_code import with_released_options
 from mini_drlcma.finetune import TrialResult
 from mini_drlcma.study.cli import (DamagedFile, Parser, at_least, out_folder, positive, read_csv,
@@ -78,14 +79,28 @@ MAGMAN_PRESETS = ("paper", "released-code")  # the presets for this experiment
 ARMS = ("fine-tuned", "ddpg-alone", "cmaes-initial", "cmaes-zero", "sep")
 LAB_EPISODES = 300                                  # --lab: the episode budget per trial
 LAB_ARMS = {"DDPG(50) -> CMA-ES(0.5)", "DDPG alone"}
+MAGMAN_KEY = ("returns are negative costs, 0 is best; \"A minus B\" > 0 means A did better; "
+              "the test SD is 0: Magman starts every episode in the same state and the policy "
+              "is deterministic (more: docs/lab.md, \"Reading the tables\")")
+DISCRETE_KEY = ("higher returns are better; \"A minus B\" > 0 means A did better "
+                "(more: docs/lab.md, \"Reading the tables\")")
 
 
 def check_lab_finding(rows) -> None:
     """What --lab teaches, checked: at the lab budget DDPG alone reaches a higher maximum
-    return than DDPG(50) → CMA-ES, on average over the seeds."""
+    return than DDPG(50) → CMA-ES, on average over the seeds; then, in one sentence, what
+    the run shows and what it cannot."""
     mean_max = {name: np.mean([max(r.returns) for r in results]) for name, results, *_ in rows}
     assert mean_max["DDPG alone"] > mean_max["DDPG(50) -> CMA-ES(0.5)"], mean_max
     print("as documented: DDPG alone above DDPG(50) -> CMA-ES(0.5) (docs/results.md, the lab)")
+    seeds = len(next(results for name, results, *_ in rows if name == "DDPG alone"))
+    cannot = (f"CMA-ES alone, or how sure the ordering is: {seeds} seeds give no interval "
+              f"(pool the class's seeds with --pool)" if seeds < T_SEEDS else
+              f"or CMA-ES alone (how sure the ordering is over these {seeds} seeds: the "
+              f"paired interval above)")
+    print(f"This run shows the full runs' ordering at {LAB_EPISODES} of their 2000 episodes, "
+          f"DDPG alone above DDPG(50) -> CMA-ES(0.5); it cannot show the 2000-episode maxima, "
+          f"{cannot}.")
 
 
 def methods(episodes, switches, explorations, fast, head_layers=None, preset="paper",
@@ -147,33 +162,45 @@ def theta_star_returns(results, cfg):
 
 
 def report(rows, discrete, fast=False):
-    """Max return per trial (mean, 95 % CI, per trial), its gap to the best known, the test
-    returns, θ* at the switch and the wall time of each arm."""
-    print(f"\n{'method':<40} {'max return per trial (95 % CI)':>32} {'gap to best':>12} "
+    """Max return per trial (mean and its interval, per trial), its gap to the best known,
+    the test returns, θ* at the switch and the wall time of each arm; under the table, the
+    key to it."""
+    print(f"\n{'method':<40} {'max return per trial':>32} {'gap to best':>12} "
           f"{'test mean ± SD':>20} {'wall s':>7}")
     for name, results, wall, cfg, _ in rows:
         best = np.array([max(r.returns) for r in results])
-        lo, hi = bootstrap_ci(best, np.random.default_rng(0))
         gap = "-" if discrete or fast else f"{best.mean() - BEST_KNOWN:.4f}"
         test = np.array([r.test_mean for r in results])
         sd = np.array([r.test_std for r in results])
         wall = "-" if wall is None else f"{wall:.0f}"
-        print(f"{name:<40} {best.mean():>12.4f} [{lo:.4f}, {hi:.4f}] {gap:>12} "
+        print(f"{name:<40} {mean_ci(best, signed=False):>31} {gap:>12} "
               f"{test.mean():>10.4f} ± {sd.mean():<7.4f} {wall:>7}")
+    print(interval_key(len(results) for _, results, *_ in rows))
+    print(DISCRETE_KEY if discrete else MAGMAN_KEY)
     for name, results, _, cfg, _ in rows:
         print(f"{name}: per trial " + ", ".join(f"{max(r.returns):.4f}" for r in results))
         length = min(len(r.returns) for r in results)
         spans = [(50, 500), (500, 1000), (1500, length)] if length > 1500 else [(0, length)]
         print(f"{name}: mean return per episode over episodes " + " / ".join(
-            f"{a + 1}–{b}: {np.mean([r.returns[a:b] for r in results]):.3f}" for a, b in spans))
+            f"{a + 1}–{b}: {np.mean([r.returns[a:b] for r in results]):.3f}" for a, b in spans)
+            + unplayed(cfg, length))
         if not discrete and 0 < cfg.switch_episode < cfg.episodes:
             print(f"{name}: θ* at the switch " + ", ".join(
                 f"{v:.4f}" for v in theta_star_returns(results, cfg)))
 
 
+def unplayed(cfg, length) -> str:
+    """Why an arm played fewer episodes than its budget, or nothing if it played them all."""
+    if length >= cfg.episodes:
+        return ""
+    return (f" (of {cfg.episodes}: CMA-ES plays whole generations and starts none it "
+            f"cannot finish)")
+
+
 def plot(rows, out, discrete, fast=False):
     """[dB20] Fig. 3 (fig3_*.png: mean return per episode, 95 % bands, switches marked) and
-    Fig. 4 (fig4_*.png: each trial's maximum return, and their mean with a 95 % CI)."""
+    Fig. 4 (fig4_*.png: each trial's maximum return, and their mean with a 95 % interval);
+    with fewer than 3 seeds, no interval: each seed's curve instead of a band."""
     try:
         import matplotlib
         matplotlib.use("Agg")
@@ -188,8 +215,9 @@ def plot(rows, out, discrete, fast=False):
     tag = "discrete" if discrete else "magman"
     fig, ax = plt.subplots(figsize=(8, 4.5))
     draw_curves(ax, runs, switches, best_known)
-    ax.set_title(f"{os.path.basename(os.path.normpath(out))}: mean return per episode, "
-                 f"95 % bootstrapped CI", fontsize=10)
+    names = "; ".join(sorted({interval_name(len(results)) for results in runs.values()}))
+    ax.set_title(f"{os.path.basename(os.path.normpath(out))}: mean return per episode, {names}",
+                 fontsize=10)
     fig.tight_layout()
     fig.savefig(os.path.join(out, f"fig3_{tag}.png"), dpi=120)
     plt.close(fig)
@@ -266,17 +294,20 @@ def pooled_rows(folders, chosen, kind) -> list:
 
 
 def paired_differences(rows) -> None:
-    """Each arm's maximum return minus DDPG alone's, paired by seed (mean [95 % CI])."""
+    """Each arm's maximum return minus DDPG alone's, paired by seed (the mean and its
+    interval), and the key to the intervals."""
     alone = {s: max(r.returns) for name, results, _, _, seeds in rows if name == "DDPG alone"
              for s, r in zip(seeds, results)}
-    if not alone:
-        return
+    counts = []
     for name, results, _, _, seeds in rows:
         pairs = [(max(r.returns), alone[s]) for s, r in zip(seeds, results) if s in alone]
         if name != "DDPG alone" and pairs:
             diffs = [mine - base for mine, base in pairs]
             print(f"{name} minus DDPG alone (max return, paired by seed, {len(diffs)} seeds): "
                   f"{mean_ci(diffs)}")
+            counts.append(len(diffs))
+    if counts:
+        print(interval_key(counts))
 
 
 def arm_rows(args, chosen, parser) -> list:

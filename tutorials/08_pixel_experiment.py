@@ -12,7 +12,7 @@ best policy of each phase on 100 episodes. Here the same on MinAtar Breakout
     → CMA-ES(ε₀ = 0.5) on its last layer (387 parameters)     2000 episodes, K = 1
 
 and prints a table like Table 2 (test mean ± SD over 100 episodes per seed,
-the mean over seeds with a 95 % bootstrapped CI), the distilled head's
+the mean over seeds with its 95 % interval), the distilled head's
 agreement with θ*'s head, the change CMA-ES made per seed, and draws the
 learning curves (``pixels_breakout.png``; another game with ``--env``, e.g.
 ``MinAtar/Freeway-v1``: ``pixels_freeway.png``).
@@ -33,7 +33,8 @@ from dataclasses import replace
 
 import numpy as np
 
-from mini_drlcma.study.experiment import bootstrap_ci, run_trials, trial_files, write_results
+from mini_drlcma.study.experiment import run_trials, trial_files, write_results
+from mini_drlcma.study.intervals import interval_key, mean_ci
 from mini_drlcma.study.results import load_result
 from mini_drlcma.study.cli import (DamagedFile, Parser, at_least, env_id, out_folder,
                                    refuse_other_run)
@@ -87,23 +88,21 @@ def test_means(results, stage):
 def print_table(results, frames, test_episodes):
     print(f"\nTest over {test_episodes} episodes per seed (mean ± SD), {len(results)} seeds; "
           f"DQN {frames:,} frames, CMA-ES {results[0].phases.count('cmaes')} episodes")
-    print(f"{'method':<34} {'mean over seeds [95 % CI]':>27}   per seed")
+    print(f"{'method':<34} {'mean over seeds':>27}   per seed")
     rng = np.random.default_rng(0)
     for stage, name in STAGES:
         if stage != "final" and stage not in results[0].stage_tests:
             continue  # a run from before that stage was tested
         means, sds = test_means(results, stage)
-        lo, hi = bootstrap_ci(np.array(means), rng)
         per_seed = ", ".join(f"{m:.2f} ± {s:.2f}" for m, s in zip(means, sds))
-        print(f"{name:<34} {np.mean(means):>8.2f} [{lo:6.2f}, {hi:6.2f}]   {per_seed}")
+        print(f"{name:<34} {mean_ci(means, 2, False, rng):>27}   {per_seed}")
     gain = np.array(test_means(results, "final")[0]) - np.array(test_means(results, "drl")[0])
-    lo, hi = bootstrap_ci(gain, rng)
     print(f"\nCMA-ES minus DQN θ*, per seed: {', '.join(f'{g:+.2f}' for g in gain)}; "
-          f"mean {gain.mean():+.2f} [{lo:+.2f}, {hi:+.2f}]")
+          f"mean {mean_ci(gain, 2, True, rng)}")
     late = [late_training_return(r, frames, window=min(50_000, frames)) for r in results]
-    lo, hi = bootstrap_ci(np.array(late), rng)
     print(f"DQN training return in its last {min(50_000, frames):,} frames (exploring): "
-          f"{', '.join(f'{x:.2f}' for x in late)}; mean {np.mean(late):.2f} [{lo:.2f}, {hi:.2f}]")
+          f"{', '.join(f'{x:.2f}' for x in late)}; mean {mean_ci(late, 2, False, rng)}")
+    print(interval_key([len(results)]))
     agree = [r.distill_agreement for r in results]
     print("distilled head's greedy action = θ*'s on held-out replay observations: "
           + ", ".join(f"{100 * a:.2f} %" for a in agree))

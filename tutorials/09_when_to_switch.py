@@ -10,9 +10,10 @@ from scratch on the frozen encoder (head at zero, σ₀ = 1: Fig. 2, middle).
 Every branch spends the same 2000 episodes. DDPG alone is the DDPG run itself.
 
 Per cell the table gives the maximum training return per trial (mean [95 %
-bootstrapped CI]), θ*'s return at the switch, the gain over θ* and the
-difference to DDPG alone at the same budget (both paired by seed, mean [95 %
-CI]). Files: one folder per cell, ``cells.csv`` (a row per cell and trial),
+interval]: the bootstrap from 10 seeds, Student's t from 3, the seeds' own
+values with fewer; the key under the table says which), θ*'s return at the
+switch, the gain over θ* and the difference to DDPG alone at the same budget
+(both paired by seed). Files: one folder per cell, ``cells.csv`` (a row per cell and trial),
 ``drl_clock.json`` (the DRL run's wall seconds at each switch), and the
 figures ``switch_fig3.png`` (mean return per episode, one line per switch),
 ``switch_fig2.png`` (best return in the population per generation) and
@@ -43,9 +44,11 @@ from dataclasses import replace
 import numpy as np
 
 from mini_drlcma.variants.additions import with_additions
-from mini_drlcma.study.experiment import (BEST_KNOWN_MAGMAN, bootstrap_ci, draw_curves, load_study,
-                                          mean_ci, merge_seed_rows, run_study, study_settings,
+from mini_drlcma.study.experiment import (BEST_KNOWN_MAGMAN, draw_curves, load_study,
+                                          merge_seed_rows, run_study, study_settings,
                                           trial_count, write_rows)
+from mini_drlcma.study.intervals import (T_SEEDS, interval_key, interval_name, mean_ci,
+                                         mean_interval)
 from mini_drlcma.finetune import TrialResult
 from mini_drlcma.study.cli import DamagedFile, Parser, at_least, out_folder, read_csv, refuse_other_run
 from mini_drlcma.study.runtime import PRESETS, make_trial
@@ -56,6 +59,9 @@ COLUMNS = ("cell", "switch", "exploration", "head", "start", "trial", "seed", "m
 
 
 LAB_EPISODES, LAB_SWITCHES = 400, (50, 200)   # --lab: an early and a late switch
+KEY = ("returns are negative costs, 0 is best; a paired difference > 0 means the cell did "
+       "better; a gain of +0.0000 over θ*: CMA-ES never beat θ*, so the pick is θ* itself "
+       "(more: docs/lab.md, \"Reading the tables\")")
 
 
 def grid(fast: bool, preset: str = "paper", lab: bool = False) -> dict:
@@ -106,7 +112,8 @@ def rows_of(cells, results, seed) -> list:
 
 
 def report(rows, fast=False) -> list:
-    """The table of every cell; returns (cell, mean, diff to DDPG alone, lo, hi) rows."""
+    """The table of every cell and its key; returns (cell, mean, diff to DDPG alone, lo, hi,
+    seeds) rows (lo and hi None with too few seeds for an interval)."""
     by_cell = {}
     for row in rows:
         by_cell.setdefault(row["cell"], []).append(row)
@@ -123,14 +130,20 @@ def report(rows, fast=False) -> list:
         print(f"{cell:<36} {mean_ci(best, signed=False):>32} "
               f"{(f'{np.mean(theta):+.4f}' if finite_theta else '-'):>13} {gain:>32} "
               f"{(mean_ci(diff) if cell != 'DDPG alone' else '-'):>32}")
-        lo, hi = bootstrap_ci(np.array(diff), np.random.default_rng(0)) if len(diff) > 1 else (0, 0)
-        table.append((cell, float(np.mean(best)), float(np.mean(diff)), float(lo), float(hi)))
+        ci = mean_interval(diff)
+        bounds = (None, None) if ci.low is None else (float(ci.low), float(ci.high))
+        table.append((cell, float(np.mean(best)), float(ci.mean), *bounds, ci.seeds))
+    print(interval_key(len(rs) for rs in by_cell.values()))
+    print(KEY)
     best_cell = max(table, key=lambda row: row[1])
-    above = [row for row in table if row[0] != "DDPG alone" and row[3] > 0]
     print(f"\nbest cell: {best_cell[0]}, mean max return {best_cell[1]:.4f}"
           + ("" if fast else f" (best known {BEST_KNOWN_MAGMAN})"))
+    if any(row[3] is None for row in table):
+        print("cells above DDPG alone at the same budget: too few seeds for a paired interval")
+        return table
+    above = [row for row in table if row[0] != "DDPG alone" and row[3] > 0]
     print("cells above DDPG alone at the same budget, paired 95 % CI above 0: "
-          + (", ".join(f"{c} ({d:+.4f} [{lo:+.4f}, {hi:+.4f}])" for c, _, d, lo, hi in above)
+          + (", ".join(f"{c} ({d:+.4f} [{lo:+.4f}, {hi:+.4f}])" for c, _, d, lo, hi, _ in above)
              if above else "none"))
     return table
 
@@ -183,7 +196,8 @@ def draw_learning_figures(plt, cells, results, out, best_known, switches, explor
                 for s in switches}
         runs["DDPG alone"] = results["DDPG alone"]
         draw_curves(ax, runs, switches, best_known)
-        ax.set_title(f"mean return per episode, 95 % CI ({head}, eps0 {e})", fontsize=9)
+        ax.set_title(f"mean return per episode, {interval_name(len(runs['DDPG alone']))} "
+                     f"({head}, eps0 {e})", fontsize=9)
     fig.tight_layout()
     fig.savefig(os.path.join(out, "switch_fig3.png"), dpi=110)
     plt.close(fig)
@@ -212,7 +226,8 @@ def draw_learning_figures(plt, cells, results, out, best_known, switches, explor
 
 def draw_map(plt, table, out, switches, explorations, heads) -> None:
     """switch_map.png: switch × ε₀ per head, the mean max return and the paired difference
-    to DDPG alone written on each cell in black or white, whichever reads on its colour."""
+    to DDPG alone (with its interval, if the seeds are enough for one) written on each cell
+    in black or white, whichever reads on its colour."""
     means = {row[0]: row for row in table}
     fig, axes = plt.subplots(1, len(heads), figsize=(6 * len(heads), 4), squeeze=False)
     for ax, head in zip(axes[0], heads):
@@ -221,13 +236,15 @@ def draw_map(plt, table, out, switches, explorations, heads) -> None:
         image = ax.imshow(grid_values, cmap="viridis", aspect="auto")
         for i, s in enumerate(switches):
             for j, e in enumerate(explorations):
-                _, mean, diff, lo, hi = means[f"switch {s}, eps0 {e}, {head}"]
+                _, mean, diff, lo, hi, _ = means[f"switch {s}, eps0 {e}, {head}"]
                 light = image.norm(mean) > 0.5            # viridis: yellow at the top
-                ax.text(j, i, f"{mean:.3f}\nvs DDPG {diff:+.3f}\n[{lo:+.3f}, {hi:+.3f}]",
+                bounds = "" if lo is None else f"\n[{lo:+.3f}, {hi:+.3f}]"
+                ax.text(j, i, f"{mean:.3f}\nvs DDPG {diff:+.3f}{bounds}",
                         ha="center", va="center", fontsize=7, color="k" if light else "w")
         ax.set_xticks(range(len(explorations)), [f"eps0 {e}" for e in explorations])
         ax.set_yticks(range(len(switches)), [f"switch {s}" for s in switches])
-        ax.set_title(f"mean max return per trial ({head})", fontsize=9)
+        ax.set_title(f"mean max return per trial ({head}); vs DDPG alone: paired, "
+                     f"{interval_name(table[0][5])}", fontsize=9)
         fig.colorbar(image, ax=ax)
     fig.tight_layout()
     fig.savefig(os.path.join(out, "switch_map.png"), dpi=110)
@@ -320,11 +337,18 @@ def main():
 
 
 def check_lab_finding(table) -> None:
-    """What --lab teaches, checked: the later switch, from a better θ*, ends higher."""
+    """What --lab teaches, checked: the later switch, from a better θ*, ends higher; then,
+    in one sentence, what the run shows and what it cannot."""
     mean_max = {cell: mean for cell, mean, *_ in table}
     early, late = (f"switch {s}, eps0 0.5, all" for s in LAB_SWITCHES)
     assert mean_max[late] > mean_max[early], mean_max
     print(f"as documented: {late} above {early} (docs/results.md, the lab)")
+    seeds = table[0][5]
+    few = f", nor, with {seeds} seeds, how sure the ordering is" if seeds < T_SEEDS else ""
+    print(f"This run shows that the later switch, from a better θ*, ends higher "
+          f"({mean_max[late]:.4f} against {mean_max[early]:.4f}; DDPG alone "
+          f"{mean_max['DDPG alone']:.4f}, at {LAB_EPISODES} episodes); it cannot show whether "
+          f"fine-tuning a converged DDPG helps (the full study's switch at 1000){few}.")
 
 
 if __name__ == "__main__":

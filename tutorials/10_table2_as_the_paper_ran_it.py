@@ -53,8 +53,9 @@ import numpy as np
 
 from mini_drlcma import check_minatar
 from mini_drlcma.variants.additions import with_additions
-from mini_drlcma.study.experiment import (load_study, mean_ci, merge_seed_rows, run_study,
+from mini_drlcma.study.experiment import (load_study, merge_seed_rows, run_study,
                                           study_settings, write_rows)
+from mini_drlcma.study.intervals import interval_key, mean_ci
 from mini_drlcma.finetune import TrialResult
 from mini_drlcma.study.cli import DamagedFile, Parser, at_least, out_folder, read_csv, refuse_other_run
 from mini_drlcma.study.runtime import PRESETS
@@ -67,6 +68,9 @@ WINDOW = 50_000
 
 
 LAB_FRAMES = 50_000   # --lab: DQN's frames; switched at half and at the end
+KEY = ("a return counts Breakout's points, higher is better; \"A - B\" > 0 means A did better; "
+       "a gain of +0.00 over θ*: CMA-ES never beat θ*, so the pick is θ* itself "
+       "(more: docs/lab.md, \"Reading the tables\")")
 
 
 def grid(fast: bool, lab: bool = False) -> dict:
@@ -139,12 +143,12 @@ def merged_rows(paths) -> list:
 
 
 def ci(values) -> str:
-    """A test return of Breakout: mean [95 % CI], two decimals."""
+    """A test return of Breakout: the mean and its interval, two decimals."""
     return mean_ci(values, digits=2, signed=False)
 
 
 def dci(values) -> str:
-    """A difference of test returns: mean [95 % CI], two decimals, with its sign."""
+    """A difference of test returns: the mean and its interval, two decimals, with its sign."""
     return mean_ci(values, digits=2)
 
 
@@ -162,6 +166,9 @@ def report(rows) -> dict:
         print(f"{cell:<44} {ci(theta):>22} {ci(paper):>22} {ci(rescored):>22} "
               f"{dci(paper - theta):>22} {dci(rescored - theta):>22} {ci(col('cmaes_mean_test')):>22}")
         gains[cell] = (float(np.mean(paper - theta)), float(np.mean(rescored - theta)))
+    seeds = [len(rs) for rs in by_cell.values()]
+    print(interval_key(seeds))
+    print(KEY)
     one_m = max(r["switch_frames"] for r in rows)
     half = sorted({r["switch_frames"] for r in rows})[-2]
     dqn = {r["seed"]: r for r in by_cell[f"switch {int(one_m)}, eps0 0.5"]}
@@ -177,6 +184,7 @@ def report(rows) -> dict:
             theta = [r[key] - dqn[r["seed"]]["theta_test"] for r in rs]
             final = [r[key] - dqn[r["seed"]]["drl_final_test"] for r in rs]
             print(f"{cell + ', ' + pick:<44} {dci(theta):>22} {dci(final):>22}")
+    print(interval_key(seeds))
     frames = {int(r["switch_frames"]): [] for r in rows}
     for r in rows:
         frames[int(r["switch_frames"])].append(r["drl_last_50k"])
@@ -336,7 +344,8 @@ def check_lab_finding(rows) -> None:
     """What --lab shows reliably, checked: DQN learns within the lab's frames (its training
     return over the last 50k frames is higher at the end than at the switch). Whether
     CMA-ES beats θ* or DQN alone at this budget is printed, not asserted: two seeds of
-    25k frames cannot settle it (docs/results.md, the lab)."""
+    25k frames cannot settle it (docs/results.md, the lab). Then, in one sentence, the
+    run's equal-budget difference against the paper-scale answer."""
     window = {}
     for r in rows:
         window.setdefault(r["switch_frames"], []).append(r["drl_last_50k"])
@@ -344,6 +353,16 @@ def check_lab_finding(rows) -> None:
     assert late > early, window
     print(f"as documented: DQN's training return rises from {early:.2f} at the switch to "
           f"{late:.2f} at {LAB_FRAMES} frames")
+    half = LAB_FRAMES // 2
+    dqn = {r["seed"]: r["drl_final_test"] for r in rows if r["switch_frames"] == LAB_FRAMES}
+    diff = [r["paper_pick_test"] - dqn[r["seed"]] for r in rows if r["switch_frames"] == half]
+    verdict = "CMA-ES ahead, the reverse of" if np.mean(diff) > 0 else "DQN ahead, as in"
+    print(f"This run's DQN({half}) -> CMA-ES(+{half} frames) minus DQN alone at {LAB_FRAMES} "
+          f"frames (paper pick against DQN's final networks, paired by seed) is {dci(diff)}: "
+          f"{verdict} the paper-scale answer, where DQN alone at 1M frames beats DQN(0.5M) -> "
+          f"CMA-ES(+0.5M) on average in every cell (docs/results.md, \"Table 2 as the paper "
+          f"ran it\"); at {LAB_FRAMES} frames DQN is far from converged, so the lab shows how "
+          f"to make the comparison, not its converged answer.")
 
 
 if __name__ == "__main__":

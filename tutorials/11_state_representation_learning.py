@@ -60,8 +60,8 @@ import numpy as np
 from mini_drlcma import check_minatar
 from mini_drlcma.study.cli import (DamagedFile, Parser, at_least, out_folder, read_csv,
                                    refuse_other_run, weights)
-from mini_drlcma.study.experiment import (mean_ci, run_study, study_settings, trial_count,
-                                          write_rows)
+from mini_drlcma.study.experiment import run_study, study_settings, trial_count, write_rows
+from mini_drlcma.study.intervals import interval_key, mean_ci
 from mini_drlcma.study.runtime import PRESETS
 from mini_drlcma.variants.additions import with_additions
 from mini_drlcma.variants.srl import SRL_ALL, WEIGHTS, with_srl
@@ -77,6 +77,9 @@ LAB_DISTILL_STEPS = 1000     # --lab: Adam steps of the distillation (the preset
 MIN_FRAMES = 40_000         # --frames: the first switch at 10,000 frames, after the warm-up
 INTEGERS = ("switch_frames", "trial", "seed", "cmaes_frames")     # the others: floats
 PICKS = (("paper pick", "pick_test"), ("re-scored pick", "rescored_test"))
+KEY = ("a return counts Breakout's points, higher is better; \"A − B\" > 0 means A did better; "
+       "a gain of +0.00 over θ*: CMA-ES never beat θ*, so the pick is θ* itself "
+       "(more: docs/lab.md, \"Reading the tables\")")
 
 
 def arms(srl: dict, frames: int = PAPER_FRAMES, lab: bool = False, fast: bool = False) -> dict:
@@ -148,7 +151,11 @@ def table(rows, budget) -> dict:
                   f"{mean_ci(col('pick_test'), 2, False):>20} "
                   f"{mean_ci(col('rescored_test'), 2, False):>20} "
                   f"{mean_ci(col('gain'), 2):>22} {mean_ci(col('rescored_gain'), 2):>22}")
+    seeds = [len(rs) for rs in cell.values()]
+    print(interval_key(seeds))
+    print(KEY)
     comparisons(cell, switches, budget)
+    print(interval_key(seeds))
     return {rule: {key: [r[gain] for r in rs] for key, rs in cell.items()}
             for rule, gain in (("paper pick", "gain"), ("re-scored pick", "rescored_gain"))}
 
@@ -215,13 +222,19 @@ def plot(gains, out) -> None:
     print(f"figure: {out}/srl_gain.png")
 
 
-def check_lab_run(rows, trials, budget) -> None:
-    """What --lab checks: the run's structure only (see the module's docstring)."""
+def check_lab_run(rows, trials, budget, lab=False) -> None:
+    """What --lab checks: the run's structure only (see the module's docstring); with
+    ``lab``, then one sentence: what the run shows and what it cannot."""
     keys = {(r["arm"], r["switch_frames"], r["seed"]) for r in rows}
     assert len(keys) == len(rows) == 2 * 2 * trials, "an arm, switch or seed is missing"
     assert all(np.isfinite([r["theta_test"], r["pick_test"], r["rescored_test"]]).all()
                for r in rows), "a stage was not tested"
     assert all(r["cmaes_frames"] >= budget for r in rows), "a branch stopped short of its budget"
+    if lab:
+        print(f"This run shows the SRL study's whole pipeline on {trials} seeds (both arms "
+              f"branched, every branch tested by both rules, paired by seed); it cannot show "
+              f"whether SRL helps: {LAB_FRAMES} DQN frames and {trials} seeds are far too few "
+              f"(docs/results.md, \"State representation learning\", has the measured runs).")
 
 
 def replot(parser, out, experiment, budget) -> None:
@@ -306,7 +319,7 @@ def main():
         print("fast mode: tiny budgets; these returns compare with nothing")
     plot(gains, args.out)
     if args.fast or args.lab:
-        check_lab_run(rows, args.trials, budget)
+        check_lab_run(rows, args.trials, budget, args.lab)
 
 
 if __name__ == "__main__":

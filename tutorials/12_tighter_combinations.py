@@ -15,10 +15,11 @@ on the same seeds:
 
 Every episode counts towards the budget (2000 per trial), whoever plays it.
 Reported: each arm's maximum return per trial and its learning curve's area
-(the mean return over all of the trial's episodes), mean with 95 %
-bootstrapped CI; the paired differences by seed of each hybrid from DDPG
-alone and from DDPG(50) → CMA-ES on both; the wall time of each arm; and a
-figure of the learning curves with the tuned PD controller's −0.3229
+(the mean return over all of the trial's episodes), the mean with its 95 %
+interval (bootstrapped from 10 seeds, Student's t from 3, none with fewer);
+the paired differences by seed of each hybrid from DDPG alone and from
+DDPG(50) → CMA-ES on both; the wall time of each arm; and a figure of the
+learning curves with the tuned PD controller's −0.3229
 (``BEST_KNOWN_MAGMAN``).
 
 Modes:
@@ -49,14 +50,18 @@ import numpy as np
 from mini_drlcma.cmaes import Strategy
 from mini_drlcma.mlp import MLP
 from mini_drlcma.study.cli import Parser, at_least, out_folder, refuse_other_run, write_text
-from mini_drlcma.study.experiment import (BEST_KNOWN_MAGMAN, draw_curves, mean_ci, run_trials,
+from mini_drlcma.study.experiment import (BEST_KNOWN_MAGMAN, draw_curves, run_trials,
                                           trial_count, write_results)
+from mini_drlcma.study.intervals import interval_key, interval_name, mean_ci
 from mini_drlcma.study.runtime import PRESETS
 from mini_drlcma.variants.cem_rl import CEMRLConfig
 from mini_drlcma.variants.guided_cmaes import GuidedConfig
 from mini_drlcma.variants.shaped_exploration import ShapedConfig
 
 SWITCH = 50                               # the paper's switch episode (5 with --fast)
+KEY = ("returns are negative costs, 0 is best; \"A minus B\" > 0 means A did better; a "
+       "CMA-ES arm plays whole generations of λ, so it may stop short of the budget (282 of "
+       "300 episodes at the lab's) (more: docs/lab.md, \"Reading the tables\")")
 LAB_EPISODES, LAB_TRIALS = 300, 2
 
 
@@ -95,7 +100,8 @@ def area(result) -> float:
 
 
 def report(rows, workers: int) -> None:
-    """Each arm's max return and area (mean [95 % CI]), wall time and seconds per episode."""
+    """Each arm's max return and area (the mean and its interval), wall time and seconds per
+    episode; under the table, its key."""
     print(f"\n{'arm':<46} {'max return per trial':>28} {'curve area per episode':>28} "
           f"{'wall s':>7} {'s/episode':>10}")
     for name, results, wall, cfg in rows:
@@ -103,6 +109,8 @@ def report(rows, workers: int) -> None:
         print(f"{name:<46} {mean_ci([max(r.returns) for r in results], signed=False):>28} "
               f"{mean_ci([area(r) for r in results], signed=False):>28} {wall:>7.0f} "
               f"{per_episode:>10.4f}")
+    print(interval_key(len(results) for _, results, _, _ in rows))
+    print(KEY)
 
 
 def paired_differences(rows) -> None:
@@ -111,16 +119,21 @@ def paired_differences(rows) -> None:
     ``seed + 1``, … in order), on the max return and on the area."""
     references, hybrids = rows[:2], rows[2:]
     print()
+    counts = []
     for name, results, _, _ in hybrids:
         for reference, base, _, _ in references:
             d_max = [max(a.returns) - max(b.returns) for a, b in zip(results, base)]
             d_area = [area(a) - area(b) for a, b in zip(results, base)]
             print(f"{name} minus {reference} (paired, {len(d_max)} seeds): max return "
                   f"{mean_ci(d_max)}, area {mean_ci(d_area)}")
+            counts.append(len(d_max))
+    if counts:
+        print(interval_key(counts))
 
 
 def plot(rows, out, fast: bool) -> None:
-    """Learning curves of all arms, 95 % bootstrapped bands, the best known return."""
+    """Learning curves of all arms with their 95 % bands (each seed's curve with fewer than
+    3 seeds), the best known return."""
     try:
         import matplotlib
         matplotlib.use("Agg")
@@ -132,8 +145,9 @@ def plot(rows, out, fast: bool) -> None:
     switches = [cfg.switch_episode for _, _, _, cfg in rows if 0 < cfg.switch_episode < cfg.episodes]
     fig, ax = plt.subplots(figsize=(8, 4.5))
     draw_curves(ax, runs, switches, None if fast else BEST_KNOWN_MAGMAN)
-    ax.set_title("tighter combinations of DDPG and CMA-ES: mean return per episode, "
-                 "95 % bootstrapped CI", fontsize=10)
+    names = "; ".join(sorted({interval_name(len(results)) for results in runs.values()}))
+    ax.set_title(f"tighter combinations of DDPG and CMA-ES: mean return per episode, {names}",
+                 fontsize=10)
     fig.tight_layout()
     path = os.path.join(out, "tighter_combinations.png")
     fig.savefig(path, dpi=120)
@@ -152,10 +166,16 @@ def expected_episodes(cfg) -> int:
 
 
 def check_lab(rows) -> None:
-    """What --lab reliably shows: every arm spent its budget as the rules say."""
+    """What --lab reliably shows: every arm spent its budget as the rules say; then, in one
+    sentence, what the run shows and what it cannot."""
     for name, results, _, cfg in rows:
         assert all(len(r.returns) == expected_episodes(cfg) for r in results), name
     print("as documented: every arm played exactly the episodes its budget rules give")
+    seeds = len(rows[0][1])
+    print(f"This run shows every arm spending its budget by its rules (the CMA-ES arms in "
+          f"whole generations); it cannot show which arm is better: {seeds} seeds of "
+          f"{rows[0][3].episodes} episodes are far too few (docs/results.md, \"Tighter "
+          f"combinations\", has the 10-seed experiment).")
 
 
 def main():

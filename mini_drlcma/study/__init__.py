@@ -4,7 +4,8 @@
 - :mod:`.lockstep`: a CMA-ES generation's candidates played together
 - :mod:`.runtime`: the variants by name, worker processes, checkpoints, presets
 - :mod:`.branching`: several switch points from one DRL run
-- :mod:`.experiment`: trials in parallel, tables, bootstrap CIs, figures
+- :mod:`.intervals`: the interval of a mean over seeds (bootstrap, Student's t, or none)
+- :mod:`.experiment`: trials in parallel, tables, figures
 - :mod:`.cli`: the flags and file checks shared by the main job and the tutorials
 
 No module of the paper's path imports from here.

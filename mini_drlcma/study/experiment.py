@@ -14,7 +14,7 @@ leaves ``trial_N.checkpoint.npz`` to resume from. ``write_results`` writes
 A *study* (tutorials 09 and 10) runs, per seed in a worker, the branches of
 one DRL run (:func:`mini_drlcma.study.branching.run_branches`), one folder per
 cell: :func:`run_study`, :func:`load_study`, and its table of rows,
-:func:`write_rows`, :func:`mean_ci`.
+:func:`write_rows`. The intervals of the tables and figures: :mod:`.intervals`.
 """
 
 from __future__ import annotations
@@ -33,18 +33,11 @@ from .branching import run_branches
 from .runtime import config_from_json, config_to_json, run_trial
 from ..finetune import TrialResult
 from .cli import DamagedFile
+from .intervals import interval_name, mean_interval
 from .results import load_result, save_result, write_json_atomic
 
 BEST_KNOWN_MAGMAN = -0.3229  # the best Magman return known (de Bruin et al.; 101 steps)
 BLAS_THREAD_VARS = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
-
-
-def bootstrap_ci(values: np.ndarray, rng, n_boot: int = 1000, level: float = 0.95):
-    """Bootstrapped confidence bounds of the mean over the first axis of ``values`` (T, ...)."""
-    values = np.asarray(values, dtype=np.float64)
-    idx = rng.integers(0, len(values), (n_boot, len(values)))
-    means = values[idx].mean(axis=1)                                   # (n_boot, ...)
-    return tuple(np.quantile(means, [(1 - level) / 2, (1 + level) / 2], axis=0))
 
 
 def trial_files(out, trial) -> dict:
@@ -177,20 +170,27 @@ def write_results(out, cfg, results, seed) -> dict:
 
 
 def draw_curves(ax, runs: dict, switches=(), best_known=None) -> None:
-    """[dB20] Fig. 3: mean return per episode with 95 % bootstrapped bounds, one line per
-    entry of ``runs`` (a label → a list of TrialResult); ``switches`` episodes are marked
-    with dotted lines, ``best_known`` with a dashed one. Curves are smoothed with a moving
-    average over 1 % of the episodes before the bootstrap; the y axis fits the bands."""
+    """[dB20] Fig. 3: mean return per episode with 95 % bounds (by
+    :func:`.intervals.mean_interval`: the bootstrap from 10 seeds, Student's t from 3; with
+    fewer, each seed's curve, thin),
+    one line per entry of ``runs`` (a label → a list of TrialResult); ``switches`` episodes
+    are marked with dotted lines, ``best_known`` with a dashed one. Curves are smoothed with
+    a moving average over 1 % of the episodes first; the y axis fits the bands."""
     bottom, top = np.inf, -np.inf
     for label, results in runs.items():
         length = min(len(r.returns) for r in results)
         window = max(1, length // 100)
         curves = np.array([np.convolve(r.returns[:length], np.ones(window) / window, "valid")
                            for r in results])                        # (T, episodes − window + 1)
-        lo, hi = bootstrap_ci(curves, np.random.default_rng(0))
+        band = mean_interval(curves)
         x = np.arange(curves.shape[1]) + window
-        ax.plot(x, curves.mean(axis=0), lw=1, label=f"{label} ({len(results)} trials)")
-        ax.fill_between(x, lo, hi, alpha=0.25)
+        line, = ax.plot(x, band.mean, lw=1, label=f"{label} ({interval_name(len(results))})")
+        if band.low is None:           # too few seeds for an interval: the seeds' own curves
+            lo, hi = curves.min(axis=0), curves.max(axis=0)
+            ax.plot(x, curves.T, lw=0.5, alpha=0.5, color=line.get_color())
+        else:
+            lo, hi = band.low, band.high
+            ax.fill_between(x, lo, hi, alpha=0.25)
         bottom, top = min(bottom, lo.min()), max(top, hi.max(), best_known or -np.inf)
     margin = 0.05 * (top - bottom) or 0.05
     ax.set_ylim(bottom - margin, top + margin)
@@ -204,20 +204,23 @@ def draw_curves(ax, runs: dict, switches=(), best_known=None) -> None:
 
 
 def draw_max_returns(ax, runs: dict, best_known=None) -> None:
-    """[dB20] Fig. 4: each trial's maximum return (points) and their mean with a 95 %
-    bootstrapped confidence interval, one column per entry of ``runs``."""
+    """[dB20] Fig. 4: each trial's maximum return (points) and their mean with its 95 %
+    interval (:func:`.intervals.mean_interval`; none with fewer than 3 seeds), one column
+    per entry of ``runs``."""
     for column, (label, results) in enumerate(runs.items()):
         best = np.array([max(r.returns) for r in results])
-        lo, hi = bootstrap_ci(best, np.random.default_rng(0))
+        ci = mean_interval(best)
         jitter = np.linspace(-0.15, 0.15, len(best))
         ax.plot(column + jitter, best, ".", color="gray", ms=4)
-        ax.errorbar([column], [best.mean()], yerr=[[best.mean() - lo], [hi - best.mean()]],
-                    fmt="o", capsize=4)
+        yerr = None if ci.low is None else [[ci.mean - ci.low], [ci.high - ci.mean]]
+        ax.errorbar([column], [ci.mean], yerr=yerr, fmt="o", capsize=4)
     if best_known is not None:
         ax.axhline(best_known, ls="--", color="gray", lw=1, label=f"best known ({best_known})")
         ax.legend(fontsize=7)
     ax.set_xticks(range(len(runs)), list(runs), rotation=20, fontsize=7, ha="right")
-    ax.set(ylabel="maximum return per trial", title="max return per trial: trials and mean, 95 % CI")
+    names = sorted({interval_name(len(results)) for results in runs.values()})
+    ax.set(ylabel="maximum return per trial",
+           title=f"max return per trial: trials and mean, {'; '.join(names)}")
 
 
 def running_max_curves(ax, results, switch=None) -> None:
@@ -232,8 +235,9 @@ def running_max_curves(ax, results, switch=None) -> None:
 
 
 def plot_learning_curve(out, results, cfg, title) -> str:
-    """learning_curve.png: the mean return per episode with 95 % bootstrapped bounds, the
-    switch marked, and beside it each trial's running maximum."""
+    """learning_curve.png: the mean return per episode with 95 % bounds (or, with fewer than
+    3 trials, each trial's curve), the switch marked, and beside it each trial's running
+    maximum."""
     try:
         import matplotlib
         matplotlib.use("Agg")
@@ -243,7 +247,7 @@ def plot_learning_curve(out, results, cfg, title) -> str:
     switch = cfg.switch_episode if 0 < cfg.switch_episode < cfg.episodes else None
     best_known = BEST_KNOWN_MAGMAN if cfg.env_id == MAGMAN_ID else None
     fig, (ax, ax_max) = plt.subplots(1, 2, figsize=(11, 4))
-    draw_curves(ax, {"mean, 95 % bootstrapped CI": results}, [switch] if switch else (),
+    draw_curves(ax, {"mean": results}, [switch] if switch else (),
                 best_known)
     running_max_curves(ax_max, results, switch)
     if best_known is not None:
@@ -333,14 +337,3 @@ def trial_count(n: int) -> str:
     """"1 trial" or "n trials", as the runs' headers and summaries print a count."""
     return f"{n} trial{'s' * (n > 1)}"
 
-
-def mean_ci(values, digits: int = 4, signed: bool = True) -> str:
-    """"mean [95 % bootstrapped CI]" of ``values``; the mean alone for fewer than two
-    values or a non-finite one, "-" for none. ``signed``: a "+" before positive numbers
-    (for differences; returns are printed without it)."""
-    values = np.asarray(values, dtype=float)
-    form = f"{'+' if signed else ''}.{digits}f"
-    if len(values) < 2 or not np.all(np.isfinite(values)):
-        return f"{np.mean(values):{form}}" if len(values) else "-"
-    lo, hi = bootstrap_ci(values, np.random.default_rng(0))
-    return f"{values.mean():{form}} [{lo:{form}}, {hi:{form}}]"
