@@ -25,6 +25,7 @@ and seed), ``table2_curves.png`` (DQN's training return and every branch's
 CMA-ES population against frames), ``table2_map.png`` (switch × ε₀ of the
 test gains over θ*).
 
+    pip install ".[minatar]"                                         # every command below needs it
     python tutorials/10_table2_as_the_paper_ran_it.py --out runs/table2     # 4 seeds, 2 at a time
     python tutorials/10_table2_as_the_paper_ran_it.py --replot --out runs/table2
     python tutorials/10_table2_as_the_paper_ran_it.py --seed 2 --trials 2 --out runs/table2_more   # seeds 2, 3
@@ -32,14 +33,22 @@ test gains over θ*).
     python tutorials/10_table2_as_the_paper_ran_it.py --fast                # seconds (the tests)
     python tutorials/10_table2_as_the_paper_ran_it.py --lab --seed 0        # minutes: a lab
 
-``--lab`` is the experiment at lab scale: per seed one DQN run of 50k frames
-(ε-greedy 1 → 0.1 over 25k instead of 100k), switched at 25k (CMA-ES gets
-the other 25k frames) and at 50k (DQN alone at the same frames), ε₀ 0.5, 2
-seeds. It shows the comparison the paper leaves out, DQN → CMA-ES against a
-DQN with the same frames, and both selection rules; it cannot show what
-happens to a converged DQN (50k frames is a twentieth of the way there),
-and two seeds give wide intervals. A class pools its seeds with ``--table``
-(each student ``--lab --seed 2k``, then ``--table DIR/cells.csv ...``).
+``--lab`` is the experiment at lab scale (it needs MinAtar too:
+``pip install ".[minatar]"``): per seed one DQN run of 50k frames (ε-greedy
+1 → 0.1 over 25k instead of 100k), switched at 25k (CMA-ES gets the other
+25k frames) and at 50k (DQN alone at the same frames), ε₀ 0.5, 2 seeds. It
+shows the comparison the paper leaves out, DQN → CMA-ES against a DQN with
+the same frames, and both selection rules. Its answer is not the
+paper-scale one: at the paper's scale DQN alone at 1M frames beats
+DQN(0.5M) → CMA-ES(+0.5M) on average in every cell (docs/results.md,
+"Table 2 as the paper ran it"), while at 50k frames, a twentieth of the way
+to a converged DQN, the lab's measured runs put DQN(25k) → CMA-ES(+25k)
+above DQN alone (docs/results.md, the lab). A budget this short shows how
+to make the comparison, not its converged answer, and two seeds do not
+settle the budget at which the ordering turns. The run's last line compares
+its own paired difference with the paper-scale answer. Two seeds give no
+interval: a class pools its seeds with ``--table`` (each
+student ``--lab --seed 2k``, then ``--table DIR/cells.csv ...``).
 """
 
 import mini_drlcma  # noqa: F401  (first: pins the CPU kernels before NumPy loads)

@@ -22,6 +22,7 @@ against the first after CMA-ES, in each arm and SRL on − off of that change
 (the paper's "switching later now lead to better performance"); and
 DQN(s) → CMA-ES(+budget) against DQN alone at the same frames (θ*).
 
+    pip install ".[minatar]"                                          # every command below needs it
     python tutorials/11_state_representation_learning.py --fast      # seconds: a smoke test
     python tutorials/11_state_representation_learning.py --lab       # minutes (see below)
     python tutorials/11_state_representation_learning.py --lab --srl reward=1,inverse=1
@@ -36,13 +37,14 @@ at 1M), switched at N/4, N/2 and N; CMA-ES N/2 frames per branch (Freeway's
 takes about 4× the time per frame of the plain one
 (tests/benchmarks/bench_srl.py): the paper's scale is hours per seed.
 
-``--lab``: 2 seeds; DQN to 20,000 frames (ε-greedy 1 → 0.1 over 10,000),
-switched at 10,000 and 20,000; the distillation 1000 Adam steps; CMA-ES
-10,000 frames per branch. Two seeds and a short DQN run are far too few for a
-claim about SRL; the assertion under ``--lab`` checks only the run's structure
-(every branch tested by both rules, CMA-ES spent its budget, the pairing by
-seed complete), none of the gains (docs/results.md, "State representation
-learning", has the measured runs).
+``--lab`` (MinAtar too: ``pip install ".[minatar]"``): 2 seeds; DQN to
+20,000 frames (ε-greedy 1 → 0.1 over 10,000), switched at 10,000 and 20,000;
+the distillation 1000 Adam steps; CMA-ES 10,000 frames per branch. Two seeds
+and a short DQN run are far too few for a claim about SRL (and two seeds
+give no interval: the tables print each seed's value); the assertion under
+``--lab`` checks only the run's structure (every branch tested by both rules,
+CMA-ES spent its budget, the pairing by seed complete), none of the gains
+(docs/results.md, "State representation learning", has the measured runs).
 
 Files: ``off/`` and ``on/`` (a folder per cell, as tutorial 10's), ``cells.csv``
 (a row per arm, switch and seed) and ``srl_gain.png`` (the gain over θ* against
