@@ -13,11 +13,11 @@ Per cell the table gives the maximum training return per trial (mean [95 %
 interval]: the bootstrap from 10 seeds, Student's t from 3, the seeds' own
 values with fewer; the key under the table says which), θ*'s return at the
 switch, the gain over θ* and the difference to DDPG alone at the same budget
-(both paired by seed). Files: one folder per cell, ``cells.csv`` (a row per cell and trial),
-``drl_clock.json`` (the DRL run's wall seconds at each switch), and the
-figures ``switch_fig3.png`` (mean return per episode, one line per switch),
-``switch_fig2.png`` (best return in the population per generation) and
-``switch_map.png`` (switch × ε₀ per head).
+(both paired by seed). Files: one folder per cell, ``cells.csv`` (a row per
+cell and trial), ``drl_clock.json`` (the DRL run's wall seconds at each
+switch), and the figures ``switch_fig3.png`` (mean return per episode, one
+line per switch), ``switch_fig2.png`` (best return in the population per
+generation) and ``switch_map.png`` (switch × ε₀ per head).
 
     python tutorials/09_when_to_switch.py --trials 10 --out runs/switch   # about 1.5 h here
     python tutorials/09_when_to_switch.py --replot --out runs/switch      # table and figures again
