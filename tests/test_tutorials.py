@@ -154,8 +154,10 @@ def test_switch_study_fast_mode_and_replot(tmp_path):
     rows = (tmp_path / "runs/tutorials/switch_fast/cells.csv").read_text().splitlines()
     assert rows[0].startswith("cell,switch,exploration,head") and len(rows) == 1 + 11 * 2
     again = run("--replot")
-    table = lambda out: [ln for ln in out.splitlines() if " [" in ln]  # noqa: E731
+    table = lambda out: [ln for ln in out.splitlines()  # noqa: E731
+                         if ln.startswith(("switch ", "DDPG alone ", "CMA-ES alone "))]
     assert again.returncode == 0 and table(again.stdout) == table(done.stdout) != []
+    assert all("(seeds " in ln and "[" not in ln for ln in table(done.stdout))   # 2 seeds
 
 
 def test_switch_study_released_code_grid_is_fig3_as_the_authors_code_runs_it():
