@@ -22,6 +22,7 @@ against the first after CMA-ES, in each arm and SRL on − off of that change
 (the paper's "switching later now lead to better performance"); and
 DQN(s) → CMA-ES(+budget) against DQN alone at the same frames (θ*).
 
+    pip install ".[minatar]"                                          # every command below needs it
     python tutorials/11_state_representation_learning.py --fast      # seconds: a smoke test
     python tutorials/11_state_representation_learning.py --lab       # minutes (see below)
     python tutorials/11_state_representation_learning.py --lab --srl reward=1,inverse=1
@@ -36,13 +37,14 @@ at 1M), switched at N/4, N/2 and N; CMA-ES N/2 frames per branch (Freeway's
 takes about 4× the time per frame of the plain one
 (tests/benchmarks/bench_srl.py): the paper's scale is hours per seed.
 
-``--lab``: 2 seeds; DQN to 20,000 frames (ε-greedy 1 → 0.1 over 10,000),
-switched at 10,000 and 20,000; the distillation 1000 Adam steps; CMA-ES
-10,000 frames per branch. Two seeds and a short DQN run are far too few for a
-claim about SRL; the assertion under ``--lab`` checks only the run's structure
-(every branch tested by both rules, CMA-ES spent its budget, the pairing by
-seed complete), none of the gains (docs/results.md, "State representation
-learning", has the measured runs).
+``--lab`` (MinAtar too: ``pip install ".[minatar]"``): 2 seeds; DQN to
+20,000 frames (ε-greedy 1 → 0.1 over 10,000), switched at 10,000 and 20,000;
+the distillation 1000 Adam steps; CMA-ES 10,000 frames per branch. Two seeds
+and a short DQN run are far too few for a claim about SRL (and two seeds
+give no interval: the tables print each seed's value); the assertion under
+``--lab`` checks only the run's structure (every branch tested by both rules,
+CMA-ES spent its budget, the pairing by seed complete), none of the gains
+(docs/results.md, "State representation learning", has the measured runs).
 
 Files: ``off/`` and ``on/`` (a folder per cell, as tutorial 10's), ``cells.csv``
 (a row per arm, switch and seed) and ``srl_gain.png`` (the gain over θ* against
@@ -60,8 +62,8 @@ import numpy as np
 from mini_drlcma import check_minatar
 from mini_drlcma.study.cli import (DamagedFile, Parser, at_least, out_folder, read_csv,
                                    refuse_other_run, weights)
-from mini_drlcma.study.experiment import (mean_ci, run_study, study_settings, trial_count,
-                                          write_rows)
+from mini_drlcma.study.experiment import run_study, study_settings, trial_count, write_rows
+from mini_drlcma.study.intervals import interval_key, mean_ci
 from mini_drlcma.study.runtime import PRESETS
 from mini_drlcma.variants.additions import with_additions
 from mini_drlcma.variants.srl import SRL_ALL, WEIGHTS, with_srl
@@ -77,6 +79,9 @@ LAB_DISTILL_STEPS = 1000     # --lab: Adam steps of the distillation (the preset
 MIN_FRAMES = 40_000         # --frames: the first switch at 10,000 frames, after the warm-up
 INTEGERS = ("switch_frames", "trial", "seed", "cmaes_frames")     # the others: floats
 PICKS = (("paper pick", "pick_test"), ("re-scored pick", "rescored_test"))
+KEY = ("a return counts Breakout's points, higher is better; \"A − B\" > 0 means A did better; "
+       "a gain of +0.00 over θ*: CMA-ES never beat θ*, so the pick is θ* itself "
+       "(more: docs/lab.md, \"Reading the tables\")")
 
 
 def arms(srl: dict, frames: int = PAPER_FRAMES, lab: bool = False, fast: bool = False) -> dict:
@@ -148,7 +153,11 @@ def table(rows, budget) -> dict:
                   f"{mean_ci(col('pick_test'), 2, False):>20} "
                   f"{mean_ci(col('rescored_test'), 2, False):>20} "
                   f"{mean_ci(col('gain'), 2):>22} {mean_ci(col('rescored_gain'), 2):>22}")
+    seeds = [len(rs) for rs in cell.values()]
+    print(interval_key(seeds))
+    print(KEY)
     comparisons(cell, switches, budget)
+    print(interval_key(seeds))
     return {rule: {key: [r[gain] for r in rs] for key, rs in cell.items()}
             for rule, gain in (("paper pick", "gain"), ("re-scored pick", "rescored_gain"))}
 
@@ -215,13 +224,19 @@ def plot(gains, out) -> None:
     print(f"figure: {out}/srl_gain.png")
 
 
-def check_lab_run(rows, trials, budget) -> None:
-    """What --lab checks: the run's structure only (see the module's docstring)."""
+def check_lab_run(rows, trials, budget, lab=False) -> None:
+    """What --lab checks: the run's structure only (see the module's docstring); with
+    ``lab``, then one sentence: what the run shows and what it cannot."""
     keys = {(r["arm"], r["switch_frames"], r["seed"]) for r in rows}
     assert len(keys) == len(rows) == 2 * 2 * trials, "an arm, switch or seed is missing"
     assert all(np.isfinite([r["theta_test"], r["pick_test"], r["rescored_test"]]).all()
                for r in rows), "a stage was not tested"
     assert all(r["cmaes_frames"] >= budget for r in rows), "a branch stopped short of its budget"
+    if lab:
+        print(f"This run shows the SRL study's whole pipeline on {trials} seeds (both arms "
+              f"branched, every branch tested by both rules, paired by seed); it cannot show "
+              f"whether SRL helps: {LAB_FRAMES} DQN frames and {trials} seeds are far too few "
+              f"(docs/results.md, \"State representation learning\", has the measured runs).")
 
 
 def replot(parser, out, experiment, budget) -> None:
@@ -306,7 +321,7 @@ def main():
         print("fast mode: tiny budgets; these returns compare with nothing")
     plot(gains, args.out)
     if args.fast or args.lab:
-        check_lab_run(rows, args.trials, budget)
+        check_lab_run(rows, args.trials, budget, args.lab)
 
 
 if __name__ == "__main__":
