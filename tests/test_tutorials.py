@@ -500,11 +500,11 @@ def test_srl_replot_of_the_shipped_lab_run_prints_the_documented_table(tmp_path,
     out = capsys.readouterr().out
     documented = (ROOT / "docs" / "results.md").read_text()
     # two seeds: each mean with the two seeds' own values, no interval
-    for line in ("switch    20000: -1.18 (seeds -0.56, -1.80); -1.27 (seeds -0.75, -1.80); "
-                 "-0.79 (seeds -0.75, -0.84)",
-                 "(SRL on − off) of (20000 − 10000): -0.99 (seeds -0.75, -1.23); "
-                 "-1.04 (seeds -1.27, -0.81)",
-                 "SRL on     10000 → 20000: -0.27 (seeds +0.00, -0.54); +0.26 (seeds +0.52, +0.00)",
+    for line in ("switch    20000: +0.27 (seeds +0.57, -0.03); -0.39 (seeds -0.74, -0.03); "
+                 "-0.61 (seeds -1.19, -0.03)",
+                 "(SRL on − off) of (20000 − 10000): -0.46 (seeds -1.31, +0.38); "
+                 "-0.40 (seeds -0.79, +0.00)",
+                 "SRL on     10000 → 20000: -0.27 (seeds +0.00, -0.54); +0.00 (seeds +0.00, +0.00)",
                  "(seeds a, b): the 2 seeds' own values, too few seeds for an interval"):
         assert line in out and line in documented
     assert "[" not in out.split("re-scored − θ*", 1)[1].split("figure:")[0]

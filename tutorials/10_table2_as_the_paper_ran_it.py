@@ -38,15 +38,16 @@ test gains over θ*).
 1 → 0.1 over 25k instead of 100k), switched at 25k (CMA-ES gets the other
 25k frames) and at 50k (DQN alone at the same frames), ε₀ 0.5, 2 seeds. It
 shows the comparison the paper leaves out, DQN → CMA-ES against a DQN with
-the same frames, and both selection rules. Its answer is not the
-paper-scale one: at the paper's scale DQN alone at 1M frames beats
-DQN(0.5M) → CMA-ES(+0.5M) on average in every cell (docs/results.md,
-"Table 2 as the paper ran it"), while at 50k frames, a twentieth of the way
-to a converged DQN, the lab's measured runs put DQN(25k) → CMA-ES(+25k)
-above DQN alone (docs/results.md, the lab). A budget this short shows how
-to make the comparison, not its converged answer, and two seeds do not
-settle the budget at which the ordering turns. The run's last line compares
-its own paired difference with the paper-scale answer. Two seeds give no
+the same frames, and both selection rules. At the paper's scale DQN alone
+at 1M frames beats DQN(0.5M) → CMA-ES(+0.5M) on average in every cell
+(docs/results.md, "Table 2 as the paper ran it"). At 50k frames, a
+twentieth of the way to a converged DQN, the lab's answer depends on the
+selection rule (docs/results.md, the lab): with the paper's pick DQN alone
+is ahead on both seeds, as at the paper's scale, while the re-scored pick
+is ahead of DQN's θ* on both seeds and splits against its final networks.
+A budget this short shows how to make the comparison, not its converged
+answer. The run's last line compares its own paired difference with the
+paper-scale answer. Two seeds give no
 interval: a class pools its seeds with ``--table`` (each
 student ``--lab --seed 2k``, then ``--table DIR/cells.csv ...``).
 """
