@@ -1,13 +1,16 @@
 """What the exercises' checks share: the PASS/FAIL line, the comparisons with a reference
-written in the check (a formula, a loop, or central finite differences), and the
-student's own run of a check (``self_check``).
+written in the check (a formula, a loop, or central finite differences), a call that
+must leave its inputs as they were, the words for an answer off by a known factor, and
+the student's own run of a check (``self_check``).
 
 The checks themselves are in ``checks/``, one module per exercise, outside the files the
 students fill in; grade.py runs the same checks in its own process."""
 
+import copy
 import importlib
 import os
 import traceback
+from types import SimpleNamespace
 
 import numpy as np
 
@@ -76,13 +79,62 @@ def assert_close(mine, expected, what):
 
 def assert_allclose(mine, expected, rtol, atol, what):
     """np.testing.assert_allclose, its message starting with ``what`` (so that a FAIL
-    line names the quantity that differs)."""
+    line names the quantity that differs); an array of another shape is told so (a scalar
+    is compared with every element, as NumPy does)."""
+    if np.ndim(mine) and np.ndim(expected) and np.shape(mine) != np.shape(expected):
+        raise AssertionError(f"{what} has shape {np.shape(mine)}, the reference "
+                             f"{np.shape(expected)}")
     try:
         np.testing.assert_allclose(mine, expected, rtol=rtol, atol=atol)
     except AssertionError as err:
         details = str(err).strip().split("\n", 1)[-1]   # after "Not equal to tolerance ..."
         raise AssertionError(f"{what} differs from the reference (rtol {rtol:g}, atol {atol:g})"
                              f"\n{details}") from None
+
+
+def call_keeping_inputs(function, args: tuple, names: str, changes: tuple = ()):
+    """``function(*args)``, which must leave its arguments as they were: AssertionError
+    "changes NAME in place" for the first one it changed. ``names`` are the task's names of
+    the arguments, in order, space-separated; those in ``changes`` are not compared (ex04's
+    target, which the task changes; ex05's networks, which are not data). The reference
+    is then computed from inputs the answer could not have changed."""
+    names = names.split()
+    kept = {name: copy.deepcopy(arg) for name, arg in zip(names, args) if name not in changes}
+    value = function(*args)
+    for name, arg in zip(names, args):
+        if name in kept and not same(arg, kept[name]):
+            raise AssertionError(f"changes {name} in place (the task leaves its inputs as "
+                                 "they were: compute into new arrays)")
+    return value
+
+
+def same(a, b) -> bool:
+    """Whether ``a`` holds what ``b`` holds: arrays and numbers equal, dicts with the same
+    keys in the same order, lists, tuples and namespaces item by item."""
+    if isinstance(a, SimpleNamespace):
+        return isinstance(b, SimpleNamespace) and same(vars(a), vars(b))
+    if isinstance(a, dict):
+        return isinstance(b, dict) and list(a) == list(b) and all(same(a[k], b[k]) for k in a)
+    if isinstance(a, (list, tuple)):
+        return type(a) is type(b) and len(a) == len(b) and all(map(same, a, b))
+    return np.shape(a) == np.shape(b) and bool(np.array_equal(a, b))
+
+
+def off_by_a_factor(mine, expected, known: dict) -> str:
+    """What a FAIL line adds when the answer is the reference times a factor: the factor,
+    and the mistake that gives it when it is one of ``known`` ({factor: the mistake})."""
+    expected = np.asarray(expected, dtype=float)
+    try:
+        mine = np.asarray(mine, dtype=float)
+    except (TypeError, ValueError):
+        return ""
+    if mine.shape != expected.shape or not np.any(expected):
+        return ""
+    factor = float(np.vdot(mine, expected) / np.vdot(expected, expected))
+    if abs(factor - 1) < 1e-3 or not np.allclose(mine, factor * expected, rtol=1e-4, atol=1e-9):
+        return ""
+    why = next((f": {text}" for f, text in known.items() if abs(factor - f) < 1e-3 * abs(f)), "")
+    return f" ({factor:.4g} × the reference{why})"
 
 
 def numeric_gradient(loss, array, eps=1e-6):
