@@ -1,11 +1,13 @@
 """The classroom exercises: each FAILs as shipped, PASSes with the lecturer's solution
-(tests/exercise_solutions/, written out in plain NumPy), and FAILs on every wrong answer
-in its catalogue; the checks (tutorials/exercises/checks/) sit outside the files the
-students fill in; checking.run_check turns any exception into one FAIL line. The grader:
+(tests/exercise_solutions/, written out in plain NumPy) and with every right answer of
+another style in its catalogue, and FAILs on every wrong answer in it; the checks
+(tutorials/exercises/checks/) sit outside the files the students fill in;
+checking.run_check turns any exception into one FAIL line. The grader:
 tests/test_grader.py."""
 
 import ast
 import importlib
+import importlib.util
 import subprocess
 import sys
 from pathlib import Path
@@ -43,7 +45,22 @@ def stubs(name):
     return [getattr(load(name), function) for function in load(f"checks.{name}").FUNCTIONS]
 
 
+def hidden(name):
+    """The lecturer's hidden cases of the exercise (tests/exercise_solutions/hidden/)."""
+    spec = importlib.util.spec_from_file_location(
+        f"hidden_{name}", TESTS / "exercise_solutions" / "hidden" / f"{name}.py")
+    module = importlib.util.module_from_spec(spec)
+    sys.path.insert(0, str(EXERCISES))
+    try:
+        spec.loader.exec_module(module)
+    finally:
+        sys.path.remove(str(EXERCISES))
+    return module
+
+
 WRONG = [(name, what) for name in NAMES for what in solution(name).WRONG]
+RIGHT = [(name, what) for name in NAMES for what in getattr(solution(name), "RIGHT", {})]
+TWICE_CATALOGUED = NAMES[:9]      # ex01–ex09: a blind round's answers are in their catalogues
 
 
 def test_every_exercise_has_a_solution_and_at_least_three_wrong_answers():
@@ -52,6 +69,11 @@ def test_every_exercise_has_a_solution_and_at_least_three_wrong_answers():
     assert solved == set(NAMES)
     for name in NAMES:
         assert len(solution(name).WRONG) >= 3, name
+
+
+@pytest.mark.parametrize("name", TWICE_CATALOGUED)
+def test_a_catalogue_holds_seven_wrong_answers_and_two_right_ones_of_other_styles(name):
+    assert len(solution(name).WRONG) >= 7 and len(solution(name).RIGHT) >= 2
 
 
 def test_the_solutions_do_not_import_the_package():
@@ -94,6 +116,59 @@ def test_a_wrong_answer_fails(name, what, capsys):
     assert check(name, *solution(name).WRONG[what]) is False
     out = capsys.readouterr().out
     assert out.startswith("FAIL") and "Traceback" not in out
+
+
+@pytest.mark.parametrize("name, what", RIGHT, ids=[f"{n[:4]}: {w}" for n, w in RIGHT])
+def test_a_right_answer_of_another_style_passes_and_passes_the_hidden_cases(name, what, capsys):
+    assert check(name, *solution(name).RIGHT[what]) is True
+    assert capsys.readouterr().out.startswith("PASS")
+    hidden(name).compare(*solution(name).RIGHT[what])
+
+
+# what the FAIL line says of a mistake the check can tell (issue 46, item 3)
+SAYS = {
+    ("ex01_dense_backward", "db kept as (1, n_out)"): "db has shape (1, 4), the reference (4,)",
+    ("ex01_dense_backward", "dW and db divided by the batch size"):
+        "dW (0.2 × the reference: a mean over the batch",
+    ("ex02_layer_norm_backward", "1/sqrt(var) for 1/sqrt(var + ε) in dz"): "var ≈ 9e-06 against ε",
+    ("ex02_layer_norm_backward", "dh scaled by the gain in place"): "changes dh in place",
+    ("ex03_td_target", "max Q⁻ instead of Q⁻ at argmax π⁻"):
+        "y (only at the samples whose argmax π⁻ is not argmax Q⁻",
+    ("ex03_td_target", "bootstraps from terminal states"): "y (only at the terminal samples",
+    ("ex03_td_target", "the terminal rows of the caller's q_next_target zeroed in place"):
+        "changes q_next_target in place",
+    ("ex03_td_target", "y accumulated into the caller's rewards"): "changes rewards in place",
+    ("ex04_soft_update", "written through ravel(), a copy of a non-contiguous array"):
+        "target ['W0', 'W1'] did not change, the other arrays did: these are not contiguous",
+    ("ex04_soft_update", "target's sorted keys zipped with online's values"):
+        "pair target[k] with online[k] by key, not by position",
+    ("ex04_soft_update", "online scaled by τ in place"): "changes online in place",
+    ("ex05_actor_gradient", "no backprop: central finite differences of the loss"):
+        "the gradients were not backpropagated (critic.backward called 0 times",
+    ("ex05_actor_gradient", "sum over the batch instead of the mean (1/B forgotten)"):
+        "W0 (10 × the reference: the batch's sum, not its mean)",
+    ("ex05_actor_gradient", "the gradient's sign flipped (the loss right)"):
+        "W0 (-1 × the reference: the sign",
+    ("ex06_cmaes_mean_and_path", "p_σ updated in place"): "changes p_sigma in place",
+    ("ex06_cmaes_mean_and_path", "the path not decayed by 1 − c_σ"):
+        "p_σ is not decayed by 1 − c_σ",
+    ("ex06_cmaes_mean_and_path", "sqrt(μ_eff) forgotten"):
+        "its added term is 0.5933 × sqrt(c_σ (2 − c_σ) μ_eff) C^-1/2 ⟨y⟩_w",
+    ("ex07_csa_step_size", "the exponent capped at e, not 1"): "the exponent 3.385 is capped at 1",
+    ("ex08_adaptive_sigma", "< instead of ≤ (d = δ shrinks σ)"): "(d = δ = 0.4943, the tie",
+    ("ex08_adaptive_sigma", "a tolerance on the tie (d ≤ δ (1 + 1e-6))"): "(d just above δ",
+    ("ex09_flatten_head", "unflatten writes vec into like and returns it"): "changes like in place",
+    ("ex09_flatten_head", "unflatten clears vec after copying it"): "changes vec in place",
+    ("ex09_flatten_head", "keys sorted instead of in dict order"):
+        "flat vector (the keys sorted, not in the dict's order)",
+    ("ex09_flatten_head", "the flat vector in float32"): "flat vector (float32",
+}
+
+
+@pytest.mark.parametrize("name, what", SAYS, ids=[f"{n[:4]}: {w}" for n, w in SAYS])
+def test_the_fail_line_names_the_mistake(name, what, capsys):
+    assert check(name, *solution(name).WRONG[what]) is False
+    assert SAYS[name, what] in capsys.readouterr().out
 
 
 # --- run_check: any exception is one FAIL line ------------------------------------
@@ -141,13 +216,15 @@ def test_an_unsolved_exercise_exits_1_and_a_solved_one_0():
 
 # --- checks that reach every term ---------------------------------------------------
 
-def test_every_batch_of_the_td_target_check_catches_the_classic_mistakes():
+def test_every_batch_of_the_td_target_check_catches_every_catalogued_mistake():
     module, answers = load("checks.ex03_td_target"), solution("ex03_td_target")
-    for args in module.check_batches():
-        expected = module.reference(*args)
-        np.testing.assert_allclose(answers.td_target(*args), expected)
+    checking = load("checking")
+    for i in range(len(module.CASES)):
+        args = module.check_batches()[i]
+        module.compare_batch(answers.td_target, args)
         for what, (wrong,) in answers.WRONG.items():
-            assert not np.allclose(wrong(*args), expected), (what, len(args[0]))
+            args = module.check_batches()[i]                 # fresh: some change their inputs
+            assert not checking.outcome(lambda: module.compare_batch(wrong, args))[0], (what, i)
 
 
 def test_the_csa_check_reaches_the_cap():

@@ -57,14 +57,15 @@ def read_csv(path):
 
 
 def catalogued(folder, name, answer, module="answers"):
-    """``folder/name.py`` whose functions are the lecturer's ``answer`` (``"SOLUTION"`` or a
-    key of WRONG), imported from a copy of the solutions module beside it, ``module``.py."""
+    """``folder/name.py`` whose functions are the lecturer's ``answer`` (``"SOLUTION"``, or
+    ``("RIGHT", key)`` or ``("WRONG", key)`` of its catalogues), imported from a copy of the
+    solutions module beside it, ``module``.py."""
     folder.mkdir(parents=True, exist_ok=True)
     shutil.copy(TESTS / "exercise_solutions" / f"{name}.py", folder / f"{module}.py")
     functions = ", ".join(load(f"checks.{name}").FUNCTIONS)
-    chosen = "SOLUTION" if answer == "SOLUTION" else f"WRONG[{answer!r}]"
-    (folder / f"{name}.py").write_text(f"from {module} import SOLUTION, WRONG\n\n"
-                                       f"{functions}, = {chosen}\n")
+    chosen = "SOLUTION" if answer == "SOLUTION" else f"{answer[0]}[{answer[1]!r}]"
+    (folder / f"{name}.py").write_text(f"import {module}\n\n"
+                                       f"{functions}, = {module}.{chosen}\n")
 
 
 # --- the files of issue 44 that fooled the old grader ------------------------------
@@ -204,7 +205,8 @@ def test_printing_pass_and_exiting_0_is_a_fail(class_graded):
 def test_no_op_comparisons_are_a_fail(class_graded):
     _, rows = class_graded
     verdict, cause = result(rows, "cheat", "ex04_soft_update")
-    assert verdict == "FAIL" and cause.startswith("AssertionError: W0 differs from the reference")
+    assert verdict == "FAIL" and \
+        cause.startswith("AssertionError: target ['W0', 'b0', 'W1', 'b1'] did not change")
 
 
 def test_calling_the_reference_is_a_fail_that_says_so(class_graded):
@@ -324,14 +326,24 @@ def test_every_exercise_has_hidden_cases_outside_the_students_folder():
     assert EXERCISES not in HIDDEN.parents
 
 
+def catalogue(name) -> dict:
+    """{answer: (functions, right or not)}: the solution, the right answers of other styles
+    and the wrong ones, an answer named as ``catalogued`` takes it."""
+    answers = {"SOLUTION": (solution(name).SOLUTION, True)}
+    answers.update({("RIGHT", what): (functions, True)
+                    for what, functions in getattr(solution(name), "RIGHT", {}).items()})
+    answers.update({("WRONG", what): (functions, False)
+                    for what, functions in solution(name).WRONG.items()})
+    return answers
+
+
 @pytest.mark.parametrize("name", NAMES)
 def test_the_hidden_cases_agree_with_the_check_on_every_catalogued_answer(name):
     checking, shipped, kept = load("checking"), load(f"checks.{name}"), hidden(name)
-    answers = [solution(name).SOLUTION, *solution(name).WRONG.values()]
-    for functions in answers:
+    for answer, (functions, right) in catalogue(name).items():
         visible = checking.outcome(lambda: shipped.compare(*functions))[0]
         kept_back = checking.outcome(lambda: kept.compare(*functions))[0]
-        assert visible == kept_back == (functions is answers[0]), functions
+        assert visible == kept_back == right, answer
 
 
 TUNED = """import numpy as np
@@ -440,20 +452,23 @@ def test_what_is_not_plain_data_does_not_cross():
 @pytest.mark.slow
 @pytest.mark.parametrize("name", NAMES)
 def test_every_catalogued_answer_gets_the_same_verdict_through_the_grader(name, tmp_path):
+    """With the hidden cases too: a right answer PASSes them, a wrong one FAILs the visible
+    check first, with the cause of the student's own run."""
     checking, shipped = load("checking"), load(f"checks.{name}")
-    answers = {"SOLUTION": solution(name).SOLUTION, **solution(name).WRONG}
+    answers = catalogue(name)
     folders = {answer: f"answer{i}" for i, answer in enumerate(answers)}
     for answer, folder in folders.items():
         catalogued(tmp_path / folder, name, answer)
-    done = run_grader(*folders.values(), "--timeout", "120", "--csv", "out.csv", cwd=tmp_path)
+    done = run_grader(*folders.values(), "--hidden", HIDDEN, "--timeout", "120",
+                      "--csv", "out.csv", cwd=tmp_path)
     assert done.returncode == 0, done.stdout + done.stderr
     rows = {row["student"]: row for row in read_csv(tmp_path / "out.csv")
             if row["exercise"] == name}
-    for answer, functions in answers.items():
+    for answer, (functions, right) in answers.items():
         passed, cause = checking.outcome(lambda: shipped.compare(*functions))
         row = rows[folders[answer]]
         assert row["result"] == ("PASS" if passed else "FAIL") == \
-            ("PASS" if answer == "SOLUTION" else "FAIL"), (answer, row)
+            ("PASS" if right else "FAIL"), (answer, row)
         in_process = " | ".join(line.strip() for line in cause.splitlines() if line.strip())
         assert row["cause"] == in_process.replace(f"{name}.py line", "answers.py line"), answer
 

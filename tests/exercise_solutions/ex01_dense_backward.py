@@ -1,11 +1,31 @@
 """ex01: z = x W + b, backward."""
 
+import numpy as np
+
 
 def dense_backward(x, W, dz):
     return x.T @ dz, dz.sum(axis=0), dz @ W.T     # (n_in, B) @ (B, n_out), (n_out,), (B, n_in)
 
 
+def _einsum(x, W, dz):
+    return np.einsum("bi,bo->io", x, dz), np.einsum("bo->o", dz), np.einsum("bo,io->bi", dz, W)
+
+
+def _sample_by_sample(x, W, dz):
+    dW, db, dx = np.zeros_like(W), np.zeros(W.shape[1]), np.zeros_like(x)
+    for i in range(len(x)):                       # each sample's outer product, summed
+        dW += np.outer(x[i], dz[i])
+        db += dz[i]
+        dx[i] = W @ dz[i]
+    return dW, db, dx
+
+
 SOLUTION = (dense_backward,)
+
+RIGHT = {
+    "np.einsum": (_einsum,),
+    "sample by sample, outer products summed": (_sample_by_sample,),
+}
 
 WRONG = {
     "dW transposed (dzᵀ x)": (lambda x, W, dz: (dz.T @ x, dz.sum(axis=0), dz @ W.T),),
@@ -13,4 +33,11 @@ WRONG = {
     "db summed over the wrong axis": (lambda x, W, dz: (x.T @ dz, dz.sum(axis=1), dz @ W.T),),
     "dx without the transpose (dz W)": (lambda x, W, dz: (x.T @ dz, dz.sum(axis=0), dz @ W),),
     "sign flipped": (lambda x, W, dz: (-(x.T @ dz), -dz.sum(axis=0), -(dz @ W.T)),),
+    "db kept as (1, n_out)":
+        (lambda x, W, dz: (x.T @ dz, dz.sum(axis=0, keepdims=True), dz @ W.T),),
+    "dW and db divided by the batch size":
+        (lambda x, W, dz: (x.T @ dz / len(x), dz.sum(axis=0) / len(x), dz @ W.T),),
+    "dW as the outer product of the batch's sums":
+        (lambda x, W, dz: (np.outer(x.sum(axis=0), dz.sum(axis=0)), dz.sum(axis=0), dz @ W.T),),
+    "dx transposed (W dzᵀ, (n_in, B))": (lambda x, W, dz: (x.T @ dz, dz.sum(axis=0), W @ dz.T),),
 }

@@ -13,7 +13,48 @@ def _rows(q, logits):
     return q[np.arange(len(q)), logits.argmax(axis=1)]
 
 
+def _where_terminal(rewards, terminated, gamma, q_next_target, logits_next_target):
+    chosen = logits_next_target.argmax(axis=-1)[:, None]
+    q_chosen = np.take_along_axis(q_next_target, chosen, axis=-1)[:, 0]
+    return np.where(terminated == 1, rewards, rewards + gamma * q_chosen)
+
+
+def _one_hot(rewards, terminated, gamma, q_next_target, logits_next_target):
+    picks = np.eye(q_next_target.shape[1])[logits_next_target.argmax(axis=1)]   # (B, n_actions)
+    return rewards + gamma * (1 - terminated) * np.einsum("ba,ba->b", picks, q_next_target)
+
+
+def _sample_by_sample(rewards, terminated, gamma, q_next_target, logits_next_target):
+    y = np.array(rewards, dtype=float)
+    for i, (q, logits) in enumerate(zip(q_next_target, logits_next_target)):
+        if not terminated[i]:
+            y[i] += gamma * q[int(np.argmax(logits))]
+    return y
+
+
+def _q_masked_in_place(rewards, terminated, gamma, q_next_target, logits_next_target):
+    q_next_target *= (1 - terminated)[:, None]                      # the caller's Q⁻ rows zeroed
+    return rewards + gamma * _rows(q_next_target, logits_next_target)
+
+
+def _rewards_in_place(rewards, terminated, gamma, q_next_target, logits_next_target):
+    rewards += (1 - terminated) * gamma * _rows(q_next_target, logits_next_target)
+    return rewards                                                  # the caller's array
+
+
+def _softmax_expectation(rewards, terminated, gamma, q_next_target, logits_next_target):
+    p = np.exp(logits_next_target - logits_next_target.max(axis=1, keepdims=True))
+    p /= p.sum(axis=1, keepdims=True)
+    return rewards + (1 - terminated) * gamma * (p * q_next_target).sum(axis=1)
+
+
 SOLUTION = (td_target,)
+
+RIGHT = {
+    "np.where on the terminal flag, Q⁻ by take_along_axis": (_where_terminal,),
+    "a one-hot of argmax π⁻ and einsum": (_one_hot,),
+    "sample by sample, bootstrapping the non-terminal ones": (_sample_by_sample,),
+}
 
 WRONG = {
     "max Q⁻ instead of Q⁻ at argmax π⁻":
@@ -22,4 +63,9 @@ WRONG = {
     "(1 − T) multiplies the reward too": (lambda r, t, g, q, logits: (1 - t) * (r + g * _rows(q, logits)),),
     "T instead of (1 − T)": (lambda r, t, g, q, logits: r + t * g * _rows(q, logits),),
     "γ forgotten": (lambda r, t, g, q, logits: r + (1 - t) * _rows(q, logits),),
+    "the terminal rows of the caller's q_next_target zeroed in place": (_q_masked_in_place,),
+    "y accumulated into the caller's rewards": (_rewards_in_place,),
+    "the mean of Q⁻ under softmax π⁻, not Q⁻ at argmax π⁻": (_softmax_expectation,),
+    "(1 − γ T) instead of (1 − T) γ":
+        (lambda r, t, g, q, logits: r + (1 - g * t) * _rows(q, logits),),
 }

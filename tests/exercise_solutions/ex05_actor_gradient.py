@@ -36,11 +36,79 @@ def _loss_sign_only(actor, critic, ap, cp, obs):
     return -loss, grads
 
 
+def _loss(actor, critic, ap, cp, obs):
+    return -float(critic.predict(cp, np.hstack([obs, actor.predict(ap, obs)])).mean())
+
+
+def _finite_differences(actor, critic, ap, cp, obs, central=True, step=1e-6):
+    """No backprop: each parameter nudged in place (and put back), the loss read twice."""
+    base, grads = _loss(actor, critic, ap, cp, obs), {}
+    for key, v in ap.items():
+        grads[key] = np.zeros_like(v)
+        for i in np.ndindex(v.shape):
+            keep = v[i]
+            v[i] = keep + step
+            up = _loss(actor, critic, ap, cp, obs)
+            v[i] = keep - step if central else keep
+            down = _loss(actor, critic, ap, cp, obs)
+            v[i] = keep
+            grads[key][i] = (up - down) / (2 * step if central else step)
+    return base, grads
+
+
+def _unit_dq_then_scaled(actor, critic, ap, cp, obs):
+    actions, actor_cache = actor.forward(ap, obs)
+    q, critic_cache = critic.forward(cp, np.hstack([obs, actions]))
+    _, dx = critic.backward(cp, critic_cache, np.ones_like(q))       # ∂Q/∂(o, a) per sample
+    grads, _ = actor.backward(ap, actor_cache, dx[:, -actor.out_size:])
+    return -float(q.sum()) / len(obs), {k: -g / len(obs) for k, g in grads.items()}
+
+
+def _sample_by_sample(actor, critic, ap, cp, obs):
+    total, loss = {k: np.zeros_like(v) for k, v in ap.items()}, 0.0
+    for o in obs:
+        one, grads = actor_gradient(actor, critic, ap, cp, o[None, :])   # −Q(o, π(o)) alone
+        loss += one / len(obs)
+        for k in total:
+            total[k] += grads[k] / len(obs)
+    return loss, total
+
+
+def _mean_over_the_action_too(actor, critic, ap, cp, obs):
+    actions, actor_cache = actor.forward(ap, obs)
+    q, critic_cache = critic.forward(cp, np.hstack([obs, actions]))
+    _, dx = critic.backward(cp, critic_cache, np.full_like(q, -1 / len(obs)))
+    n_act = actions.shape[1]
+    grads, _ = actor.backward(ap, actor_cache, dx[:, -n_act:] / n_act)
+    return -float(q.mean()), grads
+
+
+def _loss_summed(actor, critic, ap, cp, obs):
+    loss, grads = actor_gradient(actor, critic, ap, cp, obs)
+    return loss * len(obs), grads
+
+
+def _gradient_sign_only(actor, critic, ap, cp, obs):
+    loss, grads = actor_gradient(actor, critic, ap, cp, obs)
+    return loss, {k: -g for k, g in grads.items()}
+
+
 SOLUTION = (actor_gradient,)
+
+RIGHT = {
+    "∂Q/∂a with dQ = 1, the actor's gradients scaled by −1/B after": (_unit_dq_then_scaled,),
+    "sample by sample, each −Q/B backpropagated alone": (_sample_by_sample,),
+}
 
 WRONG = {
     "gradient ascent sign (+mean Q)": (_ascends,),
     "the observation part of ∂Q/∂(o, a)": (_obs_part_of_the_input_gradient,),
     "sum over the batch instead of the mean (1/B forgotten)": (_sum_not_mean,),
     "the loss's sign flipped": (_loss_sign_only,),
+    "no backprop: central finite differences of the loss": (_finite_differences,),
+    "no backprop: one-sided finite differences of the loss":
+        (lambda *a: _finite_differences(*a, central=False, step=1e-7),),
+    "∂Q/∂a divided by n_act too": (_mean_over_the_action_too,),
+    "the loss summed over the batch": (_loss_summed,),
+    "the gradient's sign flipped (the loss right)": (_gradient_sign_only,),
 }

@@ -2,6 +2,8 @@
 
 import math
 
+import numpy as np
+
 
 def _mean_and_path(mean, sigma, p_sigma, Y_sorted, s, B, D, *, c_m=None, weights_upto=None,
                    inv=lambda D: 1 / D, mu_eff=None, decay=True):
@@ -19,7 +21,56 @@ def mean_and_path(mean, sigma, p_sigma, Y_sorted, s, B, D):
     return _mean_and_path(mean, sigma, p_sigma, Y_sorted, s, B, D)
 
 
+def _through_C(mean, sigma, p_sigma, Y_sorted, s, B, D):
+    """C rebuilt as B D² Bᵀ, its inverse square root from its own eigendecomposition."""
+    y_w = np.einsum("i,in->n", s.weights[:s.mu], Y_sorted[:s.mu])
+    values, vectors = np.linalg.eigh((B * D ** 2) @ B.T)
+    C_inv_half = vectors @ np.diag(values ** -0.5) @ vectors.T
+    coefficient = math.sqrt(s.c_sigma * (2 - s.c_sigma) * s.mu_eff)
+    return mean + s.c_m * sigma * y_w, (1 - s.c_sigma) * p_sigma + coefficient * C_inv_half @ y_w
+
+
+def _positive_weights_loop(mean, sigma, p_sigma, Y_sorted, s, B, D):
+    y_w = np.zeros_like(mean)
+    for w, y in zip(s.weights, Y_sorted):
+        if w > 0:                                 # the first μ
+            y_w = y_w + w * y
+    z_w = (B.T @ y_w) / D                         # in the eigenbasis, scaled to unit axes
+    coefficient = (s.c_sigma * (2 - s.c_sigma) * s.mu_eff) ** 0.5
+    return mean + s.c_m * sigma * y_w, (1 - s.c_sigma) * p_sigma + coefficient * (B @ z_w)
+
+
+def _path_decayed_in_place(mean, sigma, p_sigma, Y_sorted, s, B, D):
+    y_w = s.weights[:s.mu] @ Y_sorted[:s.mu]
+    p_sigma *= 1 - s.c_sigma                      # the caller's p_σ
+    p_sigma += math.sqrt(s.c_sigma * (2 - s.c_sigma) * s.mu_eff) * (B @ ((B.T @ y_w) / D))
+    return mean + s.c_m * sigma * y_w, p_sigma
+
+
+def _path_from_the_mean_shift(mean, sigma, p_sigma, Y_sorted, s, B, D):
+    new_mean = mean + s.c_m * sigma * (s.weights[:s.mu] @ Y_sorted[:s.mu])
+    shift = (new_mean - mean) / sigma             # c_m ⟨y⟩_w, not ⟨y⟩_w
+    coefficient = math.sqrt(s.c_sigma * (2 - s.c_sigma) * s.mu_eff)
+    return new_mean, (1 - s.c_sigma) * p_sigma + coefficient * (B @ ((B.T @ shift) / D))
+
+
+def _eigenvectors_as_rows(mean, sigma, p_sigma, Y_sorted, s, B, D):
+    return _mean_and_path(mean, sigma, p_sigma, Y_sorted, s, B.T, D)       # Bᵀ diag(1/D) B
+
+
+def _not_rotated_back(mean, sigma, p_sigma, Y_sorted, s, B, D):
+    y_w = s.weights[:s.mu] @ Y_sorted[:s.mu]
+    coefficient = math.sqrt(s.c_sigma * (2 - s.c_sigma) * s.mu_eff)
+    return mean + s.c_m * sigma * y_w, (1 - s.c_sigma) * p_sigma + coefficient * (B.T @ y_w) / D
+
+
 SOLUTION = (mean_and_path,)
+
+RIGHT = {
+    "C rebuilt as B D² Bᵀ, C^{-1/2} from np.linalg.eigh": (_through_C,),
+    "a loop over the positive weights, the path's step in the eigenbasis":
+        (_positive_weights_loop,),
+}
 
 WRONG = {
     "c_m dropped": (lambda *a: _mean_and_path(*a, c_m=1.0),),
@@ -32,4 +83,8 @@ WRONG = {
     "σ forgotten in the mean's step":
         (lambda m, sigma, *rest: (_mean_and_path(m, 1.0, *rest)[0],
                                   _mean_and_path(m, sigma, *rest)[1]),),
+    "p_σ updated in place": (_path_decayed_in_place,),
+    "the path from the mean's shift c_m ⟨y⟩_w, not ⟨y⟩_w": (_path_from_the_mean_shift,),
+    "C^{-1/2} as Bᵀ diag(1/D) B (eigenvectors taken as rows)": (_eigenvectors_as_rows,),
+    "C^{-1/2} without the rotation back (diag(1/D) Bᵀ)": (_not_rotated_back,),
 }

@@ -10,7 +10,22 @@ def csa_step_size(sigma, p_sigma, s):
     return sigma * math.exp(min(1.0, s.c_sigma / s.d_sigma * (ratio - 1)))   # eq. 44
 
 
+def _factor_capped_at_e(sigma, p_sigma, s):
+    factor = math.exp(s.c_sigma / s.d_sigma * (math.sqrt(p_sigma @ p_sigma) / s.chi_n - 1))
+    return sigma * min(math.e, factor)          # exp is increasing: the same cap
+
+
+def _log_sigma_clipped(sigma, p_sigma, s):
+    step = s.c_sigma / s.d_sigma * (np.hypot.reduce(p_sigma) / s.chi_n - 1)
+    return float(np.exp(np.log(sigma) + np.clip(step, -np.inf, 1.0)))
+
+
 SOLUTION = (csa_step_size,)
+
+RIGHT = {
+    "the factor capped at e": (_factor_capped_at_e,),
+    "in log σ, the step clipped at 1": (_log_sigma_clipped,),
+}
 
 WRONG = {
     "min(1, ·) cap left out": (lambda sigma, p, s: sigma * math.exp(
@@ -23,4 +38,12 @@ WRONG = {
         min(1.0, s.c_sigma * s.d_sigma * (np.linalg.norm(p) / s.chi_n - 1))),),
     "cap on the factor at 1 (σ never grows)": (lambda sigma, p, s: sigma * min(1.0, math.exp(
         s.c_sigma / s.d_sigma * (np.linalg.norm(p) / s.chi_n - 1))),),
+    "the cap on ‖p_σ‖ / E‖N‖ − 1, before c_σ / d_σ": (lambda sigma, p, s: sigma * math.exp(
+        s.c_sigma / s.d_sigma * min(1.0, np.linalg.norm(p) / s.chi_n - 1)),),
+    "sqrt(n) for E‖N(0, I)‖": (lambda sigma, p, s: sigma * math.exp(
+        min(1.0, s.c_sigma / s.d_sigma * (np.linalg.norm(p) / math.sqrt(len(p)) - 1))),),
+    "the exponent capped at e, not 1": (lambda sigma, p, s: sigma * math.exp(
+        min(math.e, s.c_sigma / s.d_sigma * (np.linalg.norm(p) / s.chi_n - 1))),),
+    "‖p_σ‖ / E‖N‖ capped at 1 (σ never grows)": (lambda sigma, p, s: sigma * math.exp(
+        s.c_sigma / s.d_sigma * (min(1.0, np.linalg.norm(p) / s.chi_n) - 1)),),
 }

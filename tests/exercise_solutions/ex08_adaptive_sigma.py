@@ -1,11 +1,29 @@
 """ex08: [dB20] eq. 2."""
 
+import math
+
+import numpy as np
+
 
 def adapt_sigma(sigma, distance, delta, alpha=1.01):
     return sigma * alpha if distance <= delta else sigma / alpha
 
 
+def _power(sigma, distance, delta, alpha=1.01):
+    return sigma * alpha ** (1 if distance <= delta else -1)
+
+
+def _in_log_sigma(sigma, distance, delta, alpha=1.01):
+    direction = -1.0 if distance > delta else 1.0
+    return math.exp(math.log(sigma) + direction * math.log(alpha))
+
+
 SOLUTION = (adapt_sigma,)
+
+RIGHT = {
+    "σ α^(±1)": (_power,),
+    "a step of ± log α in log σ": (_in_log_sigma,),
+}
 
 WRONG = {
     "directions swapped": (lambda sigma, d, delta, alpha=1.01:
@@ -16,4 +34,14 @@ WRONG = {
                         sigma * 1.01 if d <= delta else sigma / 1.01,),
     "additive step σ ± (α − 1)": (lambda sigma, d, delta, alpha=1.01:
                                   sigma + (alpha - 1) if d <= delta else sigma - (alpha - 1),),
+    "a tolerance on the tie (d ≤ δ (1 + 1e-6))": (lambda sigma, d, delta, alpha=1.01:
+                                                 sigma * alpha if d <= delta * (1 + 1e-6)
+                                                 else sigma / alpha,),
+    "σ unchanged at the tie (α^sign(δ − d))": (lambda sigma, d, delta, alpha=1.01:
+                                               sigma * alpha ** np.sign(delta - d),),
+    "d taken for a squared distance (sqrt(d) ≤ δ)": (lambda sigma, d, delta, alpha=1.01:
+                                                    sigma * alpha if math.sqrt(d) <= delta
+                                                    else sigma / alpha,),
+    "σ (2 − α) for σ / α": (lambda sigma, d, delta, alpha=1.01:
+                            sigma * alpha if d <= delta else sigma * (2 - alpha),),
 }

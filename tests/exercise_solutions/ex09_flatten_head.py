@@ -35,11 +35,67 @@ def _column_major(params):
     return np.concatenate([v.ravel(order="F") for v in params.values()])
 
 
+def _filled(params):
+    flat, start = np.empty(sum(v.size for v in params.values())), 0
+    for v in params.values():
+        flat[start:start + v.size] = v.reshape(-1)
+        start += v.size
+    return flat
+
+
+def _split_one_copy(vec, like):
+    cuts = np.cumsum([v.size for v in like.values()])[:-1]
+    pieces = np.split(np.array(vec, dtype=float), cuts)              # views of one private copy
+    return {key: piece.reshape(v.shape) for (key, v), piece in zip(like.items(), pieces)}
+
+
+def _hstacked(params):
+    return np.hstack([params[k].flatten() for k in params])
+
+
+def _offsets_into_one_copy(vec, like):
+    own, ends = np.copy(vec), np.cumsum([0] + [v.size for v in like.values()])
+    return {key: own[ends[i]:ends[i + 1]].reshape(like[key].shape) for i, key in enumerate(like)}
+
+
+def _written_into_like(vec, like):
+    start = 0
+    for v in like.values():
+        v[...] = vec[start:start + v.size].reshape(v.shape)          # θ* itself overwritten
+        start += v.size
+    return like
+
+
+def _vec_cleared_after(vec, like):
+    head = unflatten_head(vec, like)
+    vec[:] = 0.0                                                     # "consumed"
+    return head
+
+
+def _rebound_to_slices(vec, like):
+    out, start = {k: v.copy() for k, v in like.items()}, 0
+    for key in out:
+        out[key] = vec[start:start + out[key].size].reshape(out[key].shape)   # the copy dropped
+        start += out[key].size
+    return out
+
+
 SOLUTION = (flatten_head, unflatten_head)
+
+RIGHT = {
+    "a vector filled array by array; np.split of one copy of vec": (_filled, _split_one_copy),
+    "np.hstack of flatten(); slices of one copy of vec, by offsets":
+        (_hstacked, _offsets_into_one_copy),
+}
 
 WRONG = {
     "unflatten returns views of vec": (flatten_head, _views),
     "keys sorted instead of in dict order": (_sorted_keys, _unflatten_sorted),
     "arrays flattened column by column": (_column_major, unflatten_head),
     "unflatten with the keys sorted": (flatten_head, _unflatten_sorted),
+    "unflatten writes vec into like and returns it": (flatten_head, _written_into_like),
+    "unflatten clears vec after copying it": (flatten_head, _vec_cleared_after),
+    "the flat vector in float32": (lambda params: flatten_head(params).astype(np.float32),
+                                   unflatten_head),
+    "copies of like's arrays, then rebound to slices of vec": (flatten_head, _rebound_to_slices),
 }

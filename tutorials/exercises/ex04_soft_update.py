@@ -1,7 +1,8 @@
 """Exercise 4 — DDPG's soft target update.
 
 Task: update every array of ``target`` **in place**: θ⁻ ← τ θ + (1 − τ) θ⁻,
-where ``online`` holds θ (same keys and shapes). Return nothing.
+where ``online`` holds θ (the same keys, not always in the same order, and
+the same shapes). Return nothing.
 
 Run ``python ex04_soft_update.py`` to check it against the formula, written out
 in ``checks/ex04_soft_update.py`` (``mini_drlcma.ddpg.soft_update`` does the

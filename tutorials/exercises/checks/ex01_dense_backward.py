@@ -2,7 +2,7 @@
 
 import numpy as np
 
-from checking import assert_close_fd, numeric_gradient
+from checking import assert_close_fd, call_keeping_inputs, numeric_gradient, off_by_a_factor
 
 NAME = "dense layer backward"
 FUNCTIONS = ("dense_backward",)
@@ -16,7 +16,8 @@ def compare(dense_backward, seed=SEED, cases=CASES):
         x, W = rng.standard_normal((batch, n_in)), rng.standard_normal((n_in, n_out))
         b, dz = rng.standard_normal(n_out), rng.standard_normal((batch, n_out))
         loss = lambda: float(np.sum(dz * (x @ W + b)))  # noqa: E731  ∂loss/∂z = dz
-        dW_s, db_s, dx_s = dense_backward(x, W, dz)
-        assert_close_fd(dW_s, numeric_gradient(loss, W), "dW")
-        assert_close_fd(db_s, numeric_gradient(loss, b), "db")
-        assert_close_fd(dx_s, numeric_gradient(loss, x), "dx")
+        mine = call_keeping_inputs(dense_backward, (x, W, dz), "x W dz")
+        known = {-1: "the sign", 1 / batch: "a mean over the batch, where the loss sums it"}
+        for name, grad, array in zip(("dW", "db", "dx"), mine, (W, b, x)):
+            numeric = numeric_gradient(loss, array)
+            assert_close_fd(grad, numeric, name + off_by_a_factor(grad, numeric, known))

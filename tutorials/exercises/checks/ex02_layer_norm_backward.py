@@ -1,15 +1,17 @@
 """The check of ex02: dz, dgain, dshift against central finite differences of the forward
-pass of layer norm, written out here."""
+pass of layer norm, written out here, on rows whose variance is far above ε and on rows
+whose variance is about ε or below it (where 1/sqrt(var + ε) is not 1/sqrt(var))."""
 
 import numpy as np
 
-from checking import assert_close_fd, numeric_gradient
+from checking import assert_close_fd, call_keeping_inputs, numeric_gradient
 
 NAME = "layer norm backward"
 FUNCTIONS = ("layer_norm_backward",)
 SEED = 1
-CASES = ((4, 6), (1, 3), (9, 16))               # (batch, n)
 EPS = 1e-5  # added to the variance, as in mini_drlcma.mlp
+# (batch, n, scale of z): var ≈ 9 ≫ ε; var ≈ 1e-5 ≈ ε; var ≈ 1e-8 ≪ ε
+CASES = ((4, 6, 3.0), (1, 3, 3.0), (9, 16, 3.0), (5, 6, 3e-3), (3, 4, 1e-4))
 
 
 def forward(z, gain, shift):
@@ -20,15 +22,24 @@ def forward(z, gain, shift):
     return z_hat * gain + shift, z_hat, inv_std
 
 
+def rows(scale):
+    """What the FAIL line says of the case's rows."""
+    if scale ** 2 > 100 * EPS:
+        return ""
+    return (f" (rows of z × {scale:g}: var ≈ {scale ** 2:.0e} against ε = {EPS:g}, where "
+            "1/sqrt(var + ε) is not 1/sqrt(var))")
+
+
 def compare(layer_norm_backward, seed=SEED, cases=CASES):
     rng = np.random.default_rng(seed)
-    for batch, n in cases:
-        z = rng.standard_normal((batch, n)) * 3
+    for batch, n, scale in cases:
+        z = rng.standard_normal((batch, n)) * scale
         gain, shift = rng.standard_normal(n), rng.standard_normal(n)
         dh = rng.standard_normal((batch, n))
         _, z_hat, inv_std = forward(z, gain, shift)
         loss = lambda: float(np.sum(dh * forward(z, gain, shift)[0]))  # noqa: E731
-        dz, dgain, dshift = layer_norm_backward(dh, z_hat, inv_std, gain)
-        assert_close_fd(dz, numeric_gradient(loss, z), "dz")
-        assert_close_fd(dgain, numeric_gradient(loss, gain), "dgain")
+        dz, dgain, dshift = call_keeping_inputs(layer_norm_backward, (dh, z_hat, inv_std, gain),
+                                                "dh z_hat inv_std gain")
+        assert_close_fd(dz, numeric_gradient(loss, z), "dz" + rows(scale))
+        assert_close_fd(dgain, numeric_gradient(loss, gain), "dgain" + rows(scale))
         assert_close_fd(dshift, numeric_gradient(loss, shift), "dshift")

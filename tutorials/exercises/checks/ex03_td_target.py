@@ -1,8 +1,9 @@
-"""The check of ex03: the DQN target computed sample by sample."""
+"""The check of ex03: the DQN target computed sample by sample, and the inputs left as they
+were (a replay batch is not the target's to change)."""
 
 import numpy as np
 
-from checking import assert_close
+from checking import assert_close, call_keeping_inputs
 
 NAME = "TD target"
 FUNCTIONS = ("td_target",)
@@ -36,6 +37,27 @@ def check_batches(seed=SEED, cases=CASES):
     return batches
 
 
+def label(y, expected, args):
+    """"y", and the samples where it differs when they are just those of one kind: the
+    terminal ones, or the others whose π⁻ action is not the argmax of Q⁻."""
+    _, terminated, _, q_next, logits_next = args
+    if np.shape(y) != expected.shape:
+        return "y"
+    off = ~np.isclose(y, expected, rtol=1e-9, atol=1e-12)
+    kinds = {"the terminal samples, where T = 1 and y = r": terminated == 1,
+             "the samples whose argmax π⁻ is not argmax Q⁻: Q⁻ is read at argmax π⁻":
+                 (terminated == 0) & (logits_next.argmax(axis=1) != q_next.argmax(axis=1))}
+    return next((f"y (only at {kind})" for kind, rows in kinds.items()
+                 if off.any() and np.array_equal(off, rows)), "y")
+
+
+def compare_batch(td_target, args):
+    y = call_keeping_inputs(td_target, args, "rewards terminated gamma q_next_target "
+                                             "logits_next_target")
+    expected = reference(*args)
+    assert_close(y, expected, label(y, expected, args))
+
+
 def compare(td_target, seed=SEED, cases=CASES):
     for args in check_batches(seed, cases):
-        assert_close(td_target(*args), reference(*args), "y")
+        compare_batch(td_target, args)

@@ -1,24 +1,69 @@
-"""The check of ex04: the soft update against its formula, and in place."""
+"""The check of ex04: the soft update against its formula, in place, the arrays paired by
+key: the keys in a network's order (not sorted), online's in target's order and in
+another, target's matrices not contiguous (so that writing into a ravel() or reshape() of
+one writes into a copy)."""
 
 import numpy as np
 
-from checking import assert_close
+from checking import assert_close, call_keeping_inputs
 
 NAME = "soft target update"
 FUNCTIONS = ("soft_update",)
 SEED = 3
 CASES = (0.001, 0.5, 1.0)                       # τ
-SHAPES = {"W0": (3, 4), "b0": (4,)}
+SHAPES = {"W0": (3, 4), "b0": (4,), "W1": (4, 2), "b1": (2,)}   # a network's key order
+
+
+def not_contiguous(a):
+    """``a`` held column by column, as the transpose of a row-by-row array."""
+    return np.ascontiguousarray(a.T).T
+
+
+def networks(rng, shapes, online_keys):
+    """(target, online): target's keys in the order of ``shapes``, online's in ``online_keys``."""
+    target = {k: rng.standard_normal(shape) for k, shape in shapes.items()}
+    target = {k: not_contiguous(v) if v.ndim == 2 else v for k, v in target.items()}
+    return target, {k: rng.standard_normal(shapes[k]) for k in online_keys}
+
+
+def updated(soft_update, target, online, tau):
+    """The answer run on (target, online, τ); a broadcast error in it means that arrays of
+    two keys were combined."""
+    try:
+        call_keeping_inputs(soft_update, (target, online, tau), "target online tau",
+                            changes=("target",))
+    except ValueError as err:
+        if "broadcast" not in str(err):
+            raise
+        raise AssertionError(f"arrays of different shapes were combined ({str(err).strip()}): "
+                             "pair target[k] with online[k] by key, not by position") from None
+
+
+def assert_every_array_moved(target, before):
+    """FAIL naming the arrays of target left as they were; if those are just the ones that
+    are not contiguous, why."""
+    still = [k for k in target if np.array_equal(target[k], before[k])]
+    if still and len(still) < len(target) and \
+            not any(target[k].flags.c_contiguous for k in still):
+        raise AssertionError(f"target {still} did not change, the other arrays did: these are "
+                             "not contiguous (transposed), and ravel() or reshape() of such an "
+                             "array is a copy: write into target[k] itself")
+    assert not still, f"target {still} did not change"
 
 
 def compare(soft_update, seed=SEED, cases=CASES, shapes=SHAPES):
     rng = np.random.default_rng(seed)
     for tau in cases:
-        online = {k: rng.standard_normal(shape) for k, shape in shapes.items()}
-        target = {k: rng.standard_normal(v.shape) for k, v in online.items()}
-        mine = {k: v.copy() for k, v in target.items()}
-        arrays = dict(mine)
-        soft_update(mine, online, tau)
-        for k in online:
-            assert mine[k] is arrays[k], "update the arrays in place"
-            assert_close(mine[k], tau * online[k] + (1 - tau) * target[k], k)
+        for online_keys in (list(shapes), list(shapes)[::-1]):
+            target, online = networks(rng, shapes, online_keys)
+            before, arrays = {k: v.copy() for k, v in target.items()}, dict(target)
+            updated(soft_update, target, online, tau)
+            for k in shapes:
+                assert target[k] is arrays[k], "update the arrays in place"
+            if tau > 0:
+                assert_every_array_moved(target, before)
+            order = "" if online_keys == list(target) else \
+                ", online's keys in another order than target's: pair the arrays by key"
+            for k in shapes:
+                assert_close(target[k], tau * online[k] + (1 - tau) * before[k],
+                             f"target[{k!r}] (τ = {tau}{order})")

@@ -1,9 +1,11 @@
 """The check of ex05: the loss against its definition, the gradients against central
-finite differences of it."""
+finite differences of it, and backpropagated as the task asks (the check counts the
+answer's calls of critic.backward and actor.backward)."""
 
 import numpy as np
 
-from checking import assert_close, assert_close_fd, numeric_gradient
+from checking import (assert_close, assert_close_fd, call_keeping_inputs, numeric_gradient,
+                      off_by_a_factor)
 
 NAME = "actor gradient through the critic"
 FUNCTIONS = ("actor_gradient",)
@@ -11,20 +13,53 @@ SEED = 4
 CASES = ((2, 4), (3, 1))                        # (n_obs, n_act)
 
 
-def compare(actor_gradient, seed=SEED, cases=CASES):
+def count_backward(network, calls: dict, name: str):
+    """``network``, its backward passes counted in ``calls[name]``."""
+    backward = network.backward
+
+    def counted(*args, **kwargs):
+        calls[name] += 1
+        return backward(*args, **kwargs)
+    network.backward = counted
+    return network
+
+
+def networks(rng, n_obs, n_act, calls):
+    """(actor, critic, their parameters), the backward passes counted in ``calls``."""
     from mini_drlcma.mlp import MLP   # the networks (not the answer); no package: one FAIL line
 
+    actor = count_backward(MLP([n_obs, 8, n_act], "tanh", True, "tanh"), calls, "actor")
+    critic = count_backward(MLP([n_obs + n_act, 8, 1], "tanh", True, "identity"), calls,
+                            "critic")
+    return actor, critic, actor.init(rng), critic.init(rng)
+
+
+def known_factors(batch, n_act) -> dict:
+    """The factors that typical mistakes put on the loss or a gradient: what each means."""
+    return {-1: "the sign, loss = −mean Q", batch: "the batch's sum, not its mean",
+            -batch: "the sign, and the batch's sum for its mean",
+            1 / n_act: "a mean over the action's components too"}
+
+
+def compare(actor_gradient, seed=SEED, cases=CASES):
     rng = np.random.default_rng(seed)
     for n_obs, n_act in cases:
-        actor = MLP([n_obs, 8, n_act], "tanh", True, "tanh")
-        critic = MLP([n_obs + n_act, 8, 1], "tanh", True, "identity")
-        ap, cp = actor.init(rng), critic.init(rng)
+        calls = {"critic": 0, "actor": 0}
+        actor, critic, ap, cp = networks(rng, n_obs, n_act, calls)
         obs = rng.standard_normal((10, n_obs))
 
         def loss():  # −mean Q(o, π(o)), by two forward passes
             a = actor.forward(ap, obs)[0]
             return -float(critic.forward(cp, np.hstack([obs, a]))[0].mean())
-        mine, grads = actor_gradient(actor, critic, ap, cp, obs)
-        assert_close(mine, loss(), "loss")
+        mine, grads = call_keeping_inputs(actor_gradient, (actor, critic, ap, cp, obs),
+                                          "actor critic actor_params critic_params obs",
+                                          changes=("actor", "critic"))
+        assert calls["critic"] and calls["actor"], (
+            f"the gradients were not backpropagated (critic.backward called {calls['critic']} "
+            f"times, actor.backward {calls['actor']}): the task asks for ∂Q/∂a from "
+            "critic.backward, carried through the actor by actor.backward")
+        known = known_factors(len(obs), n_act)
+        assert_close(mine, loss(), "loss" + off_by_a_factor(mine, loss(), known))
         for k in ap:
-            assert_close_fd(grads[k], numeric_gradient(loss, ap[k]), k)
+            numeric = numeric_gradient(loss, ap[k])
+            assert_close_fd(grads[k], numeric, k + off_by_a_factor(grads[k], numeric, known))

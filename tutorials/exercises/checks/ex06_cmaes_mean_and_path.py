@@ -1,11 +1,11 @@
-"""The check of ex06: [H16] eqs. 41–43 written out term by term."""
+"""The check of ex06: [H16] eqs. 41–43 written out term by term, the inputs left as they were."""
 
 import math
 from types import SimpleNamespace
 
 import numpy as np
 
-from checking import assert_close
+from checking import assert_close, call_keeping_inputs
 
 NAME = "CMA-ES mean and evolution path"
 FUNCTIONS = ("mean_and_path",)
@@ -24,15 +24,27 @@ def strategy(lam, n, c_m):
 
 
 def reference(mean, sigma, p_sigma, Y_sorted, s, B, D):
-    """The three equations, term by term."""
+    """The three equations, term by term: the new mean and the new path, each as (what it
+    keeps of the old one, what it adds)."""
     y_w = np.zeros(len(mean))
     for i in range(s.mu):                                       # [H16 eq. 41]
         y_w += s.weights[i] * Y_sorted[i]
-    new_mean = mean + s.c_m * sigma * y_w                       # [H16 eq. 42]
+    mean_step = s.c_m * sigma * y_w                             # [H16 eq. 42]
     C_inv_half = B @ np.diag(1 / D) @ B.T
-    new_path = ((1 - s.c_sigma) * p_sigma
-                + math.sqrt(s.c_sigma * (2 - s.c_sigma) * s.mu_eff) * (C_inv_half @ y_w))  # eq. 43
-    return new_mean, new_path
+    path_step = math.sqrt(s.c_sigma * (2 - s.c_sigma) * s.mu_eff) * (C_inv_half @ y_w)  # eq. 43
+    return (mean, mean_step), ((1 - s.c_sigma) * p_sigma, path_step)
+
+
+def what_differs(mine, kept, added, name) -> str:
+    """What the FAIL line says of ``mine`` against ``kept + added``: the added term off by a
+    factor, or pointing elsewhere."""
+    if np.shape(mine) != np.shape(added):
+        return ""
+    mine_added = np.asarray(mine, dtype=float) - kept
+    factor = float(np.vdot(mine_added, added) / np.vdot(added, added))
+    if np.allclose(mine_added, factor * added, rtol=1e-9, atol=1e-12):
+        return f"; its added term is {factor:.4g} × {name}"
+    return f"; its added term is not along {name}"
 
 
 def compare(mean_and_path, seed=SEED, cases=CASES):
@@ -44,7 +56,14 @@ def compare(mean_and_path, seed=SEED, cases=CASES):
         mean, p_sigma = rng.standard_normal(n), rng.standard_normal(n)
         Y_sorted = rng.standard_normal((lam, n))
         args = (mean, 0.7, p_sigma, Y_sorted, s, B, D)
-        new_mean, new_path = mean_and_path(*args)
-        expected_mean, expected_path = reference(*args)
-        assert_close(new_mean, expected_mean, f"mean (n = {n}, c_m = {c_m})")
-        assert_close(new_path, expected_path, f"p_sigma (n = {n}, c_m = {c_m})")
+        new_mean, new_path = call_keeping_inputs(mean_and_path, args,
+                                                 "mean sigma p_sigma Y_sorted s B D")
+        (old_mean, mean_step), (decayed, path_step) = reference(*args)
+        case = f"n = {n}, c_m = {c_m}"
+        assert_close(new_mean, old_mean + mean_step,
+                     f"mean ({case}{what_differs(new_mean, old_mean, mean_step, 'c_m σ ⟨y⟩_w')})")
+        if np.shape(new_path) == np.shape(p_sigma) and \
+                np.allclose(new_path, p_sigma + path_step, rtol=1e-9, atol=1e-12):
+            raise AssertionError(f"p_sigma ({case}): p_σ is not decayed by 1 − c_σ")
+        assert_close(new_path, decayed + path_step, f"p_sigma ({case}" + what_differs(
+            new_path, decayed, path_step, "sqrt(c_σ (2 − c_σ) μ_eff) C^-1/2 ⟨y⟩_w") + ")")

@@ -5,14 +5,15 @@ from types import SimpleNamespace
 
 import numpy as np
 
-from checking import assert_close
+from checking import assert_close, call_keeping_inputs
 
 NAME = "CSA step-size update"
 FUNCTIONS = ("csa_step_size",)
 SEED = 6
 CASES = (2, 5, 12)                              # n
-# short paths (σ shrinks), about E‖N(0, I)‖, long ones (σ grows), very long (capped)
-LENGTHS = (0.2, 1.0, 1.8, 12.0, 40.0)           # ‖p_σ‖ / E‖N(0, I)‖
+# short paths (σ shrinks), about E‖N(0, I)‖, long ones (σ grows), very long (capped), and
+# either side of the cap: the exponent is 1 at 1 + d_σ / c_σ = 4.25
+LENGTHS = (0.2, 1.0, 1.8, 12.0, 40.0, 4.0, 4.5)  # ‖p_σ‖ / E‖N(0, I)‖
 
 
 def reference(sigma, p_sigma, s):
@@ -20,6 +21,13 @@ def reference(sigma, p_sigma, s):
     length = math.sqrt(sum(p * p for p in p_sigma))
     exponent = (s.c_sigma / s.d_sigma) * (length / s.chi_n - 1)
     return sigma * math.exp(exponent if exponent < 1 else 1.0)
+
+
+def exponent(length, s) -> str:
+    """The FAIL line's words for the exponent of eq. 44 at this path length, and its cap."""
+    value = s.c_sigma / s.d_sigma * (length - 1)
+    return f"so the exponent {value:.4g} is capped at 1" if value > 1 else \
+        f"the exponent {value:.4g}, under the cap of 1"
 
 
 def compare(csa_step_size, seed=SEED, cases=CASES, lengths=LENGTHS):
@@ -31,5 +39,6 @@ def compare(csa_step_size, seed=SEED, cases=CASES, lengths=LENGTHS):
             p_sigma = rng.standard_normal(n)
             p_sigma *= length * s.chi_n / np.linalg.norm(p_sigma)
             sigma = rng.uniform(0.1, 2.0)
-            assert_close(csa_step_size(sigma, p_sigma, s), reference(sigma, p_sigma, s),
-                         f"sigma (n = {n}, ‖p_σ‖ = {length} E‖N(0, I)‖)")
+            mine = call_keeping_inputs(csa_step_size, (sigma, p_sigma, s), "sigma p_sigma s")
+            assert_close(mine, reference(sigma, p_sigma, s),
+                         f"sigma (n = {n}, ‖p_σ‖ = {length} E‖N(0, I)‖, {exponent(length, s)})")

@@ -1,4 +1,5 @@
-"""The check of ex08: [dB20] eq. 2, one step, at d = δ and at random d."""
+"""The check of ex08: [dB20] eq. 2, one step, at d = δ (the tie), at the floats just above
+and just below δ, and at random d."""
 
 import numpy as np
 
@@ -7,13 +8,22 @@ from checking import assert_close
 NAME = "eq. 2 sigma rule"
 FUNCTIONS = ("adapt_sigma",)
 SEED = 8
-CASES = 20                                      # random (σ, δ, α), each at d = δ and another d
+CASES = 20                                      # random (σ, δ, α), each at δ, around it, elsewhere
+
+
+def distances(delta, rng):
+    """The distances to try with this δ, and what the FAIL line calls each."""
+    return ((delta, f"d = δ = {delta:.4f}, the tie: d ≤ δ multiplies σ by α"),
+            (np.nextafter(delta, np.inf), f"d just above δ = {delta:.4f}: d > δ divides σ by α"),
+            (np.nextafter(delta, 0.0), f"d just below δ = {delta:.4f}"),
+            (rng.uniform(0, 1), None))
 
 
 def compare(adapt_sigma, seed=SEED, cases=CASES):
     rng = np.random.default_rng(seed)
     for _ in range(cases):
         sigma, delta, alpha = rng.uniform(0.01, 1), rng.uniform(0.05, 0.5), rng.uniform(1.001, 1.2)
-        for d in (delta, rng.uniform(0, 1)):
+        for d, where in distances(delta, rng):
             expected = sigma * alpha if d <= delta else sigma / alpha   # [dB20] eq. 2
-            assert_close(adapt_sigma(sigma, d, delta, alpha), expected, f"sigma after d = {d:.3f}")
+            where = where or f"d = {d:.3f}, δ = {delta:.3f}"
+            assert_close(adapt_sigma(sigma, d, delta, alpha), expected, f"sigma ({where})")

@@ -1,14 +1,32 @@
-"""The check of ex09: the flat layout written out, and copies both ways."""
+"""The check of ex09: the flat layout written out, copies both ways, the inputs left as
+they were (the head's template θ_a* and CMA-ES's vector are not the functions' to change)."""
 
 import numpy as np
 
-from checking import assert_close
+from checking import assert_close, call_keeping_inputs
 
 NAME = "flatten and unflatten the head"
 FUNCTIONS = ("flatten_head", "unflatten_head")
 SEED = 9
 CASES = ({"W0": (2, 3), "b0": (3,), "gain0": (3,), "W1": (3, 4), "b1": (4,)},
          {"W0": (3, 5), "b0": (5,)})            # the heads' shapes, in their key order
+
+
+def layout_note(flat, params) -> str:
+    """What the FAIL line adds when the flat vector is of another dtype than the head's, or
+    holds another layout the check can name."""
+    dtype = getattr(flat, "dtype", np.float64)
+    if dtype != np.float64:
+        return f" ({dtype}: the head's arrays are float64)"
+    others = {"the keys sorted, not in the dict's order":
+                  [params[k].ravel() for k in sorted(params)],
+              "each array column by column, not row by row":
+                  [v.ravel(order="F") for v in params.values()]}
+    for what, pieces in others.items():
+        other = np.concatenate(pieces)
+        if np.shape(flat) == other.shape and np.allclose(flat, other, rtol=1e-9, atol=1e-12):
+            return f" ({what})"
+    return ""
 
 
 def compare(flatten_head, unflatten_head, seed=SEED, cases=CASES):
@@ -19,15 +37,15 @@ def compare(flatten_head, unflatten_head, seed=SEED, cases=CASES):
         for k in shapes:  # key order, each array row by row
             pieces[k] = (len(expected), len(expected) + params[k].size)
             expected.extend(params[k].ravel().tolist())
-        flat = flatten_head(params)
-        assert_close(flat, np.array(expected), "flat vector")
+        flat = call_keeping_inputs(flatten_head, (params,), "params")
+        assert_close(flat, np.array(expected), "flat vector" + layout_note(flat, params))
         flat[:] = 0.0   # the flat vector is CMA-ES's to change: the network must not change
         for k in shapes:
             assert_close(params[k].ravel(), np.array(expected[slice(*pieces[k])]),
                          f"params[{k!r}] after writing into flatten's vector (copy it)")
         vec = rng.standard_normal(len(expected))
         kept = vec.copy()
-        mine = unflatten_head(vec, params)
+        mine = call_keeping_inputs(unflatten_head, (vec, params), "vec like")
         assert list(mine) == list(shapes), "same keys, same order"
         vec += 1.0      # CMA-ES moves its vector in place: the head must not move with it
         for k, shape in shapes.items():
