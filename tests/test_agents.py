@@ -307,3 +307,28 @@ def test_dqn_theta_star_is_the_perturbed_head_and_the_end_encoder():
     assert not np.array_equal(agent.params["enc"].vector, enc_before)
     for k, v in agent.params["enc"].views.items():
         np.testing.assert_array_equal(best.encoder_params[k], v)
+
+
+@pytest.mark.parametrize("pixels", [False, True])
+def test_dqn_acts_with_the_perturbed_head(pixels):
+    # eq. 1's noise chooses the actions: with no update and no ε floor, every action of the
+    # episode is argmax π̃ for θ_ā = θ_a + σ ξ, the episode's one draw, rebuilt here from a
+    # copy of the agent's generator; σ = 1 makes the unperturbed head choose otherwise often
+    kw = dict(warmup_steps=0, sigma_init=1.0, epsilon_floor=0.0, train_every=10**6,
+              dtype="float64")
+    env, rng = magman(continuous=False), np.random.default_rng(0)
+    if pixels:
+        from mini_drlcma.variants.pixels import PixelDQN, PixelDQNConfig
+        agent = PixelDQN(env, PixelDQNConfig(**kw, epsilon_decay_steps=0), rng)
+    else:
+        agent = DQN(env, DQNConfig(**kw), rng)
+    draws = np.random.default_rng()
+    draws.bit_generator.state = agent.rng.bit_generator.state
+    noisy = perturb(agent.params["pi"].views, 1.0, draws)
+    agent.run_episode(seed=0)
+    obs, actions = agent.buffer.obs[:100], agent.buffer.actions[:100]
+    feat = agent.encoder.forward(agent.params["enc"].views, obs)[0]
+    perturbed = np.argmax(agent.pi_head.forward(noisy, feat)[0], axis=1)
+    clean = np.argmax(agent.pi_head.forward(agent.params["pi"].views, feat)[0], axis=1)
+    np.testing.assert_array_equal(actions, perturbed)
+    assert np.mean(clean != perturbed) > 0.2
