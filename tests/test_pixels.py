@@ -1,6 +1,7 @@
 """The pixel pieces: the conv encoder, centered RMSprop, DQN on images, the distilled
 head, and MinAtar (only the last tests need it installed; the rest use Catch)."""
 
+import copy
 import dataclasses
 
 import gymnasium as gym
@@ -16,6 +17,7 @@ from mini_drlcma.evaluate import evaluate
 from mini_drlcma.variants.pixels import (MINATAR, PixelConfig, PixelDQN, PixelDQNConfig, PixelTrial,
                                 PlainDQN, RMSprop)
 from mini_drlcma.study.results import load_policy, save_policy
+from mini_drlcma.mlp import MLP
 from mini_drlcma.policy import Policy
 from mini_drlcma.study.runtime import run_trial, save_checkpoint
 from mini_drlcma.finetune import TEST_STREAM, integer_seed
@@ -147,6 +149,22 @@ def test_epsilon_decays_linearly_after_warmup():
         assert agent.random_action_probability() == pytest.approx(eps)
 
 
+def test_the_falling_epsilon_reaches_the_pixel_dqns_actions():
+    # just after the warm-up ε is epsilon_start: 1 makes every action uniform (about a third
+    # of them the greedy one, of 3), 0 none; σ ≈ 0 and no update: greedy is θ_a's argmax
+    def share_greedy(epsilon_start):
+        cfg = dataclasses.replace(CATCH_DQN, warmup_steps=0, epsilon_start=epsilon_start,
+                                  epsilon_floor=0.0, epsilon_decay_steps=10**6,
+                                  sigma_init=1e-9, train_every=10**6)
+        agent = PixelDQN(gym.make(CATCH_ID), cfg, np.random.default_rng(0))
+        for seed in range(10):
+            agent.run_episode(seed)
+        steps, policy = agent.history.steps, agent.policy()
+        greedy = [policy.act(o) for o in agent.buffer.obs[:steps]]
+        return np.mean(agent.buffer.actions[:steps] == greedy)
+    assert share_greedy(0.0) == 1.0 and share_greedy(1.0) < 0.6
+
+
 def test_minatar_preset_is_the_minatar_papers_dqn():
     assert (MINATAR.buffer_size, MINATAR.batch_size, MINATAR.target_every,
             MINATAR.warmup_steps, MINATAR.train_every) == (100_000, 32, 1000, 5000, 1)
@@ -196,6 +214,54 @@ def test_distilled_head_agrees_with_the_original_and_leaves_it_alone(trained_cat
     # the greedy actions of the new policy on fresh observations are mostly the old ones
     same = np.mean([new.act(o) == policy.act(o) for o in agent.buffer.obs[2000:2500]])
     assert same >= 0.95
+
+
+def test_the_held_out_observations_only_measure_the_distilled_head():
+    # a random conv policy on random Catch-shaped frames, 50 of them: the last 5 (HELD_OUT)
+    # are held out. Other frames in their place must leave the trained head bit for bit as
+    # it was and change only the agreement and KL measured on them; another first frame
+    # (a training one) changes the head
+    rng = np.random.default_rng(0)
+    encoder = ConvNet((SIZE, SIZE, 2), channels=4, kernel=3, dense=())
+    head = MLP([encoder.out_size, 3], out_activation="identity")
+    policy = Policy(encoder, encoder.init(rng), head, head.init(rng))
+    frames = rng.random((50, SIZE, SIZE, 2)) < 0.3
+
+    def distilled(changed):
+        obs = frames.copy()
+        obs[changed] = ~obs[changed]
+        result = distill_head(policy, obs, hidden=4, steps=3, lr=1e-2,
+                              rng=np.random.default_rng(1))
+        trained = np.concatenate([result.policy.head_vector(),
+                                  *[v.ravel() for v in result.policy.encoder_params.values()]])
+        return trained, result.agreement, result.loss
+    trained, agreement, loss = distilled(slice(0, 0))
+    other_held_out = distilled(slice(45, 50))
+    np.testing.assert_array_equal(other_held_out[0], trained)
+    assert other_held_out[2] != loss and np.isfinite(loss) and 0 <= agreement <= 1
+    assert not np.array_equal(distilled(slice(0, 1))[0], trained)
+
+
+def test_the_head_is_distilled_on_a_sample_of_the_whole_replay_buffer():
+    # 200 DQN steps on Catch (no update: learning is not the point), then 50 of the 200
+    # replay observations drawn without replacement from the trial's generator (not the 50
+    # oldest), the rest of the distillation from the same generator: rebuilt here from a
+    # copy of it (no CMA-ES budget: the switch ends after the distillation)
+    dqn = dataclasses.replace(CATCH_DQN, max_steps=200, warmup_steps=20, train_every=10**6)
+    cfg = PixelConfig(env_id=CATCH_ID, algo="dqn", dqn=dqn, episodes=10**6, switch_episode=10**6,
+                      cmaes_episodes=0, distill_hidden=4, distill_steps=3, distill_obs=50,
+                      test_episodes=1)
+    t = PixelTrial(cfg, seed=0)
+    agent = t.make_agent()
+    t.drl_phase(agent)
+    rng = copy.deepcopy(t.rng)
+    idx = rng.choice(len(agent.buffer), 50, replace=False)
+    assert len(agent.buffer) == 200 and idx.max() >= 50
+    expected = distill_head(agent.history.best_policy, agent.buffer.obs[idx], 4, 3,
+                            cfg.distill_lr, rng)
+    t.switch(agent)
+    assert t.result.distill_agreement == expected.agreement
+    np.testing.assert_array_equal(t.policy.head_vector(), expected.policy.head_vector())
 
 
 def test_a_policy_with_a_conv_encoder_saves_and_loads(trained_catch_agent, tmp_path):
