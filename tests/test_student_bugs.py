@@ -75,9 +75,14 @@ def test_ddpg_theta_star_is_the_episode_perturbation():
     cfg = DDPGConfig(hidden=(8, 8), warmup_steps=0, batch_size=200,   # > 100 steps: no update
                      sigma_init=1e-3, dtype="float64")
     agent = DDPG(magman(), cfg, np.random.default_rng(0))
+    agent.adaptive_sigma.sigma = 1e-2               # σ as eq. 2 left it, not sigma_init
     agent.run_episode(seed=0)                       # no update: the actor does not move
     step = agent.history.best_policy.head_vector() - agent.policy().head_vector()
-    assert 0.8e-3 < np.sqrt(np.mean(step ** 2)) < 1.2e-3   # θ_ā = θ_a + σ ξ, σ = 1e-3
+    assert 0.8e-2 < np.sqrt(np.mean(step ** 2)) < 1.2e-2   # θ_ā = θ_a + σ ξ, σ = 1e-2
+    # eq. 2's d: the RMS action change of a perturbation with that σ, on replay observations
+    obs = agent.buffer.obs[:100]
+    expected = rms_action_change(agent.policy(), obs, 1e-2, np.random.default_rng(1))
+    assert 0.5 < agent.history.distances[-1] / expected < 2
 
 
 # --- DQN ----------------------------------------------------------------------------
@@ -86,11 +91,12 @@ def test_dqn_noise_goes_to_the_policy_head_and_theta_star_keeps_it():
     cfg = DQNConfig(hidden=(8, 8), warmup_steps=0, train_every=10**6, sigma_init=1e-3,
                     epsilon_floor=0.0, dtype="float64")
     agent = DQN(magman(continuous=False), cfg, np.random.default_rng(0))
+    agent.adaptive_sigma.sigma = 1e-2               # σ as eq. 2 left it, not sigma_init
     agent.run_episode(seed=0)
     best = agent.history.best_policy.head_vector()
     pi, q = agent.params["pi"].vector, agent.params["q"].vector
     step = np.sqrt(np.mean((best - pi) ** 2))
-    assert 0.8e-3 < step < 1.2e-3                   # θ* = the perturbed policy head θ_ā …
+    assert 0.8e-2 < step < 1.2e-2                   # θ* = the perturbed policy head θ_ā …
     assert np.sqrt(np.mean((best - q) ** 2)) > 0.02  # … not the (perturbed) Q head
 
 
