@@ -1,9 +1,12 @@
 """The two-phase pipeline and the command line, on tiny budgets."""
 
+import copy
 import csv
+import dataclasses
 import json
 from concurrent.futures import ProcessPoolExecutor, ThreadPoolExecutor
 
+import gymnasium as gym
 import numpy as np
 import pytest
 
@@ -12,10 +15,13 @@ from mini_drlcma.__main__ import main
 from mini_drlcma.ddpg import DDPGConfig
 from mini_drlcma.dqn import DQNConfig
 from mini_drlcma.config import FinetuneConfig
-from mini_drlcma.finetune import Trial, fitness
+from mini_drlcma.evaluate import rollout
+from mini_drlcma.finetune import Trial, fitness, rollout_seeds, run_method
+from mini_drlcma.param_noise import calibrate_sigma
 from mini_drlcma.policy import Policy
 from mini_drlcma.study.runtime import (config_from_json, config_to_json, load_checkpoint, lockstep_score,
                                       run_trial, save_checkpoint)
+from mini_drlcma.variants.additions import AdditionsConfig, AdditionsTrial
 from trial_steps import run_to_switch
 
 SMALL_DDPG = DDPGConfig(hidden=(8, 8), warmup_steps=100, batch_size=16)
@@ -49,6 +55,114 @@ def test_encoder_is_frozen_and_best_is_tracked():
     cmaes_returns = np.array(t.result.returns[3:]).reshape(3, 5)
     assert t.result.best_return >= cmaes_returns.mean(axis=1).max()
     assert t.es.best_f == pytest.approx(-cmaes_returns.max())  # K = 1: fitness = −return
+
+
+# --- what reaches where: the candidates, the env seeds, σ₀'s inputs ----------------------
+
+# 20-step Magman episodes (deterministic), two warm-up episodes, float64; a small ε₀ and
+# 32 observations keep σ₀'s loop short
+TINY_DDPG = dataclasses.replace(SMALL_DDPG, warmup_steps=40, dtype="float64")
+TINY = dict(env_kwargs=(("max_seconds", 0.4),), test_episodes=1, exploration=0.05,
+            calibration_obs=32, ddpg=TINY_DDPG)
+
+
+def told_in_one_generation(trial, score=None):
+    """Run one generation of ``trial``; returns (X, f, generation): the population and
+    the fitness values its search distribution was told, and the generation's number."""
+    es, told = trial.es, {}
+    tell = es.tell
+
+    def record(X, f):
+        told.update(X=np.array(X, np.float64), f=np.array(f, np.float64))
+        tell(X, f)
+    es.tell, generation = record, trial.generation
+    trial.run_generation(score)
+    del es.tell
+    return told["X"], told["f"], generation
+
+
+def replayed_fitness(trial, X, generation):
+    """−(mean return) of each candidate of X over its K episodes, each played again here with
+    ``policy.with_head(x).act`` on the env seed the generation gave it."""
+    k = trial.cfg.rollouts
+    seeds = rollout_seeds(trial.seed, generation, len(X) * k).reshape(len(X), k)
+    return np.array([fitness([rollout(trial.env, trial.policy.with_head(x).act, int(s))
+                              for s in row]) for x, row in zip(X, seeds)])
+
+
+def check_told_is_played(trial, score=None, generations=2) -> list:
+    """Each generation: CMA-ES's fitness of a candidate is its own episodes' return, and the
+    best policy so far replays the best return (Magman is deterministic). Returns the row of
+    each generation's best candidate."""
+    best_rows = []
+    for _ in range(generations):
+        X, f, generation = told_in_one_generation(trial, score)
+        np.testing.assert_allclose(f, replayed_fitness(trial, X, generation), rtol=0, atol=1e-9)
+        assert rollout(trial.env, trial.result.best_policy.act) == \
+            pytest.approx(trial.result.best_return, abs=1e-9)
+        best_rows.append(int(np.argmin(f)))
+    return best_rows
+
+
+@pytest.mark.parametrize("how", ["one by one", "lockstep", "additions"])
+def test_cmaes_is_told_the_returns_its_candidates_played(how):
+    # K = 2; the one DRL episode is warm-up (no θ*), so the candidates make the best policy:
+    # each generation a better one, neither time the first of its generation
+    kw = dict(episodes=1 + 2 * 4 * 2, switch_episode=1, popsize=4, rollouts=2, **TINY)
+    cfg = AdditionsConfig(**kw, sep=True) if how == "additions" else FinetuneConfig(**kw)
+    t = (AdditionsTrial if how == "additions" else Trial)(cfg, seed=1)
+    run_to_switch(t)
+    assert check_told_is_played(t, lockstep_score(t) if how == "lockstep" else None) == [2, 1]
+
+
+class SeedRecorder(gym.Wrapper):
+    """The env, with the seed of every reset kept in ``seeds``."""
+
+    def __init__(self, env):
+        super().__init__(env)
+        self.seeds = []
+
+    def reset(self, *, seed=None, options=None):
+        self.seeds.append(seed)
+        return self.env.reset(seed=seed, options=options)
+
+
+def test_every_episode_has_an_env_seed_of_its_own_and_the_test_episodes_are_held_out():
+    cfg = FinetuneConfig(env_id="CartPole-v1", algo="dqn", episodes=3 + 3 * 5, switch_episode=3,
+                         popsize=5, rollouts=1, test_episodes=4, dqn=SMALL_DQN)
+    t = Trial(cfg, seed=0)
+    t.env = SeedRecorder(t.env)
+    run_method(t)
+    seeds = t.env.seeds
+    assert len(seeds) == 3 + 15 + 4 and all(isinstance(s, int) for s in seeds)
+    training, test = seeds[:18], seeds[18:]
+    assert len(set(training)) == 18         # DRL episodes and every generation's rollouts
+    assert len(set(test)) == 4 and not set(test) & set(training)
+
+
+def test_each_kind_of_randomness_has_a_stream_of_its_own():
+    from mini_drlcma import finetune, learner
+    from mini_drlcma.variants import additions, shaped_exploration
+    numbers = [learner.AGENT_STREAM, learner.EPISODE_SEED_STREAM, finetune.CMAES_STREAM,
+               finetune.TEST_STREAM, finetune.ROLLOUT_STREAM, additions.RESCORE_STREAM,
+               shaped_exploration.SHAPING_STREAM]
+    assert len(set(numbers)) == len(numbers)
+
+
+@pytest.mark.parametrize("additions", [False, True])
+def test_sigma0_is_calibrated_on_theta_star_and_a_replay_sample_and_cmaes_starts_there(additions):
+    kw = dict(episodes=4 + 2 * 6, switch_episode=4, popsize=6, **TINY)
+    cfg = AdditionsConfig(**kw, sep=True) if additions else FinetuneConfig(**kw)
+    t = (AdditionsTrial if additions else Trial)(cfg, seed=0)
+    agent = t.make_agent()
+    t.drl_phase(agent)
+    theta_star, rng = agent.history.best_policy, copy.deepcopy(t.rng)
+    assert not np.array_equal(theta_star.head_vector(), agent.policy().head_vector())
+    observations = agent.buffer.sample(cfg.calibration_obs, rng).obs     # of the 80 stored
+    expected = calibrate_sigma(theta_star, observations, cfg.exploration, rng)
+    t.switch(agent)
+    assert t.result.sigma0 == expected
+    np.testing.assert_array_equal(t.es.mean, theta_star.head_vector())       # μ₀ = θ_a*
 
 
 @pytest.mark.slow
