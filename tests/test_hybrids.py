@@ -5,10 +5,12 @@ import numpy as np
 import pytest
 
 from mini_drlcma.ddpg import DDPGConfig
+from mini_drlcma.mlp import unflatten
 from mini_drlcma.study.runtime import VARIANTS, config_from_json, config_to_json, run_trial
 from mini_drlcma.variants.cem_rl import CEM, CEMRLConfig, CEMRLTrial
 from mini_drlcma.variants.guided_cmaes import GuidedCMAES, GuidedConfig, GuidedTrial, subspace
 from mini_drlcma.variants.shaped_exploration import ShapedConfig, ShapedDDPG, ShapedTrial
+from test_finetune import check_told_is_played, replayed_fitness, told_in_one_generation
 from trial_steps import run_to_switch
 
 # 20-step episodes (0.4 s), an 8x8 actor, two warm-up episodes
@@ -69,6 +71,22 @@ def test_shaped_noise_has_the_covariance_sigma_squared_c_around_the_actor():
     error = np.abs(np.cov(noise.T) - expected).max()
     assert error < 0.05 * np.abs(expected).max()
     assert np.abs(es.sigma ** 2 * np.eye(n) - expected).max() > 10 * error  # N(0, σ² I) fails
+
+
+def test_each_perturbed_episode_plays_its_own_direction_of_the_generation():
+    import gymnasium as gym
+    cfg = DDPGConfig(hidden=(8, 8), warmup_steps=0, batch_size=1000, dtype="float64")
+    agent = ShapedDDPG(gym.make("mini_drlcma/Magman-v0"), cfg, np.random.default_rng(0),
+                       es_seed=1, popsize=4)
+    for seed in range(3):              # 3 of the generation's 4 episodes: none told yet
+        agent.run_episode(seed)        # and no update (batch 1000): the actor does not move
+    assert len(agent.pending) == 3
+    for k in range(3):                 # episode k: θ_a + σ y_k, its actions in the buffer
+        noisy = unflatten(agent.actor.vector + agent.noise[k], like=agent.actor.views)
+        steps = slice(100 * k, 100 * (k + 1))
+        np.testing.assert_allclose(agent.buffer.actions[steps],
+                                   agent.actor_net.predict(noisy, agent.buffer.obs[steps]),
+                                   rtol=0, atol=1e-12)
 
 
 # --- 2. DPG gradients guide CMA-ES ----------------------------------------------------
@@ -134,6 +152,34 @@ def test_cem_rl_steps_half_the_population_and_spends_the_budget():
     # generations 2..5: N/2 = 3 actors, 2 S / N = 40 DDPG updates each (S = 6 · 20)
     assert agent.history.updates == 4 * 3 * (2 * 6 * STEPS // 6)
     assert np.isfinite(t.result.test_mean)
+
+
+@pytest.mark.parametrize("name", ["guided-cmaes", "cem-rl"])
+def test_the_population_told_is_the_population_played(name):
+    if name == "guided-cmaes":         # a short σ₀ loop: ε₀ 0.05 on 32 observations
+        t = GuidedTrial(guided_cfg(episodes=3 + 2 * 4, switch_episode=3, exploration=0.05,
+                                   calibration_obs=32), seed=0)
+    else:
+        t = CEMRLTrial(cem_cfg(), seed=0)
+    run_to_switch(t)
+    check_told_is_played(t)
+
+
+def test_cem_rl_plays_and_tells_the_gradient_stepped_actors():
+    t = CEMRLTrial(cem_cfg(), seed=0)
+    run_to_switch(t)
+    t.run_generation()                 # the first generation: no steps (an empty buffer)
+    ask, asked = t.es.ask, []
+
+    def recorded_ask():
+        asked.append(ask())
+        return asked[-1].copy()
+    t.es.ask = recorded_ask
+    X, f, generation = told_in_one_generation(t)
+    half = t.es.popsize // 2
+    assert all(not np.allclose(X[i], asked[0][i]) for i in range(half))   # stepped …
+    np.testing.assert_array_equal(X[half:], asked[0][half:])               # … the rest as drawn
+    np.testing.assert_allclose(f, replayed_fitness(t, X, generation), rtol=0, atol=1e-9)
 
 
 # --- all three ------------------------------------------------------------------------
