@@ -101,12 +101,15 @@ def test_epsilon_floor_takes_random_actions():
     assert 30 <= far.sum() <= 70
 
 
-def small_trial(**kw):
+def small_config(**kw):
     ddpg = ReleasedCodeDDPGConfig(hidden=(16, 16), warmup_steps=40, dtype="float64")
     kw = {"episodes": 40, "switch_episode": 5, "env_kwargs": (("max_seconds", 0.4),),
           "test_episodes": 1, "ddpg": ddpg, **kw}
-    cfg = ReleasedCodeConfig(**kw)
-    trial = ReleasedCodeTrial(cfg, seed=3)
+    return ReleasedCodeConfig(**kw)
+
+
+def small_trial(**kw):
+    trial = ReleasedCodeTrial(small_config(**kw), seed=3)
     run_to_switch(trial)
     return trial
 
@@ -135,6 +138,19 @@ def test_buffer_topup_before_calibration():
     trial = small_trial(buffer_topup=300)
     assert trial.es is not None
     assert len(trial.result.returns) == 5      # the top-up is not part of the budget
+
+
+def test_the_buffer_top_up_plays_theta_star():
+    trial = ReleasedCodeTrial(small_config(buffer_topup=300, exploration=0.05, calibration_obs=32),
+                              seed=3)
+    agent = run_to_switch(trial)               # 5 DRL episodes of 20 steps, then the top-up
+    assert len(agent.buffer) == 300
+    obs, actions = agent.buffer.obs[100:300], agent.buffer.actions[100:300]
+    theta_star = agent.history.best_policy.head_params
+    np.testing.assert_allclose(actions, agent.actor_net.predict(theta_star, obs),
+                               rtol=0, atol=1e-12)
+    final = agent.actor_net.predict(agent.actor.views, obs)   # the last actor acts otherwise
+    assert np.abs(actions - final).max() > 1e-3
 
 
 @pytest.mark.slow
@@ -185,14 +201,35 @@ def test_keras_hidden_biases_are_drawn_within_the_fan_in_bound():
         np.testing.assert_array_equal(target.vector, params.vector)
 
 
+def recorded_samples(monkeypatch, buffer) -> list:
+    """The observations of every minibatch ``buffer`` samples from now on, in a list."""
+    batches, sample = [], buffer.sample
+
+    def recording(n, rng):
+        batch = sample(n, rng)
+        batches.append(batch.obs)
+        return batch
+    monkeypatch.setattr(buffer, "sample", recording)
+    return batches
+
+
+def all_fresh(batches) -> bool:
+    """Whether no two consecutive batches hold the same observations."""
+    return all(not np.array_equal(a, b) for a, b in zip(batches, batches[1:]))
+
+
 def test_distances_on_fresh_batches(monkeypatch):
     agent = filled_agent(ReleasedCodeDDPGConfig(distance_batches=4, **SMALL), [-1.0] * 200)
-    calls = []
-    sample = agent.buffer.sample
-    monkeypatch.setattr(agent.buffer, "sample", lambda n, rng: calls.append(n) or sample(n, rng))
+    batches = recorded_samples(monkeypatch, agent.buffer)
     d = agent.noise_distance()
-    assert calls == [agent.cfg.distance_batch] * 4 and np.isfinite(d)
-    trial = small_trial(calibration_batches=4, exploration=0.3)   # σ₀'s loop on fresh batches
+    assert [len(b) for b in batches] == [agent.cfg.distance_batch] * 4 and np.isfinite(d)
+    assert all_fresh(batches)
+    trial = ReleasedCodeTrial(small_config(calibration_batches=4, exploration=0.3), seed=3)
+    agent = trial.make_agent()
+    trial.drl_phase(agent)
+    batches = recorded_samples(monkeypatch, agent.buffer)
+    trial.switch(agent)                        # σ₀'s loop on fresh batches
+    assert len(batches) >= 8 and len(batches) % 4 == 0 and all_fresh(batches)
     obs = trial.policy.features(np.random.default_rng(2).uniform(-1, 1, (256, 2)))
     rng = np.random.default_rng(3)
     rms = np.mean([np.sqrt(np.mean((trial.policy.head_output(obs) - trial.policy.head_output(
