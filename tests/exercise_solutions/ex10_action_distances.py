@@ -12,7 +12,56 @@ def dqn_distance(logits, perturbed_logits):
     return float(np.mean(logits.argmax(axis=1) != perturbed_logits.argmax(axis=1)))
 
 
+def _dqn_shifted_in_place(logits, perturbed_logits):
+    """Each row's maximum subtracted in place "for stability": the caller's logits change."""
+    logits -= logits.max(axis=1, keepdims=True)
+    perturbed_logits -= perturbed_logits.max(axis=1, keepdims=True)
+    return dqn_distance(logits, perturbed_logits)
+
+
+def _ddpg_difference_in_place(actions, perturbed_actions):
+    actions -= perturbed_actions                                    # the caller's actions change
+    return float(np.sqrt(np.mean(actions ** 2)))
+
+
+def _last_of_equal_maxima(logits, perturbed_logits):
+    """The greedy action taken as the last index of the sorted row."""
+    last = np.argsort(logits, axis=1, kind="stable")[:, -1]
+    last_tilde = np.argsort(perturbed_logits, axis=1, kind="stable")[:, -1]
+    return float(np.mean(last != last_tilde))
+
+
+def _ddpg_frobenius(actions, perturbed_actions):
+    return float(np.linalg.norm(actions - perturbed_actions) / np.sqrt(actions.size))
+
+
+def _dqn_count(logits, perturbed_logits):
+    return np.count_nonzero(logits.argmax(axis=1) - perturbed_logits.argmax(axis=1)) / len(logits)
+
+
+def _ddpg_einsum(actions, perturbed_actions):
+    diff = actions - perturbed_actions
+    per_dim = np.einsum("bj,bj->j", diff, diff) / len(diff)          # mean over the batch
+    return float(np.sqrt(per_dim.sum() / diff.shape[1]))
+
+
+def _dqn_rows_of_softmax(logits, perturbed_logits):
+    changed = 0
+    for row, row_tilde in zip(logits, perturbed_logits):
+        p = np.exp(row - row.max())
+        p_tilde = np.exp(row_tilde - row_tilde.max())
+        changed += int(np.argmax(p / p.sum()) != np.argmax(p_tilde / p_tilde.sum()))
+    return changed / len(logits)
+
+
 SOLUTION = (ddpg_distance, dqn_distance)
+
+RIGHT = {
+    "DDPG: Frobenius norm over sqrt(B N); DQN: count_nonzero of the argmax difference":
+        (_ddpg_frobenius, _dqn_count),
+    "DDPG: einsum per dimension, then the mean over dims; DQN: row loop, argmax of the softmax":
+        (_ddpg_einsum, _dqn_rows_of_softmax),
+}
 
 WRONG = {
     "DDPG: 1/N forgotten (mean over the batch of the squared norm)":
@@ -26,4 +75,10 @@ WRONG = {
     "DQN: the fraction that agrees": (ddpg_distance, lambda q, p: 1.0 - dqn_distance(q, p)),
     "DQN: a count, not a fraction":
         (ddpg_distance, lambda q, p: float(np.sum(q.argmax(axis=1) != p.argmax(axis=1)))),
+    "DQN: each row's max subtracted in place (the caller's logits change)":
+        (ddpg_distance, _dqn_shifted_in_place),
+    "DDPG: the difference taken in place in actions": (_ddpg_difference_in_place, dqn_distance),
+    "DQN: the last of equal maxima is the greedy action": (ddpg_distance, _last_of_equal_maxima),
+    "DDPG: np.std of the difference (its mean subtracted)":
+        (lambda a, b: float(np.std(a - b)), dqn_distance),
 }

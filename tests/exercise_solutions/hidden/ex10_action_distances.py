@@ -1,8 +1,9 @@
-"""Hidden cases of ex10 (grade.py --hidden): other batches, another seed."""
+"""Hidden cases of ex10 (grade.py --hidden): other batches, ties among 3 levels, another seed."""
 
 from checks.ex10_action_distances import compare as shipped
 
 
 def compare(ddpg_distance, dqn_distance):
     shipped(ddpg_distance, dqn_distance, seed=1009,
-            cases=(((5, 2), (3, 6), (20, 3)), ((8, 3), (30, 5), (4, 12))))
+            cases=(((5, 2), (3, 6), (20, 3)),
+                   ((8, 3, 0), (30, 5, 0), (4, 12, 0), (20, 4, 3), (12, 2, 2))))
