@@ -1,9 +1,17 @@
-"""Hidden cases of ex11 (grade.py --hidden): other targets, starts and caps, another seed."""
+"""Hidden cases of ex11 (grade.py --hidden): other targets, starts, caps and windows, σ starting
+where it settles, d = δ = 0, another seed."""
 
-from checks.ex11_calibrate_sigma0 import compare as shipped
+from checks.ex11_calibrate_sigma0 import blind_head, compare as shipped, tiny_head
 
 
 def compare(calibrate_sigma):
     shipped(calibrate_sigma, seed=1010,
-            cases=((0.15, 0.02, 1.04, 3000), (0.08, 0.4, 1.02, 3000), (4.0, 0.02, 1.02, 120),
-                   (0.25, 0.01, 1.25, 9), (1e-9, 0.8, 1.1, 30)))
+            cases=((tiny_head, 0.15, 0.02, 1.04, 3000, 10, 4),
+                   (tiny_head, 0.08, 0.4, 1.02, 3000, 10, 4),
+                   (tiny_head, 4.0, 0.02, 1.02, 120, 10, 4),
+                   (tiny_head, 0.25, 0.01, 1.25, 9, 10, 4),
+                   (tiny_head, 1e-9, 0.8, 1.1, 30, 10, 4),
+                   (tiny_head, 0.15, 0.12, 1.05, 3000, 10, 4),
+                   (tiny_head, 0.15, 0.02, 1.04, 3000, 8, 3),
+                   (tiny_head, 0.25, 0.3, 1.03, 3000, 12, 5),
+                   (blind_head, 0.0, 0.2, 1.05, 30, 10, 4)))

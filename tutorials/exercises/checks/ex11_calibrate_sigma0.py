@@ -1,5 +1,6 @@
-"""The check of ex11: the σ₀ loop written out, on a head where σ settles and on targets it
-cannot reach (the cap)."""
+"""The check of ex11: the σ₀ loop written out, on a head where σ settles (from far and from
+near its target, with other windows), on targets it cannot reach (the cap), and on a head
+whose actions ignore θ_a (every d = 0 = δ: d ≤ δ is an increase)."""
 
 import math
 
@@ -10,15 +11,27 @@ from checking import assert_close
 NAME = "σ₀ calibration loop"
 FUNCTIONS = ("calibrate_sigma",)
 SEED = 11
-# (δ, σ start, α, cap): settles from below, settles from above, cap (δ out of reach),
-# cap with a short budget and a large α, and δ so small σ only shrinks
-CASES = ((0.2, 0.01, 1.05, 3000), (0.1, 0.5, 1.01, 3000), (5.0, 0.01, 1.01, 150),
-         (0.3, 0.01, 1.2, 7), (1e-9, 1.0, 1.1, 40))
 
 
 def tiny_head(params, features):
     """h(s̄) = tanh(tanh(s̄ W0 + b0) W1 + b1): (B, d) → (B, N)."""
     return np.tanh(np.tanh(features @ params["W0"] + params["b0"]) @ params["W1"] + params["b1"])
+
+
+def blind_head(params, features):
+    """Actions that do not depend on θ_a: every distance is exactly 0."""
+    return np.tanh(features[:, :2])
+
+
+# (head, δ, σ start, α, cap, window, min_moves): settles from below, from above, cap (δ out
+# of reach), cap with a short budget and a large α, δ so small σ only shrinks, σ starting
+# where it settles (the window must fill before the stop test), other windows and
+# min_moves, d = δ = 0 exactly (σ only grows)
+CASES = ((tiny_head, 0.2, 0.01, 1.05, 3000, 10, 4), (tiny_head, 0.1, 0.5, 1.01, 3000, 10, 4),
+         (tiny_head, 5.0, 0.01, 1.01, 150, 10, 4), (tiny_head, 0.3, 0.01, 1.2, 7, 10, 4),
+         (tiny_head, 1e-9, 1.0, 1.1, 40, 10, 4), (tiny_head, 0.2, 0.13, 1.05, 3000, 10, 4),
+         (tiny_head, 0.2, 0.01, 1.05, 3000, 6, 2), (tiny_head, 0.1, 0.5, 1.02, 3000, 14, 6),
+         (blind_head, 0.0, 0.05, 1.1, 25, 10, 4))
 
 
 def reference(head, head_params, features, delta, rng, sigma, alpha, max_steps, window,
@@ -58,15 +71,21 @@ def compare(calibrate_sigma, seed=SEED, cases=CASES):
     d_in, hidden, n_act = 3, 5, 2
     params = {"W0": rng.standard_normal((d_in, hidden)), "b0": rng.standard_normal(hidden) * 0.1,
               "W1": rng.standard_normal((hidden, n_act)), "b1": rng.standard_normal(n_act) * 0.1}
+    kept = {k: v.copy() for k, v in params.items()}
     features = rng.standard_normal((16, d_in))
-    for delta, sigma, alpha, cap in cases:
+    for head, delta, sigma, alpha, cap, window, min_moves in cases:
         run_seed = int(rng.integers(1 << 30))
-        counted, calls = counting(tiny_head, 2 * cap + 1)
+        counted, calls = counting(head, 2 * cap + 1)
         mine = calibrate_sigma(counted, params, features, delta, np.random.default_rng(run_seed),
-                               sigma=sigma, alpha=alpha, max_steps=cap)
-        expected = reference(tiny_head, params, features, delta, np.random.default_rng(run_seed),
-                             sigma, alpha, cap, 10, 4)
-        what = f"(δ = {delta}, σ start {sigma}, α = {alpha}, cap {cap})"
+                               sigma=sigma, alpha=alpha, max_steps=cap, window=window,
+                               min_moves=min_moves)
+        what = (f"(δ = {delta}, σ start {sigma}, α = {alpha}, cap {cap}, window {window}, "
+                f"min_moves {min_moves}{', a head that ignores θ_a: d = δ' if delta == 0 else ''})")
+        for k, v in kept.items():
+            assert np.array_equal(params[k], v), \
+                f"head_params[{k!r}] changed in place {what}: perturb a copy, never θ_a itself"
+        expected = reference(head, kept, features, delta, np.random.default_rng(run_seed),
+                             sigma, alpha, cap, window, min_moves)
         assert len(mine) == 2, "return (sigma, steps)"
         assert mine[1] == expected[1], f"steps {what}: {mine[1]}, expected {expected[1]}"
         assert_close(mine[0], expected[0], f"sigma {what}")
