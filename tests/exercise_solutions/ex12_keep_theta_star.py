@@ -1,5 +1,8 @@
 """ex12: θ* by undiscounted return (strictly greater replaces), fitness = −mean return."""
 
+import copy
+import math
+
 import numpy as np
 
 
@@ -38,7 +41,52 @@ def _shallow_copy(best_return, best_params, rewards, theta_tilde):
     return (G, dict(theta_tilde)) if G > best_return else (best_return, best_params)
 
 
+def _sorted_keys(best_return, best_params, rewards, theta_tilde):
+    G = float(np.sum(rewards))
+    if G > best_return:
+        return G, {k: theta_tilde[k].copy() for k in sorted(theta_tilde)}
+    return best_return, best_params
+
+
+def _near_ties_kept(best_return, best_params, rewards, theta_tilde):
+    """A return within np.isclose of the best counted as a tie."""
+    G = float(np.sum(rewards))
+    if G > best_return and not np.isclose(G, best_return):
+        return G, {k: v.copy() for k, v in theta_tilde.items()}
+    return best_return, best_params
+
+
+def _fsum_deepcopy(best_return, best_params, rewards, theta_tilde):
+    G = math.fsum(rewards)
+    if not G > best_return:
+        return best_return, best_params
+    return G, copy.deepcopy(theta_tilde)
+
+
+def _mean_by_hand(returns):
+    return -sum(float(G) for G in returns) / len(returns)
+
+
+def _loop_copy(best_return, best_params, rewards, theta_tilde):
+    G = 0.0
+    for r in rewards:
+        G += r
+    if G <= best_return:
+        return best_return, best_params
+    kept = {}
+    for k, v in theta_tilde.items():
+        kept[k] = np.array(v, copy=True)
+    return float(G), kept
+
+
 SOLUTION = (keep_theta_star, cmaes_fitness)
+
+RIGHT = {
+    "math.fsum, copy.deepcopy, `not G > best`; the fitness summed by hand":
+        (_fsum_deepcopy, _mean_by_hand),
+    "the return summed in a loop, np.array copies; the fitness np.mean's negative":
+        (_loop_copy, lambda returns: np.negative(np.mean(returns))),
+}
 
 WRONG = {
     "discounted return (γ = 0.99)": (_discounted, cmaes_fitness),
@@ -49,4 +97,8 @@ WRONG = {
         (keep_theta_star, lambda returns: float(np.mean(returns))),
     "fitness −sum (K not divided out)": (keep_theta_star, lambda returns: -float(np.sum(returns))),
     "fitness −max of the K rollouts": (keep_theta_star, lambda returns: -float(np.max(returns))),
+    "θ* copied in sorted key order": (_sorted_keys, cmaes_fitness),
+    "a return within np.isclose of the best kept as a tie": (_near_ties_kept, cmaes_fitness),
+    "fitness a (1,) array, not a float":
+        (keep_theta_star, lambda returns: -np.mean(np.atleast_1d(returns), keepdims=True)),
 }

@@ -16,12 +16,14 @@ CASES = (1, 3, 8)                               # K, the rollouts a fitness aver
 def episodes(rng):
     """Rewards of a run of episodes, each with the index of the episode that holds θ*
     after it. Episode 2's early rewards beat episode 1 when discounted (γ = 0.99) but not
-    undiscounted; episode 3 ties the best (it must not replace it); episode 5 wins late."""
+    undiscounted; episode 3 ties the best (it must not replace it); episode 5 wins late;
+    episode 7 beats episode 6 by 1e-11 only (strictly greater: it replaces θ*)."""
     long_late = np.r_[np.zeros(199), 10.0]           # G = 10, discounted ≈ 1.35
     short_early = np.r_[9.0, np.zeros(9)]            # G = 9,  discounted = 9
     return [(rng.normal(-5, 1, 50), 0), (long_late, 1), (short_early, 1),
             (long_late[::-1].copy(), 1),             # G = 10 again: a tie, θ* stays episode 1
-            (rng.normal(-1, 0.1, 30), 1), (np.r_[np.full(99, 0.1), 1.5], 5)]
+            (rng.normal(-1, 0.1, 30), 1), (np.r_[np.full(99, 0.1), 1.5], 5),
+            (np.r_[12.0, np.zeros(4)], 6), (np.r_[np.zeros(4), 12.0 + 1e-11], 7)]
 
 
 def compare(keep_theta_star, cmaes_fitness, seed=SEED, cases=CASES):
@@ -29,7 +31,9 @@ def compare(keep_theta_star, cmaes_fitness, seed=SEED, cases=CASES):
     best_return, best_params, kept = -math.inf, None, []
     run = episodes(rng)
     returns = [sum(float(r) for r in rewards) for rewards, _ in run]   # G = Σ_t r_t
-    theta_tilde = {"W0": rng.standard_normal((3, 2)), "b0": rng.standard_normal(2)}
+    # a network's order, not sorted (sorted: W0, W1, b0, b1)
+    theta_tilde = {"W0": rng.standard_normal((3, 2)), "b0": rng.standard_normal(2),
+                   "W1": rng.standard_normal((2, 2)), "b1": rng.standard_normal(2)}
     for i, (rewards, holder) in enumerate(run):
         theta_tilde = {k: v + 0.1 * rng.standard_normal(v.shape) for k, v in theta_tilde.items()}
         kept.append({k: v.copy() for k, v in theta_tilde.items()})
@@ -38,13 +42,16 @@ def compare(keep_theta_star, cmaes_fitness, seed=SEED, cases=CASES):
             v += 100.0      # the learner goes on changing the arrays it played with
         assert_close(best_return, returns[holder], f"best return after episode {i}")
         assert isinstance(best_params, dict) and list(best_params) == list(kept[holder]), \
-            f"θ* after episode {i}: a dict with the keys of θ̃"
+            f"θ* after episode {i}: a dict with the keys of θ̃, in θ̃'s order"
         for k in kept[holder]:
             assert_close(best_params[k], kept[holder][k],
                          f"θ*[{k!r}] after episode {i} (episode {holder}'s θ̃, copied)")
     for K in cases:
         returns = rng.normal(-2, 3, K)
-        assert_close(cmaes_fitness(returns), -(sum(returns) / K), f"fitness of {K} returns")
+        f = cmaes_fitness(returns)
+        assert isinstance(f, (float, np.floating)), \
+            f"cmaes_fitness must return a float, got {type(f).__name__} {np.shape(f)}"
+        assert_close(f, -(sum(returns) / K), f"fitness of {K} returns")
         better = returns + 1.0
         assert cmaes_fitness(better) < cmaes_fitness(returns), \
             "a higher return must be a smaller fitness"
