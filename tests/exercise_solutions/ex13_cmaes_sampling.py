@@ -1,5 +1,7 @@
 """ex13: [H16] eqs. 38–40, y = B D z, x = m + σ y."""
 
+import numpy as np
+
 
 def sample_population(mean, sigma, B, D, lam, rng):
     Z = rng.standard_normal((lam, mean.size))                       # eq. 38
@@ -25,7 +27,44 @@ def _transposed_draw(mean, sigma, B, D, lam, rng):
     return Y, mean + sigma * Y
 
 
+def _cholesky(mean, sigma, B, D, lam, rng):
+    """y = L z with C = L Lᵀ: the right distribution, other numbers than B D z."""
+    L = np.linalg.cholesky(B @ np.diag(D ** 2) @ B.T)
+    Y = rng.standard_normal((lam, mean.size)) @ L.T
+    return Y, mean + sigma * Y
+
+
+def _sigma_in_Y(mean, sigma, B, D, lam, rng):
+    Y, X = sample_population(mean, sigma, B, D, lam, rng)
+    return sigma * Y, X
+
+
+def _float32_draw(mean, sigma, B, D, lam, rng):
+    Z = rng.standard_normal((lam, mean.size), dtype=np.float32)
+    Y = (Z * D) @ B.T
+    return Y, mean + sigma * Y
+
+
+def _einsum(mean, sigma, B, D, lam, rng):
+    Z = rng.standard_normal((lam, mean.size))
+    Y = np.einsum("ij,kj->ki", B * D, Z)                            # (B D) z_k for each k
+    return Y, mean[None, :] + sigma * Y
+
+
+def _one_candidate_at_a_time(mean, sigma, B, D, lam, rng):
+    """λ draws of n numbers: the same stream as one (λ, n) draw, row by row."""
+    Y = np.stack([B @ (D * rng.standard_normal(mean.size)) for _ in range(lam)])
+    X = np.array([mean + sigma * y for y in Y])
+    return Y, X
+
+
 SOLUTION = (sample_population,)
+
+RIGHT = {
+    "einsum with the columns of B scaled by D": (_einsum,),
+    "λ draws of standard_normal(n), B @ (D * z) candidate by candidate":
+        (_one_candidate_at_a_time,),
+}
 
 WRONG = {
     "Bᵀ instead of B (rows z D B)": (_with(lambda Z, B, D: (Z * D) @ B),),
@@ -33,4 +72,8 @@ WRONG = {
     "D² instead of D (a sample of N(0, C²))": (_with(lambda Z, B, D: (Z * D ** 2) @ B.T),),
     "σ forgotten in x": (_sigma_forgotten,),
     "Z drawn as (n, λ) and transposed": (_transposed_draw,),
+    "y = L z with the Cholesky factor of C": (_cholesky,),
+    "sqrt(D): D taken as the eigenvalues": (_with(lambda Z, B, D: (Z * np.sqrt(D)) @ B.T),),
+    "Y returned already multiplied by σ": (_sigma_in_Y,),
+    "Z drawn in float32": (_float32_draw,),
 }
