@@ -59,3 +59,11 @@ def test_a_right_answer_passes_the_check_and_the_hidden_cases(name, what):
     functions = solution(name).RIGHT[what]
     assert cause(name, functions) == ""
     assert cause(name, functions, hidden(name)) == ""
+
+
+def test_ex14_names_the_term_of_c_that_differs():
+    name = "ex14_cmaes_covariance"
+    answers = solution(name)
+    for what, term in answers.TERM_OF.items():
+        first = cause(name, answers.WRONG[what]).split("\n", 1)[0]
+        assert f": the {term} " in first and "differs from the reference" in first, (what, first)

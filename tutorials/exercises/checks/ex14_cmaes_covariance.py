@@ -1,4 +1,5 @@
-"""The check of ex14: [H16] eqs. 45–47 and h_σ written out term by term."""
+"""The check of ex14: [H16] eqs. 45–47 and h_σ written out term by term; a C that differs is
+told which of its three terms (decay, rank-one, rank-μ) is off."""
 
 import math
 from types import SimpleNamespace
@@ -11,8 +12,14 @@ NAME = "CMA-ES covariance update"
 FUNCTIONS = ("covariance_update",)
 SEED = 14
 # (n, λ, g, ‖p_σ‖ / E‖N(0, I)‖): at g = 1 the path is short but h_σ = 0 only through
-# the 1/sqrt(1 − (1 − c_σ)^(2g)) correction; then h_σ = 1, a long path (h_σ = 0), h_σ = 1
-CASES = ((4, 8, 1, 1.5), (3, 7, 30, 0.8), (5, 9, 3, 4.0), (2, 6, 50, 1.9))
+# the 1/sqrt(1 − (1 − c_σ)^(2g)) correction; then h_σ = 1, a long path (h_σ = 0), h_σ = 1;
+# then close to the threshold 1.4 + 2/(n+1) on both sides: at g = 2 just above it only
+# through the correction's square root and its 2g (h_σ = 0), at g = 50 just below it
+# (h_σ = 1, but not below 1.4 + 2/n times E‖N(0, I)‖, nor below it times sqrt(n)); None:
+# ‖p_σ‖ exactly on the threshold (g = 100: the correction is exactly 1), where h_σ = 0 (n = 3
+# and n = 2 keep the tie through the usual ways of writing the test: squared, split, ...)
+CASES = ((4, 8, 1, 1.5), (3, 7, 30, 0.8), (5, 9, 3, 4.0), (2, 6, 50, 1.9), (4, 8, 2, 1.45),
+         (2, 6, 50, 2.2), (3, 7, 100, None))
 
 
 def strategy(n, lam):
@@ -48,6 +55,37 @@ def reference(C, B, D, p_c, Y, p_sigma, g, s):
     return new_p_c, new_C, h_sigma
 
 
+TERMS = {"decay": "the decay (1 + c₁ δ(h_σ) − c₁ − c_μ Σ_j w_j) C",
+         "c_1": "the rank-one term c₁ p_c p_cᵀ",
+         "c_mu": "the rank-μ term c_μ Σ_i w°_i y_i y_iᵀ"}
+
+
+def term_off(covariance_update, args, new_C, expected_C):
+    """Which term of eq. 47 a C that differs has wrong: the decay if the difference is a
+    multiple of C; the rank-one (rank-μ) term if the answer agrees once c₁ (c_μ) is 0; ""
+    if none of these tells."""
+    C, s = args[0], args[-1]
+    diff = new_C - expected_C
+    factor = np.sum(diff * C) / np.sum(C * C)
+    if np.linalg.norm(diff - factor * C) <= 1e-7 * np.linalg.norm(diff):
+        return TERMS["decay"]
+    for rate in ("c_1", "c_mu"):
+        without = (*args[:-1], SimpleNamespace(**{**vars(s), rate: 0.0}))
+        mine = covariance_update(*[a.copy() if isinstance(a, np.ndarray) else a for a in without])
+        if np.allclose(mine[1], reference(*without)[1], rtol=1e-9, atol=1e-12):
+            return TERMS[rate]
+    return ""
+
+
+def path(rng, n, length, s):
+    """p_σ of ‖p_σ‖ = length · E‖N(0, I)‖ in a random direction; length None: along the
+    first axis, exactly (1.4 + 2/(n+1)) E‖N(0, I)‖ long."""
+    if length is None:
+        return np.r_[(1.4 + 2 / (n + 1)) * s.chi_n, np.zeros(n - 1)]
+    p_sigma = rng.standard_normal(n)
+    return p_sigma * (length * s.chi_n / np.linalg.norm(p_sigma))
+
+
 def compare(covariance_update, seed=SEED, cases=CASES):
     rng = np.random.default_rng(seed)
     for n, lam, g, length in cases:
@@ -56,13 +94,15 @@ def compare(covariance_update, seed=SEED, cases=CASES):
         D = rng.uniform(0.4, 2.0, n)
         C = B @ np.diag(D ** 2) @ B.T
         p_c, Y = rng.standard_normal(n), rng.standard_normal((lam, n)) * D
-        p_sigma = rng.standard_normal(n)
-        p_sigma *= length * s.chi_n / np.linalg.norm(p_sigma)
+        p_sigma = path(rng, n, length, s)
         args = (C, B, D, p_c, Y, p_sigma, g, s)
         new_p_c, new_C, h_sigma = covariance_update(*[a.copy() if isinstance(a, np.ndarray)
                                                       else a for a in args])
         expected = reference(*args)
-        what = f"(n = {n}, g = {g}, ‖p_σ‖ = {length} E‖N(0, I)‖)"
+        what = (f"(n = {n}, g = {g}, ‖p_σ‖ = {length} E‖N(0, I)‖)" if length is not None else
+                f"(n = {n}, g = {g}, ‖p_σ‖ exactly on the threshold: the test is strict)")
         assert h_sigma == expected[2], f"h_sigma {what}: {h_sigma}, expected {expected[2]}"
         assert_close(new_p_c, expected[0], f"p_c {what}")
-        assert_close(new_C, expected[1], f"C {what}")
+        if not np.allclose(new_C, expected[1], rtol=1e-9, atol=1e-12):
+            term = term_off(covariance_update, args, np.asarray(new_C), expected[1])
+            assert_close(new_C, expected[1], f"C {what}: {term}" if term else f"C {what}")
