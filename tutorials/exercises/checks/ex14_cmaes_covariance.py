@@ -13,9 +13,9 @@ FUNCTIONS = ("covariance_update",)
 SEED = 14
 # (n, λ, g, ‖p_σ‖ / E‖N(0, I)‖): at g = 1 the path is short but h_σ = 0 only through
 # the 1/sqrt(1 − (1 − c_σ)^(2g)) correction; then h_σ = 1, a long path (h_σ = 0), h_σ = 1;
-# then close to the threshold 1.4 + 2/(n+1) on both sides: at g = 2 just above it only
-# through the correction's square root and its 2g (h_σ = 0), at g = 50 just below it
-# (h_σ = 1, but not below 1.4 + 2/n times E‖N(0, I)‖, nor below it times sqrt(n)); None:
+# then close to the threshold 1.4 + 2/(n+1) on both sides: at g = 2 just below it (h_σ = 1;
+# a correction with ^g or without its root puts it above), at g = 50 just above it (h_σ = 0;
+# below 1.4 + 2/n, and below the threshold with sqrt(n) for E‖N(0, I)‖); None:
 # ‖p_σ‖ exactly on the threshold (g = 100: the correction is exactly 1), where h_σ = 0 (n = 3
 # and n = 2 keep the tie through the usual ways of writing the test: squared, split, ...)
 CASES = ((4, 8, 1, 1.5), (3, 7, 30, 0.8), (5, 9, 3, 4.0), (2, 6, 50, 1.9), (4, 8, 2, 1.45),
