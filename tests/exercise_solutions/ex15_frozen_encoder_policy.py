@@ -1,5 +1,7 @@
 """ex15: a new policy (θ_s copied bit for bit, θ_a cut from the vector) and its greedy act."""
 
+import copy
+
 import numpy as np
 
 
@@ -55,7 +57,62 @@ def _column_major_head(policy, theta_a):
     return {"encoder": {k: v.copy() for k, v in policy["encoder"].items()}, "head": out}
 
 
+def _sorted_keys(policy, theta_a):
+    head, start = {}, 0
+    for key in sorted(policy["head"]):
+        v = policy["head"][key]
+        head[key] = theta_a[start:start + v.size].reshape(v.shape).copy()
+        start += v.size
+    return {"encoder": {k: v.copy() for k, v in policy["encoder"].items()}, "head": head}
+
+
+def _float_actions(policy, obs):
+    actions = np.zeros(len(obs))                                      # float64
+    actions[:] = act(policy, obs)
+    return actions
+
+
+def _offsets_and_astype(policy, theta_a):
+    sizes = [v.size for v in policy["head"].values()]
+    ends = np.cumsum(sizes)
+    head = {key: np.array(theta_a[end - size:end], dtype=np.float64).reshape(v.shape)
+            for (key, v), size, end in zip(policy["head"].items(), sizes, ends)}
+    encoder = {k: np.array(v, copy=True) for k, v in policy["encoder"].items()}
+    return {"encoder": encoder, "head": head}
+
+
+def _logits(policy, obs):
+    s_bar = np.tanh(obs @ policy["encoder"]["W"] + policy["encoder"]["b"])
+    return s_bar @ policy["head"]["W0"] + policy["head"]["b0"]
+
+
+def _act_astype(policy, obs):
+    logits = _logits(policy, obs)
+    return np.argmax(logits, axis=1).astype(np.int64)
+
+
+def _deepcopy_and_split(policy, theta_a):
+    """One private copy of θ_a, split into views of it (they share memory with each other,
+    not with the caller's vector)."""
+    own = theta_a.copy()
+    pieces = np.split(own, np.cumsum([v.size for v in policy["head"].values()])[:-1])
+    head = {key: piece.reshape(v.shape) for (key, v), piece in zip(policy["head"].items(), pieces)}
+    return {"encoder": copy.deepcopy(policy["encoder"]), "head": head}
+
+
+def _act_row_by_row(policy, obs):
+    logits = _logits(policy, obs)
+    return np.array([int(np.argmax(row)) for row in logits])
+
+
 SOLUTION = (with_head, act)
+
+RIGHT = {
+    "offsets by cumsum, np.array(..., float64) copies; actions astype(int64)":
+        (_offsets_and_astype, _act_astype),
+    "copy.deepcopy of θ_s, np.split views of one private copy; actions row by row":
+        (_deepcopy_and_split, _act_row_by_row),
+}
 
 WRONG = {
     "the new policy shares θ_s's arrays (aliased)": (_shares_the_encoder, act),
@@ -68,4 +125,8 @@ WRONG = {
     "act: the encoder skipped (logits of the raw observation's features)":
         (with_head, lambda p, obs: (obs @ p["encoder"]["W"] @ p["head"]["W0"]
                                     + p["head"]["b0"]).argmax(axis=1)),
+    "head cut in sorted key order, not the dict's": (_sorted_keys, act),
+    "head cast to θ_s's float32": (_head_cast_to_float32, act),
+    "act returns a float array": (with_head, _float_actions),
+    "act returns a list": (with_head, lambda p, obs: [int(a) for a in act(p, obs)]),
 }

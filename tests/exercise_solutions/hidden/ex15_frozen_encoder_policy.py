@@ -1,7 +1,7 @@
-"""Hidden cases of ex15 (grade.py --hidden): other sizes, another seed."""
+"""Hidden cases of ex15 (grade.py --hidden): other sizes and key orders, another seed."""
 
 from checks.ex15_frozen_encoder_policy import compare as shipped
 
 
 def compare(with_head, act):
-    shipped(with_head, act, seed=1014, cases=((4, 3, 5), (3, 4, 2)))
+    shipped(with_head, act, seed=1014, cases=((4, 3, 5, ("b0", "W0")), (3, 4, 2, ("W0", "b0"))))

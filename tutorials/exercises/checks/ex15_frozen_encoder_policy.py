@@ -8,7 +8,9 @@ from checking import assert_close
 NAME = "policy from a flat head on a frozen encoder"
 FUNCTIONS = ("with_head", "act")
 SEED = 15
-CASES = ((3, 5, 4), (2, 6, 3))                  # (n_obs, d, n_actions)
+# (n_obs, d, n_actions, the head's key order): the order the vector is cut in is the dict's,
+# which need not be sorted ("b0" before "W0": sorted would put W0 first)
+CASES = ((3, 5, 4, ("W0", "b0")), (2, 6, 3, ("b0", "W0")))
 
 
 def reference_act(theta_s, theta_a, obs):
@@ -24,32 +26,44 @@ def reference_act(theta_s, theta_a, obs):
 
 def compare(with_head, act, seed=SEED, cases=CASES):
     rng = np.random.default_rng(seed)
-    for n_obs, d, n_act in cases:
+    for n_obs, d, n_act, order in cases:
         theta_s = {"W": rng.standard_normal((n_obs, d)).astype(np.float32),
                    "b": rng.standard_normal(d).astype(np.float32)}
-        head = {"W0": rng.standard_normal((d, n_act)).astype(np.float32),
-                "b0": rng.standard_normal(n_act).astype(np.float32)}
+        shapes = {"W0": (d, n_act), "b0": (n_act,)}
+        head = {k: rng.standard_normal(shapes[k]).astype(np.float32) for k in order}
         policy = {"encoder": theta_s, "head": head}
         frozen = {k: v.copy() for k, v in theta_s.items()}
         old_head = {k: v.copy() for k, v in head.items()}
         vec = rng.standard_normal(d * n_act + n_act)      # CMA-ES's vector, float64
         kept = vec.copy()
         new = with_head(policy, vec)
-        expected_head = {"W0": kept[:d * n_act].reshape(d, n_act), "b0": kept[d * n_act:]}
+        expected_head, start = {}, 0
+        for k in order:                                   # the dict's order, row by row
+            size = int(np.prod(shapes[k]))
+            expected_head[k] = kept[start:start + size].reshape(shapes[k])
+            start += size
         for k in frozen:
             mine = new["encoder"][k]
-            assert mine.dtype == frozen[k].dtype and np.array_equal(mine, frozen[k]), \
-                f"encoder[{k!r}] is not bit-identical to θ_s (dtype {mine.dtype})"
+            assert mine.dtype == frozen[k].dtype, \
+                f"encoder[{k!r}] has dtype {mine.dtype}: keep θ_s's, {frozen[k].dtype}"
+            assert np.array_equal(mine, frozen[k]), f"encoder[{k!r}] is not bit-identical to θ_s"
             assert not np.shares_memory(mine, theta_s[k]), f"encoder[{k!r}] aliases θ_s: copy it"
         for k in head:
             assert np.array_equal(policy["head"][k], old_head[k]), "the given policy's head changed"
         vec += 1.0                                        # CMA-ES moves its vector
         for k, v in expected_head.items():
             assert not np.shares_memory(new["head"][k], vec), f"head[{k!r}] is a view of theta_a"
-            assert_close(new["head"][k], v, f"head[{k!r}] (key order, row by row)")
+            mine = np.asarray(new["head"][k])
+            assert mine.dtype == np.float64, \
+                f"head[{k!r}] has dtype {mine.dtype}: keep the vector's dtype, float64"
+            assert_close(mine, v, f"head[{k!r}] (cut in the head's key order {order}, row by row)")
         obs = rng.standard_normal((40, n_obs)).astype(np.float32)
         actions = act(new, obs)
         expected = reference_act(frozen, expected_head, obs)
+        assert isinstance(actions, np.ndarray) and np.issubdtype(actions.dtype, np.integer), \
+            ("act must return an int array, got "
+             + (f"an array of dtype {actions.dtype}" if isinstance(actions, np.ndarray)
+                else f"a {type(actions).__name__}"))
         assert np.shape(actions) == (40,), f"act must return (B,) = (40,), got {np.shape(actions)}"
         assert np.array_equal(np.asarray(actions), expected), \
             f"actions: {np.sum(np.asarray(actions) != expected)} of 40 wrong"
