@@ -8,13 +8,29 @@ def _log_softmax(z):
     return shifted - np.log(np.exp(shifted).sum(axis=1, keepdims=True))
 
 
+def _naive_log_softmax(z):
+    return z - np.log(np.exp(z).sum(axis=1, keepdims=True))
+
+
+def _batch_max_log_softmax(z):
+    shifted = z - z.max()                     # one shift for the batch: rows far below it → 0/0
+    return shifted - np.log(np.exp(shifted).sum(axis=1, keepdims=True))
+
+
+def _column_max_log_softmax(z):
+    shifted = z - z.max(axis=0, keepdims=True)
+    return shifted - np.log(np.exp(shifted).sum(axis=1, keepdims=True))
+
+
 def _distill(features, q_teacher, tau, W, b, *, temperature=True, sign=1.0, per_batch=True,
-             reverse=False):
-    log_p = _log_softmax(q_teacher / tau if temperature else q_teacher)          # teacher
-    log_q = _log_softmax(features @ W + b)                                       # student (B, K)
+             reverse=False, teacher=_log_softmax, student=_log_softmax, entropy=True,
+             over_actions=False, student_tau=False):
+    log_p = teacher(q_teacher / tau if temperature else q_teacher)               # teacher
+    log_q = student((features @ W + b) / (tau if student_tau else 1.0))          # student (B, K)
     p, q = np.exp(log_p), np.exp(log_q)
     batch = len(features)
-    loss = float(np.sum(p * (log_p - log_q)) / batch)
+    kl = p * (log_p - log_q) if entropy else -p * log_q
+    loss = float(np.sum(kl) / (batch * q_teacher.shape[1] if over_actions else batch))
     dz = sign * (q - p) / (batch if per_batch else 1)                            # ∂L/∂z (B, K)
     if reverse:   # the gradient of KL(q ‖ p) instead
         inner = log_q - log_p
@@ -30,7 +46,42 @@ def _variant(**how):
     return lambda *args: _distill(*args, **how)
 
 
+def _row_loop_batch_max(features, q_teacher, tau, W, b):
+    """Row by row; the student's logits shifted by the batch's maximum (a constant for each
+    row too, so exact here, where the student's rows stay within ~700 of each other; rows
+    further apart would underflow to 0/0), the teacher's by its row's."""
+    z = features @ W + b
+    top = z.max()
+    loss, dz = 0.0, np.zeros_like(z)
+    for i, (q, z_row) in enumerate(zip(q_teacher, z)):
+        t = q / tau - np.max(q / tau)
+        p = np.exp(t) / np.exp(t).sum()
+        e = np.exp(z_row - top)
+        p_s = e / e.sum()
+        loss += float(np.sum(p * (np.log(p) - np.log(p_s))))
+        dz[i] = p_s - p
+    dz /= len(features)
+    return loss / len(features), np.einsum("bd,bk->dk", features, dz), np.einsum("bk->k", dz)
+
+
+def _softmax_then_log(features, q_teacher, tau, W, b):
+    """Softmax shifted by each row's maximum, then np.log of it."""
+    def softmax(x):
+        e = np.exp(x - x.max(axis=1, keepdims=True))
+        return e / e.sum(axis=1, keepdims=True)
+    p, p_s = softmax(q_teacher / tau), softmax(features @ W + b)
+    dz = (p_s - p) / len(features)
+    loss = np.mean(np.sum(p * np.log(p / p_s), axis=1))
+    return float(loss), features.T @ dz, dz.sum(axis=0)
+
+
 SOLUTION = (distill_loss_and_grad,)
+
+RIGHT = {
+    "row loop; the student shifted by the batch-wide max, the teacher by its row's":
+        (_row_loop_batch_max,),
+    "softmax shifted by each row's max, then log(p / p')": (_softmax_then_log,),
+}
 
 WRONG = {
     "τ forgotten (teacher softmax(Q))": (_variant(temperature=False),),
@@ -39,4 +90,13 @@ WRONG = {
     "the gradient of the reverse KL(π' ‖ π)": (_variant(reverse=True),),
     "db averaged over the batch twice":
         (lambda *args: (lambda r: (r[0], r[1], r[2] / len(args[0])))(_distill(*args)),),
+    "softmaxes without the row maximum subtracted (exp overflows)":
+        (_variant(teacher=_naive_log_softmax, student=_naive_log_softmax),),
+    "the teacher shifted by the batch-wide maximum (its rows far below it: 0/0)":
+        (_variant(teacher=_batch_max_log_softmax),),
+    "the maximum subtracted per column (axis 0)":
+        (_variant(teacher=_column_max_log_softmax, student=_column_max_log_softmax),),
+    "loss the cross-entropy (the teacher's entropy dropped)": (_variant(entropy=False),),
+    "loss averaged over B·K": (_variant(over_actions=True),),
+    "τ applied to the student's logits too": (_variant(student_tau=True),),
 }
