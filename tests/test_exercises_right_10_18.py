@@ -67,3 +67,11 @@ def test_ex14_names_the_term_of_c_that_differs():
     for what, term in answers.TERM_OF.items():
         first = cause(name, answers.WRONG[what]).split("\n", 1)[0]
         assert f": the {term} " in first and "differs from the reference" in first, (what, first)
+
+
+def test_ex17_names_the_step_that_is_off():
+    name = "ex17_paired_bootstrap_ci"
+    answers = solution(name)
+    for what, kind in answers.KIND_OF.items():
+        first = cause(name, answers.WRONG[what]).split("\n", 1)[0]
+        assert f": {kind} is off, the bounds are those of" in first, (what, first)

@@ -55,7 +55,65 @@ def _seeds_unsorted(returns_a, returns_b, rng, n_boot=2000):
     return float(low), float(high)
 
 
+def _from_differences(make_d, dtype=float):
+    def ci(returns_a, returns_b, rng, n_boot=2000):
+        d = np.asarray(make_d(returns_a, returns_b), dtype=dtype)
+        idx = rng.integers(0, len(d), size=(n_boot, len(d)))
+        low, high = np.percentile(d[idx].mean(axis=1), [2.5, 97.5])
+        return float(low), float(high)
+    return ci
+
+
+def _index_percentile(returns_a, returns_b, rng, n_boot=2000):
+    d = np.array([returns_a[s] - returns_b[s] for s in sorted(returns_a)])
+    means = np.sort(d[rng.integers(0, len(d), size=(n_boot, len(d)))].mean(axis=1))
+    return float(means[int(0.025 * n_boot)]), float(means[int(0.975 * n_boot) - 1])
+
+
+def _choice_and_hand_percentile(returns_a, returns_b, rng, n_boot=2000):
+    """rng.choice(T, ...) (the same draws as rng.integers(0, T, ...)); the percentile by
+    hand; the mean difference as mean(A) − mean(B) of each resample."""
+    seeds = sorted(returns_a)
+    a = np.array([returns_a[s] for s in seeds])
+    b = np.array([returns_b[s] for s in seeds])
+    idx = rng.choice(len(seeds), size=(n_boot, len(seeds)))
+    means = np.sort(a[idx].mean(axis=1) - b[idx].mean(axis=1))
+
+    def at(q):
+        position = q / 100 * (n_boot - 1)
+        below = int(np.floor(position))
+        above = min(below + 1, n_boot - 1)
+        return float(means[below] + (position - below) * (means[above] - means[below]))
+    return at(2.5), at(97.5)
+
+
+def _one_call_per_sample(returns_a, returns_b, rng, n_boot=2000):
+    """n_boot calls of rng.integers(0, T, T): the same stream as one (n_boot, T) call."""
+    seeds = sorted(returns_a)
+    d = [returns_a[s] - returns_b[s] for s in seeds]
+    means = [np.mean([d[i] for i in rng.integers(0, len(d), len(d))]) for _ in range(n_boot)]
+    return float(np.quantile(means, 0.025)), float(np.quantile(means, 0.975))
+
+
 SOLUTION = (paired_bootstrap_ci,)
+
+RIGHT = {
+    "rng.choice, mean(A) − mean(B) of each resample, the percentile by hand":
+        (_choice_and_hand_percentile,),
+    "n_boot calls of rng.integers(0, T, T), np.quantile": (_one_call_per_sample,),
+}
+
+# what the check's FAIL line says is off, for the mistakes it can tell
+KIND_OF = {"paired by position in the dicts, not by seed": "the pairing",
+           "unpaired: A and B resampled independently": "the pairing",
+           "seeds in A's order, not sorted": "the pairing", "seeds sorted as strings": "the pairing",
+           "the differences sorted by value": "the pairing",
+           "A's and B's values each sorted, then paired": "the pairing",
+           "5th and 95th percentiles (a 90 % interval)": "the percentile",
+           "the nearest rank instead of linear interpolation": "the percentile",
+           "np.percentile's method 'lower'": "the percentile",
+           "np.percentile's method 'weibull'": "the percentile",
+           "the ranks int(0.025 n) and int(0.975 n) − 1": "the percentile", "B − A": "the sign"}
 
 WRONG = {
     "paired by position in the dicts, not by seed": (_paired_by_position,),
@@ -65,4 +123,15 @@ WRONG = {
     "B − A": (_b_minus_a,),
     "normal approximation mean ± 1.96 SE": (_normal_approximation,),
     "seeds in A's order, not sorted": (_seeds_unsorted,),
+    "seeds sorted as strings": (_from_differences(
+        lambda a, b: [a[s] - b[s] for s in sorted(a, key=str)]),),
+    "the differences sorted by value": (_from_differences(
+        lambda a, b: sorted(a[s] - b[s] for s in a)),),
+    "A's and B's values each sorted, then paired": (_from_differences(
+        lambda a, b: np.sort(list(a.values())) - np.sort(list(b.values()))),),
+    "np.percentile's method 'lower'": (_quantiles(2.5, 97.5, "lower"),),
+    "np.percentile's method 'weibull'": (_quantiles(2.5, 97.5, "weibull"),),
+    "the ranks int(0.025 n) and int(0.975 n) − 1": (_index_percentile,),
+    "the differences in float32": (_from_differences(
+        lambda a, b: [a[s] - b[s] for s in sorted(a)], dtype=np.float32),),
 }

@@ -1,5 +1,6 @@
 """The check of ex17: the five steps written out with loops, on seeds that differ much more
-from each other than the two methods do."""
+from each other than the two methods do; bounds that differ are matched against the common
+mistakes of the pairing, the resampling and the percentile, and the one that fits is named."""
 
 import math
 
@@ -35,12 +36,89 @@ def reference(returns_a, returns_b, rng, n_boot):
     return bounds(d, rng.integers(0, len(seeds), size=(n_boot, len(seeds))))
 
 
+def differences(returns_a, returns_b, seeds=sorted):
+    """Steps 1–2: d_i = A − B seed by seed, the seeds in the order ``seeds`` gives."""
+    return [returns_a[s] - returns_b[s] for s in seeds(returns_a)]
+
+
+def draws(rng, T, n_boot):
+    """Step 3, as prescribed."""
+    return rng.integers(0, T, size=(n_boot, T))
+
+
 def drawn_as_columns(returns_a, returns_b, rng, n_boot):
     """The bounds of a right answer whose draws are not the prescribed ones: idx drawn as
     (T, n_boot), bootstrap sample j in column j."""
+    d = differences(returns_a, returns_b)
+    return bounds(d, rng.integers(0, len(d), size=(len(d), n_boot)).T)
+
+
+def unpaired(returns_a, returns_b, rng, n_boot):
     seeds = sorted(returns_a)
-    d = [returns_a[s] - returns_b[s] for s in seeds]
-    return bounds(d, rng.integers(0, len(seeds), size=(len(seeds), n_boot)).T)
+    idx_a, idx_b = draws(rng, len(seeds), n_boot), draws(rng, len(seeds), n_boot)
+    means = sorted(sum(returns_a[seeds[i]] for i in row_a) / len(seeds)
+                   - sum(returns_b[seeds[i]] for i in row_b) / len(seeds)
+                   for row_a, row_b in zip(idx_a, idx_b))
+    return percentile(means, 2.5), percentile(means, 97.5)
+
+
+def paired_by(pairs):
+    """The bounds of d built by ``pairs(returns_a, returns_b)`` instead of steps 1–2."""
+    def ci(returns_a, returns_b, rng, n_boot):
+        d = pairs(returns_a, returns_b)
+        return bounds(d, draws(rng, len(d), n_boot))
+    return ci
+
+
+def percentiles_by(pick):
+    """The bounds with ``pick(means, n_boot)`` instead of step 5's linear percentiles."""
+    def ci(returns_a, returns_b, rng, n_boot):
+        d = differences(returns_a, returns_b)
+        means = np.sort([sum(d[i] for i in row) / len(d) for row in draws(rng, len(d), n_boot)])
+        return pick(means, n_boot)
+    return ci
+
+
+PAIRING = "step 1: A − B seed by seed, the seeds sorted ascending"
+PERCENTILE = "step 5: the 2.5th and 97.5th percentiles, interpolated linearly"
+MISTAKES = [     # (what is off, whose bounds, the task's rule, the bounds)
+    ("the pairing", "seeds taken in returns_a's order", PAIRING,
+     paired_by(lambda a, b: differences(a, b, seeds=list))),
+    ("the pairing", "A and B paired by their positions in the dicts", PAIRING,
+     paired_by(lambda a, b: [x - y for x, y in zip(a.values(), b.values())])),
+    ("the pairing", "seeds sorted as strings", PAIRING,
+     paired_by(lambda a, b: differences(a, b, seeds=lambda r: sorted(r, key=str)))),
+    ("the pairing", "the differences sorted by value", PAIRING,
+     paired_by(lambda a, b: sorted(differences(a, b)))),
+    ("the pairing", "A's and B's values each sorted, then paired", PAIRING,
+     paired_by(lambda a, b: [x - y for x, y in zip(sorted(a.values()), sorted(b.values()))])),
+    ("the pairing", "A and B resampled with two independent draws",
+     "steps 2–4: one draw resamples the differences, A and B of a seed together", unpaired),
+    ("the sign", "B − A", "the task: the mean difference A − B",
+     paired_by(lambda a, b: differences(b, a))),
+    ("the resampling", "idx drawn as (T, n_boot), sample j in column j",
+     "step 3 draws idx = rng.integers(0, T, size=(n_boot, T)) in ONE call, row j bootstrap "
+     "sample j", drawn_as_columns),
+    ("the percentile", "the 5th and 95th percentiles (a 90 % interval)", PERCENTILE,
+     percentiles_by(lambda m, n: tuple(np.percentile(m, [5, 95])))),
+] + [("the percentile", f"np.percentile's method {method!r}", PERCENTILE,
+      percentiles_by(lambda m, n, method=method: tuple(np.percentile(m, [2.5, 97.5],
+                                                                     method=method))))
+     for method in ("nearest", "lower", "higher", "midpoint", "weibull", "hazen",
+                    "median_unbiased", "normal_unbiased", "inverted_cdf",
+                    "averaged_inverted_cdf", "closest_observation", "interpolated_inverted_cdf")
+] + [("the percentile", "the ranks int(0.025 n_boot) and int(0.975 n_boot) − 1", PERCENTILE,
+      percentiles_by(lambda m, n: (m[int(0.025 * n)], m[int(0.975 * n) - 1])))]
+
+
+def diagnosis(mine, returns_a, returns_b, run_seed, n_boot):
+    """(what is off, whose bounds, the rule) of the first mistake whose bounds are the
+    answer's, or None."""
+    for off, whose, rule, ci in MISTAKES:
+        theirs = ci(returns_a, returns_b, np.random.default_rng(run_seed), n_boot)
+        if np.allclose(mine, theirs, rtol=1e-9, atol=1e-12):
+            return off, whose, rule
+    return None
 
 
 def results(rng, n_seeds):
@@ -64,10 +142,14 @@ def compare(paired_bootstrap_ci, seed=SEED, cases=CASES):
         what = f"({n_seeds} seeds, {n_boot} bootstrap samples)"
         assert isinstance(low, float) and isinstance(high, float), "return two floats"
         if not np.allclose((low, high), expected, rtol=1e-9, atol=1e-12):
-            other = drawn_as_columns(a, b, np.random.default_rng(run_seed), n_boot)
-            assert not np.allclose((low, high), other, rtol=1e-9, atol=1e-12), \
-                (f"the answer's random draws differ from the prescribed calls {what}: its "
-                 "bounds are those of idx drawn as (T, n_boot); step 3 draws idx = "
-                 "rng.integers(0, T, size=(n_boot, T)) in ONE call, row j bootstrap sample j")
+            found = diagnosis((low, high), a, b, run_seed, n_boot)
+            if found and found[0] == "the resampling":
+                raise AssertionError(
+                    f"the answer's random draws differ from the prescribed calls {what}: its "
+                    f"bounds are those of {found[1]}; {found[2]}")
+            if found:
+                raise AssertionError(
+                    f"lower bound {what}: {found[0]} is off, the bounds are those of {found[1]} "
+                    f"({found[2]})\n answer    ({low!r}, {high!r})\n reference {expected!r}")
         assert_close(low, expected[0], f"lower bound {what}")
         assert_close(high, expected[1], f"upper bound {what}")
