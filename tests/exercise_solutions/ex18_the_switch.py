@@ -1,5 +1,7 @@
 """ex18: restore θ*, freeze θ_s, μ₀ = θ_a*, C₀ = I, σ₀ calibrated on θ*."""
 
+import copy
+
 import numpy as np
 
 
@@ -13,12 +15,13 @@ def _best(episodes, ties_to_later=False):
 
 
 def _switch(episodes, calibrate, *, pick=_best, encoder_from=None, calibrate_on=None,
-            C=lambda n, sigma: np.eye(n), views=False):
+            C=lambda n, sigma: np.eye(n), views=False, keys=list, flat=lambda v: v.ravel(),
+            sigma_of=lambda sigma: sigma):
     star = episodes[pick(episodes)]
     encoder_episode = star if encoder_from is None else encoder_from(episodes)
     encoder = {k: v.copy() for k, v in encoder_episode["encoder"].items()}     # θ_s, frozen
     head = {k: v.copy() for k, v in star["head"].items()}                      # θ_a*
-    mean = np.concatenate([v.ravel() for v in head.values()])                  # μ₀ = θ_a*
+    mean = np.concatenate([flat(head[k]) for k in keys(head)])                 # μ₀ = θ_a*
     if views:
         start = 0
         for k, v in head.items():
@@ -26,6 +29,7 @@ def _switch(episodes, calibrate, *, pick=_best, encoder_from=None, calibrate_on=
             start += v.size
     on = star if calibrate_on is None else calibrate_on(episodes)
     sigma = calibrate(on["encoder"], on["head"])                              # σ₀, eq. 2
+    sigma = sigma_of(sigma)
     return {"encoder": encoder, "head": head, "mean": mean, "sigma": sigma,
             "C": C(mean.size, sigma)}                                          # C₀ = I
 
@@ -38,7 +42,49 @@ def _variant(**how):
     return lambda episodes, calibrate: _switch(episodes, calibrate, **how)
 
 
+def _best_unless_close(episodes):
+    """A return within np.isclose of the best counted as a tie."""
+    best = 0
+    for i, episode in enumerate(episodes):
+        G, top = episode["return"], episodes[best]["return"]
+        if G > top and not np.isclose(G, top):
+            best = i
+    return best
+
+
+def _argmax_and_deepcopy(episodes, calibrate):
+    """np.argmax (the first maximum), copy.deepcopy, μ₀ filled slice by slice, C₀ diag(1)."""
+    star = episodes[int(np.argmax([episode["return"] for episode in episodes]))]
+    encoder, head = copy.deepcopy(star["encoder"]), copy.deepcopy(star["head"])
+    mean = np.empty(sum(v.size for v in head.values()))
+    start = 0
+    for v in head.values():
+        mean[start:start + v.size] = v.ravel()
+        start += v.size
+    return {"encoder": encoder, "head": head, "mean": mean,
+            "sigma": calibrate(encoder, head), "C": np.diag(np.ones(mean.size))}
+
+
+def _loop_and_hstack(episodes, calibrate):
+    best = None
+    for episode in episodes:
+        if best is None or episode["return"] > best["return"]:
+            best = episode
+    encoder = {k: np.array(v) for k, v in best["encoder"].items()}
+    head = {k: np.array(v) for k, v in best["head"].items()}
+    mean = np.hstack([np.reshape(v, -1) for v in head.values()]).copy()
+    return {"encoder": encoder, "head": head, "mean": mean, "sigma": calibrate(encoder, head),
+            "C": np.identity(mean.size)}
+
+
 SOLUTION = (switch,)
+
+RIGHT = {
+    "np.argmax of the returns, copy.deepcopy, μ₀ filled slice by slice, C₀ = diag(ones)":
+        (_argmax_and_deepcopy,),
+    "a loop keeping the best episode, np.array copies, μ₀ by hstack, np.identity":
+        (_loop_and_hstack,),
+}
 
 WRONG = {
     "the last episode's parameters, not θ*": (_variant(pick=lambda eps: len(eps) - 1),),
@@ -47,4 +93,10 @@ WRONG = {
     "σ₀ calibrated on the last policy": (_variant(calibrate_on=lambda eps: eps[-1]),),
     "C₀ = σ₀² I": (_variant(C=lambda n, sigma: sigma ** 2 * np.eye(n)),),
     "the head is a view of the mean": (_variant(views=True),),
+    "μ₀ in sorted key order": (_variant(keys=sorted),),
+    "C₀ an int identity": (_variant(C=lambda n, sigma: np.eye(n, dtype=int)),),
+    "a return within np.isclose of the best kept as a tie": (_variant(pick=_best_unless_close),),
+    "μ₀ in float32": (_variant(flat=lambda v: v.ravel().astype(np.float32)),),
+    "μ₀ column by column": (_variant(flat=lambda v: v.ravel(order="F")),),
+    "σ₀ squared (σ read as a variance)": (_variant(sigma_of=lambda sigma: sigma ** 2),),
 }

@@ -1,4 +1,6 @@
-"""The check of ex18: the switch written out, on a run whose best return is tied later."""
+"""The check of ex18: the switch written out, on a run whose best return is tied later, and on
+one whose best beats an earlier return by 1e-12 only; heads whose keys are not in sorted
+order; the dtypes of μ₀ and C₀."""
 
 import math
 
@@ -9,7 +11,10 @@ from checking import assert_close
 NAME = "the switch"
 FUNCTIONS = ("switch",)
 SEED = 18
-CASES = ((2, 4, 3), (3, 3, 2))                  # (n_obs, d, n_actions)
+TIED = (-30.0, -12.5, -4.25, -9.0, -4.25, -6.0)            # best: episode 2, tied by 4
+NEAR = (-30.0, -4.25, -9.0, -4.25 + 1e-12, -4.25, -6.0)    # best: episode 3, by 1e-12
+# (n_obs, d, n_actions, the returns, the head's key order: "b0" first is not sorted)
+CASES = ((2, 4, 3, TIED, ("W0", "b0")), (3, 3, 2, NEAR, ("b0", "W0")))
 
 
 def policy_actions(encoder, head, obs):
@@ -36,24 +41,24 @@ def make_calibrate(obs, delta, calls):
     return calibrate
 
 
-def training_run(rng, n_obs, d, n_act):
-    """Six DRL episodes: the encoder changes each episode, the head is a perturbed one.
-    The best return is episode 2's; episode 4 ties it and must not win."""
-    returns = [-30.0, -12.5, -4.25, -9.0, -4.25, -6.0]
+def training_run(rng, n_obs, d, n_act, returns, order):
+    """DRL episodes of these returns: the encoder changes each episode, the head (its keys
+    in ``order``) is a perturbed one. θ* is the first episode of the highest return."""
     encoder = {"W": rng.standard_normal((n_obs, d)), "b": rng.standard_normal(d)}
-    head = {"W0": rng.standard_normal((d, n_act)), "b0": rng.standard_normal(n_act)}
+    shapes = {"W0": (d, n_act), "b0": (n_act,)}
+    head = {k: rng.standard_normal(shapes[k]) for k in order}
     run = []
     for G in returns:
         encoder = {k: v + 0.3 * rng.standard_normal(v.shape) for k, v in encoder.items()}
         perturbed = {k: v + 0.5 * rng.standard_normal(v.shape) for k, v in head.items()}
         run.append({"return": G, "encoder": encoder, "head": perturbed})
-    return run, 2
+    return run, max(range(len(returns)), key=lambda i: returns[i])
 
 
 def compare(switch, seed=SEED, cases=CASES):
     rng = np.random.default_rng(seed)
-    for n_obs, d, n_act in cases:
-        run, best = training_run(rng, n_obs, d, n_act)
+    for n_obs, d, n_act, returns, order in cases:
+        run, best = training_run(rng, n_obs, d, n_act, returns, order)
         star = run[best]
         kept = [{k: {n: v.copy() for n, v in ep[k].items()} for k in ("encoder", "head")}
                 for ep in run]
@@ -62,7 +67,7 @@ def compare(switch, seed=SEED, cases=CASES):
         calibrate = make_calibrate(obs, 0.2, calls)
         start = switch(run, calibrate)
         n = d * n_act + n_act
-        mu0 = np.concatenate([kept[best]["head"]["W0"].ravel(), kept[best]["head"]["b0"]])
+        mu0 = np.concatenate([kept[best]["head"][k].ravel() for k in order])   # the dict's order
         assert len(calls) == 1, f"call calibrate once, it was called {len(calls)} times"
         expected_sigma = make_calibrate(obs, 0.2, [])(kept[best]["encoder"], kept[best]["head"])
         for part in ("encoder", "head"):
@@ -75,7 +80,11 @@ def compare(switch, seed=SEED, cases=CASES):
         assert_close(start["sigma"], expected_sigma, "sigma0 (the eq. 2 loop on θ*)")
         assert np.shape(start["C"]) == (n, n) and np.array_equal(start["C"], np.eye(n)), \
             "C0 must be the (n, n) identity"
-        assert_close(start["mean"], mu0, "mean0 = θ_a* (key order, row by row)")
+        assert np.issubdtype(np.asarray(start["C"]).dtype, np.floating), \
+            f"C0 has dtype {np.asarray(start['C']).dtype}: a float array (CMA-ES updates it in place)"
+        assert np.asarray(start["mean"]).dtype == np.float64, \
+            f"mean0 has dtype {np.asarray(start['mean']).dtype}: keep θ_a*'s float64"
+        assert_close(start["mean"], mu0, f"mean0 = θ_a* (head keys in order {order}, row by row)")
         start["mean"] += 1.0          # CMA-ES moves its mean
         for k, v in kept[best]["head"].items():
             assert np.array_equal(start["head"][k], v), f"head[{k!r}] moved with the mean"
