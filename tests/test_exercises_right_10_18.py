@@ -75,3 +75,24 @@ def test_ex17_names_the_step_that_is_off():
     for what, kind in answers.KIND_OF.items():
         first = cause(name, answers.WRONG[what]).split("\n", 1)[0]
         assert f": {kind} is off, the bounds are those of" in first, (what, first)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", NAMES)
+def test_every_right_answer_passes_through_the_grader_with_the_hidden_cases(name, tmp_path):
+    from test_grader import read_csv, run_grader
+    functions = ", ".join(load(f"checks.{name}").FUNCTIONS)
+    folders = []
+    for i, what in enumerate(solution(name).RIGHT):
+        folder = tmp_path / f"right{i}"
+        folder.mkdir()
+        (folder / "answers.py").write_text(
+            (ROOT / "tests" / "exercise_solutions" / f"{name}.py").read_text())
+        (folder / f"{name}.py").write_text(f"from answers import RIGHT\n\n"
+                                           f"{functions}, = RIGHT[{what!r}]\n")
+        folders.append(folder.name)
+    done = run_grader(*folders, "--hidden", HIDDEN, "--timeout", "120", "--csv", "out.csv",
+                      cwd=tmp_path)
+    assert done.returncode == 0, done.stdout + done.stderr
+    rows = [row for row in read_csv(tmp_path / "out.csv") if row["exercise"] == name]
+    assert len(rows) == len(folders) and all(row["result"] == "PASS" for row in rows), rows
