@@ -60,7 +60,7 @@ def hidden(name):
 
 WRONG = [(name, what) for name in NAMES for what in solution(name).WRONG]
 RIGHT = [(name, what) for name in NAMES for what in getattr(solution(name), "RIGHT", {})]
-TWICE_CATALOGUED = NAMES[:9]      # ex01–ex09: a blind round's answers are in their catalogues
+TWICE_CATALOGUED = NAMES          # a blind round's answers are in every catalogue
 
 
 def test_every_exercise_has_a_solution_and_at_least_three_wrong_answers():
