@@ -21,6 +21,7 @@ import difflib
 import json
 import math
 import os
+import shlex
 import sys
 
 
@@ -167,6 +168,11 @@ def first_difference(held, new, where: str = "") -> str:
                 return found
         return ""
     return "" if held == new else f"{where.rstrip('.')}: {held!r}, now {new!r}"
+
+
+def command(script: str, *args: str) -> str:
+    """The shell command that runs ``script`` with ``args``."""
+    return shlex.join(["python", script, *args])
 
 
 def write_text(path: str, text: str) -> None:

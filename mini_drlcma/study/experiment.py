@@ -21,22 +21,20 @@ from __future__ import annotations
 
 import csv
 import json
-import multiprocessing
 import os
 import signal
-from concurrent.futures import ProcessPoolExecutor
-
 import numpy as np
 
 from .. import MAGMAN_ID
 from .branching import run_branches
-from .runtime import config_from_json, config_to_json, run_trial
+from .runtime import (config_from_json, config_to_json, make_pool, run_trial, stop_workers,
+                      stop_workers_and_exit)
 from ..finetune import TrialResult
 from .cli import DamagedFile
+from .progress import wait_showing
 from .results import load_result, save_result, write_json_atomic
 
 BEST_KNOWN_MAGMAN = -0.3229  # the best Magman return known (de Bruin et al.; 101 steps)
-BLAS_THREAD_VARS = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
 
 
 def bootstrap_ci(values: np.ndarray, rng, n_boot: int = 1000, level: float = 0.95):
@@ -78,18 +76,23 @@ def trial_job(cfg_json, seed, trial, out, resume, quiet, candidate_workers=1) ->
 
 
 def run_trials(cfg, trials, seed, workers, out, resume=False, quiet=False,
-               dask_address=None) -> list:
+               dask_address=None, progress=None) -> list:
     """All trials, each in a worker process: ``min(workers, trials)`` at a time, or, for a
     single trial, its candidates over ``workers`` processes. With ``dask_address`` the
     trials run on that dask.distributed cluster instead (one task per trial).
-    Returns the TrialResults."""
+    ``quiet``: no per-episode lines; ``progress`` (a :class:`~.progress.Progress`) is
+    updated while they run. Returns the TrialResults."""
+    files = [trial_files(out, t) for t in range(trials)]
+    if resume and all(os.path.exists(f["result"]) for f in files):   # nothing left to run
+        return [load_result(f["stem"]) for f in files]
     jobs = [(config_to_json(cfg), seed + t, t, out, resume, quiet) for t in range(trials)]
     if dask_address is not None:
-        return run_on_dask(jobs, dask_address)
+        return run_on_dask(jobs, dask_address, progress)
     candidate_workers = workers if trials == 1 else 1
     with make_pool(min(workers, trials)) as pool:
         futures = [pool.submit(trial_job, *job, candidate_workers) for job in jobs]
         try:
+            wait_showing(futures, progress)
             return collect(futures)
         except BaseException:  # Ctrl-C or a failed trial: stop the other trials now
             stop_workers(pool)
@@ -109,7 +112,7 @@ def collect(futures) -> list:
     return results
 
 
-def run_on_dask(jobs, address) -> list:
+def run_on_dask(jobs, address, progress=None) -> list:
     """The trials as tasks of a dask.distributed cluster, through its
     ``concurrent.futures`` executor. Its workers must see ``out`` (a shared folder)
     and should run with one BLAS thread each (``OPENBLAS_NUM_THREADS=1``, as
@@ -120,40 +123,9 @@ def run_on_dask(jobs, address) -> list:
         raise ValueError("--dask needs the dask extra: pip install '.[dask]'") from None
     with Client(address) as client:
         executor = client.get_executor(pure=False)
-        return collect([executor.submit(trial_job, *job) for job in jobs])
-
-
-def _ignore_sigint() -> None:
-    """Workers leave Ctrl-C to the main process, which stops them (no tracebacks)."""
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-
-
-def make_pool(workers: int) -> ProcessPoolExecutor:
-    """Worker processes with one BLAS thread each (set before they import NumPy)."""
-    for var in BLAS_THREAD_VARS:
-        os.environ[var] = "1"
-    return ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn"),
-                               initializer=_ignore_sigint)
-
-
-def stop_workers(pool: ProcessPoolExecutor) -> None:
-    """Cancel what has not started and end the running worker processes."""
-    processes = list((getattr(pool, "_processes", None) or {}).values())
-    for process in processes:
-        process.terminate()
-    pool.shutdown(wait=False, cancel_futures=True)
-
-
-def stop_workers_and_exit(pool: ProcessPoolExecutor) -> None:
-    """A trial worker's SIGTERM handler: end its candidate workers, then itself. (Not
-    ``pool.shutdown``: the handler may run inside ``pool.submit``, which holds the lock
-    that ``shutdown`` takes.)"""
-    processes = list((getattr(pool, "_processes", None) or {}).values())
-    for process in processes:
-        process.terminate()
-    for process in processes:
-        process.join(timeout=2)
-    os._exit(143)
+        futures = [executor.submit(trial_job, *job) for job in jobs]
+        wait_showing(futures, progress)
+        return collect(futures)
 
 
 def write_results(out, cfg, results, seed) -> dict:
@@ -276,14 +248,16 @@ def study_job(cells_json, seed, trial, out, resume) -> tuple:
     return results, clock
 
 
-def run_study(cells: dict, trials, seed, workers, out, resume=False) -> tuple:
-    """Seeds ``seed`` … ``seed + trials − 1``, one worker each at a time; returns
-    ({cell: [TrialResult per seed]}, [the DRL clock of each seed])."""
+def run_study(cells: dict, trials, seed, workers, out, resume=False, progress=None) -> tuple:
+    """Seeds ``seed`` … ``seed + trials − 1``, one worker each at a time, ``progress``
+    updated meanwhile; returns ({cell: [TrialResult per seed]}, [the DRL clock of each
+    seed])."""
     cells_json = {name: config_to_json(cfg) for name, cfg in cells.items()}
     with make_pool(min(workers, trials)) as pool:
         futures = [pool.submit(study_job, cells_json, seed + t, t, out, resume)
                    for t in range(trials)]
         try:
+            wait_showing(futures, progress)
             done = collect(futures)
         except BaseException:
             stop_workers(pool)

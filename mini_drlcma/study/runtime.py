@@ -9,6 +9,8 @@ checkpoints.
   generations, ``resume`` from it, and each CMA-ES generation played in
   lockstep (:func:`lockstep_score`), in worker processes when an ``executor``
   is given.
+- :func:`make_pool`, :func:`stop_workers`: worker processes with one BLAS thread each,
+  that leave Ctrl-C to the main process, and their end.
 - :func:`save_checkpoint` / :func:`load_checkpoint`: everything needed to
   continue a trial after its switch, bit for bit (CMA-ES's part:
   :func:`cmaes_state` / :func:`cmaes_from_state`).
@@ -21,8 +23,11 @@ import atexit
 import dataclasses
 import hashlib
 import json
+import multiprocessing
 import os
+import signal
 import time
+from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
 
@@ -129,6 +134,44 @@ def lockstep_score(trial: Trial, executor=None, chunks: int = 2):
         returns, frames = zip(*parts)
         return np.concatenate(returns), np.concatenate(frames)
     return score
+
+
+# --- worker processes ---------------------------------------------------------
+
+BLAS_THREAD_VARS = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
+
+
+def _ignore_sigint() -> None:
+    """Workers leave Ctrl-C to the main process, which stops them (no tracebacks)."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def make_pool(workers: int) -> ProcessPoolExecutor:
+    """Worker processes with one BLAS thread each (set before they import NumPy)."""
+    for var in BLAS_THREAD_VARS:
+        os.environ[var] = "1"
+    return ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn"),
+                               initializer=_ignore_sigint)
+
+
+def stop_workers(pool: ProcessPoolExecutor) -> None:
+    """Cancel what has not started and end the running worker processes."""
+    processes = list((getattr(pool, "_processes", None) or {}).values())
+    for process in processes:
+        process.terminate()
+    pool.shutdown(wait=False, cancel_futures=True)
+
+
+def stop_workers_and_exit(pool: ProcessPoolExecutor) -> None:
+    """A trial worker's SIGTERM handler: end its candidate workers, then itself. (Not
+    ``pool.shutdown``: the handler may run inside ``pool.submit``, which holds the lock
+    that ``shutdown`` takes.)"""
+    processes = list((getattr(pool, "_processes", None) or {}).values())
+    for process in processes:
+        process.terminate()
+    for process in processes:
+        process.join(timeout=2)
+    os._exit(143)
 
 
 # --- one trial, with checkpoints ---------------------------------------------------

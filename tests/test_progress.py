@@ -1,0 +1,152 @@
+"""What a long run says while it runs and when it is stopped: the progress lines (on a
+clock the test moves), Ctrl-C's one line, the wall time over sessions."""
+
+import json
+import sys
+from concurrent.futures import Future
+
+import pytest
+
+from mini_drlcma.study import progress as progress_module
+from mini_drlcma.study.progress import Progress, WallClock, duration, stop_cleanly, wait_showing
+
+
+class Clock:
+    """A clock that moves only when the test says so."""
+
+    def __init__(self):
+        self.now = 100.0
+
+    def __call__(self):
+        return self.now
+
+
+def finish_trial(folder, t):
+    (folder / f"trial_{t}.json").write_text("{}")
+
+
+def progress_of(tmp_path, arms=2, trials=2, **kwargs):
+    folders = [tmp_path / f"arm{a}" for a in range(arms)]
+    for folder in folders:
+        folder.mkdir(exist_ok=True)
+    clock, lines = Clock(), []
+    made = Progress("trials", folders, trials, str(tmp_path), clock=clock, say=lines.append,
+                    **kwargs)
+    return made, folders, clock, lines
+
+
+def test_durations_read_as_a_clock():
+    assert [duration(s) for s in (0, 41.4, 59.6, 725, 3723)] == \
+        ["0:00", "0:41", "1:00", "12:05", "1:02:03"]
+
+
+def test_a_line_at_least_every_30_s_and_when_a_trial_finishes(tmp_path):
+    progress, folders, clock, lines = progress_of(tmp_path)
+    clock.now += 29
+    progress.update()
+    assert lines == []                                  # nothing new, 29 s: silent
+    clock.now += 2
+    progress.update()
+    assert lines == ["progress: 0 of 4 trials finished, 0:31 elapsed"]   # no estimate yet
+    clock.now += 9
+    finish_trial(folders[0], 0)                         # at 40 s: one trial, three to go
+    progress.update()
+    assert lines[-1] == "progress: 1 of 4 trials finished, 0:40 elapsed, about 2:00 left"
+    clock.now += 10
+    progress.update()
+    assert len(lines) == 2                              # 10 s after the last line: silent
+    clock.now += 50
+    finish_trial(folders[1], 1)
+    finish_trial(folders[1], 0)
+    finish_trial(folders[0], 1)
+    progress.update()
+    assert len(lines) == 2                              # all finished: the last line is finish's
+    progress.finish()
+    assert lines[-1] == "finished: 4 of 4 trials in 1:40"
+
+
+def test_a_resumed_run_estimates_from_this_sessions_trials_only(tmp_path):
+    folders = [tmp_path / "arm0"]
+    folders[0].mkdir()
+    for t in (0, 1):                                    # finished before the resume
+        finish_trial(folders[0], t)
+    clock, lines = Clock(), []
+    progress = Progress("trials", folders, 4, str(tmp_path), clock=clock, say=lines.append)
+    clock.now += 60
+    finish_trial(folders[0], 2)
+    progress.update()
+    assert lines == ["progress: 3 of 4 trials finished, 1:00 elapsed (2 finished before this "
+                     "session), about 1:00 left"]
+
+
+def test_quiet_prints_nothing(tmp_path):
+    progress, folders, clock, lines = progress_of(tmp_path, quiet=True)
+    clock.now += 100
+    finish_trial(folders[0], 0)
+    progress.update()
+    progress.finish()
+    assert lines == []
+
+
+def test_waiting_for_workers_updates_the_progress(monkeypatch):
+    monkeypatch.setattr(progress_module, "POLL", 0.01)
+    future = Future()
+
+    class Counting:                      # a Progress stand-in: the worker finishes at the 3rd look
+        looks = 0
+
+        def update(self):
+            self.looks += 1
+            if self.looks == 3:
+                future.set_result(None)
+    counting = Counting()
+    wait_showing([future], counting)
+    assert counting.looks == 4 and future.done()      # 3 while it ran, 1 after it finished
+
+
+def test_ctrl_c_is_one_line_with_what_is_kept_and_the_command(tmp_path, monkeypatch, capsys):
+    monkeypatch.setattr(sys, "argv", ["tutorials/07_paper_magman_experiment.py", "--lab"])
+    progress, folders, clock, _ = progress_of(tmp_path)
+    finish_trial(folders[0], 0)
+    (folders[1] / "trial_0.checkpoint.npz").write_bytes(b"")
+    clock.now += 83
+
+    def interrupted_run():
+        raise KeyboardInterrupt
+    with pytest.raises(SystemExit) as stop:
+        stop_cleanly(interrupted_run)
+    assert stop.value.code == 130
+    err = capsys.readouterr().err
+    assert err.strip().count("\n") == 0
+    assert err.strip() == (f"interrupted after 1:23: 1 of 4 trials finished and 1 checkpoint of "
+                           f"unfinished ones, kept in {tmp_path}; continue with: python "
+                           f"tutorials/07_paper_magman_experiment.py --resume {tmp_path}")
+
+
+def test_ctrl_c_of_a_script_that_cannot_continue_says_what_is_lost(monkeypatch, capsys):
+    monkeypatch.setattr(progress_module.Progress, "current", None)
+    monkeypatch.setattr(sys, "argv", ["tutorials/04_ddpg_param_noise.py", "--fast"])
+
+    def interrupted_run():
+        raise KeyboardInterrupt
+    with pytest.raises(SystemExit) as stop:
+        stop_cleanly(interrupted_run, lost="its DDPG episodes so far")
+    assert stop.value.code == 130
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("interrupted after 0:00: this script cannot continue a run, its DDPG "
+                          "episodes so far is lost; run it again with: python "
+                          "tutorials/04_ddpg_param_noise.py --fast") and "\n" not in err
+    stop_cleanly(lambda: None)                           # a run that ends: no exit of its own
+
+
+def test_the_wall_clock_adds_up_over_sessions(tmp_path):
+    with WallClock(str(tmp_path)) as first:
+        pass
+    (tmp_path / "wall_seconds.json").write_text(json.dumps({"wall_seconds": 100.0}))
+    with pytest.raises(KeyboardInterrupt):
+        with WallClock(str(tmp_path)):                  # an interrupted session is kept
+            raise KeyboardInterrupt
+    again = json.loads((tmp_path / "wall_seconds.json").read_text())["wall_seconds"]
+    with WallClock(str(tmp_path)) as last:
+        pass
+    assert first.seconds < 100 <= again <= last.seconds
