@@ -34,20 +34,20 @@ import gymnasium as gym
 import numpy as np
 
 from . import MAGMAN_ID
-from .study.experiment import (plot_learning_curve, run_trials, trial_count, trial_files,
-                               write_results)
+from .study.experiment import plot_learning_curve, run_trials, trial_count, trial_files, write_results
 from .variants.additions import with_additions
 from .config import FinetuneConfig
 from .ddpg import DDPG
 from .finetune import make_env
 from .policy import split_head
-from .study.cli import (DamagedFile, Parser, at_least, env_id, out_folder, positive, read_json,
-                        weights)
+from .study.cli import Parser, at_least, env_id, out_folder, positive, weights
+from .study.folders import (RUN_MARKER, another_scripts_run, prepare_out, read_saved_run,
+                            report_interrupt, trial_status)
+from .study.progress import Progress
 from .study.results import load_result, write_json_atomic
-from .study.runtime import PRESETS, checkpoint_generation, config_from_json, config_to_json
+from .study.runtime import PRESETS, config_to_json
 from .variants.srl import WEIGHTS, with_srl
 
-RESULT_FILES = ("episodes.csv", "summary.json", "config.json")
 # The main job's budget (no --preset): half the paper's 2000 episodes, so that it finishes in
 # well under a minute on 2 cores (CMA-ES decomposes C first at generation 32, past this budget).
 MAIN_JOB_EPISODES = 1000
@@ -115,7 +115,8 @@ def build_parser() -> Parser:
     p.add_argument("--out", type=out_folder, default="runs/default", help="output folder")
     p.add_argument("--resume", type=out_folder, metavar="DIR", default=None,
                    help="continue the run stored in DIR (its finished trials are kept)")
-    p.add_argument("--quiet", action="store_true", help="no per-episode progress lines")
+    p.add_argument("--quiet", action="store_true",
+                   help="print the table only: no per-episode lines, no progress lines")
     return p
 
 
@@ -215,28 +216,6 @@ def budget_warnings(cfg: FinetuneConfig) -> list:
     return warnings
 
 
-def prepare_out(out: str, cfg: FinetuneConfig, resume: bool) -> None:
-    """Create ``out``; refuse a file, or a folder that holds another run's files."""
-    if os.path.exists(out) and not os.path.isdir(out):
-        raise ValueError(f"--out {out} is a file, not a folder: choose another --out")
-    config_path = os.path.join(out, "config.json")
-    if os.path.exists(config_path):
-        saved = read_json(config_path, required=("config",))["config"]
-        same = saved == json.loads(config_to_json(cfg))
-        if not resume or not same:
-            raise ValueError(f"{out} holds another run's files: pass --resume {out} to continue "
-                             f"it, or choose another --out")
-    elif os.path.isdir(out) and any(os.path.exists(os.path.join(out, f)) for f in RESULT_FILES):
-        raise ValueError(f"{out} holds another run's files; choose another --out")
-    try:
-        os.makedirs(out, exist_ok=True)
-        probe = os.path.join(out, ".write_test")
-        open(probe, "w").close()
-        os.remove(probe)
-    except OSError as err:
-        raise ValueError(f"--out {out}: cannot write there ({err.strerror})") from None
-
-
 def describe(cfg: FinetuneConfig) -> str:
     """What will run, e.g. "DDPG(50) -> CMA-ES(sigma_a0 = 0.5)" or "DDPG alone"."""
     drl = cfg.algo.upper() + ("+SRL" if cfg.variant == "srl" else "")
@@ -278,40 +257,6 @@ def print_table(summary, wall, earlier=0.0) -> None:
                                                if earlier else ")"))
 
 
-def trial_status(out: str, trial: int) -> str:
-    """Where trial ``trial`` of the run in ``out`` stands: finished, resumable from a
-    checkpoint's generation, or to start again from the beginning."""
-    files = trial_files(out, trial)
-    if os.path.exists(files["result"]):
-        return f"trial {trial}: finished"
-    if os.path.exists(files["checkpoint"]):
-        return (f"trial {trial}: resumes from its checkpoint at CMA-ES generation "
-                f"{checkpoint_generation(files['checkpoint'])} (later generations run again)")
-    return f"trial {trial}: starts from the beginning (its checkpoint is first written at the switch)"
-
-
-def read_saved_run(folder: str) -> tuple:
-    """(config, its config.json's record) of the run stored in ``folder``, for --resume."""
-    path = os.path.join(folder, "config.json")
-    saved = read_json(path, required=("config", "trials", "seed"))
-    try:
-        cfg = config_from_json(json.dumps(saved["config"]))
-    except (KeyError, TypeError, ValueError) as err:
-        raise DamagedFile(f"{path}: not a configuration of this package ({err!r})") from None
-    if not (isinstance(saved["trials"], int) and saved["trials"] >= 1
-            and isinstance(saved["seed"], int) and saved["seed"] >= 0):
-        raise DamagedFile(f"{path}: trials must be an integer >= 1 and seed >= 0")
-    return cfg, saved
-
-
-def report_interrupt(out: str, trials: int, elapsed: float) -> None:
-    """After Ctrl-C: where each trial stands, and the command that continues the run."""
-    lines = [f"\ninterrupted after {elapsed:.0f} s:"]
-    lines += [f"  {trial_status(out, t)}" for t in range(trials)]
-    lines.append(f"continue with:  python -m mini_drlcma --resume {out}")
-    print("\n".join(lines), file=sys.stderr)
-
-
 def _interrupt(signum, frame):
     raise KeyboardInterrupt
 
@@ -326,8 +271,12 @@ def main(argv=None) -> int:
         if args.resume:
             check_resume_flags(args)
             check_flags(args)
+            if os.path.exists(os.path.join(args.resume, RUN_MARKER)):
+                raise ValueError(another_scripts_run(args.resume))
             if not os.path.exists(os.path.join(args.resume, "config.json")):
-                raise ValueError(f"--resume {args.resume}: no config.json there to resume")
+                raise ValueError(f"--resume {args.resume}: no config.json there, so no run of "
+                                 f"the main job to continue; start one with: python -m "
+                                 f"mini_drlcma --out {args.resume}")
             cfg, saved = read_saved_run(args.resume)
             args.out, args.trials, args.seed = args.resume, saved["trials"], saved["seed"]
             earlier = float(saved.get("wall_seconds", 0.0))
@@ -357,9 +306,11 @@ def main(argv=None) -> int:
             print(f"the run in {args.out} had finished: nothing to run", flush=True)
     start = time.perf_counter()
     signal.signal(signal.SIGTERM, _interrupt)  # `kill` stops the workers too, as Ctrl-C does
+    progress = Progress("trials", [args.out], args.trials, args.out, args.quiet)
     try:
         results = run_trials(cfg, args.trials, args.seed, args.workers, args.out,
-                             resume=bool(args.resume), quiet=args.quiet, dask_address=args.dask)
+                             resume=bool(args.resume), quiet=args.quiet, dask_address=args.dask,
+                             progress=progress)
     except KeyboardInterrupt:
         elapsed = time.perf_counter() - start
         write_json_atomic(os.path.join(args.out, "config.json"),
@@ -371,6 +322,7 @@ def main(argv=None) -> int:
         return 1
     total = earlier + time.perf_counter() - start
     write_json_atomic(os.path.join(args.out, "config.json"), dict(record, wall_seconds=total))
+    progress.finish()
     summary = write_results(args.out, cfg, results, args.seed)
     print_table(summary, total, earlier)
     print(plot_learning_curve(args.out, results, cfg, f"{method} on {cfg.env_id}"))

@@ -75,7 +75,8 @@ def test_fast_never_writes_over_a_full_run(monkeypatch, capsys, tmp_path):
     (full / "run.json").write_text(json.dumps({"kind": "tutorial 07", "fast": False}))
     (full / "experiment.json").write_text("results of hours")
     code, err = run_tutorial("07", ["--fast", "--out", "paper"], monkeypatch, capsys)
-    assert code == 2 and "holds a full run of tutorial 07" in err
+    assert code == 2 and "holds a run of tutorial 07" in err and "full run" not in err
+    assert "choose another --out, e.g. " in err and "--fast --out paper_2" in err
     assert (full / "experiment.json").read_text() == "results of hours"
     code, err = run_tutorial("07", ["--out", "paper"], monkeypatch, capsys)   # nor a full run
     assert code == 2 and "choose another --out" in err
@@ -230,6 +231,53 @@ def test_an_interrupted_run_leaves_no_process_alive(tmp_path, trials, stop):
     assert run.wait() == 130
 
 
+def ignores_ctrl_c(pid: int) -> bool:
+    """Whether process ``pid`` ignores SIGINT (a worker, once its pool's initializer ran)."""
+    try:
+        status = Path(f"/proc/{pid}/status").read_text()
+    except OSError:
+        return False
+    ignored = int(next(ln for ln in status.splitlines() if ln.startswith("SigIgn:")).split()[1], 16)
+    return bool(ignored & (1 << (signal.SIGINT - 1)))
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="reads /proc")
+@pytest.mark.parametrize("number, args, stop", [
+    ("07", ["--lab", "--trials", "1", "--workers", "1"], signal.SIGINT),
+    ("07", ["--lab", "--trials", "1", "--workers", "1"], signal.SIGTERM),
+    ("09", ["--lab", "--trials", "1", "--workers", "1"], signal.SIGINT),
+    ("12", ["--lab"], signal.SIGINT)], ids=["07-ctrl-c", "07-kill", "09-ctrl-c", "12-ctrl-c"])
+def test_an_interrupted_tutorial_says_how_to_continue_in_one_line(tmp_path, number, args, stop):
+    out = tmp_path / "run"
+    run = subprocess.Popen([sys.executable, str(TUTORIALS[number]), *args, "--out", str(out)],
+                           stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                           start_new_session=True,
+                           preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
+    deadline = time.monotonic() + 60                     # until its workers run (and ignore ^C)
+    while time.monotonic() < deadline:
+        workers = process_tree(run.pid)[1:]
+        if len(workers) >= 2 and all(ignores_ctrl_c(p) for p in workers):
+            break
+        time.sleep(0.1)
+    tree = process_tree(run.pid)
+    if stop == signal.SIGINT:
+        os.killpg(run.pid, stop)                         # Ctrl-C: the whole process group
+    else:
+        os.kill(run.pid, stop)                           # `kill`: the main process only
+    _, err = run.communicate(timeout=30)
+    deadline = time.monotonic() + 5
+    while any(alive(p) for p in tree) and time.monotonic() < deadline:
+        time.sleep(0.1)
+    left = [p for p in tree if alive(p)]
+    assert left == [], f"{len(left)} of the run's {len(tree)} processes alive after 5 s"
+    assert run.returncode == 130 and "Traceback" not in err
+    lines = err.strip().splitlines()
+    assert len(lines) == 1, err
+    assert lines[0].startswith("interrupted after ") and f"kept in {out}; continue with: " \
+        f"python {TUTORIALS[number]} --resume {out}" in lines[0]
+
+
 def test_a_budget_with_no_room_for_cmaes_says_so_before_it_runs(tmp_path, capsys):
     assert main(["--episodes", "55", "--trials", "1", "--workers", "1", "--test-episodes", "1",
                  "--quiet", "--out", str(tmp_path / "r")]) == 0
@@ -241,7 +289,8 @@ def test_a_budget_with_no_room_for_cmaes_says_so_before_it_runs(tmp_path, capsys
 
 
 def test_resume_with_other_settings_is_refused_and_names_the_difference(tmp_path, capsys):
-    from mini_drlcma.study.cli import Parser, refuse_other_run
+    from mini_drlcma.study.cli import Parser
+    from mini_drlcma.study.folders import refuse_other_run
     parser, out = Parser(prog="t"), str(tmp_path / "run")
     settings = {"seed": 0, "cells": {"switch 10": {"dqn": {"srl_reward": 1.0}, "budget": [1, 2]}}}
     refuse_other_run(parser, out, "tutorial 11", False, settings=settings)
@@ -258,7 +307,8 @@ def test_resume_with_other_settings_is_refused_and_names_the_difference(tmp_path
 
 
 def test_a_run_marked_before_settings_were_recorded_still_resumes(tmp_path):
-    from mini_drlcma.study.cli import RUN_MARKER, Parser, refuse_other_run
+    from mini_drlcma.study.cli import Parser
+    from mini_drlcma.study.folders import RUN_MARKER, refuse_other_run
     (tmp_path / RUN_MARKER).write_text(json.dumps({"kind": "tutorial 10", "fast": False}))
     refuse_other_run(Parser(prog="t"), str(tmp_path), "tutorial 10", False, True, {"seed": 0})
     assert json.loads((tmp_path / RUN_MARKER).read_text())["settings"] == {"seed": 0}

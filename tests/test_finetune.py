@@ -192,7 +192,10 @@ def test_cli_bad_input(tmp_path, capsys, extra, message):
 def test_cli_refuses_other_runs_folder_and_missing_resume(tmp_path, capsys):
     assert main(CLI + ["--out", str(tmp_path / "a")]) == 0
     assert main(CLI + ["--episodes", "26", "--out", str(tmp_path / "a")]) == 2
-    assert "another run" in capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert f"{tmp_path / 'a'} holds a run of the main job (2 of 2 trials finished): continue " \
+           f"it with: python -m mini_drlcma --resume {tmp_path / 'a'}, or choose another --out" in err
     assert main(["--resume", str(tmp_path / "none")]) == 2
-    assert "no config.json" in capsys.readouterr().err
+    assert "no config.json there, so no run of the main job to continue; start one with: " \
+           f"python -m mini_drlcma --out {tmp_path / 'none'}" in capsys.readouterr().err
     assert main(["--resume", str(tmp_path / "a"), "--quiet"]) == 0  # a finished run re-runs to the same files

@@ -1,5 +1,6 @@
-"""What a long run says while it runs and when it is stopped: the progress lines (on a
-clock the test moves), Ctrl-C's one line, the wall time over sessions."""
+"""What a long run says while it runs and when it is stopped, and how --resume DIR finds
+the run's flags: the progress lines (on a clock the test moves), Ctrl-C's one line, the
+refusals that name a command."""
 
 import json
 import sys
@@ -8,6 +9,9 @@ from concurrent.futures import Future
 import pytest
 
 from mini_drlcma.study import progress as progress_module
+from mini_drlcma.study.cli import Parser, at_least
+from mini_drlcma.study.folders import (RUN_MARKER, add_run_flags, describe_run, parse_run_args,
+                                       refuse_other_run, split_flags)
 from mini_drlcma.study.progress import Progress, WallClock, duration, stop_cleanly, wait_showing
 
 
@@ -150,3 +154,74 @@ def test_the_wall_clock_adds_up_over_sessions(tmp_path):
     with WallClock(str(tmp_path)) as last:
         pass
     assert first.seconds < 100 <= again <= last.seconds
+
+
+# --- --resume DIR ----------------------------------------------------------------------
+
+def tutorial_parser():
+    parser = Parser(prog="tutorial")
+    parser.add_argument("--trials", type=at_least(1), default=5)
+    parser.add_argument("--workers", type=at_least(1), default=2)
+    parser.add_argument("--seed", type=at_least(0), default=0)
+    parser.add_argument("--out", default=None)
+    parser.add_argument("--lab", action="store_true")
+    add_run_flags(parser)
+    return parser
+
+
+def test_the_flags_a_run_records_leave_out_where_and_how_it_runs():
+    assert split_flags(["--lab", "--out", "d", "--workers", "1", "--seed", "3", "--quiet",
+                        "--resume"]) == (["--lab", "--seed", "3"], ["--workers", "1", "--quiet"])
+    assert split_flags(["--resume", "d", "--trials=2"]) == (["--trials=2"], [])
+
+
+def test_resume_dir_runs_with_the_flags_the_run_recorded(tmp_path, monkeypatch, capsys):
+    parser, out = tutorial_parser(), str(tmp_path / "run")
+    monkeypatch.setattr(sys, "argv", ["tutorials/09_when_to_switch.py"])
+    started = parse_run_args(parser, ["--lab", "--seed", "3", "--out", out])
+    assert (started.resume, started.flags) == (False, ["--lab", "--seed", "3"])
+    refuse_other_run(parser, out, "tutorial 09", False, settings={"seed": 3},
+                     flags=started.flags, units=(4, "branches"))
+    again = parse_run_args(parser, ["--resume", out, "--workers", "1"])
+    assert (again.lab, again.seed, again.workers, again.out, again.resume) == \
+        (True, 3, 1, out, True)
+    assert parse_run_args(parser, ["--resume", out, "--lab"]).seed == 3   # a flag repeated
+    for argv, says in ((["--resume", out, "--trials", "9"], "drop --trials"),
+                       (["--resume", out, "--out", "other"], "drop --out"),
+                       (["--resume", str(tmp_path / "none")],
+                        "start one with: python tutorials/09_when_to_switch.py --out")):
+        with pytest.raises(SystemExit) as stop:
+            parse_run_args(parser, argv)
+        err = capsys.readouterr().err
+        assert stop.value.code == 2 and err.count("\n") == 1 and says in err, err
+    bare = parse_run_args(parser, ["--lab", "--seed", "3", "--resume", "--out", out])
+    assert (bare.resume, bare.out, bare.flags) == (True, out, ["--lab", "--seed", "3"])
+
+
+def test_a_folder_is_described_by_what_it_holds(tmp_path, monkeypatch):
+    monkeypatch.setattr(sys, "argv", ["tutorials/09_when_to_switch.py"])
+    refuse_other_run(Parser(prog="t"), str(tmp_path), "tutorial 09 (paper)", False,
+                     settings={}, flags=["--lab"], units=(6, "branches"))
+    (tmp_path / "cell").mkdir()
+    for name in ("trial_0.json", "trial_1.json", "trial_1.policy.npz", "trial_2.checkpoint.npz"):
+        (tmp_path / "cell" / name).write_text("")
+    held = json.loads((tmp_path / RUN_MARKER).read_text())
+    assert describe_run(held, str(tmp_path)) == \
+        "a --lab run of tutorial 09 (2 of 6 branches finished)"
+    assert describe_run({"kind": "tutorial 07 (full)", "fast": False}, str(tmp_path)) == \
+        "a run of tutorial 07 (full)"                   # a run.json from before the flags
+
+
+def test_a_full_run_started_again_is_refused_with_the_command_that_continues_it(
+        tmp_path, monkeypatch, capsys):
+    monkeypatch.setattr(sys, "argv", ["tutorials/12_tighter_combinations.py"])
+    parser, out = Parser(prog="t"), str(tmp_path)
+    refuse_other_run(parser, out, "tutorial 12", False, settings={}, flags=["--trials", "3"],
+                     units=(15, "trials"))
+    with pytest.raises(SystemExit):
+        refuse_other_run(parser, out, "tutorial 12", False, settings={}, flags=["--trials", "3"])
+    err = capsys.readouterr().err
+    assert (f"holds a run of tutorial 12 with --trials 3 (0 of 15 trials finished): continue it "
+            f"with: python tutorials/12_tighter_combinations.py --resume {out}, or choose "
+            f"another --out, e.g. python tutorials/12_tighter_combinations.py --trials 3 --out "
+            f"{out}_2") in err

@@ -432,3 +432,60 @@ def test_srl_tutorial_fast_mode_runs(tmp_path):
     assert "SRL on − SRL off, paired by seed" in done.stdout
     rows = (tmp_path / "runs" / "tutorials" / "srl_fast" / "cells.csv").read_text().splitlines()
     assert len(rows) == 1 + 2 * 2 * 2                   # arms × switches × seeds
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("number", ["07", "08", "09", "10", "11", "12"])
+def test_every_tutorial_that_runs_trials_takes_resume_dir_and_quiet(number):
+    script = next((ROOT / "tutorials").glob(f"{number}_*.py"))
+    done = subprocess.run([sys.executable, str(script), "--help"], capture_output=True,
+                          text=True, timeout=60)
+    assert done.returncode == 0 and "--resume [DIR]" in done.stdout and "--quiet" in done.stdout
+
+
+def table_without_wall_times(stdout: str) -> list:
+    """The table lines of a tutorial's output, without the last (wall time) column."""
+    return [line.rsplit(None, 1)[0] for line in stdout.splitlines() if " ± " in line]
+
+
+@pytest.mark.slow
+def test_resume_dir_reruns_only_the_trial_that_is_missing(tmp_path):
+    script = ROOT / "tutorials" / "07_paper_magman_experiment.py"
+    out = tmp_path / "run"
+    run = lambda *args: subprocess.run([sys.executable, str(script), *args], capture_output=True,  # noqa: E731
+                                       text=True, timeout=180, env=dict(os.environ, MPLBACKEND="Agg"))
+    first = run("--fast", "--arms", "fine-tuned", "ddpg-alone", "--exploration", "0.5",
+                "--workers", "1", "--out", str(out))
+    assert first.returncode == 0, first.stderr[-2000:]
+    kept = (out / "DDPG_alone" / "trial_0.json").read_text()
+    lost = (out / "DDPG_alone" / "trial_1.json").read_text()
+    os.remove(out / "DDPG_alone" / "trial_1.json")        # as if Ctrl-C came before it finished
+    again = run("--resume", str(out), "--workers", "1")    # no other flag: the run's own
+    assert again.returncode == 0, again.stderr[-2000:]
+    assert "progress: 3 of 4 trials finished" not in again.stdout   # the last line is finish's
+    assert "finished: 4 of 4 trials in " in again.stdout
+    assert table_without_wall_times(again.stdout) == table_without_wall_times(first.stdout) != []
+    assert (out / "DDPG_alone" / "trial_0.json").read_text() == kept            # loaded
+    rerun = json.loads((out / "DDPG_alone" / "trial_1.json").read_text())
+    assert rerun["returns"] == json.loads(lost)["returns"]                      # run again
+    refused = run("--resume", str(out), "--trials", "5")
+    assert refused.returncode == 2 and "drop --trials" in refused.stderr
+
+
+@pytest.mark.slow
+def test_the_switch_study_resumed_from_its_folder_gives_the_same_table(tmp_path):
+    script = ROOT / "tutorials" / "09_when_to_switch.py"
+    out = tmp_path / "study"
+    run = lambda *args: subprocess.run([sys.executable, str(script), *args], capture_output=True,  # noqa: E731
+                                       text=True, timeout=180, env=dict(os.environ, MPLBACKEND="Agg"))
+    first = run("--fast", "--trials", "1", "--out", str(out))
+    assert first.returncode == 0, first.stderr[-2000:]
+    assert "finished: 11 of 11 branches in " in first.stdout
+    before = (out / "cells.csv").read_text()
+    os.remove(out / "switch_10__eps0_0_5__all" / "trial_0.json")
+    again = run("--resume", str(out))
+    assert again.returncode == 0, again.stderr[-2000:]
+    without_wall = lambda text: [row.rsplit(",", 1)[0] for row in text.splitlines()]  # noqa: E731
+    assert without_wall((out / "cells.csv").read_text()) == without_wall(before)
+    assert "(10 finished before this session)" in again.stdout or \
+        "finished: 11 of 11 branches" in again.stdout

@@ -47,14 +47,16 @@ Runtime on 2 cores: DDPG alone is the slow arm (200,000 updates per trial
 with ``paper``, a quarter of them with ``released-code``); the measured wall
 times are in ``docs/results.md``. ``--fast`` (a 16×16 actor, 40 short
 episodes) takes seconds.
+
+While it runs it prints a progress line at least every 30 s (``--quiet``: the
+tables only); Ctrl-C keeps the finished trials and prints the command that
+continues the run, ``--resume DIR``.
 """
 
 import mini_drlcma  # noqa: F401  (first: pins the CPU kernels before NumPy loads)
 import json
 import math
 import os
-import sys
-import time
 from dataclasses import replace
 
 import numpy as np
@@ -64,11 +66,14 @@ from mini_drlcma.variants.additions import with_additions
 from mini_drlcma.config import FinetuneConfig
 from mini_drlcma.dqn import CARTPOLE
 from mini_drlcma.study.experiment import (BEST_KNOWN_MAGMAN, bootstrap_ci, draw_curves, draw_max_returns,
-                                          mean_ci, run_trials, trial_count, write_results)
+                                          mean_ci, run_trials, study_settings, trial_count,
+                                          write_results)
 from mini_drlcma.variants.released_code import with_released_options
 from mini_drlcma.finetune import TrialResult
 from mini_drlcma.study.cli import (DamagedFile, Parser, at_least, out_folder, positive, read_csv,
-                                   RUN_MARKER, read_json, refuse_other_run, write_text)
+                                   read_json, write_text)
+from mini_drlcma.study.folders import RUN_MARKER, add_run_flags, parse_run_args, refuse_other_run
+from mini_drlcma.study.progress import Progress, WallClock, stop_cleanly
 from mini_drlcma.study.runtime import PRESETS, config_from_json, config_to_json
 
 BEST_KNOWN = BEST_KNOWN_MAGMAN  # the best Magman return known (101 steps)
@@ -280,7 +285,11 @@ def paired_differences(rows) -> None:
 
 
 def arm_rows(args, chosen, parser) -> list:
-    """Run (or, with --replot, read back) each chosen arm: (name, results, wall, cfg, seeds)."""
+    """Run (or, with --replot, read back) each chosen arm: (name, results, wall, cfg, seeds);
+    a progress line at least every 30 s while they run."""
+    progress = None if args.replot else Progress(
+        "trials", [folder_of(args.out, name) for name, _ in chosen], args.trials, args.out,
+        args.quiet)
     rows = []
     for name, cfg in chosen:
         out = folder_of(args.out, name)
@@ -293,12 +302,16 @@ def arm_rows(args, chosen, parser) -> list:
                 rows.append((name, results, None, cfg, seeds))
             continue
         os.makedirs(out, exist_ok=True)
-        start = time.perf_counter()
-        results = run_trials(cfg, args.trials, args.seed, args.workers, out, quiet=True)
-        wall = time.perf_counter() - start
+        with WallClock(out) as clock:      # over all sessions of the run (--resume)
+            results = run_trials(cfg, args.trials, args.seed, args.workers, out, args.resume,
+                                 quiet=True, progress=progress)
         write_results(out, cfg, results, args.seed)
-        rows.append((name, results, wall, cfg, [args.seed + t for t in range(args.trials)]))
-        print(f"{name}: {trial_count(args.trials)} in {wall:.0f} s", flush=True)
+        rows.append((name, results, clock.seconds, cfg,
+                     [args.seed + t for t in range(args.trials)]))
+        if not args.quiet:
+            print(f"{name}: {trial_count(args.trials)} in {clock.seconds:.0f} s", flush=True)
+    if progress is not None:
+        progress.finish()
     return rows
 
 
@@ -342,7 +355,8 @@ def main():
                              "(with --lab: a class's --lab runs, each with its own --seed)")
     parser.add_argument("--replot", action="store_true",
                         help="run nothing: redraw the table and figures from the arms' files in --out")
-    args = parser.parse_args()
+    add_run_flags(parser)
+    args = parse_run_args(parser)
     kind = "pooled" if args.pool else "fast" if args.fast else "lab" if args.lab else None
     if args.out is None:
         args.out = os.path.join("runs", "tutorials", f"paper_{kind}") if kind else "runs/paper"
@@ -352,11 +366,11 @@ def main():
         parser.error(f"--replot: no folder {args.out} (give the --out of an earlier run)")
     if args.lab:
         args.episodes, args.switch, args.exploration = LAB_EPISODES, [50], [0.5]
-        args.trials = args.trials if "--trials" in sys.argv else 2
+        args.trials = args.trials if "--trials" in args.flags else 2
         args.arms = args.arms or ["fine-tuned", "ddpg-alone"]
     if args.fast:
-        args.trials = args.trials if "--trials" in sys.argv else 2
-        args.episodes = args.episodes if "--episodes" in sys.argv else 40
+        args.trials = args.trials if "--trials" in args.flags else 2
+        args.episodes = args.episodes if "--episodes" in args.flags else 40
     args.switch = args.switch or ([5] if args.fast else [50])
     chosen = (discrete_methods(args.fast) if args.discrete
               else methods(args.episodes, args.switch, args.exploration, args.fast,
@@ -369,7 +383,10 @@ def main():
             parser.error(f"--pool: {err}")
     else:
         if not args.replot:
-            refuse_other_run(parser, args.out, f"tutorial 07 ({mode_of(args)})", args.fast or args.lab)
+            refuse_other_run(parser, args.out, f"tutorial 07 ({mode_of(args)})",
+                             args.fast or args.lab, args.resume,
+                             study_settings(dict(chosen), args.seed), args.flags,
+                             (len(chosen) * args.trials, "trials"))
         rows = arm_rows(args, chosen, parser)
     if not rows:
         parser.error(f"{args.pool or args.out} holds none of these arms' summary.json "
@@ -392,4 +409,4 @@ def main():
 
 
 if __name__ == "__main__":
-    main()
+    stop_cleanly(main)

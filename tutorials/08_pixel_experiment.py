@@ -24,19 +24,24 @@ learning curves (``pixels_breakout.png``; another game with ``--env``, e.g.
 The main job runs the same configuration: ``python -m mini_drlcma --env
 MinAtar/Breakout-v1 --trials 4`` (``--preset minatar``); ``--replot`` reads
 either's folder. What it showed here is in docs/results.md, "The pixel experiments".
+
+While it runs it prints a progress line at least every 30 s (``--quiet``: the
+tables only); Ctrl-C keeps the finished trials and prints the command that
+continues the run, ``--resume DIR``.
 """
 
 import mini_drlcma  # noqa: F401  (first: pins the CPU kernels before NumPy loads)
 import os
-import sys
 from dataclasses import replace
 
 import numpy as np
 
-from mini_drlcma.study.experiment import bootstrap_ci, run_trials, trial_files, write_results
+from mini_drlcma.study.experiment import (bootstrap_ci, run_trials, study_settings, trial_files,
+                                          write_results)
 from mini_drlcma.study.results import load_result
-from mini_drlcma.study.cli import (DamagedFile, Parser, at_least, env_id, out_folder,
-                                   refuse_other_run)
+from mini_drlcma.study.cli import DamagedFile, Parser, at_least, env_id, out_folder
+from mini_drlcma.study.folders import add_run_flags, parse_run_args, refuse_other_run
+from mini_drlcma.study.progress import Progress, stop_cleanly
 from mini_drlcma.study.runtime import PRESETS
 
 STAGES = (("drl", "DQN, θ* (best training episode)"),
@@ -54,12 +59,17 @@ def parse_args():
     p.add_argument("--frames", type=at_least(1), default=500_000, help="DQN frames per seed")
     p.add_argument("--cmaes-episodes", type=at_least(0), default=2000,
                    help="CMA-ES episodes per seed")
-    p.add_argument("--out", type=out_folder, default="runs/pixels_breakout", help="output folder")
+    p.add_argument("--out", type=out_folder, default=None,
+                   help="output folder (default runs/pixels_breakout; "
+                        "runs/tutorials/pixels_fast with --fast)")
     p.add_argument("--replot", metavar="DIR", help="table and figure from DIR's trial files")
     p.add_argument("--fast", action="store_true",
                    help="one seed, 1000 frames, 42 CMA-ES episodes, 5 test episodes: seconds, "
                         "to check the pipeline runs; its numbers compare with nothing")
-    args = p.parse_args()
+    add_run_flags(p)
+    args = parse_run_args(p)
+    args.out = args.out or (os.path.join("runs", "tutorials", "pixels_fast") if args.fast
+                            else "runs/pixels_breakout")
     if not args.env.startswith("MinAtar/"):
         p.error(f"--env must be a MinAtar id (MinAtar/Breakout-v1, ...), got {args.env!r}")
     return p, args
@@ -69,7 +79,6 @@ def config(args):
     base = PRESETS["minatar"]
     if args.fast:  # one seed: 1000 frames, 42 CMA-ES episodes, 5 test episodes
         args.frames, args.cmaes_episodes, args.trials, args.workers = 1000, 42, 1, 1
-        args.out = args.out if "--out" in sys.argv else os.path.join("runs", "tutorials", "pixels_fast")
         return replace(base, env_id=args.env, cmaes_episodes=42, test_episodes=5,
                        distill_steps=100, dqn=replace(base.dqn, max_steps=1000,
                                                       warmup_steps=500))
@@ -169,8 +178,13 @@ def main():
         except DamagedFile as err:
             parser.error(f"--replot: {err}")
     else:
-        refuse_other_run(parser, args.out, "tutorial 08", args.fast)
-        results = run_trials(cfg, args.trials, 0, args.workers, args.out, quiet=True)
+        refuse_other_run(parser, args.out, "tutorial 08", args.fast, args.resume,
+                         study_settings({"DQN -> CMA-ES": cfg}, 0), args.flags,
+                         (args.trials, "trials"))
+        progress = Progress("trials", [args.out], args.trials, args.out, args.quiet)
+        results = run_trials(cfg, args.trials, 0, args.workers, args.out, args.resume,
+                             quiet=True, progress=progress)
+        progress.finish()
         write_results(args.out, cfg, results, 0)
     agree = print_table(results, args.frames, cfg.test_episodes)
     print(draw(results, args.out, args.env))
@@ -179,4 +193,4 @@ def main():
 
 
 if __name__ == "__main__":
-    main()
+    stop_cleanly(main)

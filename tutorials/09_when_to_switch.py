@@ -30,24 +30,28 @@ switch from the same run: the later switch starts from a better θ* and
 ends higher (asserted), both below DDPG alone at this budget. It cannot show
 whether fine-tuning a *converged* DDPG helps (the study's switch at 1000):
 that needs the full run.
+
+While it runs it prints a progress line at least every 30 s (``--quiet``: the
+tables only); Ctrl-C keeps the finished branches and prints the command that
+continues the run, ``--resume DIR``.
 """
 
 import mini_drlcma  # noqa: F401  (first: pins the CPU kernels before NumPy loads)
 import json
 import math
 import os
-import sys
-import time
 from dataclasses import replace
 
 import numpy as np
 
 from mini_drlcma.variants.additions import with_additions
-from mini_drlcma.study.experiment import (BEST_KNOWN_MAGMAN, bootstrap_ci, draw_curves, load_study,
-                                          mean_ci, merge_seed_rows, run_study, study_settings,
-                                          trial_count, write_rows)
+from mini_drlcma.study.experiment import (BEST_KNOWN_MAGMAN, bootstrap_ci, cell_folder, draw_curves,
+                                          load_study, mean_ci, merge_seed_rows, run_study,
+                                          study_settings, trial_count, write_rows)
 from mini_drlcma.finetune import TrialResult
-from mini_drlcma.study.cli import DamagedFile, Parser, at_least, out_folder, read_csv, refuse_other_run
+from mini_drlcma.study.cli import DamagedFile, Parser, at_least, out_folder, read_csv
+from mini_drlcma.study.folders import add_run_flags, parse_run_args, refuse_other_run
+from mini_drlcma.study.progress import Progress, WallClock, stop_cleanly
 from mini_drlcma.study.runtime import PRESETS, make_trial
 
 HEADS = {"all": None, "last layer": 1}
@@ -241,8 +245,6 @@ def main():
     parser.add_argument("--seed", type=at_least(0), default=0, help="the first seed")
     parser.add_argument("--out", type=out_folder, default=None,
                         help="output folder (default runs/switch, runs/switch_released)")
-    parser.add_argument("--resume", action="store_true",
-                        help="keep the finished branches in --out, run the others")
     parser.add_argument("--replot", action="store_true",
                         help="run nothing: table and figures from --out's files")
     parser.add_argument("--table", nargs="+", metavar="CSV",
@@ -259,17 +261,18 @@ def main():
                       help=f"the lab budget: one DDPG run of {LAB_EPISODES} episodes per seed "
                            f"switched at {LAB_SWITCHES[0]} and {LAB_SWITCHES[1]}, 2 trials "
                            f"(minutes; see the docstring)")
-    args = parser.parse_args()
+    add_run_flags(parser)
+    args = parse_run_args(parser)
     suffix = "" if args.preset == "paper" else "_released"
     if args.fast:
-        args.trials = args.trials if "--trials" in sys.argv else 2
+        args.trials = args.trials if "--trials" in args.flags else 2
         args.out = args.out or os.path.join("runs", "tutorials", f"switch_fast{suffix}")
     elif args.out is None:
         args.out = os.path.join("runs", "tutorials", "switch_lab") if args.lab else \
             f"runs/switch{suffix}"
     if args.lab and args.preset != "paper":
         parser.error("--lab runs the paper preset only")
-    if args.lab and "--trials" not in sys.argv:
+    if args.lab and "--trials" not in args.flags:
         args.trials = 2
     cells = grid(args.fast, args.preset, args.lab)
     csv_path = os.path.join(args.out, "cells.csv")
@@ -296,11 +299,15 @@ def main():
             results = None
     else:
         refuse_other_run(parser, args.out, f"tutorial 09 ({args.preset})", args.fast, args.resume,
-                         study_settings(cells, args.seed))
-        start = time.perf_counter()
-        results, clocks = run_study(cells, args.trials, args.seed, args.workers, args.out,
-                                    args.resume)
-        wall = time.perf_counter() - start
+                         study_settings(cells, args.seed), args.flags,
+                         (len(cells) * args.trials, "branches"))
+        progress = Progress("branches", [cell_folder(args.out, name) for name in cells],
+                            args.trials, args.out, args.quiet)
+        with WallClock(args.out) as clock:      # over all sessions of the run (--resume)
+            results, clocks = run_study(cells, args.trials, args.seed, args.workers, args.out,
+                                        args.resume, progress)
+        progress.finish()
+        wall = clock.seconds
         rows = rows_of(cells, results, args.seed)
         write_rows(csv_path, rows, COLUMNS)
         with open(os.path.join(args.out, "drl_clock.json"), "w") as f:
@@ -328,4 +335,4 @@ def check_lab_finding(table) -> None:
 
 
 if __name__ == "__main__":
-    main()
+    stop_cleanly(main)

@@ -40,23 +40,27 @@ DQN with the same frames, and both selection rules; it cannot show what
 happens to a converged DQN (50k frames is a twentieth of the way there),
 and two seeds give wide intervals. A class pools its seeds with ``--table``
 (each student ``--lab --seed 2k``, then ``--table DIR/cells.csv ...``).
+
+While it runs it prints a progress line at least every 30 s (``--quiet``: the
+tables only); Ctrl-C keeps the finished branches and prints the command that
+continues the run, ``--resume DIR``.
 """
 
 import mini_drlcma  # noqa: F401  (first: pins the CPU kernels before NumPy loads)
 import os
 import re
-import sys
-import time
 from dataclasses import replace
 
 import numpy as np
 
 from mini_drlcma import check_minatar
 from mini_drlcma.variants.additions import with_additions
-from mini_drlcma.study.experiment import (load_study, mean_ci, merge_seed_rows, run_study,
-                                          study_settings, write_rows)
+from mini_drlcma.study.experiment import (cell_folder, load_study, mean_ci, merge_seed_rows,
+                                          run_study, study_settings, write_rows)
 from mini_drlcma.finetune import TrialResult
-from mini_drlcma.study.cli import DamagedFile, Parser, at_least, out_folder, read_csv, refuse_other_run
+from mini_drlcma.study.cli import DamagedFile, Parser, at_least, out_folder, read_csv
+from mini_drlcma.study.folders import add_run_flags, parse_run_args, refuse_other_run
+from mini_drlcma.study.progress import Progress, WallClock, stop_cleanly
 from mini_drlcma.study.runtime import PRESETS
 
 COLUMNS = ("cell", "switch_frames", "exploration", "start", "cmaes_budget", "trial", "seed",
@@ -272,9 +276,9 @@ def main():
     parser.add_argument("--trials", type=at_least(1), default=4, help="seeds, one DQN run each")
     parser.add_argument("--workers", type=at_least(1), default=2, help="seeds run at the same time")
     parser.add_argument("--seed", type=at_least(0), default=0, help="the first seed")
-    parser.add_argument("--out", type=out_folder, default="runs/table2", help="output folder")
-    parser.add_argument("--resume", action="store_true",
-                        help="keep the finished branches in --out, run the others")
+    parser.add_argument("--out", type=out_folder, default=None,
+                        help="output folder (default runs/table2; runs/tutorials/table2_fast "
+                             "or table2_lab with --fast or --lab)")
     parser.add_argument("--replot", action="store_true",
                         help="run nothing: table and figures from --out's files")
     parser.add_argument("--table", nargs="+", metavar="CSV",
@@ -288,11 +292,15 @@ def main():
                       help=f"the lab budget: DQN to {LAB_FRAMES} frames switched at half, "
                            f"CMA-ES the other half, against DQN at {LAB_FRAMES} (minutes; see "
                            f"the docstring)")
-    args = parser.parse_args()
+    add_run_flags(parser)
+    args = parse_run_args(parser)
     try:
         check_minatar("MinAtar/Breakout-v1")
     except ModuleNotFoundError as err:
         parser.error(str(err))
+    kind = "fast" if args.fast else "lab" if args.lab else None
+    args.out = args.out or (os.path.join("runs", "tutorials", f"table2_{kind}") if kind
+                            else "runs/table2")
     if args.table:
         try:
             rows = merged_rows(args.table)
@@ -301,12 +309,8 @@ def main():
         os.makedirs(args.out, exist_ok=True)
         plot_map(report(rows), args.out)
         return
-    if args.fast:
-        args.trials = args.trials if "--trials" in sys.argv else 2
-        args.out = args.out if "--out" in sys.argv else os.path.join("runs", "tutorials", "table2_fast")
-    if args.lab:
-        args.trials = args.trials if "--trials" in sys.argv else 2
-        args.out = args.out if "--out" in sys.argv else os.path.join("runs", "tutorials", "table2_lab")
+    if (args.fast or args.lab) and "--trials" not in args.flags:
+        args.trials = 2
     cells = grid(args.fast, args.lab)
     csv_path = os.path.join(args.out, "cells.csv")
     if args.replot:
@@ -317,10 +321,15 @@ def main():
             parser.error(f"--replot: {err}")
     else:
         refuse_other_run(parser, args.out, "tutorial 10", args.fast, args.resume,
-                         study_settings(cells, args.seed))
-        start = time.perf_counter()
-        results, _ = run_study(cells, args.trials, args.seed, args.workers, args.out, args.resume)
-        print(f"{len(cells)} cells x {args.trials} seeds in {time.perf_counter() - start:.0f} s")
+                         study_settings(cells, args.seed), args.flags,
+                         (len(cells) * args.trials, "branches"))
+        progress = Progress("branches", [cell_folder(args.out, name) for name in cells],
+                            args.trials, args.out, args.quiet)
+        with WallClock(args.out) as clock:      # over all sessions of the run (--resume)
+            results, _ = run_study(cells, args.trials, args.seed, args.workers, args.out,
+                                   args.resume, progress)
+        progress.finish()
+        print(f"{len(cells)} cells x {args.trials} seeds in {clock.seconds:.0f} s")
     rows = rows_of(cells, results, args.seed)
     if not args.replot:
         write_rows(csv_path, rows, COLUMNS)
@@ -347,4 +356,4 @@ def check_lab_finding(rows) -> None:
 
 
 if __name__ == "__main__":
-    main()
+    stop_cleanly(main)

@@ -47,21 +47,24 @@ learning", has the measured runs).
 Files: ``off/`` and ``on/`` (a folder per cell, as tutorial 10's), ``cells.csv``
 (a row per arm, switch and seed) and ``srl_gain.png`` (the gain over θ* against
 the switch point, SRL on and off, each seed a dot; a panel per rule).
+
+While it runs it prints a progress line at least every 30 s (``--quiet``: the
+tables only); Ctrl-C keeps the finished branches and prints the command that
+continues the run, ``--resume DIR``.
 """
 
 import mini_drlcma  # noqa: F401  (first: pins the CPU kernels before NumPy loads)
 import os
-import sys
-import time
 from dataclasses import replace
 
 import numpy as np
 
 from mini_drlcma import check_minatar
-from mini_drlcma.study.cli import (DamagedFile, Parser, at_least, out_folder, read_csv,
-                                   refuse_other_run, weights)
-from mini_drlcma.study.experiment import (mean_ci, run_study, study_settings, trial_count,
-                                          write_rows)
+from mini_drlcma.study.cli import DamagedFile, Parser, at_least, out_folder, read_csv, weights
+from mini_drlcma.study.experiment import (cell_folder, mean_ci, run_study, study_settings,
+                                          trial_count, write_rows)
+from mini_drlcma.study.folders import add_run_flags, parse_run_args, refuse_other_run
+from mini_drlcma.study.progress import Progress, WallClock, stop_cleanly
 from mini_drlcma.study.runtime import PRESETS
 from mini_drlcma.variants.additions import with_additions
 from mini_drlcma.variants.srl import SRL_ALL, WEIGHTS, with_srl
@@ -252,13 +255,10 @@ def main():
                              f"Q-learning loss, above 0, 1 if not given; the others 0 if not "
                              f"given: off; below 0: the head learns, the encoder gets no "
                              f"gradient from it); default: the six objectives at 1")
-    parser.add_argument("--out", type=out_folder, default="runs/srl",
+    parser.add_argument("--out", type=out_folder, default=None,
                         help="output folder (default runs/srl; runs/tutorials/srl_fast or "
                              "srl_lab with --fast or --lab; a --fast run writes over the last "
                              "--fast run, any other run needs a folder of its own)")
-    parser.add_argument("--resume", action="store_true",
-                        help="continue the run in --out, with the same settings: finished "
-                             "trials are loaded, not rerun")
     parser.add_argument("--replot", action="store_true",
                         help="the table and the figure again, from the cells.csv in --out of "
                              "a run with the same --frames, --lab or --fast")
@@ -274,11 +274,13 @@ def main():
     mode.add_argument("--lab", action="store_true",
                       help=f"the lab budget: DQN to {LAB_FRAMES} frames switched at half and at "
                            f"the end, CMA-ES {LAB_CMAES_FRAMES} frames, 2 seeds (minutes)")
-    args = parser.parse_args()
+    add_run_flags(parser)
+    args = parse_run_args(parser)
     if args.fast or args.lab:
-        args.trials = args.trials if "--trials" in sys.argv else 2
-        if "--out" not in sys.argv:
-            args.out = os.path.join("runs", "tutorials", "srl_fast" if args.fast else "srl_lab")
+        args.trials = args.trials if "--trials" in args.flags else 2
+    kind = "fast" if args.fast else "lab" if args.lab else None
+    args.out = args.out or (os.path.join("runs", "tutorials", f"srl_{kind}") if kind
+                            else "runs/srl")
     try:
         experiment = arms(args.srl, args.frames, args.lab, args.fast)
     except ValueError as err:
@@ -292,14 +294,20 @@ def main():
     except ModuleNotFoundError as err:
         parser.error(str(err))
     refuse_other_run(parser, args.out, "tutorial 11", args.fast, args.resume,
-                     {arm: study_settings(cells, args.seed) for arm, cells in experiment.items()})
-    start, rows = time.perf_counter(), []
-    for arm, cells in experiment.items():
-        results, _ = run_study(cells, args.trials, args.seed, args.workers,
-                               os.path.join(args.out, arm), args.resume)
-        rows += rows_of(cells, results, arm, args.seed)
+                     {arm: study_settings(cells, args.seed) for arm, cells in experiment.items()},
+                     args.flags, (2 * len(experiment["off"]) * args.trials, "branches"))
+    progress = Progress("branches", [cell_folder(os.path.join(args.out, arm), name)
+                                     for arm, cells in experiment.items() for name in cells],
+                        args.trials, args.out, args.quiet)
+    rows = []
+    with WallClock(args.out) as clock:          # over all sessions of the run (--resume)
+        for arm, cells in experiment.items():
+            results, _ = run_study(cells, args.trials, args.seed, args.workers,
+                                   os.path.join(args.out, arm), args.resume, progress)
+            rows += rows_of(cells, results, arm, args.seed)
+    progress.finish()
     print(f"2 arms x {len(experiment['off'])} switch points x {trial_count(args.trials)} in "
-          f"{time.perf_counter() - start:.0f} s")
+          f"{clock.seconds:.0f} s")
     write_rows(os.path.join(args.out, "cells.csv"), rows, COLUMNS)
     gains = table(rows, budget)
     if args.fast:
@@ -310,4 +318,4 @@ def main():
 
 
 if __name__ == "__main__":
-    main()
+    stop_cleanly(main)

@@ -34,23 +34,27 @@ CMA-ES arms 50 DDPG episodes and then only whole generations of λ = 29,
 282 in all). At 2 seeds and a few hundred episodes the returns' differences
 are not reliable, so nothing is asserted about which arm is better: that is
 the full experiment's question (docs/results.md, "Tighter combinations").
+
+While it runs it prints a progress line at least every 30 s (``--quiet``: the
+tables only); Ctrl-C keeps the finished trials and prints the command that
+continues the run, ``--resume DIR``.
 """
 
 import mini_drlcma  # noqa: F401  (first: pins the CPU kernels before NumPy loads)
 import dataclasses
 import json
 import os
-import sys
-import time
 from dataclasses import replace
 
 import numpy as np
 
 from mini_drlcma.cmaes import Strategy
 from mini_drlcma.mlp import MLP
-from mini_drlcma.study.cli import Parser, at_least, out_folder, refuse_other_run, write_text
+from mini_drlcma.study.cli import Parser, at_least, out_folder, write_text
 from mini_drlcma.study.experiment import (BEST_KNOWN_MAGMAN, draw_curves, mean_ci, run_trials,
-                                          trial_count, write_results)
+                                          study_settings, trial_count, write_results)
+from mini_drlcma.study.folders import add_run_flags, parse_run_args, refuse_other_run
+from mini_drlcma.study.progress import Progress, WallClock, stop_cleanly
 from mini_drlcma.study.runtime import PRESETS
 from mini_drlcma.variants.cem_rl import CEMRLConfig
 from mini_drlcma.variants.guided_cmaes import GuidedConfig
@@ -172,7 +176,8 @@ def main():
                       help="a 16x16 actor, 0.4 s episodes, 40 episodes, 2 trials: seconds")
     mode.add_argument("--lab", action="store_true",
                       help=f"{LAB_EPISODES} episodes, {LAB_TRIALS} trials (minutes)")
-    args = parser.parse_args()
+    add_run_flags(parser)
+    args = parse_run_args(parser)
     kind = "fast" if args.fast else "lab" if args.lab else None
     if args.out is None:
         args.out = os.path.join("runs", "tutorials", f"tighter_{kind}") if kind else "runs/tighter"
@@ -180,18 +185,25 @@ def main():
         args.trials, args.episodes = min(args.trials, 2), 40
     if args.lab:
         args.trials = LAB_TRIALS
-        args.episodes = args.episodes if "--episodes" in sys.argv else LAB_EPISODES
-    refuse_other_run(parser, args.out, "tutorial 12", args.fast or args.lab)
+        args.episodes = args.episodes if "--episodes" in args.flags else LAB_EPISODES
+    arms = methods(args.episodes, args.fast)
+    refuse_other_run(parser, args.out, "tutorial 12", args.fast or args.lab, args.resume,
+                     study_settings(dict(arms), args.seed), args.flags,
+                     (len(arms) * args.trials, "trials"))
+    progress = Progress("trials", [folder_of(args.out, name) for name, _ in arms], args.trials,
+                        args.out, args.quiet)
     rows = []
-    for name, cfg in methods(args.episodes, args.fast):
+    for name, cfg in arms:
         out = folder_of(args.out, name)
         os.makedirs(out, exist_ok=True)
-        start = time.perf_counter()
-        results = run_trials(cfg, args.trials, args.seed, args.workers, out, quiet=True)
-        wall = time.perf_counter() - start
+        with WallClock(out) as clock:      # over all sessions of the run (--resume)
+            results = run_trials(cfg, args.trials, args.seed, args.workers, out, args.resume,
+                                 quiet=True, progress=progress)
         write_results(out, cfg, results, args.seed)
-        rows.append((name, results, wall, cfg))
-        print(f"{name}: {trial_count(args.trials)} in {wall:.0f} s", flush=True)
+        rows.append((name, results, clock.seconds, cfg))
+        if not args.quiet:
+            print(f"{name}: {trial_count(args.trials)} in {clock.seconds:.0f} s", flush=True)
+    progress.finish()
     report(rows, args.workers)
     paired_differences(rows)
     if args.fast:
@@ -206,4 +218,4 @@ def main():
 
 
 if __name__ == "__main__":
-    main()
+    stop_cleanly(main)

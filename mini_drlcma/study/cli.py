@@ -7,8 +7,7 @@ checks of every file a run reads back.
   (``--episode`` is not ``--episodes``).
 - :func:`at_least`, :func:`positive`, :func:`weights`, :func:`out_folder`, :func:`env_id`: the
   ``type=`` of the flags, each checking its value as it is parsed.
-- :func:`refuse_other_run`: an output folder that holds another run is never
-  written over.
+- :func:`command`, :func:`write_text`: a shell command to print, a file written atomically.
 - :func:`read_json`, :func:`read_csv`: a damaged or foreign file is a
   :class:`DamagedFile` error naming the file and what is wrong.
 """
@@ -123,51 +122,6 @@ def env_id(text: str) -> str:
         raise argparse.ArgumentTypeError(f"unknown environment id {text!r}"
                                          f"{hint}") from None
     return text
-
-
-# --- output folders -------------------------------------------------------------------
-
-RUN_MARKER = "run.json"  # what a tutorial's run writes first into its output folder
-
-
-def refuse_other_run(parser: Parser, out: str, kind: str, fast: bool, resume: bool = False,
-                     settings=None):
-    """Mark ``out`` as a run of ``kind`` (``fast`` or not) with ``settings`` (JSON data, e.g.
-    the run's configs), refusing a folder that holds a full run (or, for a full run, any
-    run) unless the run continues it (``resume``) with the same settings.
-
-    A ``--fast`` run may write over an earlier ``--fast`` run of the same kind: its
-    numbers compare with nothing."""
-    marker = os.path.join(out, RUN_MARKER)
-    settings = json.loads(json.dumps(settings))       # as the marker holds them
-    if os.path.exists(marker):
-        held = read_json(marker, required=("kind", "fast"))
-        same = held["kind"] == kind and held["fast"] == fast
-        if not (same and (fast or resume)):
-            what = "a --fast run" if held["fast"] else "a full run"
-            parser.error(f"--out {out} holds {what} of {held['kind']}: choose another --out"
-                         + ("" if fast or not same else " (or --resume to continue it)"))
-        changed = resume and first_difference(held.get("settings", settings), settings)
-        if changed:
-            parser.error(f"--resume: --out {out} holds a run with other settings ({changed}): "
-                         f"choose another --out")
-    elif os.path.isdir(out) and os.listdir(out) and not resume:
-        parser.error(f"--out {out} is not empty: choose another --out")
-    os.makedirs(out, exist_ok=True)
-    write_text(marker, json.dumps({"kind": kind, "fast": fast, "settings": settings}))
-
-
-def first_difference(held, new, where: str = "") -> str:
-    """Where two JSON values first differ, "key.key: held, now new" ("" if they do not)."""
-    if isinstance(held, dict) and isinstance(new, dict):
-        for key in sorted(set(held) | set(new)):
-            if key not in held or key not in new:
-                return f"{where}{key}: in one run only"
-            found = first_difference(held[key], new[key], f"{where}{key}.")
-            if found:
-                return found
-        return ""
-    return "" if held == new else f"{where.rstrip('.')}: {held!r}, now {new!r}"
 
 
 def command(script: str, *args: str) -> str:
