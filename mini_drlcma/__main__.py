@@ -34,7 +34,8 @@ import gymnasium as gym
 import numpy as np
 
 from . import MAGMAN_ID
-from .study.experiment import plot_learning_curve, run_trials, trial_count, trial_files, write_results
+from .study.experiment import (BEST_KNOWN_MAGMAN, plot_learning_curve, run_trials,
+                               trial_count, trial_files, write_results)
 from .variants.additions import with_additions
 from .config import FinetuneConfig
 from .ddpg import DDPG
@@ -240,21 +241,48 @@ def describe(cfg: FinetuneConfig) -> str:
     return f"{drl}({steps}){distilled} -> {es}({start}, {budget})"
 
 
-def print_table(summary, wall, earlier=0.0) -> None:
-    """The trials' table; ``wall``: the run's wall time over all its sessions, ``earlier``
-    of it before the last --resume."""
+def print_table(summary, wall, earlier=0.0, notes=()) -> None:
+    """The trials' table and the ``notes`` under it; ``wall``: the run's wall time over all
+    its sessions, ``earlier`` of it before the last --resume."""
     rows = summary["trials"]
+    number = lambda v, width: f"{'-':>{width}}" if v is None else f"{v:>{width}.4f}"  # noqa: E731
     print(f"\n{'trial':>5} {'best training return':>21} {'test mean ± SD':>22} "
           f"{'episodes':>9} {'wall s':>7}")
     for r in rows:
-        print(f"{r['trial']:>5} {r['best_training_return']:>21.4f} "
+        print(f"{r['trial']:>5} {number(r['best_training_return'], 21)} "
               f"{r['test_mean']:>12.4f} ± {r['test_std']:<7.4f} {r['episodes']:>9} "
               f"{r['wall_seconds']:>7.1f}")
-    best = np.array([r["best_training_return"] for r in rows])
+    best = [r["best_training_return"] for r in rows if r["best_training_return"] is not None]
     test = np.array([r["test_mean"] for r in rows])
-    print(f"{'mean':>5} {best.mean():>21.4f} {test.mean():>12.4f} {'':>9} {'':>9} "
-          f"(total wall time {wall:.1f} s" + (f", {earlier:.1f} s of it before the resume)"
-                                               if earlier else ")"))
+    print(f"{'mean':>5} {number(np.mean(best) if best else None, 21)} {test.mean():>12.4f} "
+          f"{'':>9} {'':>9} (total wall time {wall:.1f} s"
+          + (f", {earlier:.1f} s of it before the resume)" if earlier else ")"))
+    for note in notes:
+        print(note)
+
+
+def table_notes(cfg: FinetuneConfig, results, rows) -> list:
+    """The lines under the table: the warm-up its best training return leaves out, why a
+    trial played fewer episodes than the budget, and the best known return on Magman."""
+    notes = []
+    warmup = sorted({r["warmup_episodes"] for r in rows})
+    if warmup != [0]:
+        notes.append(f"best training return: the best episode after the warm-up (the first "
+                     f"{' or '.join(map(str, warmup))} episodes play random actions)")
+    played, generations = {len(r.returns) for r in results}, {len(r.cmaes_frames) for r in results}
+    if len(played) == len(generations) == 1 and cfg.cmaes_episodes is None \
+            and cfg.cmaes_frames is None and played != {cfg.episodes} and generations != {0}:
+        (n,), (g,) = played, generations
+        drl = results[0].phases.count("drl")
+        per_generation = (n - drl - (drl == 0)) // g     # CMA-ES alone: σ₀'s episode first
+        first = f"{drl} {cfg.algo.upper()} episodes" if drl else "1 episode to calibrate σ₀"
+        notes.append(f"episodes: {n} of the {cfg.episodes} played, {first}, then {g} whole "
+                     f"CMA-ES generations of λ·K = {per_generation} ({g * per_generation}); "
+                     f"the {cfg.episodes - n} left could not hold another generation")
+    if cfg.env_id == MAGMAN_ID:
+        notes.append(f"for reference: the best Magman return known is {BEST_KNOWN_MAGMAN} (a "
+                     f"tuned PD controller, de Bruin et al.)")
+    return notes
 
 
 def _interrupt(signum, frame):
@@ -324,7 +352,7 @@ def main(argv=None) -> int:
     write_json_atomic(os.path.join(args.out, "config.json"), dict(record, wall_seconds=total))
     progress.finish()
     summary = write_results(args.out, cfg, results, args.seed)
-    print_table(summary, total, earlier)
+    print_table(summary, total, earlier, table_notes(cfg, results, summary["trials"]))
     print(plot_learning_curve(args.out, results, cfg, f"{method} on {cfg.env_id}"))
     return 0
 

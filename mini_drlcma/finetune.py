@@ -156,13 +156,14 @@ class Trial:
         res = self.result
 
         def record(_, ret):
+            started = res.drl_frames[-1] if res.drl_frames else 0    # its first env step
             res.returns.append(ret)
             res.phases.append("drl")
             res.drl_frames.append(agent.history.steps)
             best = agent.history.best_return
             self.log(f"trial {self.trial} | episode {len(res.returns)} | drl | return {ret:.4f} | "
-                     + (f"best {best:.4f}" if np.isfinite(best) else "warm-up")
-                     + f" | noise sigma {agent.adaptive_sigma.sigma:.4g}")
+                     + ("warm-up (random actions)" if started < agent.cfg.warmup_steps else
+                        f"best {best:.4f} | noise sigma {agent.adaptive_sigma.sigma:.4g}"))
         drl_episodes(agent, self.drl_length() - len(res.returns), self.episode_seeds, record)
 
     # --- the switch [dB20 sec. 4.4] ------------------------------------------------

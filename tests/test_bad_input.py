@@ -249,6 +249,7 @@ def ignores_ctrl_c(pid: int) -> bool:
     ("09", ["--lab", "--trials", "1", "--workers", "1"], signal.SIGINT),
     ("12", ["--lab"], signal.SIGINT)], ids=["07-ctrl-c", "07-kill", "09-ctrl-c", "12-ctrl-c"])
 def test_an_interrupted_tutorial_says_how_to_continue_in_one_line(tmp_path, number, args, stop):
+    # the test fails on a tutorial that prints a traceback or leaves a worker running
     out = tmp_path / "run"
     run = subprocess.Popen([sys.executable, str(TUTORIALS[number]), *args, "--out", str(out)],
                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
@@ -276,6 +277,24 @@ def test_an_interrupted_tutorial_says_how_to_continue_in_one_line(tmp_path, numb
     assert len(lines) == 1, err
     assert lines[0].startswith("interrupted after ") and f"kept in {out}; continue with: " \
         f"python {TUTORIALS[number]} --resume {out}" in lines[0]
+
+
+@pytest.mark.slow
+def test_ctrl_c_in_a_tutorial_that_cannot_continue_says_so_in_one_line(tmp_path):
+    # tutorial 06 trains in its own process (Ctrl-C lands in the physics or in NumPy)
+    run = subprocess.Popen([sys.executable, str(TUTORIALS["06"]), "--out", str(tmp_path)],
+                           stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                           start_new_session=True,
+                           preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
+    for line in run.stdout:                              # wait until CMA-ES runs
+        if "switch after" in line:
+            break
+    os.killpg(run.pid, signal.SIGINT)
+    _, err = run.communicate(timeout=30)
+    assert run.returncode == 130 and "Traceback" not in err and "Exception" not in err
+    assert err.strip().count("\n") == 0 and "this script cannot continue a run, so its DDPG " \
+        f"and CMA-ES episodes so far cannot be kept; run it again with: python " \
+        f"{TUTORIALS['06']} --out {tmp_path}" in err
 
 
 def test_a_budget_with_no_room_for_cmaes_says_so_before_it_runs(tmp_path, capsys):

@@ -3,6 +3,7 @@ and the same numbers however a trial is launched."""
 
 import json
 import os
+from dataclasses import replace
 import signal
 import subprocess
 import sys
@@ -186,8 +187,45 @@ def test_progress_lines_name_the_trial_and_the_sigma(tmp_path, capfd):
     lines = [ln for ln in capfd.readouterr().out.splitlines() if ln.startswith("trial 0 |")]
     assert lines and not any("inf" in ln for ln in lines)
     drl = [ln for ln in lines if "| drl |" in ln]
-    assert "warm-up" in drl[0] and "best" in drl[-1] and all("noise sigma" in ln for ln in drl)
+    warmup = [ln for ln in drl if "warm-up" in ln]
+    # 500 random warm-up steps: episodes 1-5 of 100 steps, which play no parameter noise
+    assert len(warmup) == 5 and all(ln.endswith("| warm-up (random actions)") for ln in warmup)
+    assert drl[:5] == warmup and all("best" in ln and "noise sigma" in ln for ln in drl[5:])
     assert any("| cmaes |" in ln and "step size" in ln for ln in lines)
+
+
+def test_the_best_training_return_leaves_out_the_warm_up(tmp_path, capsys):
+    # 10 episodes of DDPG alone: episodes 1-5 are random warm-up, one of which (-1.9671)
+    # beats every episode after it; θ*, the tested policy, scored -2.9597 in training
+    out = tmp_path / "w"
+    assert main(["--episodes", "10", "--switch-episode", "50", "--trials", "1", "--workers",
+                 "1", "--test-episodes", "1", "--quiet", "--out", str(out)]) == 0
+    printed = capsys.readouterr().out
+    row = json.loads((out / "summary.json").read_text())["trials"][0]
+    assert row["warmup_episodes"] == 5 and row["best_training_return"] == pytest.approx(-2.9597,
+                                                                                        abs=1e-4)
+    assert "    0               -2.9597      -2.9597 ± 0.0000" in printed
+    assert "the best episode after the warm-up (the first 5 episodes play random actions)" in \
+        printed
+    assert "for reference: the best Magman return known is -0.3229" in printed
+    assert "progress:" not in printed and "finished:" not in printed     # --quiet
+
+
+def test_the_table_says_why_fewer_episodes_than_the_budget_were_played():
+    from mini_drlcma.__main__ import table_notes
+    from mini_drlcma.finetune import TrialResult
+    cfg = FinetuneConfig(episodes=1000, switch_episode=50)
+    played = TrialResult(returns=[-1.0] * 978, phases=["drl"] * 50 + ["cmaes"] * 928,
+                         drl_frames=[100 * (e + 1) for e in range(50)], cmaes_frames=[0] * 32)
+    rows = [{"warmup_episodes": 5}]
+    notes = table_notes(cfg, [played, played], rows)
+    assert "episodes: 978 of the 1000 played, 50 DDPG episodes, then 32 whole CMA-ES " \
+           "generations of λ·K = 29 (928); the 22 left could not hold another generation" in notes
+    alone = TrialResult(returns=[-1.0] * 987, phases=["cmaes"] * 987, cmaes_frames=[0] * 34)
+    notes = table_notes(replace(cfg, switch_episode=0), [alone], [{"warmup_episodes": 0}])
+    assert "episodes: 987 of the 1000 played, 1 episode to calibrate σ₀, then 34 whole CMA-ES " \
+           "generations of λ·K = 29 (986); the 13 left could not hold another generation" in notes
+    assert not any("warm-up" in note for note in notes)
 
 
 def test_stopping_criteria_are_reported_once():

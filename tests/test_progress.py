@@ -137,8 +137,8 @@ def test_ctrl_c_of_a_script_that_cannot_continue_says_what_is_lost(monkeypatch, 
         stop_cleanly(interrupted_run, lost="its DDPG episodes so far")
     assert stop.value.code == 130
     err = capsys.readouterr().err.strip()
-    assert err.startswith("interrupted after 0:00: this script cannot continue a run, its DDPG "
-                          "episodes so far is lost; run it again with: python "
+    assert err.startswith("interrupted after 0:00: this script cannot continue a run, so its "
+                          "DDPG episodes so far cannot be kept; run it again with: python "
                           "tutorials/04_ddpg_param_noise.py --fast") and "\n" not in err
     stop_cleanly(lambda: None)                           # a run that ends: no exit of its own
 

@@ -30,6 +30,16 @@ def test_tutorial_fast_mode_runs(script, tmp_path):
     assert done.returncode == 0, done.stderr[-2000:]   # the tutorials assert what they teach
     assert done.stdout.strip()
     assert not list(tmp_path.glob("*.png"))            # pictures go under runs/tutorials/
+    if script.name[:2] in ("01", "02", "03"):           # they end saying what they showed
+        assert done.stdout.splitlines()[-1].startswith("shown: ")
+    if script.name[:2] == "04":                         # 100 warm-up steps: episode 1 is random
+        assert "      1 " in done.stdout and done.stdout.count("warm-up (random actions)") == 1
+
+
+def png_size(path) -> tuple:
+    """(width, height) of a PNG file, from its IHDR header."""
+    header = Path(path).read_bytes()[16:24]
+    return int.from_bytes(header[:4], "big"), int.from_bytes(header[4:], "big")
 
 
 @pytest.mark.slow
@@ -40,6 +50,10 @@ def test_tutorials_write_their_pictures_under_runs_tutorials(tmp_path):
                               env=dict(os.environ, MPLBACKEND="Agg"), capture_output=True,
                               text=True, timeout=60)
         assert "runs/tutorials/" in done.stdout
+        if script == TUTORIALS[0]:                      # 01 says what it saved, not the frame
+            width, height = png_size(tmp_path / "runs" / "tutorials" / "magman.png")
+            assert f"saved runs/tutorials/magman.png: the rendered frame with a key, {width} × " \
+                   f"{height} pixels" in done.stdout and "(80, 320, 3)" not in done.stdout
     assert {p.name for p in (tmp_path / "runs" / "tutorials").iterdir()} == {"magman.png",
                                                                             "cmaes.png"}
 

@@ -20,6 +20,8 @@ import numpy as np
 
 from mini_drlcma.evaluate import evaluate
 from mini_drlcma.study.cli import Parser, out_folder
+from mini_drlcma.study.experiment import BEST_KNOWN_MAGMAN
+from mini_drlcma.study.progress import stop_cleanly
 
 
 def pd_controller(obs):
@@ -30,7 +32,8 @@ def pd_controller(obs):
 
 
 def save_picture(picture, path):
-    """The rendered frame with a key: magnets (darker blue = more current), ball, target."""
+    """The rendered frame with a key: magnets (darker blue = more current), ball, target.
+    Returns the saved image's (width, height) in pixels."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -45,6 +48,8 @@ def save_picture(picture, path):
               loc="upper center", bbox_to_anchor=(0.5, -0.02), ncol=4, fontsize=7, frameon=False)
     fig.savefig(path, dpi=120, bbox_inches="tight")
     plt.close(fig)
+    height, width = plt.imread(path).shape[:2]
+    return width, height
 
 
 def main(fast=False, out="runs/tutorials"):
@@ -69,13 +74,19 @@ def main(fast=False, out="runs/tutorials"):
         obs, *_ = env.step(pd_controller(obs))
     x, v = env.unwrapped.true_state
     print(f"after 0.8 s of PD control: x = {x:.4f} m (target 0.035), v = {v:.4f} m/s")
-    picture = env.render()
+    picture = env.render()          # (80, 320, 3): the env's own rgb_array frame
     try:
         os.makedirs(out, exist_ok=True)
-        save_picture(picture, os.path.join(out, "magman.png"))
-        print("picture saved to", os.path.join(out, "magman.png"), picture.shape)
+        width, height = save_picture(picture, os.path.join(out, "magman.png"))
+        print(f"saved {os.path.join(out, 'magman.png')}: the rendered frame with a key, "
+              f"{width} × {height} pixels")
     except ImportError:
-        print("matplotlib not installed; picture shape", picture.shape)
+        print("matplotlib not installed: no picture (the rendered frame is an "
+              f"{picture.shape[1]} × {picture.shape[0]} rgb_array)")
+    print(f"shown: Magman's scale of returns (2 s episodes): random actions "
+          f"{returns['uniform random']:.1f}, all magnets off {returns['all magnets off']:.1f}, "
+          f"a simple PD controller {returns['PD-like controller']:.1f}; the best return known "
+          f"is {BEST_KNOWN_MAGMAN}")
 
 
 if __name__ == "__main__":
@@ -84,4 +95,4 @@ if __name__ == "__main__":
                         help="3 episodes per controller instead of 20: seconds")
     parser.add_argument("--out", type=out_folder, default="runs/tutorials", help="folder for the picture")
     args = parser.parse_args()
-    main(args.fast, args.out)
+    stop_cleanly(lambda: main(args.fast, args.out))

@@ -18,6 +18,7 @@ from mini_drlcma.losses import squared_error
 from mini_drlcma.mlp import MLP
 from mini_drlcma.optim import Adam
 from mini_drlcma.study.cli import Parser
+from mini_drlcma.study.progress import stop_cleanly
 
 
 def gradient_check():
@@ -29,6 +30,7 @@ def gradient_check():
     y, cache = net.forward(params, x)
     grads, _ = net.backward(params, cache, squared_error(y, target)[1])
     print("parameter  max relative error (backprop vs central differences)")
+    worst = 0.0
     for key, p in params.items():
         numeric = np.zeros_like(p)
         for i in np.ndindex(p.shape):
@@ -42,6 +44,8 @@ def gradient_check():
         err = np.max(np.abs(grads[key] - numeric) / np.maximum(1e-8, np.abs(grads[key]) + np.abs(numeric)))
         print(f"{key:<9}  {err:.2e}")
         assert err < 1e-6, f"the gradient of {key} disagrees with finite differences"
+        worst = max(worst, err)
+    return worst
 
 
 def regression(steps):
@@ -59,6 +63,14 @@ def regression(steps):
         grads, _ = net.backward(params, cache, dy)
         opt.step(params, grads)
     assert 2 * loss < 0.01, f"the fit did not converge: mean squared error {2 * loss:.4f}"
+    return 2 * loss
+
+
+def main(fast):
+    worst = gradient_check()
+    mse = regression(500 if fast else 3000)
+    print(f"shown: backpropagation agrees with central differences (worst relative error "
+          f"{worst:.1e}), and Adam fits sin(3x) to a mean squared error of {mse:.4f}")
 
 
 if __name__ == "__main__":
@@ -66,5 +78,4 @@ if __name__ == "__main__":
     parser.add_argument("--fast", action="store_true",
                         help="500 Adam steps of the regression instead of 3000: seconds")
     fast = parser.parse_args().fast
-    gradient_check()
-    regression(500 if fast else 3000)
+    stop_cleanly(lambda: main(fast))

@@ -18,6 +18,7 @@ import numpy as np
 
 from mini_drlcma.cmaes import CMAES
 from mini_drlcma.study.cli import Parser, out_folder
+from mini_drlcma.study.progress import stop_cleanly
 
 
 def sphere(x):
@@ -62,15 +63,10 @@ def plot(traces, path):
     print("plot saved to", path)
 
 
-if __name__ == "__main__":
-    parser = Parser(description=__doc__)
-    parser.add_argument("--fast", action="store_true",
-                        help="60 / 100 generations instead of 1000 / 3000, a looser check: seconds")
-    parser.add_argument("--out", type=out_folder, default="runs/tutorials", help="folder for the plot")
-    args = parser.parse_args()
+def main(args):
     sphere_es, sphere_trace = run("sphere", sphere, 3 * np.ones(8), 1.0,
                                   60 if args.fast else 1000, 10)
-    _, rosen_trace = run("Rosenbrock", rosenbrock, np.zeros(8), 0.5,
+    rosen_es, rosen_trace = run("Rosenbrock", rosenbrock, np.zeros(8), 0.5,
                          100 if args.fast else 3000, 50)
     # what this tutorial teaches, checked: CMA-ES drives f to the optimum
     assert sphere_es.best_f < (1e-2 if args.fast else 1e-8), sphere_es.best_f
@@ -80,3 +76,15 @@ if __name__ == "__main__":
              os.path.join(args.out, "cmaes.png"))
     except ImportError:
         print("matplotlib not installed: no plot")
+    print(f"shown: CMA-ES adapts its step size σ and the shape of C (axis ratio up to "
+          f"{rosen_trace[:, 1].max():.3g} on Rosenbrock's valley), reaching f = "
+          f"{sphere_es.best_f:.2g} on the sphere and {rosen_es.best_f:.2g} on Rosenbrock")
+
+
+if __name__ == "__main__":
+    parser = Parser(description=__doc__)
+    parser.add_argument("--fast", action="store_true",
+                        help="60 / 100 generations instead of 1000 / 3000, a looser check: seconds")
+    parser.add_argument("--out", type=out_folder, default="runs/tutorials", help="folder for the plot")
+    args = parser.parse_args()
+    stop_cleanly(lambda: main(args))

@@ -25,6 +25,7 @@ import numpy as np
 from mini_drlcma.ddpg import DDPGConfig, train_ddpg
 from mini_drlcma.evaluate import evaluate
 from mini_drlcma.study.cli import Parser, compare_with_documented, out_folder
+from mini_drlcma.study.progress import stop_cleanly
 
 def plot(history, delta, path):
     import matplotlib
@@ -36,7 +37,12 @@ def plot(history, delta, path):
     ax_sigma.set(xlabel="episode", ylabel="σ", title="parameter-noise scale σ (0: warm-up)")
     ax_d.plot(episodes, history.distances, ".-", label="measured d(π, π̃)")
     ax_d.axhline(delta, ls="--", color="gray", label=f"target δ = σ_a = {delta}")
-    ax_d.set(xlabel="episode", ylabel="RMS action distance", title="eq. 2 keeps d near δ")
+    noisy = [d for d, s in zip(history.distances, history.sigmas) if s > 0]   # after warm-up
+    above = sum(d > delta for d in noisy)
+    ax_d.set(xlabel="episode", ylabel="RMS action distance")
+    ax_d.set_title(f"d above δ after {above} of {len(noisy)} episodes past the warm-up:\n"
+                   f"eq. 2 divides σ by α after each of them, multiplies it by α otherwise",
+                   fontsize=9)
     ax_d.legend()
     fig.tight_layout()
     fig.savefig(path, dpi=110)
@@ -44,7 +50,7 @@ def plot(history, delta, path):
     print("plot saved to", path)
 
 
-if __name__ == "__main__":
+def main():
     parser = Parser(description=__doc__)
     parser.add_argument("--fast", action="store_true",
                         help="5 episodes instead of 50: seconds, to check it runs; the returns are not comparable")
@@ -56,8 +62,9 @@ if __name__ == "__main__":
     policy, history = train_ddpg(env, cfg, seed=0)
     print(f"{'episode':>7} {'return':>8} {'sigma':>8} {'distance':>9}")
     for i, (r, s, d) in enumerate(zip(history.returns, history.sigmas, history.distances), 1):
-        if fast or i % 5 == 0:
-            print(f"{i:>7} {r:>8.3f} {s:>8.4f} {d:>9.3f}")
+        if fast or i % 5 == 0:        # σ is 0 in an episode that began in the warm-up
+            print(f"{i:>7} {r:>8.3f} " + (f"{s:>8.4f} {d:>9.3f}" if s > 0 else
+                                          "  warm-up (random actions)"))
     print(f"{history.updates} gradient updates in {history.steps} env steps")
     print(f"best training return (θ*): {history.best_return:.4f}")
     if not fast:
@@ -77,3 +84,7 @@ if __name__ == "__main__":
         plot(history, cfg.sigma_a, os.path.join(args.out, "ddpg_noise.png"))
     except ImportError:
         print("matplotlib not installed: no plot")
+
+
+if __name__ == "__main__":
+    stop_cleanly(main, lost="its DDPG episodes so far")

@@ -27,8 +27,9 @@ import numpy as np
 from mini_drlcma.dqn import CARTPOLE, train_dqn
 from mini_drlcma.evaluate import evaluate
 from mini_drlcma.study.cli import Parser, compare_with_documented
+from mini_drlcma.study.progress import stop_cleanly
 
-if __name__ == "__main__":
+def main():
     parser = Parser(description=__doc__)
     parser.add_argument("--fast", action="store_true",
                         help="3000 steps instead of 30,000: seconds, to check it runs; DQN "
@@ -53,3 +54,7 @@ if __name__ == "__main__":
     # what this tutorial teaches, checked: the TD and policy-head updates ran, and the
     # changed-action fraction d of eq. 2 is a fraction of the episode's actions
     assert history.updates > 0 and all(0 <= d <= 1 for d in history.distances)
+
+
+if __name__ == "__main__":
+    stop_cleanly(main, lost="its DQN episodes so far")

@@ -27,8 +27,10 @@ from mini_drlcma.evaluate import evaluate
 from mini_drlcma.config import FinetuneConfig
 from mini_drlcma.finetune import Trial
 from mini_drlcma.study.cli import Parser, compare_with_documented, out_folder
+from mini_drlcma.study.experiment import warmup_episodes
+from mini_drlcma.study.progress import stop_cleanly
 
-if __name__ == "__main__":
+def main():
     DOCUMENTED_THETA_STAR, DOCUMENTED_FINE_TUNED = -1.0895, -0.9455
     parser = Parser(description=__doc__)
     parser.add_argument("--fast", action="store_true",
@@ -78,18 +80,28 @@ if __name__ == "__main__":
         import matplotlib.pyplot as plt
         r = np.array(trial.result.returns)
         episodes = np.arange(1, len(r) + 1)
-        plt.plot(episodes, r, lw=0.5, color="0.6", label="episode return")
-        plt.plot(episodes, np.maximum.accumulate(r), color="C0", label="best so far")
-        plt.axhline(trial.result.switch_return, color="C1", ls=":",
-                    label=f"θ* at the switch ({trial.result.switch_return:.4f})")
-        plt.axvline(cfg.switch_episode, color="k", ls="--", lw=1, label="switch to CMA-ES")
-        plt.ylim(max(r.min(), 2 * trial.result.switch_return - r.max()) - 0.05, r.max() + 0.05)
-        plt.xlabel("episode")
-        plt.ylabel("undiscounted return")
-        plt.legend(loc="lower right")
+        fig, ax = plt.subplots(figsize=(8, 5), layout="constrained")
+        ax.plot(episodes, r, lw=0.5, color="0.6", label="episode return")
+        warm = warmup_episodes(trial.result, cfg)         # random actions: θ* skips them
+        ax.plot(episodes[warm:], np.maximum.accumulate(r[warm:]), color="C0",
+                label=f"best so far (after the {warm} warm-up episodes)")
+        ax.axhline(trial.result.switch_return, color="C1", ls=":",
+                   label=f"θ* at the switch ({trial.result.switch_return:.4f})")
+        ax.axvline(cfg.switch_episode, color="k", ls="--", lw=1, label="switch to CMA-ES")
+        ax.set_ylim(max(r.min(), 2 * trial.result.switch_return - r.max()) - 0.05, r.max() + 0.05)
+        ax.set(xlabel="episode", ylabel="undiscounted return",
+               title=f"DDPG for {cfg.switch_episode} episodes, then CMA-ES from θ*: every "
+                     f"episode's return and the best so far")
+        ax.title.set_fontsize(10)
+        fig.legend(loc="outside lower center", ncol=4, fontsize=8)   # below the axes
         os.makedirs(args.out, exist_ok=True)
         path = os.path.join(args.out, "tutorial6_curve.png")
-        plt.savefig(path, dpi=100)
+        fig.savefig(path, dpi=100)
+        plt.close(fig)
         print("learning curve saved to", path)
     except ImportError:
         print("matplotlib not installed: no plot")
+
+
+if __name__ == "__main__":
+    stop_cleanly(main, lost="its DDPG and CMA-ES episodes so far")

@@ -128,8 +128,16 @@ def run_on_dask(jobs, address, progress=None) -> list:
         return collect(futures)
 
 
+def warmup_episodes(result: TrialResult, cfg) -> int:
+    """How many DRL episodes of the trial began in its agent's warm-up (uniform random
+    actions, which θ* and eq. 2 skip)."""
+    warmup = (cfg.ddpg if cfg.algo == "ddpg" else cfg.dqn).warmup_steps
+    return sum(start < warmup for start in [0, *result.drl_frames][:len(result.drl_frames)])
+
+
 def write_results(out, cfg, results, seed) -> dict:
-    """episodes.csv and summary.json for the finished trials."""
+    """episodes.csv and summary.json for the finished trials; a trial's best training
+    return is its best episode after the warm-up."""
     with open(os.path.join(out, "episodes.csv.tmp"), "w", newline="") as f:
         w = csv.writer(f)
         w.writerow(["trial", "episode", "phase", "return"])
@@ -138,7 +146,8 @@ def write_results(out, cfg, results, seed) -> dict:
                 w.writerow([t, e, phase, repr(float(ret))])
     os.replace(os.path.join(out, "episodes.csv.tmp"), os.path.join(out, "episodes.csv"))
     summary = {"config": json.loads(config_to_json(cfg)), "trials": [
-        {"trial": t, "seed": seed + t, "best_training_return": max(res.returns),
+        {"trial": t, "seed": seed + t, "warmup_episodes": warmup_episodes(res, cfg),
+         "best_training_return": max(res.returns[warmup_episodes(res, cfg):], default=None),
          "test_mean": res.test_mean, "test_std": res.test_std, "episodes": len(res.returns),
          "sigma0": res.sigma0, "wall_seconds": res.wall_seconds,
          "cmaes_sha256": res.cmaes_sha256, "distill_agreement": res.distill_agreement,

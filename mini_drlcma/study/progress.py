@@ -135,7 +135,7 @@ def stop_cleanly(main, lost: str = "what it computed so far") -> None:
             line = progress.interrupted()
         else:
             line = (f"interrupted after {duration(time.monotonic() - start)}: this script "
-                    f"cannot continue a run, {lost} is lost; run it again with: "
+                    f"cannot continue a run, so {lost} cannot be kept; run it again with: "
                     f"{command(sys.argv[0], *sys.argv[1:])}")
         print(f"\n{line}", file=sys.stderr, flush=True)
         sys.exit(130)
