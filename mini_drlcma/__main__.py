@@ -334,7 +334,8 @@ def main(argv=None) -> int:
             print(f"the run in {args.out} had finished: nothing to run", flush=True)
     start = time.perf_counter()
     signal.signal(signal.SIGTERM, _interrupt)  # `kill` stops the workers too, as Ctrl-C does
-    progress = Progress("trials", [args.out], args.trials, args.out, args.quiet)
+    at_once = args.trials if args.dask else min(args.workers, args.trials)
+    progress = Progress("trials", [args.out], args.trials, args.out, at_once, args.quiet)
     try:
         results = run_trials(cfg, args.trials, args.seed, args.workers, args.out,
                              resume=bool(args.resume), quiet=args.quiet, dask_address=args.dask,

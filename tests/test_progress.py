@@ -32,7 +32,7 @@ def finish_trial(folder, t):
 def progress_of(tmp_path, arms=2, trials=2, **kwargs):
     folders = [tmp_path / f"arm{a}" for a in range(arms)]
     for folder in folders:
-        folder.mkdir(exist_ok=True)
+        folder.mkdir(parents=True, exist_ok=True)
     clock, lines = Clock(), []
     made = Progress("trials", folders, trials, str(tmp_path), clock=clock, say=lines.append,
                     **kwargs)
@@ -81,6 +81,24 @@ def test_a_resumed_run_estimates_from_this_sessions_trials_only(tmp_path):
     progress.update()
     assert lines == ["progress: 3 of 4 trials finished, 1:00 elapsed (2 finished before this "
                      "session), about 1:00 left"]
+
+
+def test_the_time_left_counts_the_trials_running_beside_each_other(tmp_path):
+    # 2 trials on 2 workers: when the first ends, the second, started with it, is nearly done
+    progress, folders, clock, lines = progress_of(tmp_path, arms=1, at_once=2)
+    clock.now += 123
+    finish_trial(folders[0], 0)
+    progress.update()
+    assert lines == ["progress: 1 of 2 trials finished, 2:03 elapsed, about 0:00 left"]
+    # 6 trials on 2 workers, two finished after 60 and 62 s: two running, two waiting
+    progress, folders, clock, lines = progress_of(tmp_path / "six", arms=3, at_once=2)
+    clock.now += 60
+    finish_trial(folders[0], 0)
+    progress.update()
+    clock.now += 2
+    finish_trial(folders[0], 1)
+    progress.update()
+    assert lines[-1] == "progress: 2 of 6 trials finished, 1:02 elapsed, about 2:02 left"
 
 
 def test_quiet_prints_nothing(tmp_path):

@@ -289,7 +289,7 @@ def arm_rows(args, chosen, parser) -> list:
     a progress line at least every 30 s while they run."""
     progress = None if args.replot else Progress(
         "trials", [folder_of(args.out, name) for name, _ in chosen], args.trials, args.out,
-        args.quiet)
+        min(args.workers, args.trials), args.quiet)
     rows = []
     for name, cfg in chosen:
         out = folder_of(args.out, name)

@@ -181,7 +181,8 @@ def main():
         refuse_other_run(parser, args.out, "tutorial 08", args.fast, args.resume,
                          study_settings({"DQN -> CMA-ES": cfg}, 0), args.flags,
                          (args.trials, "trials"))
-        progress = Progress("trials", [args.out], args.trials, args.out, args.quiet)
+        progress = Progress("trials", [args.out], args.trials, args.out,
+                            min(args.workers, args.trials), args.quiet)
         results = run_trials(cfg, args.trials, 0, args.workers, args.out, args.resume,
                              quiet=True, progress=progress)
         progress.finish()

@@ -324,7 +324,7 @@ def main():
                          study_settings(cells, args.seed), args.flags,
                          (len(cells) * args.trials, "branches"))
         progress = Progress("branches", [cell_folder(args.out, name) for name in cells],
-                            args.trials, args.out, args.quiet)
+                            args.trials, args.out, min(args.workers, args.trials), args.quiet)
         with WallClock(args.out) as clock:      # over all sessions of the run (--resume)
             results, _ = run_study(cells, args.trials, args.seed, args.workers, args.out,
                                    args.resume, progress)

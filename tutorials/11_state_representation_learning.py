@@ -298,7 +298,7 @@ def main():
                      args.flags, (2 * len(experiment["off"]) * args.trials, "branches"))
     progress = Progress("branches", [cell_folder(os.path.join(args.out, arm), name)
                                      for arm, cells in experiment.items() for name in cells],
-                        args.trials, args.out, args.quiet)
+                        args.trials, args.out, min(args.workers, args.trials), args.quiet)
     rows = []
     with WallClock(args.out) as clock:          # over all sessions of the run (--resume)
         for arm, cells in experiment.items():

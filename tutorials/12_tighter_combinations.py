@@ -191,7 +191,7 @@ def main():
                      study_settings(dict(arms), args.seed), args.flags,
                      (len(arms) * args.trials, "trials"))
     progress = Progress("trials", [folder_of(args.out, name) for name, _ in arms], args.trials,
-                        args.out, args.quiet)
+                        args.out, min(args.workers, args.trials), args.quiet)
     rows = []
     for name, cfg in arms:
         out = folder_of(args.out, name)

@@ -43,21 +43,23 @@ def finished_units(folders, trials: int) -> int:
 class Progress:
     """The units (``unit``: "trials", "branches") of a run: trials 0 … ``trials`` − 1
     in each of ``folders``, a unit finished when its result file is there; ``out``:
-    the run's folder. ``quiet``: print nothing.
+    the run's folder; ``at_once``: how many units run at the same time (the
+    workers). ``quiet``: print nothing.
 
-    The time left is estimated once a unit has finished in this session: the
-    seconds per unit so far times the units still to run."""
+    The time left is estimated once a unit has finished in this session
+    (:meth:`time_left`)."""
 
     current = None       # the latest Progress of this process (what Ctrl-C reports)
 
-    def __init__(self, unit: str, folders, trials: int, out: str, quiet: bool = False,
-                 clock=time.monotonic, say=None):
+    def __init__(self, unit: str, folders, trials: int, out: str, at_once: int = 1,
+                 quiet: bool = False, clock=time.monotonic, say=None):
         self.unit, self.folders, self.trials, self.out = unit, list(folders), trials, out
-        self.total = len(self.folders) * trials
+        self.total, self.at_once = len(self.folders) * trials, at_once
         self.quiet, self.clock = quiet, clock
         self.say = say or (lambda line: print(line, flush=True))
         self.start = self.last_line = clock()
         self.before = self.done = self.count()    # finished in an earlier session
+        self.finished_at = []                     # when each unit of this session was seen done
         self.finished = False
         Progress.current = self
 
@@ -65,21 +67,37 @@ class Progress:
         """The units finished so far."""
         return finished_units(self.folders, self.trials)
 
+    def time_left(self, now: float) -> float:
+        """The seconds left if the units to run take as long as those finished: ``at_once``
+        lanes, a unit starting on a lane when the one before it there finished; the
+        units running now end one mean duration after they started, and the lane that
+        frees first takes the next unit."""
+        freed = sorted([self.start] * self.at_once + self.finished_at)  # a unit starts at each
+        ends = sorted(self.finished_at)
+        mean = sum(end - begin for begin, end in zip(freed, ends)) / len(ends)
+        to_run = self.total - self.done
+        lanes = sorted(max(now, begin + mean) for begin in freed[len(ends):][:to_run])
+        for _ in range(to_run - len(lanes)):    # the units still waiting for a lane
+            lanes[0] += mean
+            lanes.sort()
+        return max(lanes) - now
+
     def line(self) -> str:
         """"3 of 10 trials finished, 2:05 elapsed[, about 4:10 left]"."""
-        elapsed = self.clock() - self.start
-        text = f"{self.done} of {self.total} {self.unit} finished, {duration(elapsed)} elapsed"
+        now = self.clock()
+        text = (f"{self.done} of {self.total} {self.unit} finished, "
+                f"{duration(now - self.start)} elapsed")
         if self.before:
             text += f" ({self.before} finished before this session)"
-        if self.done > self.before and self.done < self.total:
-            left = elapsed / (self.done - self.before) * (self.total - self.done)
-            text += f", about {duration(left)} left"
+        if self.finished_at and self.done < self.total:
+            text += f", about {duration(self.time_left(now))} left"
         return text
 
     def update(self) -> None:
         """Print a line if a unit finished since the last one, or :data:`EVERY` s passed
         (until all have finished)."""
         done = self.count()
+        self.finished_at += [self.clock()] * (done - self.done)
         if done != self.done or self.clock() - self.last_line >= EVERY:
             self.done, self.last_line = done, self.clock()
             if not self.quiet and done < self.total:     # the last: :meth:`finish`'s line
