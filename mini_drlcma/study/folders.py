@@ -151,7 +151,8 @@ def refuse_other_run(parser: Parser, out: str, kind: str, fast: bool, resume: bo
             parser.error(f"{holds}: {elsewhere}" + (f" (continue that run with: "
                          f"{command(script, '--resume', out)})" if script else ""))
         if not (fast or resume):
-            again = ("--resume", out) if held.get("flags") is not None else (*flags, "--resume", out)
+            again = ("--resume", out) if held.get("flags") is not None else \
+                (*flags, "--resume", out)        # a run.json from before the flags: give them
             parser.error(f"{holds}: continue it with: {command(sys.argv[0], *again)}, or "
                          f"{elsewhere}")
         changed = resume and first_difference(held.get("settings", settings), settings)
