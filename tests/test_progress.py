@@ -195,6 +195,8 @@ def test_the_flags_a_run_records_leave_out_where_and_how_it_runs():
 
 def test_resume_dir_runs_with_the_flags_the_run_recorded(tmp_path, monkeypatch, capsys):
     parser, out = tutorial_parser(), str(tmp_path / "run")
+    (tmp_path / "main").mkdir()
+    (tmp_path / "main" / "config.json").write_text("{}")          # the main job's folder
     monkeypatch.setattr(sys, "argv", ["tutorials/09_when_to_switch.py"])
     started = parse_run_args(parser, ["--lab", "--seed", "3", "--out", out])
     assert (started.resume, started.flags) == (False, ["--lab", "--seed", "3"])
@@ -207,7 +209,10 @@ def test_resume_dir_runs_with_the_flags_the_run_recorded(tmp_path, monkeypatch, 
     for argv, says in ((["--resume", out, "--trials", "9"], "drop --trials"),
                        (["--resume", out, "--out", "other"], "drop --out"),
                        (["--resume", str(tmp_path / "none")],
-                        "start one with: python tutorials/09_when_to_switch.py --out")):
+                        "start one with: python tutorials/09_when_to_switch.py --out"),
+                       (["--resume", str(tmp_path / "main")],
+                        "holds a run of the main job, not of this script: continue it with: "
+                        "python -m mini_drlcma --resume")):
         with pytest.raises(SystemExit) as stop:
             parse_run_args(parser, argv)
         err = capsys.readouterr().err

@@ -72,6 +72,9 @@ def parse_run_args(parser: Parser, argv=None) -> argparse.Namespace:
         if "--out" in (a.partition("=")[0] for a in argv):
             parser.error(f"--resume {folder} continues the run in {folder}: drop --out")
         held = read_marker(parser, folder)
+        if held is None and os.path.exists(os.path.join(folder, "config.json")):
+            parser.error(f"--resume {folder} holds a run of the main job, not of this script: "
+                         f"continue it with: python -m mini_drlcma --resume {folder}")
         if held is None:
             parser.error(f"--resume {folder}: no {RUN_MARKER} there, so no run of this "
                          f"script to continue; start one with: "
