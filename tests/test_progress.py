@@ -59,12 +59,16 @@ def test_a_line_at_least_every_30_s_and_when_a_trial_finishes(tmp_path):
     clock.now += 10
     progress.update()
     assert len(lines) == 2                              # 10 s after the last line: silent
-    clock.now += 50
+    clock.now += 31                                     # at 81 s: trial 2 runs longer than 40 s
+    progress.update()
+    assert lines[-1] == ("progress: 1 of 4 trials finished, 1:21 elapsed, more than 1:20 left "
+                         "(the running trials take longer than the 0:40 of those finished)")
+    clock.now += 19
     finish_trial(folders[1], 1)
     finish_trial(folders[1], 0)
     finish_trial(folders[0], 1)
     progress.update()
-    assert len(lines) == 2                              # all finished: the last line is finish's
+    assert len(lines) == 3                              # all finished: the last line is finish's
     progress.finish()
     assert lines[-1] == "finished: 4 of 4 trials in 1:40"
 
@@ -99,6 +103,10 @@ def test_the_time_left_counts_the_trials_running_beside_each_other(tmp_path):
     finish_trial(folders[0], 1)
     progress.update()
     assert lines[-1] == "progress: 2 of 6 trials finished, 1:02 elapsed, about 2:02 left"
+    clock.now += 90                   # the two running now take longer than the first two
+    progress.update()
+    assert lines[-1] == ("progress: 2 of 6 trials finished, 2:32 elapsed, more than 1:01 left "
+                         "(the running trials take longer than the 1:01 of those finished)")
 
 
 def test_quiet_prints_nothing(tmp_path):

@@ -67,20 +67,26 @@ class Progress:
         """The units finished so far."""
         return finished_units(self.folders, self.trials)
 
-    def time_left(self, now: float) -> float:
-        """The seconds left if the units to run take as long as those finished: ``at_once``
+    def time_left(self, now: float) -> str:
+        """", about 4:10 left" if the units to run take as long as those finished: ``at_once``
         lanes, a unit starting on a lane when the one before it there finished; the
-        units running now end one mean duration after they started, and the lane that
-        frees first takes the next unit."""
+        units running now end one mean duration after they started (or, those running
+        longer already, now: then the time left is a lower bound), the lane that frees
+        first takes the next unit."""
         freed = sorted([self.start] * self.at_once + self.finished_at)  # a unit starts at each
         ends = sorted(self.finished_at)
         mean = sum(end - begin for begin, end in zip(freed, ends)) / len(ends)
         to_run = self.total - self.done
-        lanes = sorted(max(now, begin + mean) for begin in freed[len(ends):][:to_run])
+        running = [begin + mean for begin in freed[len(ends):][:to_run]]
+        lanes = sorted(max(now, end) for end in running)
         for _ in range(to_run - len(lanes)):    # the units still waiting for a lane
             lanes[0] += mean
             lanes.sort()
-        return max(lanes) - now
+        left = duration(max(lanes) - now)
+        if min(running) >= now:
+            return f", about {left} left"
+        longer = f"the running {self.unit} take longer than the {duration(mean)} of those finished"
+        return f", {longer}" if left == "0:00" else f", more than {left} left ({longer})"
 
     def line(self) -> str:
         """"3 of 10 trials finished, 2:05 elapsed[, about 4:10 left]"."""
@@ -90,7 +96,7 @@ class Progress:
         if self.before:
             text += f" ({self.before} finished before this session)"
         if self.finished_at and self.done < self.total:
-            text += f", about {duration(self.time_left(now))} left"
+            text += self.time_left(now)
         return text
 
     def update(self) -> None:
