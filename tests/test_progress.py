@@ -46,13 +46,13 @@ def test_durations_read_as_a_clock():
 
 def test_a_line_at_least_every_30_s_and_when_a_trial_finishes(tmp_path):
     progress, folders, clock, lines = progress_of(tmp_path)
-    clock.now += 29
+    clock.now += 28
     progress.update()
-    assert lines == []                                  # nothing new, 29 s: silent
-    clock.now += 2
+    assert lines == []                                  # nothing new, 28 s: silent
+    clock.now += 1
     progress.update()
-    assert lines == ["progress: 0 of 4 trials finished, 0:31 elapsed"]   # no estimate yet
-    clock.now += 9
+    assert lines == ["progress: 0 of 4 trials finished, 0:29 elapsed"]   # no estimate yet
+    clock.now += 11
     finish_trial(folders[0], 0)                         # at 40 s: one trial, three to go
     progress.update()
     assert lines[-1] == "progress: 1 of 4 trials finished, 0:40 elapsed, about 2:00 left"

@@ -23,8 +23,8 @@ import time
 
 from .cli import command, read_json, write_text
 
-EVERY = 30.0    # seconds: the longest a run is silent
 POLL = 1.0      # seconds between two looks at the result files
+EVERY = 29.0    # seconds after a line, the next is due: with POLL, at most 30 s apart
 
 
 def duration(seconds: float) -> str:
