@@ -225,6 +225,13 @@ def test_resume_dir_runs_with_the_flags_the_run_recorded(tmp_path, monkeypatch, 
             parse_run_args(parser, argv)
         err = capsys.readouterr().err
         assert stop.value.code == 2 and err.count("\n") == 1 and says in err, err
+    monkeypatch.setattr(sys, "argv", ["tutorials/12_tighter_combinations.py"])   # another script
+    with pytest.raises(SystemExit):
+        parse_run_args(parser, ["--resume", out])
+    assert f"--resume {out} holds a --lab run of tutorial 09 with --seed 3 (0 of 4 branches " \
+           f"finished): continue it with: python tutorials/09_when_to_switch.py --resume {out}" \
+           in capsys.readouterr().err
+    monkeypatch.setattr(sys, "argv", ["tutorials/09_when_to_switch.py"])
     bare = parse_run_args(parser, ["--lab", "--seed", "3", "--resume", "--out", out])
     assert (bare.resume, bare.out, bare.flags) == (True, out, ["--lab", "--seed", "3"])
 

@@ -79,6 +79,10 @@ def parse_run_args(parser: Parser, argv=None) -> argparse.Namespace:
             parser.error(f"--resume {folder}: no {RUN_MARKER} there, so no run of this "
                          f"script to continue; start one with: "
                          f"{command(sys.argv[0], *own, '--out', folder)}")
+        script = held.get("script")
+        if script and os.path.basename(script) != os.path.basename(sys.argv[0]):
+            parser.error(f"--resume {folder} holds {describe_run(held, folder)}: continue it "
+                         f"with: {command(script, '--resume', folder)}")
         if held.get("flags") is not None:
             refuse_other_flags(parser, folder, held, own)
             own = held["flags"]
