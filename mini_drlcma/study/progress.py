@@ -149,7 +149,7 @@ def stop_cleanly(main, lost: str = "what it computed so far") -> None:
     continues it; otherwise that this script cannot continue, what is ``lost``, and the
     command that runs it again. (Worker processes stop with the run:
     :func:`mini_drlcma.study.runtime.stop_workers`.)"""
-    signal.signal(signal.SIGTERM, _raise_interrupt)     # `kill` stops the run as Ctrl-C does
+    before = signal.signal(signal.SIGTERM, _raise_interrupt)   # `kill` stops it as Ctrl-C does
     start = time.monotonic()
     try:
         main()
@@ -163,6 +163,8 @@ def stop_cleanly(main, lost: str = "what it computed so far") -> None:
                     f"{command(sys.argv[0], *sys.argv[1:])}")
         print(f"\n{line}", file=sys.stderr, flush=True)
         sys.exit(130)
+    finally:
+        signal.signal(signal.SIGTERM, before)
 
 
 class WallClock:
