@@ -31,6 +31,16 @@ def test_tutorial_fast_mode_runs(script, tmp_path):
     assert done.returncode == 0, done.stderr[-2000:]   # the tutorials assert what they teach
     assert done.stdout.strip()
     assert not list(tmp_path.glob("*.png"))            # pictures go under runs/tutorials/
+    if script.name[:2] in ("01", "02", "03"):           # they end saying what they showed
+        assert done.stdout.splitlines()[-1].startswith("shown: ")
+    if script.name[:2] == "04":                         # 100 warm-up steps: episode 1 is random
+        assert "      1 " in done.stdout and done.stdout.count("warm-up (random actions)") == 1
+
+
+def png_size(path) -> tuple:
+    """(width, height) of a PNG file, from its IHDR header."""
+    header = Path(path).read_bytes()[16:24]
+    return int.from_bytes(header[:4], "big"), int.from_bytes(header[4:], "big")
 
 
 @pytest.mark.slow
@@ -41,6 +51,10 @@ def test_tutorials_write_their_pictures_under_runs_tutorials(tmp_path):
                               env=dict(os.environ, MPLBACKEND="Agg"), capture_output=True,
                               text=True, timeout=60)
         assert "runs/tutorials/" in done.stdout
+        if script == TUTORIALS[0]:                      # 01 says what it saved, not the frame
+            width, height = png_size(tmp_path / "runs" / "tutorials" / "magman.png")
+            assert f"saved runs/tutorials/magman.png: the rendered frame with a key, {width} × " \
+                   f"{height} pixels" in done.stdout and "(80, 320, 3)" not in done.stdout
     assert {p.name for p in (tmp_path / "runs" / "tutorials").iterdir()} == {"magman.png",
                                                                             "cmaes.png"}
 
@@ -562,3 +576,60 @@ def test_srl_tutorial_fast_mode_runs(tmp_path):
     assert "SRL on − SRL off, paired by seed" in done.stdout
     rows = (tmp_path / "runs" / "tutorials" / "srl_fast" / "cells.csv").read_text().splitlines()
     assert len(rows) == 1 + 2 * 2 * 2                   # arms × switches × seeds
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("number", ["07", "08", "09", "10", "11", "12"])
+def test_every_tutorial_that_runs_trials_takes_resume_dir_and_quiet(number):
+    script = next((ROOT / "tutorials").glob(f"{number}_*.py"))
+    done = subprocess.run([sys.executable, str(script), "--help"], capture_output=True,
+                          text=True, timeout=60)
+    assert done.returncode == 0 and "--resume [DIR]" in done.stdout and "--quiet" in done.stdout
+
+
+def table_without_wall_times(stdout: str) -> list:
+    """The table lines of a tutorial's output, without the last (wall time) column."""
+    return [line.rsplit(None, 1)[0] for line in stdout.splitlines() if " ± " in line]
+
+
+@pytest.mark.slow
+def test_resume_dir_reruns_only_the_trial_that_is_missing(tmp_path):
+    script = ROOT / "tutorials" / "07_paper_magman_experiment.py"
+    out = tmp_path / "run"
+    run = lambda *args: subprocess.run([sys.executable, str(script), *args], capture_output=True,  # noqa: E731
+                                       text=True, timeout=180, env=dict(os.environ, MPLBACKEND="Agg"))
+    first = run("--fast", "--arms", "fine-tuned", "ddpg-alone", "--exploration", "0.5",
+                "--workers", "1", "--out", str(out))
+    assert first.returncode == 0, first.stderr[-2000:]
+    kept = (out / "DDPG_alone" / "trial_0.json").read_text()
+    lost = (out / "DDPG_alone" / "trial_1.json").read_text()
+    os.remove(out / "DDPG_alone" / "trial_1.json")        # as if Ctrl-C came before it finished
+    again = run("--resume", str(out), "--workers", "1")    # no other flag: the run's own
+    assert again.returncode == 0, again.stderr[-2000:]
+    assert "progress: 3 of 4 trials finished" not in again.stdout   # the last line is finish's
+    assert "finished: 4 of 4 trials in " in again.stdout
+    assert table_without_wall_times(again.stdout) == table_without_wall_times(first.stdout) != []
+    assert (out / "DDPG_alone" / "trial_0.json").read_text() == kept            # loaded
+    rerun = json.loads((out / "DDPG_alone" / "trial_1.json").read_text())
+    assert rerun["returns"] == json.loads(lost)["returns"]                      # run again
+    refused = run("--resume", str(out), "--trials", "5")
+    assert refused.returncode == 2 and "drop --trials" in refused.stderr
+
+
+@pytest.mark.slow
+def test_the_switch_study_resumed_from_its_folder_gives_the_same_table(tmp_path):
+    script = ROOT / "tutorials" / "09_when_to_switch.py"
+    out = tmp_path / "study"
+    run = lambda *args: subprocess.run([sys.executable, str(script), *args], capture_output=True,  # noqa: E731
+                                       text=True, timeout=180, env=dict(os.environ, MPLBACKEND="Agg"))
+    first = run("--fast", "--trials", "1", "--out", str(out))
+    assert first.returncode == 0, first.stderr[-2000:]
+    assert "finished: 11 of 11 branches in " in first.stdout
+    before = (out / "cells.csv").read_text()
+    os.remove(out / "switch_10__eps0_0_5__all" / "trial_0.json")
+    again = run("--resume", str(out))
+    assert again.returncode == 0, again.stderr[-2000:]
+    without_wall = lambda text: [row.rsplit(",", 1)[0] for row in text.splitlines()]  # noqa: E731
+    assert without_wall((out / "cells.csv").read_text()) == without_wall(before)
+    assert "(10 finished before this session)" in again.stdout or \
+        "finished: 11 of 11 branches" in again.stdout
