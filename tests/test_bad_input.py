@@ -47,6 +47,7 @@ def run_tutorial(number, args, monkeypatch, capsys):
     ("11", ["--lab", "--frames", "100000"], "--frames not allowed with argument --lab"),
     ("11", ["--srl", "value=0"], "--srl: srl_value must be positive, got 0.0"),
     ("11", ["--srl", "reward=1,reward=5"], "--srl reward given twice"),
+    ("13", ["--fast", "--lab"], "--lab not allowed with argument --fast"),
 ])
 def test_a_tutorials_bad_flag_is_one_line_and_exit_2(number, args, message, monkeypatch,
                                                      capsys, tmp_path):
@@ -59,7 +60,7 @@ def test_a_tutorials_bad_flag_is_one_line_and_exit_2(number, args, message, monk
     assert not list(tmp_path.iterdir())                 # nothing written
 
 
-@pytest.mark.parametrize("number", ["01", "03", "04", "06", "07"])
+@pytest.mark.parametrize("number", ["01", "03", "04", "06", "07", "13"])
 def test_out_naming_a_file_is_refused_before_the_run(number, monkeypatch, capsys, tmp_path):
     monkeypatch.chdir(tmp_path)
     (tmp_path / "a_file").write_text("mine")

@@ -432,3 +432,75 @@ def test_srl_tutorial_fast_mode_runs(tmp_path):
     assert "SRL on − SRL off, paired by seed" in done.stdout
     rows = (tmp_path / "runs" / "tutorials" / "srl_fast" / "cells.csv").read_text().splitlines()
     assert len(rows) == 1 + 2 * 2 * 2                   # arms × switches × seeds
+
+
+def limit_tutorial():
+    spec = importlib.util.spec_from_file_location(
+        "magman_limit", ROOT / "tutorials" / "13_magman_limit_by_dynamic_programming.py")
+    tutorial = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(tutorial)
+    return tutorial
+
+
+def test_limit_model_step_is_the_envs_step_bit_for_bit():
+    import gymnasium as gym
+    import numpy as np
+    from mini_drlcma.magman import X_MAX, X_MIN
+    tutorial = limit_tutorial()
+    rng = np.random.default_rng(0)
+    x = np.r_[rng.uniform(X_MIN, X_MAX, 300), X_MIN, X_MAX, 0.104]   # and off the track's ends
+    v = np.r_[rng.uniform(-1.0, 1.0, 300), -0.5, 0.5, 1.0]
+    actions = rng.uniform(-1.3, 1.3, (len(x), 4))                   # some clipped by the env
+    x2, v2 = tutorial.model_step(x, v, tutorial.currents(actions))
+    env = gym.make("mini_drlcma/Magman-v0").unwrapped
+    for i in range(len(x)):
+        env.reset(options={"true_state": (x[i], v[i])})
+        env.step(actions[i])
+        assert env.true_state == (x2[i], v2[i]), i
+    assert (x2 == X_MIN).sum() >= 1 and (x2 == X_MAX).sum() >= 2   # the edges were reached
+
+
+def test_limit_dp_value_and_controller_match_brute_force_on_four_steps():
+    """On a 4-step horizon with 16 actions, every one of the 16⁴ action sequences enumerated
+    with the model: the DP's V_0 at a node is within 5e-5 of the best sequence's return, and
+    its greedy controller plays a sequence within 2e-6 of it (an off-by-one in time or a wrong
+    max is off by a step's reward, 1e-3 to 3e-2)."""
+    import itertools
+    import numpy as np
+    tutorial = limit_tutorial()
+    steps, actions, grid = 4, tutorial.action_set(2), tutorial.Grid(0.5)
+    values = tutorial.solve(grid, actions, steps=steps)
+    sequences = np.array(list(itertools.product(range(len(actions)), repeat=steps)))
+    for x0, v0 in ((0.0, 0.0), (0.034, 0.05), (0.030, 0.2), (0.036, -0.01)):
+        ix, iv = np.searchsorted(grid.x.nodes, x0), np.searchsorted(grid.v.nodes, v0)
+        x0, v0 = grid.x.nodes[ix], grid.v.nodes[iv]                 # a node: no interpolation
+        x, v = np.full(len(sequences), x0), np.full(len(sequences), v0)
+        total = np.zeros(len(sequences))
+        for t in range(steps):
+            x, v = tutorial.model_step(x, v, tutorial.currents(actions[sequences[:, t]]))
+            total -= np.abs(x - tutorial.TARGET)
+        optimum = total.max()
+        assert abs(values[0][ix * grid.shape[1] + iv] - optimum) < 5e-5, (x0, v0)
+        x, v, played = np.array([x0]), np.array([v0]), 0.0
+        for t in range(steps):
+            _, x, v = tutorial.greedy(grid, values[t + 1], actions, x, v)
+            played -= abs(x[0] - tutorial.TARGET)
+        assert optimum - 2e-6 <= played <= optimum, (x0, v0, played, optimum)
+
+
+@pytest.mark.slow
+def test_limit_tutorial_fast_mode(tmp_path):
+    import gymnasium as gym
+    script = ROOT / "tutorials" / "13_magman_limit_by_dynamic_programming.py"
+    done = subprocess.run([sys.executable, str(script), "--fast"], cwd=tmp_path,
+                          env=dict(os.environ, MPLBACKEND="Agg"), capture_output=True, text=True,
+                          timeout=120)
+    assert done.returncode == 0, done.stderr[-2000:]   # --fast checks the model, bit for bit
+    assert done.stdout.count(" µm … ") == 3 and "the last refinement moved" in done.stdout
+    saved = json.loads((tmp_path / "runs/tutorials/limit_fast/limit.json").read_text())
+    assert len(saved["rows"]) == 3 and len(saved["actions_played"]) == 100
+    # the sequence the best controller played, replayed open loop, gives its return
+    env = gym.make("mini_drlcma/Magman-v0")
+    env.reset(seed=0)
+    replayed = sum(env.step(a)[1] for a in saved["actions_played"])
+    assert replayed == saved["limit"]
