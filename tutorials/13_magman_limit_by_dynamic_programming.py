@@ -91,7 +91,8 @@ from mini_drlcma import MAGMAN_ID
 from mini_drlcma.cmaes import CMAES
 from mini_drlcma.magman import (DT, FRICTION, MASS, SUBSTEPS, TARGET, X_MAX, X_MIN, MagmanEnv,
                                 magnetic_force)
-from mini_drlcma.study.cli import Parser, out_folder, refuse_other_run, write_text
+from mini_drlcma.study.cli import Parser, out_folder, write_text
+from mini_drlcma.study.folders import refuse_other_run
 from mini_drlcma.study.experiment import BEST_KNOWN_MAGMAN
 
 STEPS = 100                          # the default task: 2.0 s at 50 Hz
