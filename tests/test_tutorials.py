@@ -46,12 +46,13 @@ def png_size(path) -> tuple:
 @pytest.mark.slow
 def test_tutorials_write_their_pictures_under_runs_tutorials(tmp_path):
     pytest.importorskip("matplotlib")  # the pictures need the plot extra
-    for script in TUTORIALS[0], TUTORIALS[2]:
+    environment, cmaes = (next(ROOT.glob(f"tutorials/{n}_*.py")) for n in ("01", "03"))
+    for script in environment, cmaes:
         done = subprocess.run([sys.executable, str(script), "--fast"], cwd=tmp_path,
                               env=dict(os.environ, MPLBACKEND="Agg"), capture_output=True,
                               text=True, timeout=60)
         assert "runs/tutorials/" in done.stdout
-        if script == TUTORIALS[0]:                      # 01 says what it saved, not the frame
+        if script == environment:                       # 01 says what it saved, not the frame
             width, height = png_size(tmp_path / "runs" / "tutorials" / "magman.png")
             assert f"saved runs/tutorials/magman.png: the rendered frame with a key, {width} × " \
                    f"{height} pixels" in done.stdout and "(80, 320, 3)" not in done.stdout
