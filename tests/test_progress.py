@@ -59,11 +59,11 @@ def test_a_line_at_least_every_30_s_and_when_a_trial_finishes(tmp_path):
     clock.now += 10
     progress.update()
     assert len(lines) == 2                              # 10 s after the last line: silent
-    clock.now += 31                                     # at 81 s: trial 2 runs longer than 40 s
+    clock.now += 40                                     # at 90 s: trial 2 has run 50 s, not 40
     progress.update()
-    assert lines[-1] == ("progress: 1 of 4 trials finished, 1:21 elapsed, more than 1:20 left "
+    assert lines[-1] == ("progress: 1 of 4 trials finished, 1:30 elapsed, more than 1:20 left "
                          "(the running trials take longer than the 0:40 of those finished)")
-    clock.now += 19
+    clock.now += 10
     finish_trial(folders[1], 1)
     finish_trial(folders[1], 0)
     finish_trial(folders[0], 1)

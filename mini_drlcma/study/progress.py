@@ -71,8 +71,8 @@ class Progress:
         """", about 4:10 left" if the units to run take as long as those finished: ``at_once``
         lanes, a unit starting on a lane when the one before it there finished; the
         units running now end one mean duration after they started (or, those running
-        longer already, now: then the time left is a lower bound), the lane that frees
-        first takes the next unit."""
+        longer already, by more than a tenth, now: then the time left is a lower bound),
+        the lane that frees first takes the next unit."""
         freed = sorted([self.start] * self.at_once + self.finished_at)  # a unit starts at each
         ends = sorted(self.finished_at)
         mean = sum(end - begin for begin, end in zip(freed, ends)) / len(ends)
@@ -83,7 +83,7 @@ class Progress:
             lanes[0] += mean
             lanes.sort()
         left = duration(max(lanes) - now)
-        if min(running) >= now:
+        if now <= min(running) + POLL + 0.1 * mean:     # seen up to POLL late: not longer yet
             return f", about {left} left"
         longer = f"the running {self.unit} take longer than the {duration(mean)} of those finished"
         return f", {longer}" if left == "0:00" else f", more than {left} left ({longer})"
