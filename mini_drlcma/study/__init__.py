@@ -6,6 +6,8 @@
 - :mod:`.branching`: several switch points from one DRL run
 - :mod:`.experiment`: trials in parallel, tables, bootstrap CIs, figures
 - :mod:`.cli`: the flags and file checks shared by the main job and the tutorials
+- :mod:`.folders`: a run's output folder, never written over, and ``--resume``
+- :mod:`.progress`: a long run's progress lines, wall clock and Ctrl-C
 
 No module of the paper's path imports from here.
 """
