@@ -7,6 +7,8 @@
 - :mod:`.intervals`: the interval of a mean over seeds (bootstrap, Student's t, or none)
 - :mod:`.experiment`: trials in parallel, tables, figures
 - :mod:`.cli`: the flags and file checks shared by the main job and the tutorials
+- :mod:`.folders`: a run's output folder, never written over, and ``--resume``
+- :mod:`.progress`: a long run's progress lines, wall clock and Ctrl-C
 
 No module of the paper's path imports from here.
 """
