@@ -340,7 +340,7 @@ def test_every_lab_run_ends_with_what_it_shows_and_what_it_cannot(capsys):
                  if line.startswith("This run")]
     assert len(summaries) == 4
     assert all("; it cannot show" in line and line.endswith(".") for line in summaries)
-    assert "2 seeds give no interval" in summaries[0]
+    assert "with 2 seeds there is no interval" in summaries[0]
     assert "(-0.5000 against -1.0000; DDPG alone -0.4000, at 400 episodes)" in summaries[1]
 
 

@@ -98,7 +98,8 @@ def check_lab_finding(rows) -> None:
     assert mean_max["DDPG alone"] > mean_max["DDPG(50) -> CMA-ES(0.5)"], mean_max
     print("as documented: DDPG alone above DDPG(50) -> CMA-ES(0.5) (docs/results.md, the lab)")
     seeds = len(next(results for name, results, *_ in rows if name == "DDPG alone"))
-    cannot = (f"CMA-ES alone, or how sure the ordering is: {seeds} seeds give no interval "
+    cannot = (f"CMA-ES alone, or how sure the ordering is: with {seeds} seed{'s' * (seeds > 1)} "
+              f"there is no interval "
               f"(pool the class's seeds with --pool)" if seeds < T_SEEDS else
               f"or CMA-ES alone (how sure the ordering is over these {seeds} seeds: the "
               f"paired interval above)")
