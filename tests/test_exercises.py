@@ -276,3 +276,27 @@ def test_the_bootstrap_check_tells_other_draws_from_a_pairing_mistake(capsys):
     assert check(name, answers.WRONG["paired by position in the dicts, not by seed"][0]) is False
     pairing = capsys.readouterr().out
     assert "lower bound" in pairing and "random draws" not in pairing
+
+
+# ex14 and ex17: the FAIL line names the term of C, or the step of the bootstrap, that is off
+
+def cause(name, functions, check=None):
+    """The FAIL cause of the visible check ("" on PASS)."""
+    check = check or load(f"checks.{name}")
+    return load("checking").outcome(lambda: check.compare(*functions))[1]
+
+
+def test_ex14_names_the_term_of_c_that_differs():
+    name = "ex14_cmaes_covariance"
+    answers = solution(name)
+    for what, term in answers.TERM_OF.items():
+        first = cause(name, answers.WRONG[what]).split("\n", 1)[0]
+        assert f": the {term} " in first and "differs from the reference" in first, (what, first)
+
+
+def test_ex17_names_the_step_that_is_off():
+    name = "ex17_paired_bootstrap_ci"
+    answers = solution(name)
+    for what, kind in answers.KIND_OF.items():
+        first = cause(name, answers.WRONG[what]).split("\n", 1)[0]
+        assert f": {kind} is off, the bounds are those of" in first, (what, first)
