@@ -344,6 +344,25 @@ def test_every_lab_run_ends_with_what_it_shows_and_what_it_cannot(capsys):
     assert "(-0.5000 against -1.0000; DDPG alone -0.4000, at 400 episodes)" in summaries[1]
 
 
+def test_magman_limit_is_tutorial_13s_documented_realised_return():
+    from mini_drlcma.study.experiment import MAGMAN_LIMIT
+    limit = json.loads((ROOT / "docs" / "limit" / "limit.json").read_text())["limit"]
+    assert MAGMAN_LIMIT == round(limit, 5) == -0.3228
+
+
+def test_tighter_near_the_limit_counts_seeds_within_one_percent_of_it(capsys):
+    from types import SimpleNamespace
+    tighter = load_tutorial("12_tighter_combinations")
+    assert tighter.NEAR_LIMIT == pytest.approx(-0.32280 * 1.01)
+    bests = [-0.3250, -0.3300, -0.3261]        # 1 of 3 within 1 % (-0.32603)
+    tighter.near_the_limit([("arm", [SimpleNamespace(returns=[-2.0, b]) for b in bests], 0, None)])
+    gaps = np.array(bests) + 0.326028                                 # by hand: 0.99 below
+    half = 4.302653 * gaps.std(ddof=1) / np.sqrt(3)                   # t(0.975; 2)
+    row = [line for line in capsys.readouterr().out.splitlines() if line.startswith("  arm")][0]
+    assert f"{gaps.mean():+.4f} [{gaps.mean() - half:+.4f}, {gaps.mean() + half:+.4f}]" in row, row
+    assert row.endswith("(1 of 3 seeds within)")
+
+
 def table_lines(stdout: str) -> list:
     """The lines of tutorial 07's table and per-seed report, without the wall-time column."""
     lines = []

@@ -27,9 +27,10 @@ Reported: each arm's maximum return per trial and its learning curve's area
 interval (bootstrapped from 10 seeds, Student's t from 3, none with fewer);
 the paired differences by seed of each hybrid from DDPG alone and from
 DDPG(50) → CMA-ES on both, and of the published CEM-RL from the
-compute-matched one; the wall time of each arm; and a figure of the
-learning curves with the tuned PD controller's −0.3229
-(``BEST_KNOWN_MAGMAN``).
+compute-matched one; the wall time of each arm; which arm's mean maximum
+comes within 1 % of Magman's limit (−0.32280, ``MAGMAN_LIMIT``, tutorial 13),
+each seed's max return minus −0.32603; and a figure of the learning curves
+with the tuned PD controller's −0.3229 (``BEST_KNOWN_MAGMAN``).
 
 Modes:
 
@@ -61,8 +62,9 @@ import numpy as np
 from mini_drlcma.cmaes import Strategy
 from mini_drlcma.mlp import MLP
 from mini_drlcma.study.cli import Parser, at_least, out_folder, write_text
-from mini_drlcma.study.experiment import (BEST_KNOWN_MAGMAN, draw_curves, run_trials,
-                                          study_settings, trial_count, write_results)
+from mini_drlcma.study.experiment import (BEST_KNOWN_MAGMAN, MAGMAN_LIMIT, draw_curves,
+                                          run_trials, study_settings, trial_count,
+                                          write_results)
 from mini_drlcma.study.folders import add_run_flags, parse_run_args, refuse_other_run
 from mini_drlcma.study.intervals import interval_key, interval_name, mean_ci
 from mini_drlcma.study.progress import Progress, WallClock, stop_cleanly
@@ -77,6 +79,7 @@ KEY = ("returns are negative costs, 0 is best; \"A minus B\" > 0 means A did bet
        "CMA-ES arm plays whole generations of λ, so it may stop short of the budget (282 of "
        "300 episodes at the lab's) (more: docs/lab.md, \"Reading the tables\")")
 LAB_EPISODES, LAB_TRIALS = 300, 2
+NEAR_LIMIT = MAGMAN_LIMIT * 1.01          # the stretch: a max return within 1 % of the limit
 
 
 def fields(cfg, **changes) -> dict:
@@ -149,6 +152,19 @@ def paired_differences(rows) -> None:
             paired(name, results, reference, base)
     arms = {name: results for name, results, _, _ in rows}
     paired(CEM_PUBLISHED, arms[CEM_PUBLISHED], CEM_MATCHED, arms[CEM_MATCHED])
+    print(interval_key(len(results) for _, results, _, _ in rows))
+
+
+def near_the_limit(rows) -> None:
+    """Which arm's mean max return comes within 1 % of Magman's limit (tutorial 13): each
+    arm's max return minus the return 1 % below the limit, by seed, the mean and its
+    interval (>= 0: within 1 %)."""
+    print(f"\nwithin 1 % of Magman's limit ({MAGMAN_LIMIT:.5f}, tutorial 13), max return "
+          f"minus {NEAR_LIMIT:.5f} (>= 0: within), by seed:")
+    for name, results, _, _ in rows:
+        gaps = [max(r.returns) - NEAR_LIMIT for r in results]
+        print(f"  {name:<46} {mean_ci(gaps)}  ({sum(g >= 0 for g in gaps)} of {len(gaps)} "
+              f"seeds within)")
     print(interval_key(len(results) for _, results, _, _ in rows))
 
 
@@ -243,6 +259,8 @@ def main():
     progress.finish()
     report(rows, args.workers)
     paired_differences(rows)
+    if not args.fast:      # --fast's short episodes are not the default task
+        near_the_limit(rows)
     if args.fast:
         print("fast mode: tiny budgets on 0.4 s episodes; these returns compare with nothing")
     plot(rows, args.out, args.fast)

@@ -36,6 +36,12 @@ from .progress import wait_showing
 from .results import load_result, save_result, write_json_atomic
 
 BEST_KNOWN_MAGMAN = -0.3229  # the best Magman return known (de Bruin et al.; 101 steps)
+# Magman's limit: the best controller realised in this env on the default task (100 steps
+# from rest at x = 0), tutorial 13's (DP on a 736 x 323 grid with 625 actions, CMA-ES on
+# its first 16 actions; docs/results.md, "Magman's limit"). It does not replace
+# BEST_KNOWN_MAGMAN: that is the PD controller's over 101 steps, where the limit's
+# controller scores -0.32315, so neither is shown better than the other.
+MAGMAN_LIMIT = -0.32280
 
 
 def trial_files(out, trial) -> dict:
