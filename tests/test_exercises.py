@@ -138,6 +138,8 @@ SAYS = {
     ("ex03_td_target", "the terminal rows of the caller's q_next_target zeroed in place"):
         "changes q_next_target in place",
     ("ex03_td_target", "y accumulated into the caller's rewards"): "changes rewards in place",
+    ("ex03_td_target", "Q⁻ picked by the mask logits == the row's max (a tied row gives every "
+                       "tied action)"): "rows of logits_next_target tie here",
     ("ex04_soft_update", "written through ravel(), a copy of a non-contiguous array"):
         "target ['W0', 'W1'] did not change, the other arrays did: these are not contiguous",
     ("ex04_soft_update", "target's sorted keys zipped with online's values"):

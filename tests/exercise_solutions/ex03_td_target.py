@@ -42,6 +42,11 @@ def _rewards_in_place(rewards, terminated, gamma, q_next_target, logits_next_tar
     return rewards                                                  # the caller's array
 
 
+def _max_mask(rewards, terminated, gamma, q_next_target, logits_next_target):
+    best = logits_next_target == logits_next_target.max(axis=1, keepdims=True)
+    return rewards + (1 - terminated) * gamma * q_next_target[best]   # a tied row: 2+ entries
+
+
 def _softmax_expectation(rewards, terminated, gamma, q_next_target, logits_next_target):
     p = np.exp(logits_next_target - logits_next_target.max(axis=1, keepdims=True))
     p /= p.sum(axis=1, keepdims=True)
@@ -66,6 +71,8 @@ WRONG = {
     "the terminal rows of the caller's q_next_target zeroed in place": (_q_masked_in_place,),
     "y accumulated into the caller's rewards": (_rewards_in_place,),
     "the mean of Q⁻ under softmax π⁻, not Q⁻ at argmax π⁻": (_softmax_expectation,),
+    "Q⁻ picked by the mask logits == the row's max (a tied row gives every tied action)":
+        (_max_mask,),
     "(1 − γ T) instead of (1 − T) γ":
         (lambda r, t, g, q, logits: r + (1 - g * t) * _rows(q, logits),),
 }

@@ -1,7 +1,9 @@
 """Exercise 3 — the DQN training target, terminal vs truncated.
 
 Task: return y = r + (1 − T) γ Q⁻(s̄', argmax_a π⁻(s̄')) ([dB20] sec. 4.2):
-the target network's Q value at the action its *policy head* prefers.
+the target network's Q value at the action its *policy head* prefers (of
+equal maxima, the first, as np.argmax takes it: a zero-initialised head ties
+every action).
 rewards (B,), terminated (B,) of 0/1 floats, q_next_target and
 logits_next_target (B, n_actions). A time-limit truncation is stored as
 terminated = 0: it must still bootstrap.

@@ -1,5 +1,6 @@
-"""The check of ex03: the DQN target computed sample by sample, and the inputs left as they
-were (a replay batch is not the target's to change)."""
+"""The check of ex03: the DQN target computed sample by sample, on rows of tied logits (argmax
+π⁻ the first of equal maxima), and the inputs left as they were (a replay batch is not the
+target's to change)."""
 
 import numpy as np
 
@@ -24,7 +25,8 @@ def check_batches(seed=SEED, cases=CASES):
     """The batches the check uses. Each holds a terminal sample (row 0) and a non-terminal
     one whose policy-head action is not the argmax of Q⁻ (row 1), so that every batch
     catches both classic mistakes: max Q⁻ instead of Q⁻ at argmax π⁻, and bootstrapping
-    from a terminal state."""
+    from a terminal state. Rows 0 and 2 (a non-terminal one, where the batch has it) hold
+    tied logits, as a zero-initialised head gives: argmax π⁻ is the first of the maxima."""
     rng = np.random.default_rng(seed)
     batches = []
     for batch, n_act in cases:
@@ -33,6 +35,9 @@ def check_batches(seed=SEED, cases=CASES):
         terminated = (rng.random(batch) < 0.4).astype(float)
         terminated[:2] = 1.0, 0.0
         logits_next[1, np.argmin(q_next[1])] = logits_next[1].max() + 1.0  # π⁻ ≠ argmax Q⁻
+        logits_next[0] = 0.0                                    # tied: every action 0
+        if batch > 2:
+            terminated[2], logits_next[2] = 0.0, 0.0
         batches.append((r, terminated, 0.97, q_next, logits_next))
     return batches
 
@@ -44,7 +49,10 @@ def label(y, expected, args):
     if np.shape(y) != expected.shape:
         return "y"
     off = ~np.isclose(y, expected, rtol=1e-9, atol=1e-12)
-    kinds = {"the terminal samples, where T = 1 and y = r": terminated == 1,
+    tied = (logits_next == logits_next.max(axis=1, keepdims=True)).sum(axis=1) > 1
+    kinds = {"the rows of tied logits: argmax π⁻ is the first of the maxima, as np.argmax "
+             "takes it": (terminated == 0) & tied,
+             "the terminal samples, where T = 1 and y = r": terminated == 1,
              "the samples whose argmax π⁻ is not argmax Q⁻: Q⁻ is read at argmax π⁻":
                  (terminated == 0) & (logits_next.argmax(axis=1) != q_next.argmax(axis=1))}
     return next((f"y (only at {kind})" for kind, rows in kinds.items()
@@ -52,8 +60,16 @@ def label(y, expected, args):
 
 
 def compare_batch(td_target, args):
-    y = call_keeping_inputs(td_target, args, "rewards terminated gamma q_next_target "
-                                             "logits_next_target")
+    try:
+        y = call_keeping_inputs(td_target, args, "rewards terminated gamma q_next_target "
+                                                 "logits_next_target")
+    except ValueError as err:
+        if "broadcast" not in str(err):
+            raise
+        raise AssertionError(f"y could not be formed ({str(err).strip()}): rows of "
+                             "logits_next_target tie here (every action 0); argmax π⁻ is one "
+                             "action per row, the first of the maxima, as np.argmax takes it") \
+            from None
     expected = reference(*args)
     assert_close(y, expected, label(y, expected, args))
 
