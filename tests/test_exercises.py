@@ -151,6 +151,8 @@ SAYS = {
         "W0 (10 × the reference: the batch's sum, not its mean)",
     ("ex05_actor_gradient", "the gradient's sign flipped (the loss right)"):
         "W0 (-1 × the reference: the sign",
+    ("ex05_actor_gradient", "the loss as a (1,) array (the mean over axis 0 of Q's (B, 1))"):
+        "the loss has shape (1,): return it as a number",
     ("ex06_cmaes_mean_and_path", "p_σ updated in place"): "changes p_sigma in place",
     ("ex06_cmaes_mean_and_path", "the path not decayed by 1 − c_σ"):
         "p_σ is not decayed by 1 − c_σ",

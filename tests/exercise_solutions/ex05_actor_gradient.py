@@ -88,6 +88,14 @@ def _loss_summed(actor, critic, ap, cp, obs):
     return loss * len(obs), grads
 
 
+def _loss_of_shape_1(actor, critic, ap, cp, obs):
+    actions, actor_cache = actor.forward(ap, obs)
+    q, critic_cache = critic.forward(cp, np.hstack([obs, actions]))
+    _, dx = critic.backward(cp, critic_cache, np.full_like(q, -1 / len(obs)))
+    grads, _ = actor.backward(ap, actor_cache, dx[:, -actions.shape[1]:])
+    return -q.mean(axis=0), grads                       # (1,): the critic's output is (B, 1)
+
+
 def _gradient_sign_only(actor, critic, ap, cp, obs):
     loss, grads = actor_gradient(actor, critic, ap, cp, obs)
     return loss, {k: -g for k, g in grads.items()}
@@ -111,4 +119,5 @@ WRONG = {
     "∂Q/∂a divided by n_act too": (_mean_over_the_action_too,),
     "the loss summed over the batch": (_loss_summed,),
     "the gradient's sign flipped (the loss right)": (_gradient_sign_only,),
+    "the loss as a (1,) array (the mean over axis 0 of Q's (B, 1))": (_loss_of_shape_1,),
 }

@@ -1,7 +1,8 @@
 """Exercise 5 — the deterministic policy gradient through the critic.
 
 Task: with loss = −mean over the batch of Q(o, π(o)), return
-(loss, grads) where grads are ∂loss/∂θ_π keyed like ``actor_params``.
+(loss, grads): the loss a number (a float, not an array of shape (1,)),
+grads are ∂loss/∂θ_π keyed like ``actor_params``.
 Use ``critic.backward`` to get ∂Q/∂(o, a) — the critic's *input* gradient —
 and backpropagate its action part through the actor with ``actor.backward``.
 The critic takes ``np.hstack([obs, actions])``; obs is (B, n_obs).

@@ -1,5 +1,5 @@
-"""The check of ex05: the loss against its definition, the gradients against central
-finite differences of it, and backpropagated as the task asks (the check counts the
+"""The check of ex05: the loss (a number) against its definition, the gradients against
+central finite differences of it, and backpropagated as the task asks (the check counts the
 answer's calls of critic.backward and actor.backward)."""
 
 import numpy as np
@@ -58,6 +58,9 @@ def compare(actor_gradient, seed=SEED, cases=CASES):
             f"the gradients were not backpropagated (critic.backward called {calls['critic']} "
             f"times, actor.backward {calls['actor']}): the task asks for ∂Q/∂a from "
             "critic.backward, carried through the actor by actor.backward")
+        assert np.ndim(mine) == 0, (
+            f"the loss has shape {np.shape(mine)}: return it as a number (a float or a 0-d "
+            "array), the mean over the batch of the critic's (B, 1) output")
         known = known_factors(len(obs), n_act)
         assert_close(mine, loss(), "loss" + off_by_a_factor(mine, loss(), known))
         for k in ap:
