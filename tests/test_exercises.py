@@ -159,6 +159,9 @@ SAYS = {
     ("ex06_cmaes_mean_and_path", "sqrt(μ_eff) forgotten"):
         "its added term is 0.5933 × sqrt(c_σ (2 − c_σ) μ_eff) C^-1/2 ⟨y⟩_w",
     ("ex07_csa_step_size", "the exponent capped at e, not 1"): "the exponent 3.385 is capped at 1",
+    ("ex07_csa_step_size", "the exponent clipped to [−1, 1] (a lower cap the rule has not)"):
+        "c_σ = 0.9 > d_σ = 0.5, ‖p_σ‖ = 0.2 E‖N(0, I)‖, the exponent -1.44, under the cap of 1 "
+        "and below −1: there is no lower cap",
     ("ex08_adaptive_sigma", "< instead of ≤ (d = δ shrinks σ)"): "(d = δ = 0.4943, the tie",
     ("ex08_adaptive_sigma", "a tolerance on the tie (d ≤ δ (1 + 1e-6))"): "(d just above δ",
     ("ex09_flatten_head", "unflatten writes vec into like and returns it"): "changes like in place",

@@ -46,4 +46,7 @@ WRONG = {
         min(math.e, s.c_sigma / s.d_sigma * (np.linalg.norm(p) / s.chi_n - 1))),),
     "‖p_σ‖ / E‖N‖ capped at 1 (σ never grows)": (lambda sigma, p, s: sigma * math.exp(
         s.c_sigma / s.d_sigma * (min(1.0, np.linalg.norm(p) / s.chi_n) - 1)),),
+    "the exponent clipped to [−1, 1] (a lower cap the rule has not)": (
+        lambda sigma, p, s: sigma * math.exp(
+            np.clip(s.c_sigma / s.d_sigma * (np.linalg.norm(p) / s.chi_n - 1), -1.0, 1.0)),),
 }

@@ -1,4 +1,5 @@
-"""The check of ex07: [H16] eq. 44 with purecma's cap, on paths of every length."""
+"""The check of ex07: [H16] eq. 44 with purecma's cap, on paths of every length, with d_σ > c_σ
+(as [H16]'s defaults) and with c_σ > d_σ (where the exponent goes below −1)."""
 
 import math
 from types import SimpleNamespace
@@ -14,6 +15,9 @@ CASES = (2, 5, 12)                              # n
 # short paths (σ shrinks), about E‖N(0, I)‖, long ones (σ grows), very long (capped), and
 # either side of the cap: the exponent is 1 at 1 + d_σ / c_σ = 4.25
 LENGTHS = (0.2, 1.0, 1.8, 12.0, 40.0, 4.0, 4.5)  # ‖p_σ‖ / E‖N(0, I)‖
+# (c_σ, d_σ): d_σ > c_σ, as [H16]'s defaults have it, and c_σ > d_σ, where a short path's
+# exponent goes below −1 (the rule caps it above only)
+CONSTANTS = ((0.4, 1.3), (0.9, 0.5))
 
 
 def reference(sigma, p_sigma, s):
@@ -26,19 +30,24 @@ def reference(sigma, p_sigma, s):
 def exponent(length, s) -> str:
     """The FAIL line's words for the exponent of eq. 44 at this path length, and its cap."""
     value = s.c_sigma / s.d_sigma * (length - 1)
-    return f"so the exponent {value:.4g} is capped at 1" if value > 1 else \
-        f"the exponent {value:.4g}, under the cap of 1"
+    if value > 1:
+        return f"so the exponent {value:.4g} is capped at 1"
+    return f"the exponent {value:.4g}, under the cap of 1" + \
+        (" and below −1: there is no lower cap" if value < -1 else "")
 
 
-def compare(csa_step_size, seed=SEED, cases=CASES, lengths=LENGTHS):
+def compare(csa_step_size, seed=SEED, cases=CASES, lengths=LENGTHS, constants=CONSTANTS):
     rng = np.random.default_rng(seed)
-    for n in cases:
-        s = SimpleNamespace(c_sigma=0.4, d_sigma=1.3,
-                            chi_n=math.sqrt(n) * (1 - 1 / (4 * n) + 1 / (21 * n * n)))
-        for length in lengths:
-            p_sigma = rng.standard_normal(n)
-            p_sigma *= length * s.chi_n / np.linalg.norm(p_sigma)
-            sigma = rng.uniform(0.1, 2.0)
-            mine = call_keeping_inputs(csa_step_size, (sigma, p_sigma, s), "sigma p_sigma s")
-            assert_close(mine, reference(sigma, p_sigma, s),
-                         f"sigma (n = {n}, ‖p_σ‖ = {length} E‖N(0, I)‖, {exponent(length, s)})")
+    for c_sigma, d_sigma in constants:
+        which = f"c_σ = {c_sigma} > d_σ = {d_sigma}, " if c_sigma > d_sigma else ""
+        for n in cases:
+            s = SimpleNamespace(c_sigma=c_sigma, d_sigma=d_sigma,
+                                chi_n=math.sqrt(n) * (1 - 1 / (4 * n) + 1 / (21 * n * n)))
+            for length in lengths:
+                p_sigma = rng.standard_normal(n)
+                p_sigma *= length * s.chi_n / np.linalg.norm(p_sigma)
+                sigma = rng.uniform(0.1, 2.0)
+                mine = call_keeping_inputs(csa_step_size, (sigma, p_sigma, s), "sigma p_sigma s")
+                assert_close(mine, reference(sigma, p_sigma, s),
+                             f"sigma (n = {n}, {which}‖p_σ‖ = {length} E‖N(0, I)‖, "
+                             f"{exponent(length, s)})")
