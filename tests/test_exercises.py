@@ -169,6 +169,10 @@ SAYS = {
     ("ex09_flatten_head", "keys sorted instead of in dict order"):
         "flat vector (the keys sorted, not in the dict's order)",
     ("ex09_flatten_head", "the flat vector in float32"): "flat vector (float32",
+    ("ex09_flatten_head", "each array in memory order (ravel(order='K'))"):
+        "flat vector (each array in memory order (ravel(order='K')): ['W1'] held column by column",
+    ("ex09_flatten_head", "a head of one array flattened to its ravel(), a view"):
+        "flatten: the vector is a view of params['W0'] (the head's only array)",
 }
 
 

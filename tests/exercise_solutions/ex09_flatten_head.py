@@ -35,6 +35,16 @@ def _column_major(params):
     return np.concatenate([v.ravel(order="F") for v in params.values()])
 
 
+def _memory_order(params):
+    return np.concatenate([v.ravel(order="K") for v in params.values()])   # transposed: by columns
+
+
+def _one_array_as_its_ravel(params):
+    if len(params) == 1:
+        return next(iter(params.values())).ravel()                  # nothing to concatenate: a view
+    return flatten_head(params)
+
+
 def _filled(params):
     flat, start = np.empty(sum(v.size for v in params.values())), 0
     for v in params.values():
@@ -98,4 +108,6 @@ WRONG = {
     "the flat vector in float32": (lambda params: flatten_head(params).astype(np.float32),
                                    unflatten_head),
     "copies of like's arrays, then rebound to slices of vec": (flatten_head, _rebound_to_slices),
+    "each array in memory order (ravel(order='K'))": (_memory_order, unflatten_head),
+    "a head of one array flattened to its ravel(), a view": (_one_array_as_its_ravel, unflatten_head),
 }

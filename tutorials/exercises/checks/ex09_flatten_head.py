@@ -1,5 +1,6 @@
-"""The check of ex09: the flat layout written out, copies both ways, the inputs left as
-they were (the head's template θ_a* and CMA-ES's vector are not the functions' to change)."""
+"""The check of ex09: the flat layout written out, copies both ways (a head of one array
+too), the inputs left as they were (the head's template θ_a* and CMA-ES's vector are not the
+functions' to change), a matrix held column by column (transposed, as ex04's)."""
 
 import numpy as np
 
@@ -9,7 +10,13 @@ NAME = "flatten and unflatten the head"
 FUNCTIONS = ("flatten_head", "unflatten_head")
 SEED = 9
 CASES = ({"W0": (2, 3), "b0": (3,), "gain0": (3,), "W1": (3, 4), "b1": (4,)},
-         {"W0": (3, 5), "b0": (5,)})            # the heads' shapes, in their key order
+         {"W0": (3, 5), "b0": (5,)}, {"W0": (4, 3)})   # the heads' shapes, in their key order
+TRANSPOSED = ("W1",)                            # held column by column: not C-contiguous
+
+
+def not_contiguous(a):
+    """``a`` held column by column, as the transpose of a row-by-row array."""
+    return np.ascontiguousarray(a.T).T
 
 
 def layout_note(flat, params) -> str:
@@ -18,8 +25,12 @@ def layout_note(flat, params) -> str:
     dtype = getattr(flat, "dtype", np.float64)
     if dtype != np.float64:
         return f" ({dtype}: the head's arrays are float64)"
+    transposed = [k for k, v in params.items() if not v.flags.c_contiguous]
     others = {"the keys sorted, not in the dict's order":
                   [params[k].ravel() for k in sorted(params)],
+              f"each array in memory order (ravel(order='K')): {transposed} held column by "
+              "column, read row by row":
+                  [v.ravel(order="K") for v in params.values()],
               "each array column by column, not row by row":
                   [v.ravel(order="F") for v in params.values()]}
     for what, pieces in others.items():
@@ -29,16 +40,21 @@ def layout_note(flat, params) -> str:
     return ""
 
 
-def compare(flatten_head, unflatten_head, seed=SEED, cases=CASES):
+def compare(flatten_head, unflatten_head, seed=SEED, cases=CASES, transposed=TRANSPOSED):
     rng = np.random.default_rng(seed)
     for shapes in cases:
         params = {k: rng.standard_normal(shape) for k, shape in shapes.items()}
+        params = {k: not_contiguous(v) if k in transposed else v for k, v in params.items()}
         expected, pieces = [], {}
         for k in shapes:  # key order, each array row by row
             pieces[k] = (len(expected), len(expected) + params[k].size)
             expected.extend(params[k].ravel().tolist())
         flat = call_keeping_inputs(flatten_head, (params,), "params")
         assert_close(flat, np.array(expected), "flat vector" + layout_note(flat, params))
+        alone = " (the head's only array)" if len(shapes) == 1 else ""
+        for k in shapes:
+            assert not np.shares_memory(flat, params[k]), \
+                f"flatten: the vector is a view of params[{k!r}]{alone}: return a new array"
         flat[:] = 0.0   # the flat vector is CMA-ES's to change: the network must not change
         for k in shapes:
             assert_close(params[k].ravel(), np.array(expected[slice(*pieces[k])]),
