@@ -173,6 +173,8 @@ SAYS = {
         "flat vector (each array in memory order (ravel(order='K')): ['W1'] held column by column",
     ("ex09_flatten_head", "a head of one array flattened to its ravel(), a view"):
         "flatten: the vector is a view of params['W0'] (the head's only array)",
+    ("ex11_calibrate_sigma0", "steps counted by the for loop's variable (unbound at a cap of 0)"):
+        "a cap of 0: no step, σ as it started): return (σ start, 0)",
 }
 
 
@@ -257,6 +259,8 @@ def test_the_calibration_check_stops_by_oscillation_and_by_the_cap():
                               0.01, 1.01, 150, 10, 4)
     assert 10 <= settled[1] < 3000
     assert capped == (pytest.approx(0.01 * 1.01 ** 150), 150)   # δ out of reach: σ only grows
+    assert module.reference(module.tiny_head, params, features, 0.2, np.random.default_rng(1),
+                            0.01, 1.05, 0, 10, 4) == (0.01, 0)     # a cap of 0: no step
 
 
 def test_the_bootstrap_check_uses_data_where_pairing_matters():

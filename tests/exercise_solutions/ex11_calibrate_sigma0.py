@@ -83,6 +83,21 @@ def _cap_one_short(head, head_params, features, delta, rng, sigma=0.01, alpha=1.
     return sigma, steps
 
 
+def _steps_from_the_loop_variable(head, head_params, features, delta, rng, sigma=0.01,
+                                  alpha=1.01, max_steps=3000, window=10, min_moves=4):
+    """for step in range(max_steps), steps = step + 1: unbound when the cap is 0."""
+    clean, ups = head(head_params, features), []
+    for step in range(max_steps):
+        noisy = {k: v + sigma * rng.standard_normal(v.shape) for k, v in head_params.items()}
+        up = np.sqrt(np.mean((clean - head(noisy, features)) ** 2)) <= delta
+        sigma = sigma * alpha if up else sigma / alpha
+        ups.append(up)
+        last = ups[-window:]
+        if len(last) == window and min_moves <= sum(last) <= window - min_moves:
+            break
+    return sigma, step + 1
+
+
 def _flat_draw_and_deque(head, head_params, features, delta, rng, sigma=0.01, alpha=1.01,
                          max_steps=3000, window=10, min_moves=4):
     """One draw of all of ξ per step, cut in the dict's order; the window as a deque."""
@@ -137,5 +152,7 @@ WRONG = {
     "the paper's window 10 and min_moves 4 hard-coded": (_variant(paper_window=True),),
     "θ_a perturbed in place and restored by subtraction": (_perturbed_in_place,),
     "stops one step before the cap": (_cap_one_short,),
+    "steps counted by the for loop's variable (unbound at a cap of 0)":
+        (_steps_from_the_loop_variable,),
     "more than min_moves increases and decreases (> instead of ≥)": (_variant(more_than=True),),
 }

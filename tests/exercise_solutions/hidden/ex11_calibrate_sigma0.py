@@ -1,5 +1,5 @@
 """Hidden cases of ex11 (grade.py --hidden): other targets, starts, caps and windows, σ starting
-where it settles, d = δ = 0, another seed."""
+where it settles, d = δ = 0, a cap of 0, another seed."""
 
 from checks.ex11_calibrate_sigma0 import blind_head, compare as shipped, tiny_head
 
@@ -14,4 +14,5 @@ def compare(calibrate_sigma):
                    (tiny_head, 0.15, 0.12, 1.05, 3000, 10, 4),
                    (tiny_head, 0.15, 0.02, 1.04, 3000, 8, 3),
                    (tiny_head, 0.25, 0.3, 1.03, 3000, 12, 5),
-                   (blind_head, 0.0, 0.2, 1.05, 30, 10, 4)))
+                   (blind_head, 0.0, 0.2, 1.05, 30, 10, 4),
+                   (tiny_head, 0.15, 0.02, 1.04, 0, 8, 3)))

@@ -1,12 +1,12 @@
 """The check of ex11: the σ₀ loop written out, on a head where σ settles (from far and from
-near its target, with other windows), on targets it cannot reach (the cap), and on a head
-whose actions ignore θ_a (every d = 0 = δ: d ≤ δ is an increase)."""
+near its target, with other windows), on targets it cannot reach (the cap), on a cap of 0
+(no step), and on a head whose actions ignore θ_a (every d = 0 = δ: d ≤ δ is an increase)."""
 
 import math
 
 import numpy as np
 
-from checking import assert_close
+from checking import assert_close, one_line_cause
 
 NAME = "σ₀ calibration loop"
 FUNCTIONS = ("calibrate_sigma",)
@@ -26,12 +26,12 @@ def blind_head(params, features):
 # (head, δ, σ start, α, cap, window, min_moves): settles from below, from above, cap (δ out
 # of reach), cap with a short budget and a large α, δ so small σ only shrinks, σ starting
 # where it settles (the window must fill before the stop test), other windows and
-# min_moves, d = δ = 0 exactly (σ only grows)
+# min_moves, d = δ = 0 exactly (σ only grows), a cap of 0 (no step: σ as it started)
 CASES = ((tiny_head, 0.2, 0.01, 1.05, 3000, 10, 4), (tiny_head, 0.1, 0.5, 1.01, 3000, 10, 4),
          (tiny_head, 5.0, 0.01, 1.01, 150, 10, 4), (tiny_head, 0.3, 0.01, 1.2, 7, 10, 4),
          (tiny_head, 1e-9, 1.0, 1.1, 40, 10, 4), (tiny_head, 0.2, 0.13, 1.05, 3000, 10, 4),
          (tiny_head, 0.2, 0.01, 1.05, 3000, 6, 2), (tiny_head, 0.1, 0.5, 1.02, 3000, 14, 6),
-         (blind_head, 0.0, 0.05, 1.1, 25, 10, 4))
+         (blind_head, 0.0, 0.05, 1.1, 25, 10, 4), (tiny_head, 0.2, 0.01, 1.05, 0, 10, 4))
 
 
 def reference(head, head_params, features, delta, rng, sigma, alpha, max_steps, window,
@@ -76,11 +76,18 @@ def compare(calibrate_sigma, seed=SEED, cases=CASES):
     for head, delta, sigma, alpha, cap, window, min_moves in cases:
         run_seed = int(rng.integers(1 << 30))
         counted, calls = counting(head, 2 * cap + 1)
-        mine = calibrate_sigma(counted, params, features, delta, np.random.default_rng(run_seed),
-                               sigma=sigma, alpha=alpha, max_steps=cap, window=window,
-                               min_moves=min_moves)
         what = (f"(δ = {delta}, σ start {sigma}, α = {alpha}, cap {cap}, window {window}, "
-                f"min_moves {min_moves}{', a head that ignores θ_a: d = δ' if delta == 0 else ''})")
+                f"min_moves {min_moves}{', a head that ignores θ_a: d = δ' if delta == 0 else ''}"
+                f"{', a cap of 0: no step, σ as it started' if cap == 0 else ''})")
+        try:
+            mine = calibrate_sigma(counted, params, features, delta,
+                                   np.random.default_rng(run_seed), sigma=sigma, alpha=alpha,
+                                   max_steps=cap, window=window, min_moves=min_moves)
+        except Exception as err:  # noqa: BLE001  the cap of 0 is told; the rest, as raised
+            if cap or isinstance(err, AssertionError):
+                raise
+            raise AssertionError(f"calibrate_sigma raised {one_line_cause(err)} {what}: "
+                                 "return (σ start, 0)") from None
         for k, v in kept.items():
             assert np.array_equal(params[k], v), \
                 f"head_params[{k!r}] changed in place {what}: perturb a copy, never θ_a itself"
