@@ -175,6 +175,8 @@ SAYS = {
         "flatten: the vector is a view of params['W0'] (the head's only array)",
     ("ex11_calibrate_sigma0", "steps counted by the for loop's variable (unbound at a cap of 0)"):
         "a cap of 0: no step, σ as it started): return (σ start, 0)",
+    ("ex15_frozen_encoder_policy", "act: the head cast to the encoder's float32 (near-ties flip)"):
+        "actions (actions 0 and 1 are 1e-9 apart, 1 the higher): 40 of 40 wrong",
 }
 
 

@@ -91,6 +91,12 @@ def _act_astype(policy, obs):
     return np.argmax(logits, axis=1).astype(np.int64)
 
 
+def _act_head_in_float32(policy, obs):
+    features = np.tanh(obs @ policy["encoder"]["W"] + policy["encoder"]["b"])       # float32
+    head = {k: v.astype(features.dtype) for k, v in policy["head"].items()}
+    return np.argmax(features @ head["W0"] + head["b0"], axis=1)
+
+
 def _deepcopy_and_split(policy, theta_a):
     """One private copy of θ_a, split into views of it (they share memory with each other,
     not with the caller's vector)."""
@@ -129,4 +135,5 @@ WRONG = {
     "head cast to θ_s's float32": (_head_cast_to_float32, act),
     "act returns a float array": (with_head, _float_actions),
     "act returns a list": (with_head, lambda p, obs: [int(a) for a in act(p, obs)]),
+    "act: the head cast to the encoder's float32 (near-ties flip)": (with_head, _act_head_in_float32),
 }

@@ -1,5 +1,6 @@
 """The check of ex15: the new policy's layout and copies, and the greedy actions by the
-forward pass written out."""
+forward pass written out, also where two actions are 1e-9 apart (float64 tells them apart,
+float32 ties them)."""
 
 import numpy as np
 
@@ -22,6 +23,16 @@ def reference_act(theta_s, theta_a, obs):
                   for a in range(theta_a["b0"].size)]
         actions.append(max(range(len(logits)), key=lambda a: logits[a]))
     return np.array(actions)
+
+
+def nearly_tied(head):
+    """A copy of ``head`` whose actions 0 and 1 lead the others by about 10 and are 1e-9 apart,
+    1 the higher: in float64 argmax picks 1; in float32 (a spacing of ~1e-6 at 10) they tie."""
+    near = {k: v.copy() for k, v in head.items()}
+    near["W0"][:, 1] = near["W0"][:, 0]
+    near["b0"][0] += 10.0
+    near["b0"][1] = near["b0"][0] + 1e-9
+    return near
 
 
 def compare(with_head, act, seed=SEED, cases=CASES):
@@ -67,5 +78,13 @@ def compare(with_head, act, seed=SEED, cases=CASES):
         assert np.shape(actions) == (40,), f"act must return (B,) = (40,), got {np.shape(actions)}"
         assert np.array_equal(np.asarray(actions), expected), \
             f"actions: {np.sum(np.asarray(actions) != expected)} of 40 wrong"
+        near = nearly_tied(expected_head)
+        actions = np.asarray(act({"encoder": {k: v.copy() for k, v in frozen.items()},
+                                  "head": near}, obs))
+        expected = reference_act(frozen, near, obs)
+        assert np.array_equal(actions, expected), (
+            f"actions (actions 0 and 1 are 1e-9 apart, 1 the higher): "
+            f"{np.sum(actions != expected)} of 40 wrong; in the head's float64 the logits tell "
+            "them apart, in float32 they tie")
         for k in frozen:
             assert np.array_equal(theta_s[k], frozen[k]), f"θ_s[{k!r}] changed"
