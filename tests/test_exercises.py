@@ -177,6 +177,12 @@ SAYS = {
         "a cap of 0: no step, σ as it started): return (σ start, 0)",
     ("ex15_frozen_encoder_policy", "act: the head cast to the encoder's float32 (near-ties flip)"):
         "actions (actions 0 and 1 are 1e-9 apart, 1 the higher): 40 of 40 wrong",
+    ("ex16_distilled_head_gradient", "np.log of the teacher's softmax (its Q/τ over 745 apart: "
+                                     "0 · −inf)"):
+        "Q/τ over 745 apart within a row): np.log of a softmax is log 0 = −inf",
+    ("ex16_distilled_head_gradient", "np.log of the student's softmax (its logits over 745 apart: "
+                                     "log 0)"):
+        "the student's logits over 745 apart within a row): np.log of a softmax is log 0 = −inf",
 }
 
 

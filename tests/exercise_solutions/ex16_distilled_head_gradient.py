@@ -46,22 +46,40 @@ def _variant(**how):
     return lambda *args: _distill(*args, **how)
 
 
+def _log_of_softmax(z):
+    """np.log of a softmax shifted by each row's maximum: log 0 = −inf where a probability
+    underflows (a row's values over ~745 apart)."""
+    e = np.exp(z - z.max(axis=1, keepdims=True))
+    return np.log(e / e.sum(axis=1, keepdims=True))
+
+
 def _row_loop_batch_max(features, q_teacher, tau, W, b):
-    """Row by row; the student's logits shifted by the batch's maximum (a constant for each
-    row too, so exact here, where the student's rows stay within ~700 of each other; rows
-    further apart would underflow to 0/0), the teacher's by its row's."""
+    """Row by row, log-softmaxes in the log domain; the student's logits shifted by the
+    batch's maximum (a constant for each row too, so exact here, where the student's rows'
+    maxima stay within ~700 of each other; rows further apart would underflow to 0/0), the
+    teacher's by its row's."""
     z = features @ W + b
     top = z.max()
     loss, dz = 0.0, np.zeros_like(z)
     for i, (q, z_row) in enumerate(zip(q_teacher, z)):
         t = q / tau - np.max(q / tau)
-        p = np.exp(t) / np.exp(t).sum()
-        e = np.exp(z_row - top)
-        p_s = e / e.sum()
-        loss += float(np.sum(p * (np.log(p) - np.log(p_s))))
-        dz[i] = p_s - p
+        log_p = t - np.log(np.exp(t).sum())
+        log_p_s = (z_row - top) - np.log(np.exp(z_row - top).sum())
+        p = np.exp(log_p)
+        loss += float(np.sum(p * (log_p - log_p_s)))
+        dz[i] = np.exp(log_p_s) - p
     dz /= len(features)
     return loss / len(features), np.einsum("bd,bk->dk", features, dz), np.einsum("bk->k", dz)
+
+
+def _logaddexp_reduce(features, q_teacher, tau, W, b):
+    """log Σ exp of each row by np.logaddexp.reduce (pairwise, stable); p − p' from them."""
+    t, z = q_teacher / tau, features @ W + b
+    log_p = t - np.logaddexp.reduce(t, axis=1, keepdims=True)
+    log_p_s = z - np.logaddexp.reduce(z, axis=1, keepdims=True)
+    p = np.exp(log_p)
+    dz = (np.exp(log_p_s) - p) / len(features)
+    return float(np.sum(p * (log_p - log_p_s)) / len(features)), features.T @ dz, dz.sum(axis=0)
 
 
 def _softmax_then_log(features, q_teacher, tau, W, b):
@@ -78,9 +96,9 @@ def _softmax_then_log(features, q_teacher, tau, W, b):
 SOLUTION = (distill_loss_and_grad,)
 
 RIGHT = {
-    "row loop; the student shifted by the batch-wide max, the teacher by its row's":
-        (_row_loop_batch_max,),
-    "softmax shifted by each row's max, then log(p / p')": (_softmax_then_log,),
+    "row loop in the log domain; the student shifted by the batch-wide max, the teacher by its "
+    "row's": (_row_loop_batch_max,),
+    "each row's log Σ exp by np.logaddexp.reduce": (_logaddexp_reduce,),
 }
 
 WRONG = {
@@ -99,4 +117,10 @@ WRONG = {
     "loss the cross-entropy (the teacher's entropy dropped)": (_variant(entropy=False),),
     "loss averaged over B·K": (_variant(over_actions=True),),
     "τ applied to the student's logits too": (_variant(student_tau=True),),
+    "softmaxes shifted by each row's max, then log(p / p') (log 0 where a row spans > 745)":
+        (_softmax_then_log,),
+    "np.log of the teacher's softmax (its Q/τ over 745 apart: 0 · −inf)":
+        (_variant(teacher=_log_of_softmax),),
+    "np.log of the student's softmax (its logits over 745 apart: log 0)":
+        (_variant(student=_log_of_softmax),),
 }

@@ -14,7 +14,10 @@ temperature τ, the general form used here.) Task: return ``(loss, dW, db)`` for
 b (K,): dW (d, K) and db (K,) are ∂L/∂W and ∂L/∂b. Hint: first find
 ∂L/∂z for the student's logits z = s̄ W + b (softmax's Jacobian and the
 log cancel to something short). Subtract each row's maximum before
-exponentiating: softmax does not change, and exp cannot overflow.
+exponentiating: softmax does not change, and exp cannot overflow. Take the
+logs as a log-softmax, z − max z − log Σ exp(z − max z), not as np.log of a
+softmax: where a row's values lie over ~745 apart (the check has such rows,
+in Q/τ and in the student's logits), its smaller probabilities underflow to 0.
 
 Run ``python ex16_distilled_head_gradient.py`` to check the loss against the
 sum written out in ``checks/ex16_distilled_head_gradient.py`` and the gradients

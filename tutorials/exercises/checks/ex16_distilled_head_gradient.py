@@ -1,5 +1,6 @@
 """The check of ex16: the loss against the sum written out (a log-softmax shifted by each row's
-maximum, finite for any offset), the gradients against central finite differences of it."""
+maximum, finite for any offset and any gap within a row), the gradients against central finite
+differences of it."""
 
 import math
 
@@ -10,11 +11,14 @@ from checking import assert_close, assert_close_fd, numeric_gradient
 NAME = "distilled head gradient"
 FUNCTIONS = ("distill_loss_and_grad",)
 SEED = 16
-# (B, d, K, τ, Q scale, offset): Q = N(0, 1)·scale + scale, plus offset·(b + 1) on row b and
-# offset on the student's b: with offset 1000 exp overflows unless each row's maximum is
-# subtracted first
-CASES = ((6, 4, 3, 0.5, 1.0, 0.0), (1, 3, 5, 2.0, 3.0, 0.0), (9, 2, 4, 40.0, 100.0, 0.0),
-         (5, 3, 4, 1.0, 3.0, 1000.0))
+# (B, d, K, τ, Q scale, offset, gap): Q = N(0, 1)·scale + scale, plus offset·(b + 1) on row b,
+# and offset + gap·a on the student's b_a: with offset 1000 exp overflows unless each row's
+# maximum is subtracted first. Gap 1000 puts the student's logits 1000s apart within a row,
+# τ = 0.002 the teacher's Q/τ: where a row's values lie over ~745 apart its smaller
+# probabilities underflow to 0, and np.log of a softmax is −inf there (a log-softmax is not)
+CASES = ((6, 4, 3, 0.5, 1.0, 0.0, 0.0), (1, 3, 5, 2.0, 3.0, 0.0, 0.0),
+         (9, 2, 4, 40.0, 100.0, 0.0, 0.0), (5, 3, 4, 1.0, 3.0, 1000.0, 0.0),
+         (5, 3, 4, 1.0, 3.0, 0.0, 1000.0), (5, 3, 4, 0.002, 3.0, 0.0, 0.0))
 
 
 def log_softmax_row(values):
@@ -34,16 +38,49 @@ def reference_loss(features, q_teacher, tau, W, b):
     return total / len(features)
 
 
+def gaps(features, q_teacher, tau, W, b) -> str:
+    """The FAIL line's words for the rows whose values lie more than 745 apart (exp underflows
+    to 0 below the row's maximum): the teacher's Q/τ, the student's logits."""
+    far = [who for who, z in (("Q/τ", q_teacher / tau), ("the student's logits", features @ W + b))
+           if np.any(np.ptp(z, axis=1) > 745)]
+    return f", {' and '.join(far)} over 745 apart within a row" if far else ""
+
+
+def log_of_softmax(features, q_teacher, tau, W, b):
+    """The loss of a known mistake: np.log of each softmax (shifted by its row's maximum),
+    −inf where a probability underflows to 0."""
+    def softmax(z):
+        e = np.exp(z - z.max(axis=1, keepdims=True))
+        return e / e.sum(axis=1, keepdims=True)
+    p, p_s = softmax(q_teacher / tau), softmax(features @ W + b)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return float(np.sum(p * (np.log(p) - np.log(p_s))) / len(features))
+
+
+def loss_note(mine, args) -> str:
+    """What the FAIL line adds when the loss is inf or nan just as np.log of a softmax is."""
+    try:
+        if np.all(np.isfinite(mine)) or not np.allclose(mine, log_of_softmax(*args),
+                                                        equal_nan=True):
+            return ""
+    except (TypeError, ValueError):
+        return ""
+    return (": np.log of a softmax is log 0 = −inf where a probability underflows; take a "
+            "log-softmax, z − max z − log Σ exp(z − max z)")
+
+
 def compare(distill_loss_and_grad, seed=SEED, cases=CASES):
     rng = np.random.default_rng(seed)
-    for batch, d, k, tau, q_scale, offset in cases:
+    for batch, d, k, tau, q_scale, offset, gap in cases:
         features = rng.standard_normal((batch, d))
         q_teacher = rng.standard_normal((batch, k)) * q_scale + q_scale \
             + offset * np.arange(1, batch + 1)[:, None]
-        W, b = rng.standard_normal((d, k)), rng.standard_normal(k) + offset
+        W, b = rng.standard_normal((d, k)), rng.standard_normal(k) + offset + gap * np.arange(k)
         loss = lambda: reference_loss(features, q_teacher, tau, W, b)  # noqa: E731
         mine, dW, db = distill_loss_and_grad(features, q_teacher, tau, W, b)
-        what = f"(B = {batch}, K = {k}, τ = {tau}{f', logits offset by {offset:g}' if offset else ''})"
-        assert_close(mine, loss(), f"loss {what}")
+        what = (f"(B = {batch}, K = {k}, τ = {tau}{f', logits offset by {offset:g}' if offset else ''}"
+                f"{gaps(features, q_teacher, tau, W, b)})")
+        note = loss_note(mine, (features, q_teacher, tau, W, b))
+        assert_close(mine, loss(), f"loss {what}{note}")
         assert_close_fd(dW, numeric_gradient(loss, W), f"dW {what}")
         assert_close_fd(db, numeric_gradient(loss, b), f"db {what}")
