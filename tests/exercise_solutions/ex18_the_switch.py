@@ -77,6 +77,11 @@ def _loop_and_hstack(episodes, calibrate):
             "C": np.identity(mean.size)}
 
 
+def _sorts_the_episodes(episodes, calibrate):
+    episodes.sort(key=lambda episode: episode["return"], reverse=True)   # stable: ties kept
+    return _switch(episodes, calibrate, pick=lambda eps: 0)
+
+
 SOLUTION = (switch,)
 
 RIGHT = {
@@ -99,4 +104,5 @@ WRONG = {
     "μ₀ in float32": (_variant(flat=lambda v: v.ravel().astype(np.float32)),),
     "μ₀ column by column": (_variant(flat=lambda v: v.ravel(order="F")),),
     "σ₀ squared (σ read as a variance)": (_variant(sigma_of=lambda sigma: sigma ** 2),),
+    "the caller's episodes sorted by return in place, θ* the first": (_sorts_the_episodes,),
 }

@@ -15,7 +15,9 @@ Task: ``switch(episodes, calibrate)`` where ``episodes`` is a list of dicts
 (dict)} and ``calibrate(encoder, head) -> σ₀`` is given (call it once).
 Return a dict {"encoder", "head", "mean", "sigma", "C"}: the encoder and head
 of θ* as **copies**, and a mean that shares no memory with them (CMA-ES
-moves its mean in place; the restored θ* must not move with it).
+moves its mean in place; the restored θ* must not move with it). Leave
+``episodes`` as it was: the list in its order, each episode's dicts and
+arrays (the run's log is not the switch's to change).
 
 Run ``python ex18_the_switch.py`` to check against the switch written out in
 ``checks/ex18_the_switch.py`` (exit code 0 on PASS, 1 on FAIL).

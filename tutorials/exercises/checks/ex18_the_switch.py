@@ -1,12 +1,12 @@
 """The check of ex18: the switch written out, on a run whose best return is tied later, and on
 one whose best beats an earlier return by 1e-12 only; heads whose keys are not in sorted
-order; the dtypes of μ₀ and C₀."""
+order; the dtypes of μ₀ and C₀; the episodes left as they were (their order too)."""
 
 import math
 
 import numpy as np
 
-from checking import assert_close
+from checking import assert_close, call_keeping_inputs
 
 NAME = "the switch"
 FUNCTIONS = ("switch",)
@@ -65,7 +65,8 @@ def compare(switch, seed=SEED, cases=CASES):
         calls = []
         obs = rng.standard_normal((20, n_obs))
         calibrate = make_calibrate(obs, 0.2, calls)
-        start = switch(run, calibrate)
+        start = call_keeping_inputs(switch, (run, calibrate), "episodes calibrate",
+                                    changes=("calibrate",))
         n = d * n_act + n_act
         mu0 = np.concatenate([kept[best]["head"][k].ravel() for k in order])   # the dict's order
         assert len(calls) == 1, f"call calibrate once, it was called {len(calls)} times"
