@@ -183,6 +183,9 @@ SAYS = {
     ("ex16_distilled_head_gradient", "np.log of the student's softmax (its logits over 745 apart: "
                                      "log 0)"):
         "the student's logits over 745 apart within a row): np.log of a softmax is log 0 = −inf",
+    ("ex17_paired_bootstrap_ci", "the percentile at position q/100 · n_boot (no − 1)"):
+        "the bounds are those of the percentile at position q/100 · n_boot (no − 1) or "
+        "np.percentile's method 'higher' (step 5",
     ("ex18_the_switch", "the caller's episodes sorted by return in place, θ* the first"):
         "changes episodes in place",
 }

@@ -70,6 +70,19 @@ def _index_percentile(returns_a, returns_b, rng, n_boot=2000):
     return float(means[int(0.025 * n_boot)]), float(means[int(0.975 * n_boot) - 1])
 
 
+def _position_without_minus_1(returns_a, returns_b, rng, n_boot=2000):
+    """The q-th percentile at position q/100 · n_boot (no − 1), interpolated linearly."""
+    d = np.array([returns_a[s] - returns_b[s] for s in sorted(returns_a)])
+    means = np.sort(d[rng.integers(0, len(d), size=(n_boot, len(d)))].mean(axis=1))
+
+    def at(q):
+        position = min(q / 100 * n_boot, n_boot - 1)
+        below = int(position)
+        above = min(below + 1, n_boot - 1)
+        return float(means[below] + (position - below) * (means[above] - means[below]))
+    return at(2.5), at(97.5)
+
+
 def _choice_and_hand_percentile(returns_a, returns_b, rng, n_boot=2000):
     """rng.choice(T, ...) (the same draws as rng.integers(0, T, ...)); the percentile by
     hand; the mean difference as mean(A) − mean(B) of each resample."""
@@ -113,7 +126,8 @@ KIND_OF = {"paired by position in the dicts, not by seed": "the pairing",
            "the nearest rank instead of linear interpolation": "the percentile",
            "np.percentile's method 'lower'": "the percentile",
            "np.percentile's method 'weibull'": "the percentile",
-           "the ranks int(0.025 n) and int(0.975 n) − 1": "the percentile", "B − A": "the sign"}
+           "the ranks int(0.025 n) and int(0.975 n) − 1": "the percentile", "B − A": "the sign",
+           "the percentile at position q/100 · n_boot (no − 1)": "the percentile"}
 
 WRONG = {
     "paired by position in the dicts, not by seed": (_paired_by_position,),
@@ -132,6 +146,7 @@ WRONG = {
     "np.percentile's method 'lower'": (_quantiles(2.5, 97.5, "lower"),),
     "np.percentile's method 'weibull'": (_quantiles(2.5, 97.5, "weibull"),),
     "the ranks int(0.025 n) and int(0.975 n) − 1": (_index_percentile,),
+    "the percentile at position q/100 · n_boot (no − 1)": (_position_without_minus_1,),
     "the differences in float32": (_from_differences(
         lambda a, b: [a[s] - b[s] for s in sorted(a)], dtype=np.float32),),
 }

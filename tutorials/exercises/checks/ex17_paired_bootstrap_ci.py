@@ -16,7 +16,11 @@ CASES = ((12, 2000), (5, 333), (30, 1000))      # (seeds T, n_boot)
 
 def percentile(sorted_values, q):
     """The q-th percentile of an ascending list, interpolating linearly between ranks."""
-    position = q / 100 * (len(sorted_values) - 1)
+    return at_position(sorted_values, q / 100 * (len(sorted_values) - 1))
+
+
+def at_position(sorted_values, position):
+    """The value at ``position`` of an ascending list, interpolating linearly between ranks."""
     below = math.floor(position)
     above = min(below + 1, len(sorted_values) - 1)
     frac = position - below
@@ -101,6 +105,9 @@ MISTAKES = [     # (what is off, whose bounds, the task's rule, the bounds)
      "sample j", drawn_as_columns),
     ("the percentile", "the 5th and 95th percentiles (a 90 % interval)", PERCENTILE,
      percentiles_by(lambda m, n: tuple(np.percentile(m, [5, 95])))),
+    ("the percentile", "the percentile at position q/100 · n_boot (no − 1)", PERCENTILE,
+     percentiles_by(lambda m, n: tuple(at_position(m, min(q / 100 * n, n - 1))
+                                       for q in (2.5, 97.5)))),
 ] + [("the percentile", f"np.percentile's method {method!r}", PERCENTILE,
       percentiles_by(lambda m, n, method=method: tuple(np.percentile(m, [2.5, 97.5],
                                                                      method=method))))
@@ -113,12 +120,23 @@ MISTAKES = [     # (what is off, whose bounds, the task's rule, the bounds)
 
 def diagnosis(mine, returns_a, returns_b, run_seed, n_boot):
     """(what is off, whose bounds, the rule) of the first mistake whose bounds are the
-    answer's, or None."""
-    for off, whose, rule, ci in MISTAKES:
-        theirs = ci(returns_a, returns_b, np.random.default_rng(run_seed), n_boot)
-        if np.allclose(mine, theirs, rtol=1e-9, atol=1e-12):
-            return off, whose, rule
-    return None
+    answer's, its "whose" naming every mistake of that kind that gives the same bounds here
+    (at n_boot = 2000 the position q/100 · n_boot and method 'higher' do), or None."""
+    found = [(off, whose, rule) for off, whose, rule, ci in MISTAKES
+             if np.allclose(mine, ci(returns_a, returns_b, np.random.default_rng(run_seed),
+                                     n_boot), rtol=1e-9, atol=1e-12)]
+    if not found:
+        return None
+    off, _, rule = found[0]
+    return off, either([whose for kind, whose, _ in found if kind == off]), rule
+
+
+def either(names) -> str:
+    """``names`` joined by "or", np.percentile's methods named together."""
+    prefix = "np.percentile's method "
+    methods = [name[len(prefix):] for name in names if name.startswith(prefix)]
+    names = [name for name in names if not name.startswith(prefix)]
+    return " or ".join(names + ([prefix + " or ".join(methods)] if methods else []))
 
 
 def results(rng, n_seeds):
