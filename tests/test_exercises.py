@@ -111,6 +111,7 @@ def test_exercise_fails_as_shipped_and_passes_when_solved(name, capsys):
     assert capsys.readouterr().out.startswith("PASS")
 
 
+@pytest.mark.filterwarnings("ignore::RuntimeWarning")   # ex16's naive softmaxes overflow on purpose
 @pytest.mark.parametrize("name, what", WRONG, ids=[f"{n[:4]}: {w}" for n, w in WRONG])
 def test_a_wrong_answer_fails(name, what, capsys):
     assert check(name, *solution(name).WRONG[what]) is False
@@ -191,6 +192,7 @@ SAYS = {
 }
 
 
+@pytest.mark.filterwarnings("ignore::RuntimeWarning")   # ex16's naive softmaxes overflow on purpose
 @pytest.mark.parametrize("name, what", SAYS, ids=[f"{n[:4]}: {w}" for n, w in SAYS])
 def test_the_fail_line_names_the_mistake(name, what, capsys):
     assert check(name, *solution(name).WRONG[what]) is False

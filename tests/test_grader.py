@@ -337,6 +337,7 @@ def catalogue(name) -> dict:
     return answers
 
 
+@pytest.mark.filterwarnings("ignore::RuntimeWarning")   # ex16's naive softmaxes overflow on purpose
 @pytest.mark.parametrize("name", NAMES)
 def test_the_hidden_cases_agree_with_the_check_on_every_catalogued_answer(name):
     checking, shipped, kept = load("checking"), load(f"checks.{name}"), hidden(name)
