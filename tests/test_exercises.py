@@ -141,6 +141,8 @@ SAYS = {
     ("ex03_td_target", "y accumulated into the caller's rewards"): "changes rewards in place",
     ("ex03_td_target", "Q⁻ picked by the mask logits == the row's max (a tied row gives every "
                        "tied action)"): "rows of logits_next_target tie here",
+    ("ex03_td_target", "argmax π⁻ of the logits cast to float32 (near-ties go to the first)"):
+        "y (only at the rows whose two leading logits are 1e-9 apart",
     ("ex04_soft_update", "written through ravel(), a copy of a non-contiguous array"):
         "target ['W0', 'W1'] did not change, the other arrays did: these are not contiguous",
     ("ex04_soft_update", "target's sorted keys zipped with online's values"):
@@ -244,13 +246,19 @@ def test_an_unsolved_exercise_exits_1_and_a_solved_one_0():
 
 # --- checks that reach every term ---------------------------------------------------
 
+NEEDS_ROW_3 = {"argmax π⁻ of the logits cast to float32 (near-ties go to the first)"}
+
+
 def test_every_batch_of_the_td_target_check_catches_every_catalogued_mistake():
+    """Every batch, except that a mistake only its near tie (row 3) shows needs 4 rows."""
     module, answers = load("checks.ex03_td_target"), solution("ex03_td_target")
     checking = load("checking")
-    for i in range(len(module.CASES)):
+    for i, (batch, _) in enumerate(module.CASES):
         args = module.check_batches()[i]
         module.compare_batch(answers.td_target, args)
         for what, (wrong,) in answers.WRONG.items():
+            if what in NEEDS_ROW_3 and batch < 4:
+                continue
             args = module.check_batches()[i]                 # fresh: some change their inputs
             assert not checking.outcome(lambda: module.compare_batch(wrong, args))[0], (what, i)
 

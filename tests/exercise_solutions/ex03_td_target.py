@@ -47,6 +47,11 @@ def _max_mask(rewards, terminated, gamma, q_next_target, logits_next_target):
     return rewards + (1 - terminated) * gamma * q_next_target[best]   # a tied row: 2+ entries
 
 
+def _argmax_in_float32(rewards, terminated, gamma, q_next_target, logits_next_target):
+    chosen = logits_next_target.astype(np.float32).argmax(axis=1)   # 1e-9 apart: a tie
+    return rewards + (1 - terminated) * gamma * q_next_target[np.arange(len(rewards)), chosen]
+
+
 def _softmax_expectation(rewards, terminated, gamma, q_next_target, logits_next_target):
     p = np.exp(logits_next_target - logits_next_target.max(axis=1, keepdims=True))
     p /= p.sum(axis=1, keepdims=True)
@@ -73,6 +78,7 @@ WRONG = {
     "the mean of Q⁻ under softmax π⁻, not Q⁻ at argmax π⁻": (_softmax_expectation,),
     "Q⁻ picked by the mask logits == the row's max (a tied row gives every tied action)":
         (_max_mask,),
+    "argmax π⁻ of the logits cast to float32 (near-ties go to the first)": (_argmax_in_float32,),
     "(1 − γ T) instead of (1 − T) γ":
         (lambda r, t, g, q, logits: r + (1 - g * t) * _rows(q, logits),),
 }

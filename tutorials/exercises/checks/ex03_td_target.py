@@ -1,6 +1,6 @@
 """The check of ex03: the DQN target computed sample by sample, on rows of tied logits (argmax
-π⁻ the first of equal maxima), and the inputs left as they were (a replay batch is not the
-target's to change)."""
+π⁻ the first of equal maxima) and of two logits 1e-9 apart (float64 tells them apart, float32
+ties them), and the inputs left as they were (a replay batch is not the target's to change)."""
 
 import numpy as np
 
@@ -26,7 +26,9 @@ def check_batches(seed=SEED, cases=CASES):
     one whose policy-head action is not the argmax of Q⁻ (row 1), so that every batch
     catches both classic mistakes: max Q⁻ instead of Q⁻ at argmax π⁻, and bootstrapping
     from a terminal state. Rows 0 and 2 (a non-terminal one, where the batch has it) hold
-    tied logits, as a zero-initialised head gives: argmax π⁻ is the first of the maxima."""
+    tied logits, as a zero-initialised head gives: argmax π⁻ is the first of the maxima.
+    Row 3 (non-terminal, where the batch has it) leads with actions 0 and 1, 1e-9 apart and 1
+    the higher: float64 tells them apart, float32 (a spacing of ~2e-7 there) ties them."""
     rng = np.random.default_rng(seed)
     batches = []
     for batch, n_act in cases:
@@ -38,19 +40,28 @@ def check_batches(seed=SEED, cases=CASES):
         logits_next[0] = 0.0                                    # tied: every action 0
         if batch > 2:
             terminated[2], logits_next[2] = 0.0, 0.0
+        if batch > 3:
+            terminated[3] = 0.0
+            logits_next[3, 0] = logits_next[3].max() + 1.0
+            logits_next[3, 1] = logits_next[3, 0] + 1e-9
         batches.append((r, terminated, 0.97, q_next, logits_next))
     return batches
 
 
 def label(y, expected, args):
     """"y", and the samples where it differs when they are just those of one kind: the
-    terminal ones, or the others whose π⁻ action is not the argmax of Q⁻."""
+    rows of tied or nearly tied logits, the terminal ones, or the others whose π⁻ action is
+    not the argmax of Q⁻."""
     _, terminated, _, q_next, logits_next = args
     if np.shape(y) != expected.shape:
         return "y"
     off = ~np.isclose(y, expected, rtol=1e-9, atol=1e-12)
     tied = (logits_next == logits_next.max(axis=1, keepdims=True)).sum(axis=1) > 1
-    kinds = {"the rows of tied logits: argmax π⁻ is the first of the maxima, as np.argmax "
+    top_two = np.sort(logits_next, axis=1)[:, -2:]
+    near = (top_two[:, 1] - top_two[:, 0] > 0) & (top_two[:, 1] - top_two[:, 0] < 1e-6)
+    kinds = {"the rows whose two leading logits are 1e-9 apart: float64 tells them apart, "
+             "float32 ties them": (terminated == 0) & near,
+             "the rows of tied logits: argmax π⁻ is the first of the maxima, as np.argmax "
              "takes it": (terminated == 0) & tied,
              "the terminal samples, where T = 1 and y = r": terminated == 1,
              "the samples whose argmax π⁻ is not argmax Q⁻: Q⁻ is read at argmax π⁻":
