@@ -148,6 +148,8 @@ SAYS = {
     ("ex04_soft_update", "target's sorted keys zipped with online's values"):
         "pair target[k] with online[k] by key, not by position",
     ("ex04_soft_update", "online scaled by τ in place"): "changes online in place",
+    ("ex04_soft_update", "written through target[k][:] (a 0-d array has no axis to slice)"):
+        "target ['out_gain'] is 0-d (a scalar parameter), which [:] cannot index",
     ("ex05_actor_gradient", "no backprop: central finite differences of the loss"):
         "the gradients were not backpropagated (critic.backward called 0 times",
     ("ex05_actor_gradient", "sum over the batch instead of the mean (1/B forgotten)"):

@@ -53,6 +53,11 @@ def _through_ravel(target, online, tau):
         flat += tau * online[key].ravel()
 
 
+def _written_through_a_slice(target, online, tau):
+    for key in target:
+        target[key][:] = tau * online[key] + (1 - tau) * target[key]   # IndexError on 0-d
+
+
 def _sorted_keys_zipped_with_values(target, online, tau):
     for key, theta in zip(sorted(target), online.values()):
         target[key][...] = tau * theta + (1 - tau) * target[key]
@@ -108,4 +113,5 @@ WRONG = {
     "flattened, target in sorted key order and online in its own": (_flat_in_two_orders,),
     "online scaled by τ in place": (_online_scaled_in_place,),
     "returns after the first key": (_returns_after_the_first_key,),
+    "written through target[k][:] (a 0-d array has no axis to slice)": (_written_through_a_slice,),
 }

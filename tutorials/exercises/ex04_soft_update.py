@@ -2,7 +2,7 @@
 
 Task: update every array of ``target`` **in place**: θ⁻ ← τ θ + (1 − τ) θ⁻,
 where ``online`` holds θ (the same keys, not always in the same order, and
-the same shapes). Return nothing.
+the same shapes; an array may be 0-d, a scalar parameter). Return nothing.
 
 Run ``python ex04_soft_update.py`` to check it against the formula, written out
 in ``checks/ex04_soft_update.py`` (``mini_drlcma.ddpg.soft_update`` does the

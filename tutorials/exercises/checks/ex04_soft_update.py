@@ -1,7 +1,8 @@
 """The check of ex04: the soft update against its formula, in place, the arrays paired by
 key: the keys in a network's order (not sorted), online's in target's order and in
 another, target's matrices not contiguous (so that writing into a ravel() or reshape() of
-one writes into a copy)."""
+one writes into a copy), and a 0-d array (a scalar parameter, which target[k][:] cannot
+index)."""
 
 import numpy as np
 
@@ -11,7 +12,8 @@ NAME = "soft target update"
 FUNCTIONS = ("soft_update",)
 SEED = 3
 CASES = (0.001, 0.5, 1.0)                       # τ
-SHAPES = {"W0": (3, 4), "b0": (4,), "W1": (4, 2), "b1": (2,)}   # a network's key order
+SHAPES = {"W0": (3, 4), "b0": (4,), "W1": (4, 2), "b1": (2,),   # a network's key order
+          "out_gain": ()}                                          # a scalar parameter, 0-d
 
 
 def not_contiguous(a):
@@ -28,10 +30,17 @@ def networks(rng, shapes, online_keys):
 
 def updated(soft_update, target, online, tau):
     """The answer run on (target, online, τ); a broadcast error in it means that arrays of
-    two keys were combined."""
+    two keys were combined, an index error that a 0-d array was sliced."""
     try:
         call_keeping_inputs(soft_update, (target, online, tau), "target online tau",
                             changes=("target",))
+    except IndexError as err:
+        scalars = [k for k, v in target.items() if np.ndim(v) == 0]
+        if not scalars:
+            raise
+        raise AssertionError(f"an array could not be indexed ({str(err).strip()}): target "
+                             f"{scalars} is 0-d (a scalar parameter), which [:] cannot index: "
+                             "write with target[k][...] = or t *= ..., t += ...") from None
     except ValueError as err:
         if "broadcast" not in str(err):
             raise
