@@ -159,6 +159,8 @@ SAYS = {
     ("ex05_actor_gradient", "the loss as a (1,) array (the mean over axis 0 of Q's (B, 1))"):
         "the loss has shape (1,): return it as a number",
     ("ex06_cmaes_mean_and_path", "p_σ updated in place"): "changes p_sigma in place",
+    ("ex06_cmaes_mean_and_path", "μ taken as λ // 2, not s.mu"):
+        "mean (n = 3, c_m = 0.8, μ = s.mu = 3, not λ // 2 = 4;",
     ("ex06_cmaes_mean_and_path", "the path not decayed by 1 − c_σ"):
         "p_σ is not decayed by 1 − c_σ",
     ("ex06_cmaes_mean_and_path", "sqrt(μ_eff) forgotten"):

@@ -76,6 +76,7 @@ WRONG = {
     "c_m dropped": (lambda *a: _mean_and_path(*a, c_m=1.0),),
     "all λ weights recombined (the negative ones too)":
         (lambda *a: _mean_and_path(*a, weights_upto=len(a[3])),),
+    "μ taken as λ // 2, not s.mu": (lambda *a: _mean_and_path(*a, weights_upto=len(a[3]) // 2),),
     "C^{-1/2} as B diag(1/D²) Bᵀ (C^{-1})": (lambda *a: _mean_and_path(*a, inv=lambda D: 1 / D ** 2),),
     "C^{-1/2} as B diag(D) Bᵀ (C^{1/2})": (lambda *a: _mean_and_path(*a, inv=lambda D: D),),
     "sqrt(μ_eff) forgotten": (lambda *a: _mean_and_path(*a, mu_eff=1.0),),
