@@ -169,6 +169,8 @@ SAYS = {
     ("ex07_csa_step_size", "the exponent clipped to [−1, 1] (a lower cap the rule has not)"):
         "c_σ = 0.9 > d_σ = 0.5, ‖p_σ‖ = 0.2 E‖N(0, I)‖, the exponent -1.44, under the cap of 1 "
         "and below −1: there is no lower cap",
+    ("ex07_csa_step_size", "E‖N(0, I)‖ recomputed by [H16]'s approximation, s.chi_n not read"):
+        "is σ with [H16]'s approximation 1.25427 of E‖N(0, I)‖, not s.chi_n = 1.25331",
     ("ex08_adaptive_sigma", "< instead of ≤ (d = δ shrinks σ)"): "(d = δ = 0.4943, the tie",
     ("ex08_adaptive_sigma", "a tolerance on the tie (d ≤ δ (1 + 1e-6))"): "(d just above δ",
     ("ex09_flatten_head", "unflatten writes vec into like and returns it"): "changes like in place",

@@ -42,6 +42,10 @@ WRONG = {
         s.c_sigma / s.d_sigma * min(1.0, np.linalg.norm(p) / s.chi_n - 1)),),
     "sqrt(n) for E‖N(0, I)‖": (lambda sigma, p, s: sigma * math.exp(
         min(1.0, s.c_sigma / s.d_sigma * (np.linalg.norm(p) / math.sqrt(len(p)) - 1))),),
+    "E‖N(0, I)‖ recomputed by [H16]'s approximation, s.chi_n not read": (
+        lambda sigma, p, s: sigma * math.exp(min(1.0, s.c_sigma / s.d_sigma * (
+            np.linalg.norm(p) / (math.sqrt(len(p)) * (1 - 1 / (4 * len(p))
+                                                      + 1 / (21 * len(p) ** 2))) - 1))),),
     "the exponent capped at e, not 1": (lambda sigma, p, s: sigma * math.exp(
         min(math.e, s.c_sigma / s.d_sigma * (np.linalg.norm(p) / s.chi_n - 1))),),
     "‖p_σ‖ / E‖N‖ capped at 1 (σ never grows)": (lambda sigma, p, s: sigma * math.exp(

@@ -1,5 +1,6 @@
 """The check of ex07: [H16] eq. 44 with purecma's cap, on paths of every length, with d_σ > c_σ
-(as [H16]'s defaults) and with c_σ > d_σ (where the exponent goes below −1)."""
+(as [H16]'s defaults) and with c_σ > d_σ (where the exponent goes below −1); s.chi_n is the
+exact E‖N(0, I)‖, not the approximation the package stores."""
 
 import math
 from types import SimpleNamespace
@@ -20,11 +21,32 @@ LENGTHS = (0.2, 1.0, 1.8, 12.0, 40.0, 4.0, 4.5)  # ‖p_σ‖ / E‖N(0, I)‖
 CONSTANTS = ((0.4, 1.3), (0.9, 0.5))
 
 
+def exact_chi(n):
+    """E‖N(0, I)‖ = sqrt(2) Γ((n + 1)/2) / Γ(n/2), the chi distribution's mean."""
+    return math.sqrt(2) * math.exp(math.lgamma((n + 1) / 2) - math.lgamma(n / 2))
+
+
+def approximate_chi(n):
+    """[H16]'s approximation of E‖N(0, I)‖ (p. 28), which ``mini_drlcma.cmaes`` stores."""
+    return math.sqrt(n) * (1 - 1 / (4 * n) + 1 / (21 * n * n))
+
+
 def reference(sigma, p_sigma, s):
     """[H16 eq. 44] with purecma's cap, the norm summed out by hand."""
     length = math.sqrt(sum(p * p for p in p_sigma))
     exponent = (s.c_sigma / s.d_sigma) * (length / s.chi_n - 1)
     return sigma * math.exp(exponent if exponent < 1 else 1.0)
+
+
+def with_approximate_chi(mine, sigma, p_sigma, s) -> bool:
+    """Whether ``mine`` is off, and the rule computed with [H16]'s approximation of
+    E‖N(0, I)‖ in place of s.chi_n."""
+    approximated = SimpleNamespace(**{**vars(s), "chi_n": approximate_chi(len(p_sigma))})
+    try:
+        return bool(np.isclose(mine, reference(sigma, p_sigma, approximated), rtol=1e-9)
+                    and not np.isclose(mine, reference(sigma, p_sigma, s), rtol=1e-9))
+    except (TypeError, ValueError):
+        return False
 
 
 def exponent(length, s) -> str:
@@ -41,13 +63,17 @@ def compare(csa_step_size, seed=SEED, cases=CASES, lengths=LENGTHS, constants=CO
     for c_sigma, d_sigma in constants:
         which = f"c_σ = {c_sigma} > d_σ = {d_sigma}, " if c_sigma > d_sigma else ""
         for n in cases:
-            s = SimpleNamespace(c_sigma=c_sigma, d_sigma=d_sigma,
-                                chi_n=math.sqrt(n) * (1 - 1 / (4 * n) + 1 / (21 * n * n)))
+            s = SimpleNamespace(c_sigma=c_sigma, d_sigma=d_sigma, chi_n=exact_chi(n))
             for length in lengths:
                 p_sigma = rng.standard_normal(n)
                 p_sigma *= length * s.chi_n / np.linalg.norm(p_sigma)
                 sigma = rng.uniform(0.1, 2.0)
                 mine = call_keeping_inputs(csa_step_size, (sigma, p_sigma, s), "sigma p_sigma s")
+                if with_approximate_chi(mine, sigma, p_sigma, s):
+                    raise AssertionError(
+                        f"sigma (n = {n}, ‖p_σ‖ = {length} E‖N(0, I)‖) is σ with [H16]'s "
+                        f"approximation {approximate_chi(n):.6g} of E‖N(0, I)‖, not s.chi_n = "
+                        f"{s.chi_n:.6g} (the exact value here): read s.chi_n, do not recompute it")
                 assert_close(mine, reference(sigma, p_sigma, s),
                              f"sigma (n = {n}, {which}‖p_σ‖ = {length} E‖N(0, I)‖, "
                              f"{exponent(length, s)})")
