@@ -7,14 +7,14 @@ import numpy as np
 
 def _update(C, B, D, p_c, Y, p_sigma, g, s, *, correct=True, stall=True, delta_h=True,
             w_circ=True, sum_w=True, mu_eff=True, new_path=True, all_lambda=True,
-            power=2, root=True, offset=1, chi=True, strict=True, plain_norm=False,
+            power=2, root=True, offset=1, chi=lambda n, s: s.chi_n, strict=True, plain_norm=False,
             delta_sign=1):
     n = p_c.size
     y_w = s.weights[:s.mu] @ Y[:s.mu]                                          # eq. 41
     correction = 1 - (1 - s.c_sigma) ** (power * g)
     correction = math.sqrt(correction) if root else correction
     norm = np.linalg.norm(p_sigma) / (correction if correct else 1)
-    threshold = (1.4 + 2 / (n + offset)) * (s.chi_n if chi else math.sqrt(n))
+    threshold = (1.4 + 2 / (n + offset)) * chi(n, s)
     h_sigma = int(norm < threshold if strict else norm <= threshold)             # p. 28
     h = h_sigma if stall else 1
     new_p_c = (1 - s.c_c) * p_c + h * math.sqrt(
@@ -104,7 +104,9 @@ WRONG = {
     "h_σ correction (1 − c_σ)^g, not ^(2g)": (_variant(power=1),),
     "h_σ correction without its square root": (_variant(root=False),),
     "h_σ threshold 1.4 + 2/n": (_variant(offset=0),),
-    "h_σ threshold with sqrt(n) for E‖N(0, I)‖": (_variant(chi=False),),
+    "h_σ threshold with sqrt(n) for E‖N(0, I)‖": (_variant(chi=lambda n, s: math.sqrt(n)),),
+    "h_σ threshold with E‖N(0, I)‖ recomputed by [H16]'s approximation, s.chi_n not read": (
+        _variant(chi=lambda n, s: math.sqrt(n) * (1 - 1 / (4 * n) + 1 / (21 * n * n))),),
     "h_σ = 1 also on the threshold (≤ instead of <)": (_variant(strict=False),),
     "w° with ‖y_i‖², not ‖C^{-1/2} y_i‖²": (_variant(plain_norm=True),),
     "c₁ δ(h_σ) subtracted in the decay": (_variant(delta_sign=-1),),

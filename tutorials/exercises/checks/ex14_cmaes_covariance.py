@@ -15,11 +15,13 @@ SEED = 14
 # the 1/sqrt(1 − (1 − c_σ)^(2g)) correction; then h_σ = 1, a long path (h_σ = 0), h_σ = 1;
 # then close to the threshold 1.4 + 2/(n+1) on both sides: at g = 2 just below it (h_σ = 1;
 # a correction with ^g or without its root puts it above), at g = 50 just above it (h_σ = 0;
-# below 1.4 + 2/n, and below the threshold with sqrt(n) for E‖N(0, I)‖); None:
+# below 1.4 + 2/n, and below the threshold with sqrt(n) for E‖N(0, I)‖); at g = 100 (the
+# correction exactly 1), 4e-4 above it: s.chi_n is the exact E‖N(0, I)‖ (h_σ = 0), [H16]'s
+# approximation of it 8e-4 larger (with it h_σ would be 1); None:
 # ‖p_σ‖ exactly on the threshold (g = 100: the correction is exactly 1), where h_σ = 0 (n = 3
 # and n = 2 keep the tie through the usual ways of writing the test: squared, split, ...)
 CASES = ((4, 8, 1, 1.5), (3, 7, 30, 0.8), (5, 9, 3, 4.0), (2, 6, 50, 1.9), (4, 8, 2, 1.45),
-         (2, 6, 50, 2.2), (3, 7, 100, None))
+         (2, 6, 50, 2.2), (2, 6, 100, 2.0675), (3, 7, 100, None))
 
 
 def strategy(n, lam):
@@ -31,8 +33,28 @@ def strategy(n, lam):
                        w_prime / w_prime[:mu].sum())       # Σ w_j = 1 − 0.6 ≠ 0
     mu_eff = weights[:mu].sum() ** 2 / (weights[:mu] ** 2).sum()
     return SimpleNamespace(weights=weights, mu=mu, mu_eff=mu_eff, c_c=0.35, c_1=0.08,
-                           c_mu=0.15, c_sigma=0.3,
-                           chi_n=math.sqrt(n) * (1 - 1 / (4 * n) + 1 / (21 * n * n)))
+                           c_mu=0.15, c_sigma=0.3, chi_n=exact_chi(n))
+
+
+def exact_chi(n):
+    """E‖N(0, I)‖ = sqrt(2) Γ((n + 1)/2) / Γ(n/2), the chi distribution's mean (the package
+    stores [H16]'s approximation sqrt(n) (1 − 1/(4n) + 1/(21n²)))."""
+    return math.sqrt(2) * math.exp(math.lgamma((n + 1) / 2) - math.lgamma(n / 2))
+
+
+def h_sigma_off(h_sigma, args, what) -> str:
+    """The FAIL line of an h_σ that differs; it names s.chi_n when [H16]'s approximation of
+    E‖N(0, I)‖ in its place gives the answer's h_σ (off the threshold: on it, < for ≤ gives
+    the same)."""
+    expected = reference(*args)[2]
+    n, s = len(args[3]), args[-1]
+    approximated = SimpleNamespace(**{**vars(s), "chi_n": math.sqrt(n) * (
+        1 - 1 / (4 * n) + 1 / (21 * n * n))})
+    why = f": s.chi_n = {s.chi_n:.6g} (the exact E‖N(0, I)‖ here), not [H16]'s approximation " \
+        f"{approximated.chi_n:.6g}: read s.chi_n, do not recompute it" \
+        if "on the threshold" not in what and reference(*args[:-1], approximated)[2] == h_sigma \
+        else ""
+    return f"h_sigma {what}: {h_sigma}, expected {expected}{why}"
 
 
 def reference(C, B, D, p_c, Y, p_sigma, g, s):
@@ -101,7 +123,7 @@ def compare(covariance_update, seed=SEED, cases=CASES):
         expected = reference(*args)
         what = (f"(n = {n}, g = {g}, ‖p_σ‖ = {length} E‖N(0, I)‖)" if length is not None else
                 f"(n = {n}, g = {g}, ‖p_σ‖ exactly on the threshold: the test is strict)")
-        assert h_sigma == expected[2], f"h_sigma {what}: {h_sigma}, expected {expected[2]}"
+        assert h_sigma == expected[2], h_sigma_off(h_sigma, args, what)
         assert_close(new_p_c, expected[0], f"p_c {what}")
         if not np.allclose(new_C, expected[1], rtol=1e-9, atol=1e-12):
             term = term_off(covariance_update, args, np.asarray(new_C), expected[1])
