@@ -188,6 +188,8 @@ SAYS = {
                               "approximation, s.chi_n not read"):
         "h_sigma (n = 2, g = 100, ‖p_σ‖ = 2.0675 E‖N(0, I)‖): 1, expected 0: s.chi_n = 1.25331 "
         "(the exact E‖N(0, I)‖ here), not [H16]'s approximation 1.25427",
+    ("ex14_cmaes_covariance", "the caller's C and p_c updated in place (and returned)"):
+        "changes C in place",
     ("ex15_frozen_encoder_policy", "act: the head cast to the encoder's float32 (near-ties flip)"):
         "actions (actions 0 and 1 are 1e-9 apart, 1 the higher): 40 of 40 wrong",
     ("ex16_distilled_head_gradient", "np.log of the teacher's softmax (its Q/τ over 745 apart: "

@@ -39,6 +39,12 @@ def covariance_update(C, B, D, p_c, Y_sorted, p_sigma, generation, s):
     return _update(C, B, D, p_c, Y_sorted, p_sigma, generation, s)
 
 
+def _updated_in_place(C, B, D, p_c, Y_sorted, p_sigma, generation, s):
+    new_p_c, new_C, h_sigma = covariance_update(C, B, D, p_c, Y_sorted, p_sigma, generation, s)
+    p_c[...], C[...] = new_p_c, new_C                  # the caller's arrays
+    return p_c, C, h_sigma
+
+
 def _variant(**how):
     return lambda *args: _update(*args, **how)
 
@@ -110,4 +116,5 @@ WRONG = {
     "h_σ = 1 also on the threshold (≤ instead of <)": (_variant(strict=False),),
     "w° with ‖y_i‖², not ‖C^{-1/2} y_i‖²": (_variant(plain_norm=True),),
     "c₁ δ(h_σ) subtracted in the decay": (_variant(delta_sign=-1),),
+    "the caller's C and p_c updated in place (and returned)": (_updated_in_place,),
 }

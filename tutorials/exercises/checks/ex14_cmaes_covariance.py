@@ -1,12 +1,12 @@
 """The check of ex14: [H16] eqs. 45–47 and h_σ written out term by term; a C that differs is
-told which of its three terms (decay, rank-one, rank-μ) is off."""
+told which of its three terms (decay, rank-one, rank-μ) is off; the inputs left as they were."""
 
 import math
 from types import SimpleNamespace
 
 import numpy as np
 
-from checking import assert_close
+from checking import assert_close, call_keeping_inputs
 
 NAME = "CMA-ES covariance update"
 FUNCTIONS = ("covariance_update",)
@@ -118,8 +118,8 @@ def compare(covariance_update, seed=SEED, cases=CASES):
         p_c, Y = rng.standard_normal(n), rng.standard_normal((lam, n)) * D
         p_sigma = path(rng, n, length, s)
         args = (C, B, D, p_c, Y, p_sigma, g, s)
-        new_p_c, new_C, h_sigma = covariance_update(*[a.copy() if isinstance(a, np.ndarray)
-                                                      else a for a in args])
+        new_p_c, new_C, h_sigma = call_keeping_inputs(covariance_update, args,
+                                                      "C B D p_c Y_sorted p_sigma generation s")
         expected = reference(*args)
         what = (f"(n = {n}, g = {g}, ‖p_σ‖ = {length} E‖N(0, I)‖)" if length is not None else
                 f"(n = {n}, g = {g}, ‖p_σ‖ exactly on the threshold: the test is strict)")
