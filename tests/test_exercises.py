@@ -182,6 +182,9 @@ SAYS = {
         "flat vector (each array in memory order (ravel(order='K')): ['W1'] held column by column",
     ("ex09_flatten_head", "a head of one array flattened to its ravel(), a view"):
         "flatten: the vector is a view of params['W0'] (the head's only array)",
+    ("ex09_flatten_head", "unflatten casts each piece to like's dtype (float32 like: vec's digits "
+                          "lost)"):
+        "unflatten: 'W0' is float32 on a float32 like and a float64 vec: keep vec's dtype",
     ("ex11_calibrate_sigma0", "steps counted by the for loop's variable (unbound at a cap of 0)"):
         "a cap of 0: no step, σ as it started): return (σ start, 0)",
     ("ex14_cmaes_covariance", "h_σ threshold with E‖N(0, I)‖ recomputed by [H16]'s "

@@ -76,6 +76,14 @@ def _written_into_like(vec, like):
     return like
 
 
+def _cast_to_like(vec, like):
+    out, start = {}, 0
+    for key, v in like.items():
+        out[key] = vec[start:start + v.size].reshape(v.shape).astype(v.dtype)  # float32 like
+        start += v.size
+    return out
+
+
 def _vec_cleared_after(vec, like):
     head = unflatten_head(vec, like)
     vec[:] = 0.0                                                     # "consumed"
@@ -110,4 +118,6 @@ WRONG = {
     "copies of like's arrays, then rebound to slices of vec": (flatten_head, _rebound_to_slices),
     "each array in memory order (ravel(order='K'))": (_memory_order, unflatten_head),
     "a head of one array flattened to its ravel(), a view": (_one_array_as_its_ravel, unflatten_head),
+    "unflatten casts each piece to like's dtype (float32 like: vec's digits lost)":
+        (flatten_head, _cast_to_like),
 }

@@ -1,6 +1,7 @@
 """The check of ex09: the flat layout written out, copies both ways (a head of one array
 too), the inputs left as they were (the head's template θ_a* and CMA-ES's vector are not the
-functions' to change), a matrix held column by column (transposed, as ex04's)."""
+functions' to change), a matrix held column by column (transposed, as ex04's), and a float32
+template unflattened from a float64 vector (the pieces keep vec's float64)."""
 
 import numpy as np
 
@@ -67,3 +68,17 @@ def compare(flatten_head, unflatten_head, seed=SEED, cases=CASES, transposed=TRA
         for k, shape in shapes.items():
             assert not np.shares_memory(mine[k], vec), f"unflatten: {k!r} is a view of vec"
             assert_close(mine[k], kept[slice(*pieces[k])].reshape(shape), k)
+        compare_float32_like(unflatten_head, kept, params, pieces)
+
+
+def compare_float32_like(unflatten_head, vec, params, pieces):
+    """unflatten of CMA-ES's float64 vector on a float32 template (a head of the agents'
+    dtype): the pieces keep vec's float64 values; the template gives only keys and shapes."""
+    like = {k: v.astype(np.float32) for k, v in params.items()}
+    mine = call_keeping_inputs(unflatten_head, (vec.copy(), like), "vec like")
+    for k, v in like.items():
+        dtype = getattr(mine[k], "dtype", None)
+        assert dtype == np.float64, (f"unflatten: {k!r} is {dtype} on a float32 like and a "
+                                     "float64 vec: keep vec's dtype (like gives only keys and "
+                                     "shapes)")
+        assert_close(mine[k], vec[slice(*pieces[k])].reshape(v.shape), f"{k} (a float32 like)")
