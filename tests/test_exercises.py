@@ -185,6 +185,12 @@ SAYS = {
     ("ex09_flatten_head", "unflatten casts each piece to like's dtype (float32 like: vec's digits "
                           "lost)"):
         "unflatten: 'W0' is float32 on a float32 like and a float64 vec: keep vec's dtype",
+    ("ex10_action_distances", "DDPG: the mean square expanded as mean(a²) + mean(ã²) − "
+                              "2 mean(a ã) (cancellation)"):
+        "DDPG distance (B = 32, N = 2, ã − a ~ 1e-06: square the differences",
+    ("ex10_action_distances", "DQN: the argmax of float32 copies of the logits (near-ties go to "
+                              "the first)"):
+        "actions 0 and 1 1e-9 apart, their order flipped in some rows: float64 tells them apart",
     ("ex11_calibrate_sigma0", "steps counted by the for loop's variable (unbound at a cap of 0)"):
         "a cap of 0: no step, σ as it started): return (σ start, 0)",
     ("ex14_cmaes_covariance", "h_σ threshold with E‖N(0, I)‖ recomputed by [H16]'s "

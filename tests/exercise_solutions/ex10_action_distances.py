@@ -31,6 +31,17 @@ def _last_of_equal_maxima(logits, perturbed_logits):
     return float(np.mean(last != last_tilde))
 
 
+def _ddpg_expanded_square(actions, perturbed_actions):
+    """mean((a − ã)²) expanded: for a tiny perturbation the three terms cancel."""
+    mean_square = np.mean(actions ** 2) + np.mean(perturbed_actions ** 2) \
+        - 2 * np.mean(actions * perturbed_actions)
+    return float(np.sqrt(max(mean_square, 0.0)))
+
+
+def _dqn_in_float32(logits, perturbed_logits):
+    return dqn_distance(logits.astype(np.float32), perturbed_logits.astype(np.float32))
+
+
 def _ddpg_frobenius(actions, perturbed_actions):
     return float(np.linalg.norm(actions - perturbed_actions) / np.sqrt(actions.size))
 
@@ -81,4 +92,8 @@ WRONG = {
     "DQN: the last of equal maxima is the greedy action": (ddpg_distance, _last_of_equal_maxima),
     "DDPG: np.std of the difference (its mean subtracted)":
         (lambda a, b: float(np.std(a - b)), dqn_distance),
+    "DDPG: the mean square expanded as mean(a²) + mean(ã²) − 2 mean(a ã) (cancellation)":
+        (_ddpg_expanded_square, dqn_distance),
+    "DQN: the argmax of float32 copies of the logits (near-ties go to the first)":
+        (ddpg_distance, _dqn_in_float32),
 }

@@ -1,5 +1,6 @@
 """The check of ex10: both distances computed element by element, on copies of the inputs
-taken before the call (a distance must not change its inputs)."""
+taken before the call (a distance must not change its inputs); perturbations of 1e-6 and 1e-9
+(where an expanded square cancels), and logits 1e-9 apart (which float32 ties)."""
 
 import math
 
@@ -10,9 +11,11 @@ from checking import assert_close
 NAME = "action-space distances"
 FUNCTIONS = ("ddpg_distance", "dqn_distance")
 SEED = 10
-CASES = (((7, 3), (1, 4), (32, 2)),             # DDPG: (B, N), B ≠ N: the mean spans both axes
+CASES = (((7, 3), (1, 4), (32, 2),              # DDPG: (B, N[, perturbation]), B ≠ N: the mean
+          (32, 2, 1e-6), (16, 3, 1e-9)),         # spans both axes; a tiny perturbation last
          ((10, 4, 0), (25, 3, 0), (6, 18, 0),   # DQN: (B, n_actions, levels); levels 0: real
-          (16, 3, 2)))                          # logits; else integers 0..levels−1 (ties)
+          (16, 3, 2), (12, 4, -1)))             # logits; −1: near ties; else integers
+#                                                 0..levels−1 (ties)
 
 
 def reference_ddpg(a, a_tilde):
@@ -46,7 +49,9 @@ def called(distance, label, first, second, names):
 
 def logits(rng, batch, k, levels):
     """Q values (B, k) and a perturbed copy; with ``levels`` > 0 both are small integers,
-    so rows hold equal maxima (a zero-initialised or saturated head)."""
+    so rows hold equal maxima (a zero-initialised or saturated head); with −1, near ties."""
+    if levels < 0:
+        return nearly_tied(rng, batch, k)
     if levels:
         return (rng.integers(0, levels, (batch, k)).astype(float),
                 rng.integers(0, levels, (batch, k)).astype(float))
@@ -54,19 +59,43 @@ def logits(rng, batch, k, levels):
     return q, q + rng.standard_normal((batch, k)) * 0.6          # some greedy actions change
 
 
+def nearly_tied(rng, batch, k):
+    """Q values whose actions 0 and 1 lead by about 1 and are 1e-9 apart, 1 the higher, and
+    a copy where in some rows (row 0 among them) 0 is the higher: float64 tells the two
+    apart in every row; float32 (a spacing of ~2e-7 there) ties them, and takes 0 in all."""
+    q = rng.standard_normal((batch, k))
+    q[:, 0] = q.max(axis=1) + 1.0
+    q[:, 1] = q[:, 0] + 1e-9
+    q_tilde, flipped = q.copy(), rng.random(batch) < 0.5
+    flipped[0] = True
+    q_tilde[flipped, 1] = q[flipped, 0] - 1e-9
+    return q, q_tilde
+
+
+def perturbed(rng, a, scale):
+    """a moved by N(0, 1) noise, each dimension by its own scale in [0.05, 0.6] (some move
+    more than others), or all by ``scale``; clipped to the action range [−1, 1]."""
+    noise = rng.standard_normal(a.shape)
+    return np.clip(a + noise * (rng.uniform(0.05, 0.6, a.shape[1]) if scale is None else scale),
+                   -1, 1)
+
+
 def compare(ddpg_distance, dqn_distance, seed=SEED, cases=CASES):
     rng = np.random.default_rng(seed)
     ddpg_cases, dqn_cases = cases
-    for batch, n in ddpg_cases:
+    for batch, n, *tiny in ddpg_cases:
         a = np.tanh(rng.standard_normal((batch, n)))
-        # the perturbation moves some action dimensions more than others
-        a_tilde = np.clip(a + rng.standard_normal((batch, n)) * rng.uniform(0.05, 0.6, n), -1, 1)
+        a_tilde = perturbed(rng, a, tiny[0] if tiny else None)
         expected = reference_ddpg(a, a_tilde)
         d = called(ddpg_distance, "ddpg_distance", a, a_tilde, ("actions", "perturbed_actions"))
-        assert_close(d, expected, f"DDPG distance (B = {batch}, N = {n})")
+        why = f", ã − a ~ {tiny[0]:g}: square the differences; mean(a²) + mean(ã²) − " \
+            "2 mean(a ã) loses them to cancellation" if tiny else ""
+        assert_close(d, expected, f"DDPG distance (B = {batch}, N = {n}{why})")
     for batch, k, levels in dqn_cases:
         q, q_tilde = logits(rng, batch, k, levels)
         expected = reference_dqn(q, q_tilde)
         d = called(dqn_distance, "dqn_distance", q, q_tilde, ("logits", "perturbed_logits"))
-        ties = ", ties: the first of equal maxima is the greedy action" if levels else ""
+        ties = {0: "", -1: ", actions 0 and 1 1e-9 apart, their order flipped in some rows: "
+                           "float64 tells them apart, float32 ties them"}.get(
+            levels, ", ties: the first of equal maxima is the greedy action")
         assert_close(d, expected, f"DQN distance (B = {batch}, {k} actions{ties})")
