@@ -201,6 +201,9 @@ SAYS = {
         "changes C in place",
     ("ex15_frozen_encoder_policy", "act: the head cast to the encoder's float32 (near-ties flip)"):
         "actions (actions 0 and 1 are 1e-9 apart, 1 the higher): 40 of 40 wrong",
+    ("ex15_frozen_encoder_policy", "act: W0 cast to float32 for the matmul, b0 added in float64 "
+                                   "(near-ties by the weights flip)"):
+        "actions (W0[:, 1] = W0[:, 0] (1 + 1e-8), equal biases): 14 of 40 wrong",
     ("ex16_distilled_head_gradient", "np.log of the teacher's softmax (its Q/τ over 745 apart: "
                                      "0 · −inf)"):
         "Q/τ over 745 apart within a row): np.log of a softmax is log 0 = −inf",

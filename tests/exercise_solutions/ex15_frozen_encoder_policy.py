@@ -97,6 +97,12 @@ def _act_head_in_float32(policy, obs):
     return np.argmax(features @ head["W0"] + head["b0"], axis=1)
 
 
+def _act_weights_in_float32(policy, obs):
+    features = np.tanh(obs @ policy["encoder"]["W"] + policy["encoder"]["b"])       # float32
+    logits = features @ policy["head"]["W0"].astype(np.float32) + policy["head"]["b0"]
+    return np.argmax(logits, axis=1)
+
+
 def _deepcopy_and_split(policy, theta_a):
     """One private copy of θ_a, split into views of it (they share memory with each other,
     not with the caller's vector)."""
@@ -136,4 +142,6 @@ WRONG = {
     "act returns a float array": (with_head, _float_actions),
     "act returns a list": (with_head, lambda p, obs: [int(a) for a in act(p, obs)]),
     "act: the head cast to the encoder's float32 (near-ties flip)": (with_head, _act_head_in_float32),
+    "act: W0 cast to float32 for the matmul, b0 added in float64 (near-ties by the weights flip)":
+        (with_head, _act_weights_in_float32),
 }

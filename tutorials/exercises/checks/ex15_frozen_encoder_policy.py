@@ -1,6 +1,6 @@
 """The check of ex15: the new policy's layout and copies, and the greedy actions by the
-forward pass written out, also where two actions are 1e-9 apart (float64 tells them apart,
-float32 ties them)."""
+forward pass written out, also where two actions are 1e-9 apart, through the bias and through
+the weights (float64 tells them apart, float32 ties them)."""
 
 import numpy as np
 
@@ -32,6 +32,17 @@ def nearly_tied(head):
     near["W0"][:, 1] = near["W0"][:, 0]
     near["b0"][0] += 10.0
     near["b0"][1] = near["b0"][0] + 1e-9
+    return near
+
+
+def nearly_tied_weights(head):
+    """A copy of ``head`` whose actions 0 and 1 lead by about 10, with equal biases and
+    weights W0[:, 1] = W0[:, 0] (1 + 1e-8): their logits are 1e-8 s̄·W0[:, 0] apart, 1 the
+    higher where that is positive; float32 weights (a spacing of ~1e-7) tie them."""
+    near = {k: v.copy() for k, v in head.items()}
+    near["b0"][0] += 10.0
+    near["b0"][1] = near["b0"][0]
+    near["W0"][:, 1] = near["W0"][:, 0] * (1 + 1e-8)
     return near
 
 
@@ -86,5 +97,13 @@ def compare(with_head, act, seed=SEED, cases=CASES):
             f"actions (actions 0 and 1 are 1e-9 apart, 1 the higher): "
             f"{np.sum(actions != expected)} of 40 wrong; in the head's float64 the logits tell "
             "them apart, in float32 they tie")
+        near = nearly_tied_weights(expected_head)
+        actions = np.asarray(act({"encoder": {k: v.copy() for k, v in frozen.items()},
+                                  "head": near}, obs))
+        expected = reference_act(frozen, near, obs)
+        assert np.array_equal(actions, expected), (
+            f"actions (W0[:, 1] = W0[:, 0] (1 + 1e-8), equal biases): "
+            f"{np.sum(actions != expected)} of 40 wrong; the logits in the head's float64 "
+            "(its weights too) tell actions 0 and 1 apart, float32 weights tie them")
         for k in frozen:
             assert np.array_equal(theta_s[k], frozen[k]), f"θ_s[{k!r}] changed"
