@@ -215,6 +215,8 @@ SAYS = {
         "np.percentile's method 'higher' (step 5",
     ("ex18_the_switch", "the caller's episodes sorted by return in place, θ* the first"):
         "changes episodes in place",
+    ("ex18_the_switch", "the running best started at a sentinel −1e6, not −inf"):
+        "(every return below −1e6, the highest -4.25e+09: start the running best at −inf",
 }
 
 

@@ -42,6 +42,15 @@ def _variant(**how):
     return lambda episodes, calibrate: _switch(episodes, calibrate, **how)
 
 
+def _best_above_a_sentinel(episodes):
+    """The running best started at −1e6, not −inf: no θ* if every return is lower."""
+    best, top = None, -1e6
+    for i, episode in enumerate(episodes):
+        if episode["return"] > top:
+            best, top = i, episode["return"]
+    return best
+
+
 def _best_unless_close(episodes):
     """A return within np.isclose of the best counted as a tie."""
     best = 0
@@ -105,4 +114,6 @@ WRONG = {
     "μ₀ column by column": (_variant(flat=lambda v: v.ravel(order="F")),),
     "σ₀ squared (σ read as a variance)": (_variant(sigma_of=lambda sigma: sigma ** 2),),
     "the caller's episodes sorted by return in place, θ* the first": (_sorts_the_episodes,),
+    "the running best started at a sentinel −1e6, not −inf": (
+        _variant(pick=_best_above_a_sentinel),),
 }

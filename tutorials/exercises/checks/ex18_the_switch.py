@@ -1,20 +1,23 @@
 """The check of ex18: the switch written out, on a run whose best return is tied later, and on
-one whose best beats an earlier return by 1e-12 only; heads whose keys are not in sorted
-order; the dtypes of μ₀ and C₀; the episodes left as they were (their order too)."""
+one whose best beats an earlier return by 1e-12 only, and on one whose returns are all below
+−1e6 (and −1e9: no sentinel is low enough); heads whose keys are not in sorted order; the dtypes
+of μ₀ and C₀; the episodes left as they were (their order too)."""
 
 import math
 
 import numpy as np
 
-from checking import assert_close, call_keeping_inputs
+from checking import assert_close, call_keeping_inputs, one_line_cause
 
 NAME = "the switch"
 FUNCTIONS = ("switch",)
 SEED = 18
 TIED = (-30.0, -12.5, -4.25, -9.0, -4.25, -6.0)            # best: episode 2, tied by 4
 NEAR = (-30.0, -4.25, -9.0, -4.25 + 1e-12, -4.25, -6.0)    # best: episode 3, by 1e-12
+LOW = tuple(1e9 * G for G in TIED)                         # best: episode 2, all below −1e9
 # (n_obs, d, n_actions, the returns, the head's key order: "b0" first is not sorted)
-CASES = ((2, 4, 3, TIED, ("W0", "b0")), (3, 3, 2, NEAR, ("b0", "W0")))
+CASES = ((2, 4, 3, TIED, ("W0", "b0")), (3, 3, 2, NEAR, ("b0", "W0")),
+         (2, 3, 2, LOW, ("W0", "b0")))
 
 
 def policy_actions(encoder, head, obs):
@@ -65,8 +68,15 @@ def compare(switch, seed=SEED, cases=CASES):
         calls = []
         obs = rng.standard_normal((20, n_obs))
         calibrate = make_calibrate(obs, 0.2, calls)
-        start = call_keeping_inputs(switch, (run, calibrate), "episodes calibrate",
-                                    changes=("calibrate",))
+        low = f" (every return below −1e6, the highest {max(returns):g}: start the running best " \
+            "at −inf or at the first episode, not at a sentinel)" if max(returns) < -1e6 else ""
+        try:
+            start = call_keeping_inputs(switch, (run, calibrate), "episodes calibrate",
+                                        changes=("calibrate",))
+        except Exception as err:  # noqa: BLE001  a sentinel above every return leaves no θ*
+            if not low or isinstance(err, AssertionError):
+                raise
+            raise AssertionError(f"switch raised {one_line_cause(err)}{low}") from None
         n = d * n_act + n_act
         mu0 = np.concatenate([kept[best]["head"][k].ravel() for k in order])   # the dict's order
         assert len(calls) == 1, f"call calibrate once, it was called {len(calls)} times"
@@ -74,8 +84,9 @@ def compare(switch, seed=SEED, cases=CASES):
         for part in ("encoder", "head"):
             for k, v in kept[best][part].items():
                 assert np.array_equal(calls[0][0 if part == "encoder" else 1][k], v), \
-                    f"calibrate was not given θ*'s {part} (episode {best})"
-                assert np.array_equal(start[part][k], v), f"{part}[{k!r}] is not θ*'s (episode {best})"
+                    f"calibrate was not given θ*'s {part} (episode {best}){low}"
+                assert np.array_equal(start[part][k], v), \
+                    f"{part}[{k!r}] is not θ*'s (episode {best}){low}"
                 assert not np.shares_memory(start[part][k], star[part][k]), \
                     f"{part}[{k!r}] aliases the episode's array: copy it"
         assert_close(start["sigma"], expected_sigma, "sigma0 (the eq. 2 loop on θ*)")
