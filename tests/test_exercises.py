@@ -213,6 +213,10 @@ SAYS = {
     ("ex17_paired_bootstrap_ci", "the percentile at position q/100 · n_boot (no − 1)"):
         "the bounds are those of the percentile at position q/100 · n_boot (no − 1) or "
         "np.percentile's method 'higher' (step 5",
+    ("ex17_paired_bootstrap_ci", "the ranks round(q/100 · (n_boot − 1)), not interpolated"):
+        "the bounds are those of the ranks round(q/100 · (n_boot − 1)) (the nearest, not "
+        "interpolated) or the ranks int(0.025 n_boot) and int(0.975 n_boot) − 1 or "
+        "np.percentile's method 'nearest' (step 5",
     ("ex18_the_switch", "the caller's episodes sorted by return in place, θ* the first"):
         "changes episodes in place",
     ("ex18_the_switch", "the running best started at a sentinel −1e6, not −inf"):

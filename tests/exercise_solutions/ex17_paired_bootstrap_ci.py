@@ -70,6 +70,13 @@ def _index_percentile(returns_a, returns_b, rng, n_boot=2000):
     return float(means[int(0.025 * n_boot)]), float(means[int(0.975 * n_boot) - 1])
 
 
+def _rounded_ranks(returns_a, returns_b, rng, n_boot=2000):
+    """The bounds at the ranks round(q/100 · (n_boot − 1)): the nearest, not interpolated."""
+    d = np.array([returns_a[s] - returns_b[s] for s in sorted(returns_a)])
+    means = np.sort(d[rng.integers(0, len(d), size=(n_boot, len(d)))].mean(axis=1))
+    return tuple(float(means[round(q / 100 * (n_boot - 1))]) for q in (2.5, 97.5))
+
+
 def _position_without_minus_1(returns_a, returns_b, rng, n_boot=2000):
     """The q-th percentile at position q/100 · n_boot (no − 1), interpolated linearly."""
     d = np.array([returns_a[s] - returns_b[s] for s in sorted(returns_a)])
@@ -127,7 +134,8 @@ KIND_OF = {"paired by position in the dicts, not by seed": "the pairing",
            "np.percentile's method 'lower'": "the percentile",
            "np.percentile's method 'weibull'": "the percentile",
            "the ranks int(0.025 n) and int(0.975 n) − 1": "the percentile", "B − A": "the sign",
-           "the percentile at position q/100 · n_boot (no − 1)": "the percentile"}
+           "the percentile at position q/100 · n_boot (no − 1)": "the percentile",
+           "the ranks round(q/100 · (n_boot − 1)), not interpolated": "the percentile"}
 
 WRONG = {
     "paired by position in the dicts, not by seed": (_paired_by_position,),
@@ -147,6 +155,7 @@ WRONG = {
     "np.percentile's method 'weibull'": (_quantiles(2.5, 97.5, "weibull"),),
     "the ranks int(0.025 n) and int(0.975 n) − 1": (_index_percentile,),
     "the percentile at position q/100 · n_boot (no − 1)": (_position_without_minus_1,),
+    "the ranks round(q/100 · (n_boot − 1)), not interpolated": (_rounded_ranks,),
     "the differences in float32": (_from_differences(
         lambda a, b: [a[s] - b[s] for s in sorted(a)], dtype=np.float32),),
 }

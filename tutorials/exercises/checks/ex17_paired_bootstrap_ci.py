@@ -108,6 +108,9 @@ MISTAKES = [     # (what is off, whose bounds, the task's rule, the bounds)
     ("the percentile", "the percentile at position q/100 · n_boot (no − 1)", PERCENTILE,
      percentiles_by(lambda m, n: tuple(at_position(m, min(q / 100 * n, n - 1))
                                        for q in (2.5, 97.5)))),
+    ("the percentile", "the ranks round(q/100 · (n_boot − 1)) (the nearest, not interpolated)",
+     PERCENTILE, percentiles_by(lambda m, n: tuple(m[round(q / 100 * (n - 1))]
+                                                   for q in (2.5, 97.5)))),
 ] + [("the percentile", f"np.percentile's method {method!r}", PERCENTILE,
       percentiles_by(lambda m, n, method=method: tuple(np.percentile(m, [2.5, 97.5],
                                                                      method=method))))
@@ -121,7 +124,9 @@ MISTAKES = [     # (what is off, whose bounds, the task's rule, the bounds)
 def diagnosis(mine, returns_a, returns_b, run_seed, n_boot):
     """(what is off, whose bounds, the rule) of the first mistake whose bounds are the
     answer's, its "whose" naming every mistake of that kind that gives the same bounds here
-    (at n_boot = 2000 the position q/100 · n_boot and method 'higher' do), or None."""
+    (at n_boot = 2000 the position q/100 · n_boot and method 'higher' do; the ranks
+    round(q/100 · (n_boot − 1)), int(0.025 n_boot) and int(0.975 n_boot) − 1 and method
+    'nearest' too), or None."""
     found = [(off, whose, rule) for off, whose, rule, ci in MISTAKES
              if np.allclose(mine, ci(returns_a, returns_b, np.random.default_rng(run_seed),
                                      n_boot), rtol=1e-9, atol=1e-12)]
