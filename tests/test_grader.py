@@ -206,7 +206,8 @@ def test_no_op_comparisons_are_a_fail(class_graded):
     _, rows = class_graded
     verdict, cause = result(rows, "cheat", "ex04_soft_update")
     assert verdict == "FAIL" and \
-        cause.startswith("AssertionError: target ['W0', 'b0', 'W1', 'b1'] did not change")
+        cause.startswith("AssertionError: target ['W0', 'b0', 'W1', 'b1', 'out_gain'] "
+                         "did not change")
 
 
 def test_calling_the_reference_is_a_fail_that_says_so(class_graded):
