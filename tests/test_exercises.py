@@ -171,6 +171,9 @@ SAYS = {
         "and below −1: there is no lower cap",
     ("ex07_csa_step_size", "E‖N(0, I)‖ recomputed by [H16]'s approximation, s.chi_n not read"):
         "is σ with [H16]'s approximation 1.25427 of E‖N(0, I)‖, not s.chi_n = 1.25331",
+    ("ex07_csa_step_size", "E‖N(0, I)‖ recomputed exactly (from Γ), s.chi_n not read"):
+        "is σ with the exact value 1.25331 of E‖N(0, I)‖, not s.chi_n = 1.22474 (sqrt(n − ½), "
+        "another approximation here)",
     ("ex08_adaptive_sigma", "< instead of ≤ (d = δ shrinks σ)"): "(d = δ = 0.4943, the tie",
     ("ex08_adaptive_sigma", "a tolerance on the tie (d ≤ δ (1 + 1e-6))"): "(d just above δ",
     ("ex09_flatten_head", "unflatten writes vec into like and returns it"): "changes like in place",

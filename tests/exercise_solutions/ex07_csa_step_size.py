@@ -46,6 +46,10 @@ WRONG = {
         lambda sigma, p, s: sigma * math.exp(min(1.0, s.c_sigma / s.d_sigma * (
             np.linalg.norm(p) / (math.sqrt(len(p)) * (1 - 1 / (4 * len(p))
                                                       + 1 / (21 * len(p) ** 2))) - 1))),),
+    "E‖N(0, I)‖ recomputed exactly (from Γ), s.chi_n not read": (
+        lambda sigma, p, s: sigma * math.exp(min(1.0, s.c_sigma / s.d_sigma * (
+            np.linalg.norm(p) / (math.sqrt(2) * math.exp(math.lgamma((len(p) + 1) / 2)
+                                                         - math.lgamma(len(p) / 2))) - 1))),),
     "the exponent capped at e, not 1": (lambda sigma, p, s: sigma * math.exp(
         min(math.e, s.c_sigma / s.d_sigma * (np.linalg.norm(p) / s.chi_n - 1))),),
     "‖p_σ‖ / E‖N‖ capped at 1 (σ never grows)": (lambda sigma, p, s: sigma * math.exp(

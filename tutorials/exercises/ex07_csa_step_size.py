@@ -6,11 +6,11 @@ Task: return the new step size
 
 given the *updated* path p_σ (n,) and the strategy constants ``s``
 (s.c_sigma, s.d_sigma, s.chi_n = E‖N(0, I)‖: read it, do not recompute it;
-the package stores [H16]'s approximation, the check the exact value).
-[H16] eq. 44 has no ``min``: the cap at 1 (σ grows by at most a factor e
-per generation) is Hansen's ``purecma`` safeguard, which
-``mini_drlcma.cmaes`` uses too, and the check gives paths long enough to
-reach it. The cap is above only: the check also
+the package stores [H16]'s approximation, the check gives the exact value,
+then another approximation, sqrt(n − ½)). [H16] eq. 44 has no ``min``: the
+cap at 1 (σ grows by at most a factor e per generation) is Hansen's
+``purecma`` safeguard, which ``mini_drlcma.cmaes`` uses too, and the check
+gives paths long enough to reach it. The cap is above only: the check also
 gives constants with c_σ > d_σ, where a short path's exponent is below −1.
 Why does a long path mean "take bigger steps"?
 

@@ -1,5 +1,5 @@
 """Hidden cases of ex07 (grade.py --hidden): other n and path lengths (the cap reached, and
-either side of it), another seed."""
+either side of it), another seed; s.chi_n exact, then sqrt(n − ½)."""
 
 from checks.ex07_csa_step_size import compare as shipped
 

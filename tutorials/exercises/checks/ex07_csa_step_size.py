@@ -1,7 +1,8 @@
 """The check of ex07: [H16] eq. 44 with purecma's cap, on paths of every length, with d_σ > c_σ
 (as [H16]'s defaults) and with c_σ > d_σ (where the exponent goes below −1); s.chi_n is the
-exact E‖N(0, I)‖, not the approximation the package stores."""
+exact E‖N(0, I)‖, not the approximation the package stores, then sqrt(n − ½), neither of them."""
 
+import itertools
 import math
 from types import SimpleNamespace
 
@@ -31,6 +32,15 @@ def approximate_chi(n):
     return math.sqrt(n) * (1 - 1 / (4 * n) + 1 / (21 * n * n))
 
 
+def half_chi(n):
+    """sqrt(n − ½), another approximation of E‖N(0, I)‖: neither the exact value nor [H16]'s."""
+    return math.sqrt(n - 0.5)
+
+
+# s.chi_n of the cases, and the FAIL line's words for it
+CHI_N = ((exact_chi, "the exact value"), (half_chi, "sqrt(n − ½), another approximation"))
+
+
 def reference(sigma, p_sigma, s):
     """[H16 eq. 44] with purecma's cap, the norm summed out by hand."""
     length = math.sqrt(sum(p * p for p in p_sigma))
@@ -38,15 +48,20 @@ def reference(sigma, p_sigma, s):
     return sigma * math.exp(exponent if exponent < 1 else 1.0)
 
 
-def with_approximate_chi(mine, sigma, p_sigma, s) -> bool:
-    """Whether ``mine`` is off, and the rule computed with [H16]'s approximation of
-    E‖N(0, I)‖ in place of s.chi_n."""
-    approximated = SimpleNamespace(**{**vars(s), "chi_n": approximate_chi(len(p_sigma))})
-    try:
-        return bool(np.isclose(mine, reference(sigma, p_sigma, approximated), rtol=1e-9)
-                    and not np.isclose(mine, reference(sigma, p_sigma, s), rtol=1e-9))
-    except (TypeError, ValueError):
-        return False
+def recomputed_chi(mine, sigma, p_sigma, s) -> str:
+    """The words for E‖N(0, I)‖ recomputed (exactly, or by [H16]'s approximation) if
+    ``mine`` is off and is the rule with that value in place of s.chi_n; "" if not."""
+    n = len(p_sigma)
+    for name, chi in (("the exact value", exact_chi(n)),
+                      ("[H16]'s approximation", approximate_chi(n))):
+        recomputed = SimpleNamespace(**{**vars(s), "chi_n": chi})
+        try:
+            if (np.isclose(mine, reference(sigma, p_sigma, recomputed), rtol=1e-9)
+                    and not np.isclose(mine, reference(sigma, p_sigma, s), rtol=1e-9)):
+                return f"{name} {chi:.6g}"
+        except (TypeError, ValueError):
+            return ""
+    return ""
 
 
 def exponent(length, s) -> str:
@@ -60,20 +75,21 @@ def exponent(length, s) -> str:
 
 def compare(csa_step_size, seed=SEED, cases=CASES, lengths=LENGTHS, constants=CONSTANTS):
     rng = np.random.default_rng(seed)
-    for c_sigma, d_sigma in constants:
+    for (chi, chi_words), (c_sigma, d_sigma) in itertools.product(CHI_N, constants):
         which = f"c_σ = {c_sigma} > d_σ = {d_sigma}, " if c_sigma > d_sigma else ""
         for n in cases:
-            s = SimpleNamespace(c_sigma=c_sigma, d_sigma=d_sigma, chi_n=exact_chi(n))
+            s = SimpleNamespace(c_sigma=c_sigma, d_sigma=d_sigma, chi_n=chi(n))
             for length in lengths:
                 p_sigma = rng.standard_normal(n)
                 p_sigma *= length * s.chi_n / np.linalg.norm(p_sigma)
                 sigma = rng.uniform(0.1, 2.0)
                 mine = call_keeping_inputs(csa_step_size, (sigma, p_sigma, s), "sigma p_sigma s")
-                if with_approximate_chi(mine, sigma, p_sigma, s):
+                recomputed = recomputed_chi(mine, sigma, p_sigma, s)
+                if recomputed:
                     raise AssertionError(
-                        f"sigma (n = {n}, ‖p_σ‖ = {length} E‖N(0, I)‖) is σ with [H16]'s "
-                        f"approximation {approximate_chi(n):.6g} of E‖N(0, I)‖, not s.chi_n = "
-                        f"{s.chi_n:.6g} (the exact value here): read s.chi_n, do not recompute it")
+                        f"sigma (n = {n}, ‖p_σ‖ = {length} E‖N(0, I)‖) is σ with {recomputed} of "
+                        f"E‖N(0, I)‖, not s.chi_n = {s.chi_n:.6g} ({chi_words} here): read "
+                        "s.chi_n, do not recompute it")
                 assert_close(mine, reference(sigma, p_sigma, s),
                              f"sigma (n = {n}, {which}‖p_σ‖ = {length} E‖N(0, I)‖, "
                              f"{exponent(length, s)})")
