@@ -200,6 +200,10 @@ SAYS = {
                               "approximation, s.chi_n not read"):
         "h_sigma (n = 2, g = 100, ‖p_σ‖ = 2.0675 E‖N(0, I)‖): 1, expected 0: s.chi_n = 1.25331 "
         "(the exact E‖N(0, I)‖ here), not [H16]'s approximation 1.25427",
+    ("ex14_cmaes_covariance", "h_σ threshold with E‖N(0, I)‖ recomputed exactly (from Γ), "
+                              "s.chi_n not read"):
+        "h_sigma (n = 2, g = 100, ‖p_σ‖ = 2.07 E‖N(0, I)‖): 1, expected 0: s.chi_n = 1.22474 "
+        "(sqrt(n − ½), another approximation here), not the exact E‖N(0, I)‖ 1.25331",
     ("ex14_cmaes_covariance", "the caller's C and p_c updated in place (and returned)"):
         "changes C in place",
     ("ex15_frozen_encoder_policy", "act: the head cast to the encoder's float32 (near-ties flip)"):

@@ -113,6 +113,9 @@ WRONG = {
     "h_σ threshold with sqrt(n) for E‖N(0, I)‖": (_variant(chi=lambda n, s: math.sqrt(n)),),
     "h_σ threshold with E‖N(0, I)‖ recomputed by [H16]'s approximation, s.chi_n not read": (
         _variant(chi=lambda n, s: math.sqrt(n) * (1 - 1 / (4 * n) + 1 / (21 * n * n))),),
+    "h_σ threshold with E‖N(0, I)‖ recomputed exactly (from Γ), s.chi_n not read": (
+        _variant(chi=lambda n, s: math.sqrt(2) * math.exp(math.lgamma((n + 1) / 2)
+                                                           - math.lgamma(n / 2))),),
     "h_σ = 1 also on the threshold (≤ instead of <)": (_variant(strict=False),),
     "w° with ‖y_i‖², not ‖C^{-1/2} y_i‖²": (_variant(plain_norm=True),),
     "c₁ δ(h_σ) subtracted in the decay": (_variant(delta_sign=-1),),

@@ -1,5 +1,6 @@
 """The check of ex14: [H16] eqs. 45–47 and h_σ written out term by term; a C that differs is
-told which of its three terms (decay, rank-one, rank-μ) is off; the inputs left as they were."""
+told which of its three terms (decay, rank-one, rank-μ) is off; the inputs left as they were;
+s.chi_n the exact E‖N(0, I)‖, and in one case sqrt(n − ½), neither it nor [H16]'s approximation."""
 
 import math
 from types import SimpleNamespace
@@ -11,29 +12,6 @@ from checking import assert_close, call_keeping_inputs
 NAME = "CMA-ES covariance update"
 FUNCTIONS = ("covariance_update",)
 SEED = 14
-# (n, λ, g, ‖p_σ‖ / E‖N(0, I)‖): at g = 1 the path is short but h_σ = 0 only through
-# the 1/sqrt(1 − (1 − c_σ)^(2g)) correction; then h_σ = 1, a long path (h_σ = 0), h_σ = 1;
-# then close to the threshold 1.4 + 2/(n+1) on both sides: at g = 2 just below it (h_σ = 1;
-# a correction with ^g or without its root puts it above), at g = 50 just above it (h_σ = 0;
-# below 1.4 + 2/n, and below the threshold with sqrt(n) for E‖N(0, I)‖); at g = 100 (the
-# correction exactly 1), 4e-4 above it: s.chi_n is the exact E‖N(0, I)‖ (h_σ = 0), [H16]'s
-# approximation of it 8e-4 larger (with it h_σ would be 1); None:
-# ‖p_σ‖ exactly on the threshold (g = 100: the correction is exactly 1), where h_σ = 0 (n = 3
-# and n = 2 keep the tie through the usual ways of writing the test: squared, split, ...)
-CASES = ((4, 8, 1, 1.5), (3, 7, 30, 0.8), (5, 9, 3, 4.0), (2, 6, 50, 1.9), (4, 8, 2, 1.45),
-         (2, 6, 50, 2.2), (2, 6, 100, 2.0675), (3, 7, 100, None))
-
-
-def strategy(n, lam):
-    """Constants of the shape of [H16]'s (weights eq. 49/53), rates chosen so each term shows."""
-    mu = lam // 2
-    w_prime = math.log((lam + 1) / 2) - np.log(np.arange(1, lam + 1))
-    negative = w_prime < 0
-    weights = np.where(negative, 0.6 * w_prime / -w_prime[negative].sum(),
-                       w_prime / w_prime[:mu].sum())       # Σ w_j = 1 − 0.6 ≠ 0
-    mu_eff = weights[:mu].sum() ** 2 / (weights[:mu] ** 2).sum()
-    return SimpleNamespace(weights=weights, mu=mu, mu_eff=mu_eff, c_c=0.35, c_1=0.08,
-                           c_mu=0.15, c_sigma=0.3, chi_n=exact_chi(n))
 
 
 def exact_chi(n):
@@ -42,19 +20,61 @@ def exact_chi(n):
     return math.sqrt(2) * math.exp(math.lgamma((n + 1) / 2) - math.lgamma(n / 2))
 
 
-def h_sigma_off(h_sigma, args, what) -> str:
-    """The FAIL line of an h_σ that differs; it names s.chi_n when [H16]'s approximation of
-    E‖N(0, I)‖ in its place gives the answer's h_σ (off the threshold: on it, < for ≤ gives
-    the same)."""
+def approximate_chi(n):
+    """[H16]'s approximation of E‖N(0, I)‖ (p. 28), which ``mini_drlcma.cmaes`` stores."""
+    return math.sqrt(n) * (1 - 1 / (4 * n) + 1 / (21 * n * n))
+
+
+def half_chi(n):
+    """sqrt(n − ½), another approximation of E‖N(0, I)‖: neither the exact value nor [H16]'s."""
+    return math.sqrt(n - 0.5)
+
+
+# the FAIL line's words for s.chi_n
+CHI_WORDS = {exact_chi: "the exact E‖N(0, I)‖", half_chi: "sqrt(n − ½), another approximation"}
+
+# (n, λ, g, ‖p_σ‖ / E‖N(0, I)‖[, s.chi_n]): at g = 1 the path is short but h_σ = 0 only through
+# the 1/sqrt(1 − (1 − c_σ)^(2g)) correction; then h_σ = 1, a long path (h_σ = 0), h_σ = 1;
+# then close to the threshold 1.4 + 2/(n+1) on both sides: at g = 2 just below it (h_σ = 1;
+# a correction with ^g or without its root puts it above), at g = 50 just above it (h_σ = 0;
+# below 1.4 + 2/n, and below the threshold with sqrt(n) for E‖N(0, I)‖); at g = 100 (the
+# correction exactly 1), 4e-4 above it: s.chi_n is the exact E‖N(0, I)‖ (h_σ = 0), [H16]'s
+# approximation of it 8e-4 larger (with it h_σ would be 1); None:
+# ‖p_σ‖ exactly on the threshold (g = 100: the correction is exactly 1), where h_σ = 0 (n = 3
+# and n = 2 keep the tie through the usual ways of writing the test: squared, split, ...);
+# s.chi_n = sqrt(n − ½), 2.3 % below the exact E‖N(0, I)‖, and a path 1.6e-3 above the
+# threshold (h_σ = 0; below it with E‖N(0, I)‖ recomputed, exactly or by [H16]'s approximation)
+CASES = ((4, 8, 1, 1.5), (3, 7, 30, 0.8), (5, 9, 3, 4.0), (2, 6, 50, 1.9), (4, 8, 2, 1.45),
+         (2, 6, 50, 2.2), (2, 6, 100, 2.0675), (3, 7, 100, None), (2, 6, 100, 2.07, half_chi))
+
+
+def strategy(n, lam, chi=exact_chi):
+    """Constants of the shape of [H16]'s (weights eq. 49/53), rates chosen so each term shows."""
+    mu = lam // 2
+    w_prime = math.log((lam + 1) / 2) - np.log(np.arange(1, lam + 1))
+    negative = w_prime < 0
+    weights = np.where(negative, 0.6 * w_prime / -w_prime[negative].sum(),
+                       w_prime / w_prime[:mu].sum())       # Σ w_j = 1 − 0.6 ≠ 0
+    mu_eff = weights[:mu].sum() ** 2 / (weights[:mu] ** 2).sum()
+    return SimpleNamespace(weights=weights, mu=mu, mu_eff=mu_eff, c_c=0.35, c_1=0.08,
+                           c_mu=0.15, c_sigma=0.3, chi_n=chi(n))
+
+
+def h_sigma_off(h_sigma, args, what, chi) -> str:
+    """The FAIL line of an h_σ that differs; it names s.chi_n (here ``chi(n)``) when E‖N(0, I)‖
+    recomputed in its place, exactly or by [H16]'s approximation, gives the answer's h_σ (off
+    the threshold: on it, < for ≤ gives the same)."""
     expected = reference(*args)[2]
     n, s = len(args[3]), args[-1]
-    approximated = SimpleNamespace(**{**vars(s), "chi_n": math.sqrt(n) * (
-        1 - 1 / (4 * n) + 1 / (21 * n * n))})
-    why = f": s.chi_n = {s.chi_n:.6g} (the exact E‖N(0, I)‖ here), not [H16]'s approximation " \
-        f"{approximated.chi_n:.6g}: read s.chi_n, do not recompute it" \
-        if "on the threshold" not in what and reference(*args[:-1], approximated)[2] == h_sigma \
-        else ""
-    return f"h_sigma {what}: {h_sigma}, expected {expected}{why}"
+    for name, other in (("the exact E‖N(0, I)‖", exact_chi),
+                        ("[H16]'s approximation", approximate_chi)):
+        recomputed = SimpleNamespace(**{**vars(s), "chi_n": other(n)})
+        if (other is not chi and "on the threshold" not in what
+                and reference(*args[:-1], recomputed)[2] == h_sigma):
+            return (f"h_sigma {what}: {h_sigma}, expected {expected}: s.chi_n = {s.chi_n:.6g} "
+                    f"({CHI_WORDS[chi]} here), not {name} {other(n):.6g}: read s.chi_n, "
+                    "do not recompute it")
+    return f"h_sigma {what}: {h_sigma}, expected {expected}"
 
 
 def reference(C, B, D, p_c, Y, p_sigma, g, s):
@@ -110,8 +130,9 @@ def path(rng, n, length, s):
 
 def compare(covariance_update, seed=SEED, cases=CASES):
     rng = np.random.default_rng(seed)
-    for n, lam, g, length in cases:
-        s = strategy(n, lam)
+    for n, lam, g, length, *chi in cases:
+        chi = chi[0] if chi else exact_chi
+        s = strategy(n, lam, chi)
         B = np.linalg.qr(rng.standard_normal((n, n)))[0]
         D = rng.uniform(0.4, 2.0, n)
         C = B @ np.diag(D ** 2) @ B.T
@@ -123,7 +144,7 @@ def compare(covariance_update, seed=SEED, cases=CASES):
         expected = reference(*args)
         what = (f"(n = {n}, g = {g}, ‖p_σ‖ = {length} E‖N(0, I)‖)" if length is not None else
                 f"(n = {n}, g = {g}, ‖p_σ‖ exactly on the threshold: the test is strict)")
-        assert h_sigma == expected[2], h_sigma_off(h_sigma, args, what)
+        assert h_sigma == expected[2], h_sigma_off(h_sigma, args, what, chi)
         assert_close(new_p_c, expected[0], f"p_c {what}")
         if not np.allclose(new_C, expected[1], rtol=1e-9, atol=1e-12):
             term = term_off(covariance_update, args, np.asarray(new_C), expected[1])
