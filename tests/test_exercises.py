@@ -188,6 +188,11 @@ SAYS = {
     ("ex09_flatten_head", "unflatten casts each piece to like's dtype (float32 like: vec's digits "
                           "lost)"):
         "unflatten: 'W0' is float32 on a float32 like and a float64 vec: keep vec's dtype",
+    ("ex09_flatten_head", "unflatten sizes each piece by np.prod(v.shape) (the float 1.0 for a "
+                          "0-d array)"):
+        "like ['out_gain'] is 0-d (a scalar parameter), whose size np.prod(()) is the float 1.0",
+    ("ex09_flatten_head", "unflatten casts each piece to float64 (a float32 vec's dtype lost)"):
+        "unflatten: 'W0' is float64 on a float64 like and a float32 vec: keep vec's dtype",
     ("ex10_action_distances", "DDPG: the mean square expanded as mean(a²) + mean(ã²) − "
                               "2 mean(a ã) (cancellation)"):
         "DDPG distance (B = 32, N = 2, ã − a ~ 1e-06: square the differences",

@@ -55,7 +55,7 @@ def _filled(params):
 
 def _split_one_copy(vec, like):
     cuts = np.cumsum([v.size for v in like.values()])[:-1]
-    pieces = np.split(np.array(vec, dtype=float), cuts)              # views of one private copy
+    pieces = np.split(np.array(vec), cuts)                           # views of one private copy
     return {key: piece.reshape(v.shape) for (key, v), piece in zip(like.items(), pieces)}
 
 
@@ -80,6 +80,23 @@ def _cast_to_like(vec, like):
     out, start = {}, 0
     for key, v in like.items():
         out[key] = vec[start:start + v.size].reshape(v.shape).astype(v.dtype)  # float32 like
+        start += v.size
+    return out
+
+
+def _sized_by_prod(vec, like):
+    out, start = {}, 0
+    for key, v in like.items():
+        size = np.prod(v.shape)                                      # the float 1.0 for a 0-d array
+        out[key] = vec[start:start + size].reshape(v.shape).copy()
+        start += size
+    return out
+
+
+def _cast_to_float64(vec, like):
+    out, start = {}, 0
+    for key, v in like.items():
+        out[key] = np.array(vec[start:start + v.size], dtype=np.float64).reshape(v.shape)
         start += v.size
     return out
 
@@ -120,4 +137,8 @@ WRONG = {
     "a head of one array flattened to its ravel(), a view": (_one_array_as_its_ravel, unflatten_head),
     "unflatten casts each piece to like's dtype (float32 like: vec's digits lost)":
         (flatten_head, _cast_to_like),
+    "unflatten sizes each piece by np.prod(v.shape) (the float 1.0 for a 0-d array)":
+        (flatten_head, _sized_by_prod),
+    "unflatten casts each piece to float64 (a float32 vec's dtype lost)":
+        (flatten_head, _cast_to_float64),
 }

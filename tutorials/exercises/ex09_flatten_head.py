@@ -8,7 +8,8 @@ the keys and shapes of ``like`` holding **copies**, not views of ``vec``:
 CMA-ES reuses and changes its vectors (its mean moves in place), and a head
 made of views would change with them. The copies keep ``vec``'s dtype
 (float64 from CMA-ES) whatever the dtype of ``like``, which gives only the
-keys and shapes. Neither function changes its input.
+keys and shapes. An array may be 0-d (a scalar parameter, as in ex04).
+Neither function changes its input.
 
 Run ``python ex09_flatten_head.py`` to check against the layout written out in
 ``checks/ex09_flatten_head.py`` (exit code 0 on PASS, 1 on FAIL).

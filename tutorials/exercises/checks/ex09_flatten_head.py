@@ -1,7 +1,8 @@
 """The check of ex09: the flat layout written out, copies both ways (a head of one array
 too), the inputs left as they were (the head's template θ_a* and CMA-ES's vector are not the
-functions' to change), a matrix held column by column (transposed, as ex04's), and a float32
-template unflattened from a float64 vector (the pieces keep vec's float64)."""
+functions' to change), a matrix held column by column (transposed, as ex04's), a 0-d array (a
+scalar parameter, as ex04's), a float32 template unflattened from a float64 vector and a float64
+template from a float32 vector (the pieces keep vec's dtype)."""
 
 import numpy as np
 
@@ -11,7 +12,8 @@ NAME = "flatten and unflatten the head"
 FUNCTIONS = ("flatten_head", "unflatten_head")
 SEED = 9
 CASES = ({"W0": (2, 3), "b0": (3,), "gain0": (3,), "W1": (3, 4), "b1": (4,)},
-         {"W0": (3, 5), "b0": (5,)}, {"W0": (4, 3)})   # the heads' shapes, in their key order
+         {"W0": (3, 5), "b0": (5,)}, {"W0": (4, 3)},   # the heads' shapes, in their key order
+         {"W0": (2, 3), "out_gain": ()})               # a scalar parameter, 0-d
 TRANSPOSED = ("W1",)                            # held column by column: not C-contiguous
 
 
@@ -62,23 +64,39 @@ def compare(flatten_head, unflatten_head, seed=SEED, cases=CASES, transposed=TRA
                          f"params[{k!r}] after writing into flatten's vector (copy it)")
         vec = rng.standard_normal(len(expected))
         kept = vec.copy()
-        mine = call_keeping_inputs(unflatten_head, (vec, params), "vec like")
+        mine = unflattened(unflatten_head, vec, params)
         assert list(mine) == list(shapes), "same keys, same order"
         vec += 1.0      # CMA-ES moves its vector in place: the head must not move with it
         for k, shape in shapes.items():
             assert not np.shares_memory(mine[k], vec), f"unflatten: {k!r} is a view of vec"
             assert_close(mine[k], kept[slice(*pieces[k])].reshape(shape), k)
-        compare_float32_like(unflatten_head, kept, params, pieces)
+        for vec_dtype, like_dtype in ((np.float64, np.float32), (np.float32, np.float64)):
+            compare_dtypes(unflatten_head, kept.astype(vec_dtype), params, pieces, like_dtype)
 
 
-def compare_float32_like(unflatten_head, vec, params, pieces):
-    """unflatten of CMA-ES's float64 vector on a float32 template (a head of the agents'
-    dtype): the pieces keep vec's float64 values; the template gives only keys and shapes."""
-    like = {k: v.astype(np.float32) for k, v in params.items()}
-    mine = call_keeping_inputs(unflatten_head, (vec.copy(), like), "vec like")
+def unflattened(unflatten_head, vec, like):
+    """The answer's unflatten_head(vec, like); a slice that fails on a float size means the
+    size of a 0-d array was taken as np.prod(()), the float 1.0."""
+    try:
+        return call_keeping_inputs(unflatten_head, (vec, like), "vec like")
+    except TypeError as err:
+        scalars = [k for k, v in like.items() if np.ndim(v) == 0]
+        if "slice indices" not in str(err) or not scalars:
+            raise
+        raise AssertionError(f"unflatten could not cut vec ({str(err).strip()}): like "
+                             f"{scalars} is 0-d (a scalar parameter), whose size np.prod(()) "
+                             "is the float 1.0: take the size as v.size") from None
+
+
+def compare_dtypes(unflatten_head, vec, params, pieces, like_dtype):
+    """unflatten of a vector on a template of another dtype (CMA-ES's float64 vector on a
+    head of the agents' float32, a float32 vector on a float64 head): the pieces keep vec's
+    dtype and values; the template gives only keys and shapes."""
+    like = {k: v.astype(like_dtype) for k, v in params.items()}
+    mine = unflattened(unflatten_head, vec.copy(), like)
+    which = f"a {np.dtype(like_dtype)} like and a {vec.dtype} vec"
     for k, v in like.items():
         dtype = getattr(mine[k], "dtype", None)
-        assert dtype == np.float64, (f"unflatten: {k!r} is {dtype} on a float32 like and a "
-                                     "float64 vec: keep vec's dtype (like gives only keys and "
-                                     "shapes)")
-        assert_close(mine[k], vec[slice(*pieces[k])].reshape(v.shape), f"{k} (a float32 like)")
+        assert dtype == vec.dtype, (f"unflatten: {k!r} is {dtype} on {which}: keep vec's dtype "
+                                    "(like gives only keys and shapes)")
+        assert_close(mine[k], vec[slice(*pieces[k])].reshape(v.shape), f"{k} ({which})")
