@@ -211,6 +211,9 @@ SAYS = {
         "(sqrt(n − ½), another approximation here), not the exact E‖N(0, I)‖ 1.25331",
     ("ex14_cmaes_covariance", "the caller's C and p_c updated in place (and returned)"):
         "changes C in place",
+    ("ex15_frozen_encoder_policy", "act: np.squeeze of the actions (0-d for B = 1)"):
+        "act on one observation (B = 1) must return (1,), got () (a 0-d array: keep the batch "
+        "axis, do not squeeze it)",
     ("ex15_frozen_encoder_policy", "act: the head cast to the encoder's float32 (near-ties flip)"):
         "actions (actions 0 and 1 are 1e-9 apart, 1 the higher): 40 of 40 wrong",
     ("ex15_frozen_encoder_policy", "act: W0 cast to float32 for the matmul, b0 added in float64 "

@@ -141,6 +141,8 @@ WRONG = {
     "head cast to θ_s's float32": (_head_cast_to_float32, act),
     "act returns a float array": (with_head, _float_actions),
     "act returns a list": (with_head, lambda p, obs: [int(a) for a in act(p, obs)]),
+    "act: np.squeeze of the actions (0-d for B = 1)":
+        (with_head, lambda p, obs: np.squeeze(act(p, obs))),
     "act: the head cast to the encoder's float32 (near-ties flip)": (with_head, _act_head_in_float32),
     "act: W0 cast to float32 for the matmul, b0 added in float64 (near-ties by the weights flip)":
         (with_head, _act_weights_in_float32),

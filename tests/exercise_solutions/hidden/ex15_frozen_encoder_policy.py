@@ -1,4 +1,5 @@
-"""Hidden cases of ex15 (grade.py --hidden): other sizes and key orders, another seed."""
+"""Hidden cases of ex15 (grade.py --hidden): other sizes and key orders, another seed (each
+with its batch of one observation)."""
 
 from checks.ex15_frozen_encoder_policy import compare as shipped
 

@@ -1,6 +1,7 @@
 """The check of ex15: the new policy's layout and copies, and the greedy actions by the
 forward pass written out, also where two actions are 1e-9 apart, through the bias and through
-the weights (float64 tells them apart, float32 ties them)."""
+the weights (float64 tells them apart, float32 ties them); a batch of one observation gets an
+array of shape (1,)."""
 
 import numpy as np
 
@@ -46,6 +47,14 @@ def nearly_tied_weights(head):
     return near
 
 
+def compare_one_observation(act, policy, obs, expected):
+    """act on a batch of one observation (B = 1): still an int array of shape (1,)."""
+    shape = np.shape(act(policy, obs))
+    dropped = " (a 0-d array: keep the batch axis, do not squeeze it)" if shape == () else ""
+    assert shape == (1,), f"act on one observation (B = 1) must return (1,), got {shape}{dropped}"
+    assert np.array_equal(act(policy, obs), expected), "the action of one observation (B = 1)"
+
+
 def compare(with_head, act, seed=SEED, cases=CASES):
     rng = np.random.default_rng(seed)
     for n_obs, d, n_act, order in cases:
@@ -89,6 +98,7 @@ def compare(with_head, act, seed=SEED, cases=CASES):
         assert np.shape(actions) == (40,), f"act must return (B,) = (40,), got {np.shape(actions)}"
         assert np.array_equal(np.asarray(actions), expected), \
             f"actions: {np.sum(np.asarray(actions) != expected)} of 40 wrong"
+        compare_one_observation(act, new, obs[:1], expected[:1])
         near = nearly_tied(expected_head)
         actions = np.asarray(act({"encoder": {k: v.copy() for k, v in frozen.items()},
                                   "head": near}, obs))
