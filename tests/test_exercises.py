@@ -219,6 +219,9 @@ SAYS = {
     ("ex15_frozen_encoder_policy", "act: W0 cast to float32 for the matmul, b0 added in float64 "
                                    "(near-ties by the weights flip)"):
         "actions (W0[:, 1] = W0[:, 0] (1 + 1e-8), equal biases): 14 of 40 wrong",
+    ("ex16_distilled_head_gradient", "the caller's q_teacher shifted by its rows' maxima in "
+                                     "place"):
+        "changes q_teacher in place",
     ("ex16_distilled_head_gradient", "np.log of the teacher's softmax (its Q/τ over 745 apart: "
                                      "0 · −inf)"):
         "Q/τ over 745 apart within a row): np.log of a softmax is log 0 = −inf",

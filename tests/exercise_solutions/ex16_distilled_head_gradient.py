@@ -93,6 +93,11 @@ def _softmax_then_log(features, q_teacher, tau, W, b):
     return float(loss), features.T @ dz, dz.sum(axis=0)
 
 
+def _teacher_shifted_in_place(features, q_teacher, tau, W, b):
+    q_teacher -= q_teacher.max(axis=1, keepdims=True)               # the caller's Q values
+    return distill_loss_and_grad(features, q_teacher, tau, W, b)
+
+
 SOLUTION = (distill_loss_and_grad,)
 
 RIGHT = {
@@ -123,4 +128,5 @@ WRONG = {
         (_variant(teacher=_log_of_softmax),),
     "np.log of the student's softmax (its logits over 745 apart: log 0)":
         (_variant(student=_log_of_softmax),),
+    "the caller's q_teacher shifted by its rows' maxima in place": (_teacher_shifted_in_place,),
 }

@@ -1,12 +1,12 @@
 """The check of ex16: the loss against the sum written out (a log-softmax shifted by each row's
 maximum, finite for any offset and any gap within a row), the gradients against central finite
-differences of it."""
+differences of it; the inputs left as they were."""
 
 import math
 
 import numpy as np
 
-from checking import assert_close, assert_close_fd, numeric_gradient
+from checking import assert_close, assert_close_fd, call_keeping_inputs, numeric_gradient
 
 NAME = "distilled head gradient"
 FUNCTIONS = ("distill_loss_and_grad",)
@@ -77,7 +77,8 @@ def compare(distill_loss_and_grad, seed=SEED, cases=CASES):
             + offset * np.arange(1, batch + 1)[:, None]
         W, b = rng.standard_normal((d, k)), rng.standard_normal(k) + offset + gap * np.arange(k)
         loss = lambda: reference_loss(features, q_teacher, tau, W, b)  # noqa: E731
-        mine, dW, db = distill_loss_and_grad(features, q_teacher, tau, W, b)
+        mine, dW, db = call_keeping_inputs(distill_loss_and_grad, (features, q_teacher, tau, W, b),
+                                           "features q_teacher tau W b")
         what = (f"(B = {batch}, K = {k}, τ = {tau}{f', logits offset by {offset:g}' if offset else ''}"
                 f"{gaps(features, q_teacher, tau, W, b)})")
         note = loss_note(mine, (features, q_teacher, tau, W, b))
