@@ -238,7 +238,12 @@ SAYS = {
     ("ex18_the_switch", "the caller's episodes sorted by return in place, θ* the first"):
         "changes episodes in place",
     ("ex18_the_switch", "the running best started at a sentinel −1e6, not −inf"):
-        "(every return below −1e6, the highest -4.25e+09: start the running best at −inf",
+        "(every return below −1e6, the highest -2.54673e+307: start the running best at −inf",
+    ("ex18_the_switch", "the running best started at a sentinel −1e300, not −inf"):
+        "(every return below −1e6, the highest -2.54673e+307: start the running best at −inf",
+    ("ex18_the_switch", "the running best started at the lowest float −sys.float_info.max, "
+                        "not −inf"):
+        "(every return below −1e6, the highest -1.79769e+308: start the running best at −inf",
 }
 
 

@@ -1,6 +1,7 @@
 """ex18: restore θ*, freeze θ_s, μ₀ = θ_a*, C₀ = I, σ₀ calibrated on θ*."""
 
 import copy
+import sys
 
 import numpy as np
 
@@ -42,13 +43,15 @@ def _variant(**how):
     return lambda episodes, calibrate: _switch(episodes, calibrate, **how)
 
 
-def _best_above_a_sentinel(episodes):
-    """The running best started at −1e6, not −inf: no θ* if every return is lower."""
-    best, top = None, -1e6
-    for i, episode in enumerate(episodes):
-        if episode["return"] > top:
-            best, top = i, episode["return"]
-    return best
+def _best_above(sentinel):
+    """The running best started at ``sentinel``, not −inf: no θ* if every return is lower."""
+    def pick(episodes):
+        best, top = None, sentinel
+        for i, episode in enumerate(episodes):
+            if episode["return"] > top:
+                best, top = i, episode["return"]
+        return best
+    return pick
 
 
 def _best_unless_close(episodes):
@@ -115,5 +118,9 @@ WRONG = {
     "σ₀ squared (σ read as a variance)": (_variant(sigma_of=lambda sigma: sigma ** 2),),
     "the caller's episodes sorted by return in place, θ* the first": (_sorts_the_episodes,),
     "the running best started at a sentinel −1e6, not −inf": (
-        _variant(pick=_best_above_a_sentinel),),
+        _variant(pick=_best_above(-1e6)),),
+    "the running best started at a sentinel −1e300, not −inf": (
+        _variant(pick=_best_above(-1e300)),),
+    "the running best started at the lowest float −sys.float_info.max, not −inf": (
+        _variant(pick=_best_above(-sys.float_info.max)),),
 }

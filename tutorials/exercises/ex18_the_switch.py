@@ -2,8 +2,8 @@
 
 At the switch ([dB20] sec. 4.4): restore θ* — ALL the network's parameters
 (encoder θ_s and perturbed head θ̃_a) of the DRL episode with the highest
-undiscounted return (a tie keeps the earlier episode; a return may be of
-any size, below −1e9 too) —, freeze the encoder, and start CMA-ES's search
+undiscounted return (a tie keeps the earlier episode; a return may be any
+finite float, down to the lowest, −sys.float_info.max) —, freeze the encoder, and start CMA-ES's search
 distribution N(μ, σ² C) at ([dB20] eq. 1, which writes σ C for the same
 distribution: σ here is a standard deviation)
 

@@ -1,9 +1,10 @@
 """The check of ex18: the switch written out, on a run whose best return is tied later, and on
-one whose best beats an earlier return by 1e-12 only, and on one whose returns are all below
-−1e6 (and −1e9: no sentinel is low enough); heads whose keys are not in sorted order; the dtypes
+one whose best beats an earlier return by 1e-12 only, on one whose returns are all below
+−1e307, and on one whose returns are all the lowest float (no finite sentinel is low enough); heads whose keys are not in sorted order; the dtypes
 of μ₀ and C₀; the episodes left as they were (their order too)."""
 
 import math
+import sys
 
 import numpy as np
 
@@ -14,10 +15,11 @@ FUNCTIONS = ("switch",)
 SEED = 18
 TIED = (-30.0, -12.5, -4.25, -9.0, -4.25, -6.0)            # best: episode 2, tied by 4
 NEAR = (-30.0, -4.25, -9.0, -4.25 + 1e-12, -4.25, -6.0)    # best: episode 3, by 1e-12
-LOW = tuple(1e9 * G for G in TIED)                         # best: episode 2, all below −1e9
+LOWEST = -sys.float_info.max                               # the lowest finite float, −1.8e308
+LOW = tuple(G / 30 * -LOWEST for G in TIED)                # best: episode 2, all below −1e307
 # (n_obs, d, n_actions, the returns, the head's key order: "b0" first is not sorted)
 CASES = ((2, 4, 3, TIED, ("W0", "b0")), (3, 3, 2, NEAR, ("b0", "W0")),
-         (2, 3, 2, LOW, ("W0", "b0")))
+         (2, 3, 2, LOW, ("W0", "b0")), (2, 2, 2, (LOWEST,) * 3, ("b0", "W0")))
 
 
 def policy_actions(encoder, head, obs):
