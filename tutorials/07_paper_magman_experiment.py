@@ -39,9 +39,9 @@ arm per switch episode, ``--exploration 0.5`` keeps only that σ_a0.
 CMA-ES(σ_a0 = 0.5), 300 episodes, 2 trials (minutes). It shows the ordering
 of the paper preset's full run (DDPG alone well above the fine-tuned arm,
 asserted); it cannot show the 2000-episode maxima, nor CMA-ES alone. A class
-pools its runs: each student ``--lab --seed 2k --out DIR`` (seeds 2k and
-2k + 1), then ``--pool DIR1 DIR2 ...`` prints one table over all seeds, the
-differences paired by seed, and draws the figures.
+pools its runs: student k runs ``--lab --seed k --trials 1 --workers 1 --out
+lab07`` (docs/lab.md), then ``--pool DIR1 DIR2 ...`` prints one table over all
+seeds, the differences paired by seed, and draws the figures.
 
 Runtime on 2 cores: DDPG alone is the slow arm (200,000 updates per trial
 with ``paper``, a quarter of them with ``released-code``); the measured wall
@@ -308,7 +308,8 @@ def paired_differences(rows) -> None:
         pairs = [(max(r.returns), alone[s]) for s, r in zip(seeds, results) if s in alone]
         if name != "DDPG alone" and pairs:
             diffs = [mine - base for mine, base in pairs]
-            print(f"{name} minus DDPG alone (max return, paired by seed, {len(diffs)} seeds): "
+            n_seeds = f"{len(diffs)} seed{'' if len(diffs) == 1 else 's'}"
+            print(f"{name} minus DDPG alone (max return, paired by seed, {n_seeds}): "
                   f"{mean_ci(diffs)}")
             counts.append(len(diffs))
     if counts:
