@@ -111,7 +111,7 @@ def test_exercise_fails_as_shipped_and_passes_when_solved(name, capsys):
     assert capsys.readouterr().out.startswith("PASS")
 
 
-@pytest.mark.filterwarnings("ignore::RuntimeWarning")   # ex16's naive softmaxes overflow on purpose
+@pytest.mark.filterwarnings("ignore::RuntimeWarning")   # naive softmaxes overflow on purpose
 @pytest.mark.parametrize("name, what", WRONG, ids=[f"{n[:4]}: {w}" for n, w in WRONG])
 def test_a_wrong_answer_fails(name, what, capsys):
     assert check(name, *solution(name).WRONG[what]) is False
@@ -143,6 +143,9 @@ SAYS = {
                        "tied action)"): "rows of logits_next_target tie here",
     ("ex03_td_target", "argmax π⁻ of the logits cast to float32 (near-ties go to the first)"):
         "y (only at the rows whose two leading logits are 1e-9 apart",
+    ("ex03_td_target", "argmax π⁻ of the softmax exp(l)/Σ exp(l), not shifted by the row's max "
+                       "(nan beyond ~709)"):
+        "y (only at the rows whose logits lie near 800–900: exp overflows there",
     ("ex04_soft_update", "written through ravel(), a copy of a non-contiguous array"):
         "target ['W0', 'W1'] did not change, the other arrays did: these are not contiguous",
     ("ex04_soft_update", "target's sorted keys zipped with online's values"):
@@ -247,7 +250,7 @@ SAYS = {
 }
 
 
-@pytest.mark.filterwarnings("ignore::RuntimeWarning")   # ex16's naive softmaxes overflow on purpose
+@pytest.mark.filterwarnings("ignore::RuntimeWarning")   # naive softmaxes overflow on purpose
 @pytest.mark.parametrize("name, what", SAYS, ids=[f"{n[:4]}: {w}" for n, w in SAYS])
 def test_the_fail_line_names_the_mistake(name, what, capsys):
     assert check(name, *solution(name).WRONG[what]) is False
@@ -299,18 +302,22 @@ def test_an_unsolved_exercise_exits_1_and_a_solved_one_0():
 
 # --- checks that reach every term ---------------------------------------------------
 
-NEEDS_ROW_3 = {"argmax π⁻ of the logits cast to float32 (near-ties go to the first)"}
+NEEDS_ROWS = {"argmax π⁻ of the logits cast to float32 (near-ties go to the first)": 4,
+              "argmax π⁻ of the softmax exp(l)/Σ exp(l), not shifted by the row's max "
+              "(nan beyond ~709)": 5}
 
 
+@pytest.mark.filterwarnings("ignore::RuntimeWarning")   # the unshifted softmax overflows on purpose
 def test_every_batch_of_the_td_target_check_catches_every_catalogued_mistake():
-    """Every batch, except that a mistake only its near tie (row 3) shows needs 4 rows."""
+    """Every batch, except that a mistake only its near tie (row 3) or its logits near 800–900
+    (row 4) show needs 4 or 5 rows."""
     module, answers = load("checks.ex03_td_target"), solution("ex03_td_target")
     checking = load("checking")
     for i, (batch, _) in enumerate(module.CASES):
         args = module.check_batches()[i]
         module.compare_batch(answers.td_target, args)
         for what, (wrong,) in answers.WRONG.items():
-            if what in NEEDS_ROW_3 and batch < 4:
+            if batch < NEEDS_ROWS.get(what, 0):
                 continue
             args = module.check_batches()[i]                 # fresh: some change their inputs
             assert not checking.outcome(lambda: module.compare_batch(wrong, args))[0], (what, i)

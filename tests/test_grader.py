@@ -338,7 +338,7 @@ def catalogue(name) -> dict:
     return answers
 
 
-@pytest.mark.filterwarnings("ignore::RuntimeWarning")   # ex16's naive softmaxes overflow on purpose
+@pytest.mark.filterwarnings("ignore::RuntimeWarning")   # naive softmaxes overflow on purpose
 @pytest.mark.parametrize("name", NAMES)
 def test_the_hidden_cases_agree_with_the_check_on_every_catalogued_answer(name):
     checking, shipped, kept = load("checking"), load(f"checks.{name}"), hidden(name)
@@ -452,7 +452,7 @@ def test_what_is_not_plain_data_does_not_cross():
 # --- every catalogued answer, through the grader -----------------------------------
 
 @pytest.mark.slow
-@pytest.mark.filterwarnings("ignore::RuntimeWarning")   # ex16's naive softmaxes overflow on purpose
+@pytest.mark.filterwarnings("ignore::RuntimeWarning")   # naive softmaxes overflow on purpose
 @pytest.mark.parametrize("name", NAMES)
 def test_every_catalogued_answer_gets_the_same_verdict_through_the_grader(name, tmp_path):
     """With the hidden cases too: a right answer PASSes them, a wrong one FAILs the visible

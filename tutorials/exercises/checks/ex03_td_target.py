@@ -1,6 +1,7 @@
 """The check of ex03: the DQN target computed sample by sample, on rows of tied logits (argmax
-π⁻ the first of equal maxima) and of two logits 1e-9 apart (float64 tells them apart, float32
-ties them), and the inputs left as they were (a replay batch is not the target's to change)."""
+π⁻ the first of equal maxima), of two logits 1e-9 apart (float64 tells them apart, float32
+ties them) and of logits near 800–900 (where exp overflows), and the inputs left as they were
+(a replay batch is not the target's to change)."""
 
 import numpy as np
 
@@ -28,7 +29,9 @@ def check_batches(seed=SEED, cases=CASES):
     from a terminal state. Rows 0 and 2 (a non-terminal one, where the batch has it) hold
     tied logits, as a zero-initialised head gives: argmax π⁻ is the first of the maxima.
     Row 3 (non-terminal, where the batch has it) leads with actions 0 and 1, 1e-9 apart and 1
-    the higher: float64 tells them apart, float32 (a spacing of ~2e-7 there) ties them."""
+    the higher: float64 tells them apart, float32 (a spacing of ~2e-7 there) ties them.
+    Row 4 (non-terminal, where the batch has it) holds logits offset by 800, its last action
+    100 above the rest: exp of them overflows (beyond ~709), their argmax does not."""
     rng = np.random.default_rng(seed)
     batches = []
     for batch, n_act in cases:
@@ -44,13 +47,17 @@ def check_batches(seed=SEED, cases=CASES):
             terminated[3] = 0.0
             logits_next[3, 0] = logits_next[3].max() + 1.0
             logits_next[3, 1] = logits_next[3, 0] + 1e-9
+        if batch > 4:
+            terminated[4] = 0.0
+            logits_next[4] += 800.0
+            logits_next[4, -1] = logits_next[4].max() + 100.0
         batches.append((r, terminated, 0.97, q_next, logits_next))
     return batches
 
 
 def label(y, expected, args):
     """"y", and the samples where it differs when they are just those of one kind: the
-    rows of tied or nearly tied logits, the terminal ones, or the others whose π⁻ action is
+    rows of large, tied or nearly tied logits, the terminal ones, or the others whose π⁻ action is
     not the argmax of Q⁻."""
     _, terminated, _, q_next, logits_next = args
     if np.shape(y) != expected.shape:
@@ -59,7 +66,10 @@ def label(y, expected, args):
     tied = (logits_next == logits_next.max(axis=1, keepdims=True)).sum(axis=1) > 1
     top_two = np.sort(logits_next, axis=1)[:, -2:]
     near = (top_two[:, 1] - top_two[:, 0] > 0) & (top_two[:, 1] - top_two[:, 0] < 1e-6)
-    kinds = {"the rows whose two leading logits are 1e-9 apart: float64 tells them apart, "
+    kinds = {"the rows whose logits lie near 800–900: exp overflows there (beyond ~709); "
+             "compare the logits themselves, or shift them by the row's max":
+                 (terminated == 0) & (np.abs(logits_next).max(axis=1) > 709),
+             "the rows whose two leading logits are 1e-9 apart: float64 tells them apart, "
              "float32 ties them": (terminated == 0) & near,
              "the rows of tied logits: argmax π⁻ is the first of the maxima, as np.argmax "
              "takes it": (terminated == 0) & tied,
