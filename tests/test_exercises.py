@@ -162,6 +162,10 @@ SAYS = {
     ("ex05_actor_gradient", "the loss as a (1,) array (the mean over axis 0 of Q's (B, 1))"):
         "the loss has shape (1,): return it as a number",
     ("ex06_cmaes_mean_and_path", "p_σ updated in place"): "changes p_sigma in place",
+    ("ex06_cmaes_mean_and_path", "c_σ recomputed as [H16]'s default (μ_eff + 2)/(n + μ_eff + 5), "
+                                 "not s.c_sigma"):
+        "p_sigma (n = 4, c_m = 1.2, c_σ = s.c_sigma = 0.3, not [H16]'s default "
+        "(μ_eff + 2)/(n + μ_eff + 5) = 0.3966;",
     ("ex06_cmaes_mean_and_path", "μ taken as λ // 2, not s.mu"):
         "mean (n = 3, c_m = 0.8, μ = s.mu = 3, not λ // 2 = 4;",
     ("ex06_cmaes_mean_and_path", "the path not decayed by 1 − c_σ"):

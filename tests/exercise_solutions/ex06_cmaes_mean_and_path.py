@@ -64,6 +64,13 @@ def _not_rotated_back(mean, sigma, p_sigma, Y_sorted, s, B, D):
     return mean + s.c_m * sigma * y_w, (1 - s.c_sigma) * p_sigma + coefficient * (B.T @ y_w) / D
 
 
+def _c_sigma_recomputed(mean, sigma, p_sigma, Y_sorted, s, B, D):
+    c_sigma = (s.mu_eff + 2) / (len(mean) + s.mu_eff + 5)     # [H16]'s default, not s.c_sigma
+    y_w = s.weights[:s.mu] @ Y_sorted[:s.mu]
+    step = math.sqrt(c_sigma * (2 - c_sigma) * s.mu_eff) * (B @ ((B.T @ y_w) / D))
+    return mean + s.c_m * sigma * y_w, (1 - c_sigma) * p_sigma + step
+
+
 SOLUTION = (mean_and_path,)
 
 RIGHT = {
@@ -76,6 +83,8 @@ WRONG = {
     "c_m dropped": (lambda *a: _mean_and_path(*a, c_m=1.0),),
     "all λ weights recombined (the negative ones too)":
         (lambda *a: _mean_and_path(*a, weights_upto=len(a[3])),),
+    "c_σ recomputed as [H16]'s default (μ_eff + 2)/(n + μ_eff + 5), not s.c_sigma":
+        (_c_sigma_recomputed,),
     "μ taken as λ // 2, not s.mu": (lambda *a: _mean_and_path(*a, weights_upto=len(a[3]) // 2),),
     "C^{-1/2} as B diag(1/D²) Bᵀ (C^{-1})": (lambda *a: _mean_and_path(*a, inv=lambda D: 1 / D ** 2),),
     "C^{-1/2} as B diag(D) Bᵀ (C^{1/2})": (lambda *a: _mean_and_path(*a, inv=lambda D: D),),

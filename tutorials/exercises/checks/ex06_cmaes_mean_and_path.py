@@ -1,5 +1,5 @@
-"""The check of ex06: [H16] eqs. 41–43 written out term by term, also with μ ≠ λ // 2, the
-inputs left as they were."""
+"""The check of ex06: [H16] eqs. 41–43 written out term by term, also with μ ≠ λ // 2 and with
+a c_σ that is not [H16]'s default, the inputs left as they were."""
 
 import math
 from types import SimpleNamespace
@@ -11,19 +11,25 @@ from checking import assert_close, call_keeping_inputs
 NAME = "CMA-ES mean and evolution path"
 FUNCTIONS = ("mean_and_path",)
 SEED = 5
-CASES = ((6, 9, 0.7), (3, 6, 1.5), (10, 10, 1.0), (3, 8, 0.8, 3))   # (n, λ, c_m[, μ])
+CASES = ((6, 9, 0.7), (3, 6, 1.5), (10, 10, 1.0), (3, 8, 0.8, 3),   # (n, λ, c_m[, μ[, c_σ]])
+         (4, 8, 1.2, 4, 0.3))
 
 
-def strategy(lam, n, c_m, mu=None):
+def default_c_sigma(n, mu_eff):
+    """[H16]'s default c_σ = (μ_eff + 2) / (n + μ_eff + 5) (eq. 55)."""
+    return (mu_eff + 2) / (n + mu_eff + 5)
+
+
+def strategy(lam, n, c_m, mu=None, c_sigma=None):
     """Constants shaped like [H16]'s defaults (eqs. 49, 53, 55), with a chosen c_m; with a
-    chosen μ, the weights ln(μ + ½) − ln i (eq. 49's at μ = λ/2)."""
+    chosen μ, the weights ln(μ + ½) − ln i (eq. 49's at μ = λ/2); with a chosen c_σ, that."""
     top = math.log((lam + 1) / 2) if mu is None else math.log(mu + 0.5)
     mu = lam // 2 if mu is None else mu
     w_prime = top - np.log(np.arange(1, lam + 1))
     weights = np.where(w_prime >= 0, w_prime / w_prime[:mu].sum(), 0.3 * w_prime)
     mu_eff = weights[:mu].sum() ** 2 / (weights[:mu] ** 2).sum()
     return SimpleNamespace(weights=weights, mu=mu, c_m=c_m, mu_eff=mu_eff,
-                           c_sigma=(mu_eff + 2) / (n + mu_eff + 5))
+                           c_sigma=default_c_sigma(n, mu_eff) if c_sigma is None else c_sigma)
 
 
 def reference(mean, sigma, p_sigma, Y_sorted, s, B, D):
@@ -52,8 +58,8 @@ def what_differs(mine, kept, added, name) -> str:
 
 def compare(mean_and_path, seed=SEED, cases=CASES):
     rng = np.random.default_rng(seed)
-    for n, lam, c_m, *mu in cases:
-        s = strategy(lam, n, c_m, *mu)
+    for n, lam, c_m, *mu_c_sigma in cases:
+        s = strategy(lam, n, c_m, *mu_c_sigma)
         B = np.linalg.qr(rng.standard_normal((n, n)))[0]    # a rotation, not I
         D = rng.uniform(0.3, 2.0, n)                        # axes of different lengths
         mean, p_sigma = rng.standard_normal(n), rng.standard_normal(n)
@@ -64,6 +70,9 @@ def compare(mean_and_path, seed=SEED, cases=CASES):
         (old_mean, mean_step), (decayed, path_step) = reference(*args)
         case = f"n = {n}, c_m = {c_m}" + ("" if s.mu == lam // 2 else
                                           f", μ = s.mu = {s.mu}, not λ // 2 = {lam // 2}")
+        if s.c_sigma != default_c_sigma(n, s.mu_eff):
+            case += f", c_σ = s.c_sigma = {s.c_sigma:g}, not [H16]'s default " \
+                f"(μ_eff + 2)/(n + μ_eff + 5) = {default_c_sigma(n, s.mu_eff):.4g}"
         assert_close(new_mean, old_mean + mean_step,
                      f"mean ({case}{what_differs(new_mean, old_mean, mean_step, 'c_m σ ⟨y⟩_w')})")
         if np.shape(new_path) == np.shape(p_sigma) and \
