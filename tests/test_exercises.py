@@ -206,6 +206,9 @@ SAYS = {
     ("ex10_action_distances", "DQN: the argmax of float32 copies of the logits (near-ties go to "
                               "the first)"):
         "actions 0 and 1 1e-9 apart, their order flipped in some rows: float64 tells them apart",
+    ("ex10_action_distances", "DQN: the argmax of the softmax exp(q)/Σ exp(q), not shifted by "
+                              "the row's max (nan beyond ~709)"):
+        "DQN distance (B = 20, 3 actions, logits × 1000: exp of them overflows",
     ("ex11_calibrate_sigma0", "steps counted by the for loop's variable (unbound at a cap of 0)"):
         "a cap of 0: no step, σ as it started): return (σ start, 0)",
     ("ex14_cmaes_covariance", "h_σ threshold with E‖N(0, I)‖ recomputed by [H16]'s "

@@ -42,6 +42,14 @@ def _dqn_in_float32(logits, perturbed_logits):
     return dqn_distance(logits.astype(np.float32), perturbed_logits.astype(np.float32))
 
 
+def _dqn_unshifted_softmax(logits, perturbed_logits):
+    """The greedy action as the argmax of exp(q)/Σ exp(q): a row beyond ~709 is nan, action 0."""
+    def greedy(q):
+        e = np.exp(q)
+        return (e / e.sum(axis=1, keepdims=True)).argmax(axis=1)
+    return float(np.mean(greedy(logits) != greedy(perturbed_logits)))
+
+
 def _ddpg_frobenius(actions, perturbed_actions):
     return float(np.linalg.norm(actions - perturbed_actions) / np.sqrt(actions.size))
 
@@ -96,4 +104,6 @@ WRONG = {
         (_ddpg_expanded_square, dqn_distance),
     "DQN: the argmax of float32 copies of the logits (near-ties go to the first)":
         (ddpg_distance, _dqn_in_float32),
+    "DQN: the argmax of the softmax exp(q)/Σ exp(q), not shifted by the row's max (nan beyond "
+    "~709)": (ddpg_distance, _dqn_unshifted_softmax),
 }

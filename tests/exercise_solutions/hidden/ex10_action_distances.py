@@ -1,5 +1,5 @@
 """Hidden cases of ex10 (grade.py --hidden): other batches, ties among 3 levels, perturbations
-of 1e-7 and 1e-10, near ties, another seed."""
+of 1e-7 and 1e-10, near ties, logits × 1000, another seed."""
 
 from checks.ex10_action_distances import compare as shipped
 
@@ -7,4 +7,5 @@ from checks.ex10_action_distances import compare as shipped
 def compare(ddpg_distance, dqn_distance):
     shipped(ddpg_distance, dqn_distance, seed=1009,
             cases=(((5, 2), (3, 6), (20, 3), (24, 3, 1e-7), (10, 2, 1e-10)),
-                   ((8, 3, 0), (30, 5, 0), (4, 12, 0), (20, 4, 3), (12, 2, 2), (9, 5, -1))))
+                   ((8, 3, 0), (30, 5, 0), (4, 12, 0), (20, 4, 3), (12, 2, 2), (9, 5, -1),
+                    (15, 4, 0, 1000.0))))

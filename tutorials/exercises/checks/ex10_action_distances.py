@@ -1,6 +1,7 @@
 """The check of ex10: both distances computed element by element, on copies of the inputs
 taken before the call (a distance must not change its inputs); perturbations of 1e-6 and 1e-9
-(where an expanded square cancels), and logits 1e-9 apart (which float32 ties)."""
+(where an expanded square cancels), logits 1e-9 apart (which float32 ties) and logits in the
+thousands (where exp overflows)."""
 
 import math
 
@@ -13,9 +14,9 @@ FUNCTIONS = ("ddpg_distance", "dqn_distance")
 SEED = 10
 CASES = (((7, 3), (1, 4), (32, 2),              # DDPG: (B, N[, perturbation]), B ≠ N: the mean
           (32, 2, 1e-6), (16, 3, 1e-9)),         # spans both axes; a tiny perturbation last
-         ((10, 4, 0), (25, 3, 0), (6, 18, 0),   # DQN: (B, n_actions, levels); levels 0: real
-          (16, 3, 2), (12, 4, -1)))             # logits; −1: near ties; else integers
-#                                                 0..levels−1 (ties)
+         ((10, 4, 0), (25, 3, 0), (6, 18, 0),   # DQN: (B, n_actions, levels[, scale]); levels
+          (16, 3, 2), (12, 4, -1), (20, 3, 0, 1000.0)))  # 0: real logits; −1: near ties; else
+#                                                 integers 0..levels−1 (ties); × scale
 
 
 def reference_ddpg(a, a_tilde):
@@ -91,11 +92,14 @@ def compare(ddpg_distance, dqn_distance, seed=SEED, cases=CASES):
         why = f", ã − a ~ {tiny[0]:g}: square the differences; mean(a²) + mean(ã²) − " \
             "2 mean(a ã) loses them to cancellation" if tiny else ""
         assert_close(d, expected, f"DDPG distance (B = {batch}, N = {n}{why})")
-    for batch, k, levels in dqn_cases:
-        q, q_tilde = logits(rng, batch, k, levels)
+    for batch, k, levels, *scale in dqn_cases:
+        q, q_tilde = (x * (scale[0] if scale else 1.0) for x in logits(rng, batch, k, levels))
         expected = reference_dqn(q, q_tilde)
         d = called(dqn_distance, "dqn_distance", q, q_tilde, ("logits", "perturbed_logits"))
         ties = {0: "", -1: ", actions 0 and 1 1e-9 apart, their order flipped in some rows: "
                            "float64 tells them apart, float32 ties them"}.get(
             levels, ", ties: the first of equal maxima is the greedy action")
+        if scale:
+            ties += f", logits × {scale[0]:g}: exp of them overflows (beyond ~709); compare " \
+                "the logits themselves"
         assert_close(d, expected, f"DQN distance (B = {batch}, {k} actions{ties})")
