@@ -245,6 +245,8 @@ SAYS = {
         "the bounds are those of the ranks round(q/100 · (n_boot − 1)) (the nearest, not "
         "interpolated) or the ranks int(0.025 n_boot) and int(0.975 n_boot) − 1 or "
         "np.percentile's method 'nearest' (step 5",
+    ("ex18_the_switch", "μ₀ from the episode's own arrays in memory order (ravel(order='K'))"):
+        "row by row; θ*'s W0 is held column by column: read it row by row, not in memory order",
     ("ex18_the_switch", "the caller's episodes sorted by return in place, θ* the first"):
         "changes episodes in place",
     ("ex18_the_switch", "the running best started at a sentinel −1e6, not −inf"):

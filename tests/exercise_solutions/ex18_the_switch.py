@@ -89,6 +89,14 @@ def _loop_and_hstack(episodes, calibrate):
             "C": np.identity(mean.size)}
 
 
+def _mean_in_memory_order(episodes, calibrate):
+    """μ₀ from the episode's own head arrays in memory order (ravel(order='K'))."""
+    start = switch(episodes, calibrate)
+    star = episodes[_best(episodes)]
+    start["mean"] = np.concatenate([v.ravel(order="K") for v in star["head"].values()])
+    return start
+
+
 def _sorts_the_episodes(episodes, calibrate):
     episodes.sort(key=lambda episode: episode["return"], reverse=True)   # stable: ties kept
     return _switch(episodes, calibrate, pick=lambda eps: 0)
@@ -115,6 +123,8 @@ WRONG = {
     "a return within np.isclose of the best kept as a tie": (_variant(pick=_best_unless_close),),
     "μ₀ in float32": (_variant(flat=lambda v: v.ravel().astype(np.float32)),),
     "μ₀ column by column": (_variant(flat=lambda v: v.ravel(order="F")),),
+    "μ₀ from the episode's own arrays in memory order (ravel(order='K'))":
+        (_mean_in_memory_order,),
     "σ₀ squared (σ read as a variance)": (_variant(sigma_of=lambda sigma: sigma ** 2),),
     "the caller's episodes sorted by return in place, θ* the first": (_sorts_the_episodes,),
     "the running best started at a sentinel −1e6, not −inf": (

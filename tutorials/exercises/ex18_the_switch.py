@@ -7,7 +7,8 @@ finite float, down to the lowest, −sys.float_info.max) —, freeze the encoder
 distribution N(μ, σ² C) at ([dB20] eq. 1, which writes σ C for the same
 distribution: σ here is a standard deviation)
 
-    μ₀ = θ_a*  as one flat vector (head arrays in key order, row by row)
+    μ₀ = θ_a*  as one flat vector (head arrays in key order, row by row,
+               also an array held column by column in memory)
     C₀ = I     (n × n, n = the number of head parameters)
     σ₀ = calibrate(θ_s*, θ_a*): the eq. 2 loop run on θ*'s own policy        [dB20 eq. 2]
 

@@ -1,7 +1,8 @@
 """The check of ex18: the switch written out, on a run whose best return is tied later, and on
 one whose best beats an earlier return by 1e-12 only, on one whose returns are all below
-−1e307, and on one whose returns are all the lowest float (no finite sentinel is low enough); heads whose keys are not in sorted order; the dtypes
-of μ₀ and C₀; the episodes left as they were (their order too)."""
+−1e307, and on one whose returns are all the lowest float (no finite sentinel is low enough);
+heads whose keys are not in sorted order, θ*'s W0 held column by column; the dtypes of μ₀
+and C₀; the episodes left as they were (their order too)."""
 
 import math
 import sys
@@ -46,9 +47,15 @@ def make_calibrate(obs, delta, calls):
     return calibrate
 
 
+def not_contiguous(a):
+    """``a`` held column by column, as the transpose of a row-by-row array."""
+    return np.ascontiguousarray(a.T).T
+
+
 def training_run(rng, n_obs, d, n_act, returns, order):
     """DRL episodes of these returns: the encoder changes each episode, the head (its keys
-    in ``order``) is a perturbed one. θ* is the first episode of the highest return."""
+    in ``order``) is a perturbed one. θ* is the first episode of the highest return; its W0
+    is held column by column (its memory order is not its row order)."""
     encoder = {"W": rng.standard_normal((n_obs, d)), "b": rng.standard_normal(d)}
     shapes = {"W0": (d, n_act), "b0": (n_act,)}
     head = {k: rng.standard_normal(shapes[k]) for k in order}
@@ -57,7 +64,9 @@ def training_run(rng, n_obs, d, n_act, returns, order):
         encoder = {k: v + 0.3 * rng.standard_normal(v.shape) for k, v in encoder.items()}
         perturbed = {k: v + 0.5 * rng.standard_normal(v.shape) for k, v in head.items()}
         run.append({"return": G, "encoder": encoder, "head": perturbed})
-    return run, max(range(len(returns)), key=lambda i: returns[i])
+    best = max(range(len(returns)), key=lambda i: returns[i])
+    run[best]["head"]["W0"] = not_contiguous(run[best]["head"]["W0"])
+    return run, best
 
 
 def compare(switch, seed=SEED, cases=CASES):
@@ -98,7 +107,11 @@ def compare(switch, seed=SEED, cases=CASES):
             f"C0 has dtype {np.asarray(start['C']).dtype}: a float array (CMA-ES updates it in place)"
         assert np.asarray(start["mean"]).dtype == np.float64, \
             f"mean0 has dtype {np.asarray(start['mean']).dtype}: keep θ_a*'s float64"
-        assert_close(start["mean"], mu0, f"mean0 = θ_a* (head keys in order {order}, row by row)")
+        in_memory = np.concatenate([star["head"][k].ravel(order="K") for k in order])
+        why = "; θ*'s W0 is held column by column: read it row by row, not in memory order " \
+            "(ravel(order='K'))" if np.array_equal(start["mean"], in_memory) else ""
+        assert_close(start["mean"], mu0, f"mean0 = θ_a* (head keys in order {order}, row by "
+                                         f"row{why})")
         start["mean"] += 1.0          # CMA-ES moves its mean
         for k, v in kept[best]["head"].items():
             assert np.array_equal(start["head"][k], v), f"head[{k!r}] moved with the mean"
