@@ -146,6 +146,9 @@ SAYS = {
     ("ex03_td_target", "argmax π⁻ of the softmax exp(l)/Σ exp(l), not shifted by the row's max "
                        "(nan beyond ~709)"):
         "y (only at the rows whose logits lie near 800–900: exp overflows there",
+    ("ex03_td_target", "argmax π⁻ of the softmax shifted by the row's max (logits 1e-17 apart "
+                       "near 0 tie)"):
+        "y (only at the rows whose two leading logits are 1e-17 apart near 0: exp of them ties",
     ("ex04_soft_update", "written through ravel(), a copy of a non-contiguous array"):
         "target ['W0', 'W1'] did not change, the other arrays did: these are not contiguous",
     ("ex04_soft_update", "target's sorted keys zipped with online's values"):
@@ -313,13 +316,15 @@ def test_an_unsolved_exercise_exits_1_and_a_solved_one_0():
 
 NEEDS_ROWS = {"argmax π⁻ of the logits cast to float32 (near-ties go to the first)": 4,
               "argmax π⁻ of the softmax exp(l)/Σ exp(l), not shifted by the row's max "
-              "(nan beyond ~709)": 5}
+              "(nan beyond ~709)": 5,
+              "argmax π⁻ of the softmax shifted by the row's max (logits 1e-17 apart near 0 tie)":
+                  7}
 
 
 @pytest.mark.filterwarnings("ignore::RuntimeWarning")   # the unshifted softmax overflows on purpose
 def test_every_batch_of_the_td_target_check_catches_every_catalogued_mistake():
-    """Every batch, except that a mistake only its near tie (row 3) or its logits near 800–900
-    (row 4) show needs 4 or 5 rows."""
+    """Every batch, except that a mistake only its near tie (row 3), its logits near 800–900
+    (row 4) or its logits 1e-17 apart near 0 (row 6) show needs 4, 5 or 7 rows."""
     module, answers = load("checks.ex03_td_target"), solution("ex03_td_target")
     checking = load("checking")
     for i, (batch, _) in enumerate(module.CASES):

@@ -58,6 +58,12 @@ def _argmax_of_unshifted_softmax(rewards, terminated, gamma, q_next_target, logi
     return rewards + (1 - terminated) * gamma * q_next_target[np.arange(len(rewards)), chosen]
 
 
+def _argmax_of_shifted_softmax(rewards, terminated, gamma, q_next_target, logits_next_target):
+    e = np.exp(logits_next_target - logits_next_target.max(axis=1, keepdims=True))
+    chosen = (e / e.sum(axis=1, keepdims=True)).argmax(axis=1)      # [0, 1e-17]: exp ties
+    return rewards + (1 - terminated) * gamma * q_next_target[np.arange(len(rewards)), chosen]
+
+
 def _softmax_expectation(rewards, terminated, gamma, q_next_target, logits_next_target):
     p = np.exp(logits_next_target - logits_next_target.max(axis=1, keepdims=True))
     p /= p.sum(axis=1, keepdims=True)
@@ -87,6 +93,8 @@ WRONG = {
     "argmax π⁻ of the logits cast to float32 (near-ties go to the first)": (_argmax_in_float32,),
     "argmax π⁻ of the softmax exp(l)/Σ exp(l), not shifted by the row's max (nan beyond ~709)":
         (_argmax_of_unshifted_softmax,),
+    "argmax π⁻ of the softmax shifted by the row's max (logits 1e-17 apart near 0 tie)":
+        (_argmax_of_shifted_softmax,),
     "(1 − γ T) instead of (1 − T) γ":
         (lambda r, t, g, q, logits: r + (1 - g * t) * _rows(q, logits),),
 }

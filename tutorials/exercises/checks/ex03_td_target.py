@@ -1,7 +1,8 @@
 """The check of ex03: the DQN target computed sample by sample, on rows of tied logits (argmax
 π⁻ the first of equal maxima), of two logits 1e-9 apart (float64 tells them apart, float32
-ties them) and of logits near 800–900 (where exp overflows), and the inputs left as they were
-(a replay batch is not the target's to change)."""
+ties them), of logits near 800–900 (where exp overflows) and of two logits 1e-17 apart near 0
+(where exp ties them), and the inputs left as they were (a replay batch is not the target's to
+change)."""
 
 import numpy as np
 
@@ -31,7 +32,9 @@ def check_batches(seed=SEED, cases=CASES):
     Row 3 (non-terminal, where the batch has it) leads with actions 0 and 1, 1e-9 apart and 1
     the higher: float64 tells them apart, float32 (a spacing of ~2e-7 there) ties them.
     Row 4 (non-terminal, where the batch has it) holds logits offset by 800, its last action
-    100 above the rest: exp of them overflows (beyond ~709), their argmax does not."""
+    100 above the rest: exp of them overflows (beyond ~709), their argmax does not.
+    Row 6 (non-terminal, where the batch has it) holds zeros but action 1, 1e-17 above them:
+    the logits tell the two apart, exp of them (1.0 both, even shifted by the max) ties them."""
     rng = np.random.default_rng(seed)
     batches = []
     for batch, n_act in cases:
@@ -51,6 +54,9 @@ def check_batches(seed=SEED, cases=CASES):
             terminated[4] = 0.0
             logits_next[4] += 800.0
             logits_next[4, -1] = logits_next[4].max() + 100.0
+        if batch > 6:
+            terminated[6], logits_next[6] = 0.0, 0.0
+            logits_next[6, 1] = 1e-17
         batches.append((r, terminated, 0.97, q_next, logits_next))
     return batches
 
@@ -65,12 +71,14 @@ def label(y, expected, args):
     off = ~np.isclose(y, expected, rtol=1e-9, atol=1e-12)
     tied = (logits_next == logits_next.max(axis=1, keepdims=True)).sum(axis=1) > 1
     top_two = np.sort(logits_next, axis=1)[:, -2:]
-    near = (top_two[:, 1] - top_two[:, 0] > 0) & (top_two[:, 1] - top_two[:, 0] < 1e-6)
+    gap = top_two[:, 1] - top_two[:, 0]
     kinds = {"the rows whose logits lie near 800–900: exp overflows there (beyond ~709); "
              "compare the logits themselves, or shift them by the row's max":
                  (terminated == 0) & (np.abs(logits_next).max(axis=1) > 709),
+             "the rows whose two leading logits are 1e-17 apart near 0: exp of them ties; "
+             "compare the logits themselves": (terminated == 0) & (gap > 0) & (gap < 1e-15),
              "the rows whose two leading logits are 1e-9 apart: float64 tells them apart, "
-             "float32 ties them": (terminated == 0) & near,
+             "float32 ties them": (terminated == 0) & (gap >= 1e-15) & (gap < 1e-6),
              "the rows of tied logits: argmax π⁻ is the first of the maxima, as np.argmax "
              "takes it": (terminated == 0) & tied,
              "the terminal samples, where T = 1 and y = r": terminated == 1,
