@@ -212,6 +212,9 @@ SAYS = {
     ("ex10_action_distances", "DQN: the argmax of the softmax exp(q)/Σ exp(q), not shifted by "
                               "the row's max (nan beyond ~709)"):
         "DQN distance (B = 20, 3 actions, logits × 1000: exp of them overflows",
+    ("ex10_action_distances", "DQN: row loop, argmax of the softmax shifted by the row's max "
+                              "(logits 1e-17 apart near 0 tie)"):
+        "near 0, their order flipped in some rows: logits 1e-17 apart near 0: exp of them ties",
     ("ex11_calibrate_sigma0", "steps counted by the for loop's variable (unbound at a cap of 0)"):
         "a cap of 0: no step, σ as it started): return (σ start, 0)",
     ("ex14_cmaes_covariance", "h_σ threshold with E‖N(0, I)‖ recomputed by [H16]'s "

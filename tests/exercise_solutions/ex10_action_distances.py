@@ -64,7 +64,15 @@ def _ddpg_einsum(actions, perturbed_actions):
     return float(np.sqrt(per_dim.sum() / diff.shape[1]))
 
 
-def _dqn_rows_of_softmax(logits, perturbed_logits):
+def _dqn_row_loop(logits, perturbed_logits):
+    changed = sum(int(np.argmax(row) != np.argmax(row_tilde))
+                  for row, row_tilde in zip(logits, perturbed_logits))
+    return changed / len(logits)
+
+
+def _dqn_rows_of_shifted_softmax(logits, perturbed_logits):
+    """The greedy action as the argmax of each row's softmax shifted by its max: no overflow,
+    but logits 1e-17 apart near 0 both give exp 1.0 and tie (action 0)."""
     changed = 0
     for row, row_tilde in zip(logits, perturbed_logits):
         p = np.exp(row - row.max())
@@ -78,8 +86,8 @@ SOLUTION = (ddpg_distance, dqn_distance)
 RIGHT = {
     "DDPG: Frobenius norm over sqrt(B N); DQN: count_nonzero of the argmax difference":
         (_ddpg_frobenius, _dqn_count),
-    "DDPG: einsum per dimension, then the mean over dims; DQN: row loop, argmax of the softmax":
-        (_ddpg_einsum, _dqn_rows_of_softmax),
+    "DDPG: einsum per dimension, then the mean over dims; DQN: row loop, argmax of each row":
+        (_ddpg_einsum, _dqn_row_loop),
 }
 
 WRONG = {
@@ -106,4 +114,6 @@ WRONG = {
         (ddpg_distance, _dqn_in_float32),
     "DQN: the argmax of the softmax exp(q)/Σ exp(q), not shifted by the row's max (nan beyond "
     "~709)": (ddpg_distance, _dqn_unshifted_softmax),
+    "DQN: row loop, argmax of the softmax shifted by the row's max (logits 1e-17 apart near 0 "
+    "tie)": (ddpg_distance, _dqn_rows_of_shifted_softmax),
 }

@@ -14,9 +14,10 @@ batch of B observations:
 Both return a Python float, computed in the inputs' float64: the check
 gives perturbations as small as 1e-9 (square the differences, not
 mean(a²) + mean(ã²) − 2 mean(a ã), which cancels), logits 1e-9 apart
-(float32 would tie them) and logits in the thousands (exp of them
-overflows: compare the logits themselves). (δ is then σ_a = 0.2 for DDPG, the ε-greedy
-fraction ε = 0.1 for DQN.)
+(float32 would tie them), logits in the thousands (exp of them
+overflows) and logits 1e-17 apart near 0 (exp of them, shifted by the row's
+max or not, is 1.0 for both and ties them): compare the logits themselves.
+(δ is then σ_a = 0.2 for DDPG, the ε-greedy fraction ε = 0.1 for DQN.)
 
 Run ``python ex10_action_distances.py`` to check against both distances
 computed element by element in ``checks/ex10_action_distances.py`` (exit code 0

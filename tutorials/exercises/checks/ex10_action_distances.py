@@ -1,7 +1,7 @@
 """The check of ex10: both distances computed element by element, on copies of the inputs
 taken before the call (a distance must not change its inputs); perturbations of 1e-6 and 1e-9
-(where an expanded square cancels), logits 1e-9 apart (which float32 ties) and logits in the
-thousands (where exp overflows)."""
+(where an expanded square cancels), logits 1e-9 apart (which float32 ties), logits in the
+thousands (where exp overflows) and logits 1e-17 apart near 0 (where exp ties them)."""
 
 import math
 
@@ -15,7 +15,8 @@ SEED = 10
 CASES = (((7, 3), (1, 4), (32, 2),              # DDPG: (B, N[, perturbation]), B ≠ N: the mean
           (32, 2, 1e-6), (16, 3, 1e-9)),         # spans both axes; a tiny perturbation last
          ((10, 4, 0), (25, 3, 0), (6, 18, 0),   # DQN: (B, n_actions, levels[, scale]); levels
-          (16, 3, 2), (12, 4, -1), (20, 3, 0, 1000.0)))  # 0: real logits; −1: near ties; else
+          (16, 3, 2), (12, 4, -1), (20, 3, 0, 1000.0),   # 0: real logits; −1: near ties;
+          (14, 3, -2)))                         # −2: near ties at 0, 1e-17 apart; else
 #                                                 integers 0..levels−1 (ties); × scale
 
 
@@ -50,7 +51,10 @@ def called(distance, label, first, second, names):
 
 def logits(rng, batch, k, levels):
     """Q values (B, k) and a perturbed copy; with ``levels`` > 0 both are small integers,
-    so rows hold equal maxima (a zero-initialised or saturated head); with −1, near ties."""
+    so rows hold equal maxima (a zero-initialised or saturated head); with −1, near ties;
+    with −2, near ties at 0, 1e-17 apart."""
+    if levels == -2:
+        return nearly_tied(rng, batch, k, gap=1e-17, at_zero=True)
     if levels < 0:
         return nearly_tied(rng, batch, k)
     if levels:
@@ -60,16 +64,20 @@ def logits(rng, batch, k, levels):
     return q, q + rng.standard_normal((batch, k)) * 0.6          # some greedy actions change
 
 
-def nearly_tied(rng, batch, k):
-    """Q values whose actions 0 and 1 lead by about 1 and are 1e-9 apart, 1 the higher, and
+def nearly_tied(rng, batch, k, gap=1e-9, at_zero=False):
+    """Q values whose actions 0 and 1 lead by about 1 and are ``gap`` apart, 1 the higher, and
     a copy where in some rows (row 0 among them) 0 is the higher: float64 tells the two
-    apart in every row; float32 (a spacing of ~2e-7 there) ties them, and takes 0 in all."""
+    apart in every row; at a gap of 1e-9 float32 (a spacing of ~2e-7 there) ties them, and
+    takes 0 in all. ``at_zero``: action 0 at 0, so that at a gap of 1e-17 exp of the two
+    (1.0 both, shifted by the row's max or not) ties them."""
     q = rng.standard_normal((batch, k))
     q[:, 0] = q.max(axis=1) + 1.0
-    q[:, 1] = q[:, 0] + 1e-9
+    if at_zero:
+        q -= q[:, :1]
+    q[:, 1] = q[:, 0] + gap
     q_tilde, flipped = q.copy(), rng.random(batch) < 0.5
     flipped[0] = True
-    q_tilde[flipped, 1] = q[flipped, 0] - 1e-9
+    q_tilde[flipped, 1] = q[flipped, 0] - gap
     return q, q_tilde
 
 
@@ -97,7 +105,9 @@ def compare(ddpg_distance, dqn_distance, seed=SEED, cases=CASES):
         expected = reference_dqn(q, q_tilde)
         d = called(dqn_distance, "dqn_distance", q, q_tilde, ("logits", "perturbed_logits"))
         ties = {0: "", -1: ", actions 0 and 1 1e-9 apart, their order flipped in some rows: "
-                           "float64 tells them apart, float32 ties them"}.get(
+                           "float64 tells them apart, float32 ties them",
+                -2: ", actions 0 and 1 near 0, their order flipped in some rows: logits 1e-17 "
+                    "apart near 0: exp of them ties; compare the logits themselves"}.get(
             levels, ", ties: the first of equal maxima is the greedy action")
         if scale:
             ties += f", logits × {scale[0]:g}: exp of them overflows (beyond ~709); compare " \
