@@ -103,6 +103,12 @@ def _act_weights_in_float32(policy, obs):
     return np.argmax(logits, axis=1)
 
 
+def _act_shifted_softmax(policy, obs):
+    logits = _logits(policy, obs)
+    e = np.exp(logits - logits.max(axis=1, keepdims=True))          # [0, 1e-17]: 1.0 both
+    return np.argmax(e / e.sum(axis=1, keepdims=True), axis=1)
+
+
 def _deepcopy_and_split(policy, theta_a):
     """One private copy of θ_a, split into views of it (they share memory with each other,
     not with the caller's vector)."""
@@ -146,4 +152,6 @@ WRONG = {
     "act: the head cast to the encoder's float32 (near-ties flip)": (with_head, _act_head_in_float32),
     "act: W0 cast to float32 for the matmul, b0 added in float64 (near-ties by the weights flip)":
         (with_head, _act_weights_in_float32),
+    "act: argmax of the softmax shifted by the row's max (logits 1e-17 apart near 0 tie)":
+        (with_head, _act_shifted_softmax),
 }

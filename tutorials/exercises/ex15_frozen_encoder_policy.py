@@ -16,7 +16,8 @@ must not change, and nothing done later to the new policy or to the vector
 ``act(policy, obs)`` — the greedy actions argmax_a h(g(o; θ_s); θ_a)_a for a
 batch obs (B, n_obs): an int array (B,), of shape (1,) for B = 1 too. Use ``encode`` and ``head_logits``;
 the logits in the head's float64, its weights and its bias both (float32
-would tie actions 1e-9 apart).
+would tie actions 1e-9 apart), compared as they are (two may be 1e-17 apart
+near 0, where exp of them, shifted by the max or not, is 1.0 for both).
 
 Run ``python ex15_frozen_encoder_policy.py`` to check against the layout and
 the forward pass written out in ``checks/ex15_frozen_encoder_policy.py`` (exit

@@ -1,5 +1,6 @@
 """Hidden cases of ex15 (grade.py --hidden): other sizes and key orders, another seed (each
-with its batch of one observation)."""
+with its batch of one observation and its head of logits 1e-17 apart near 0; b0 = [0, 1e-17]
+in the case of 2 actions)."""
 
 from checks.ex15_frozen_encoder_policy import compare as shipped
 

@@ -1,7 +1,7 @@
 """The check of ex15: the new policy's layout and copies, and the greedy actions by the
 forward pass written out, also where two actions are 1e-9 apart, through the bias and through
-the weights (float64 tells them apart, float32 ties them); a batch of one observation gets an
-array of shape (1,)."""
+the weights (float64 tells them apart, float32 ties them), and where two are 1e-17 apart near 0
+(exp of them ties); a batch of one observation gets an array of shape (1,)."""
 
 import numpy as np
 
@@ -44,6 +44,15 @@ def nearly_tied_weights(head):
     near["b0"][0] += 10.0
     near["b0"][1] = near["b0"][0]
     near["W0"][:, 1] = near["W0"][:, 0] * (1 + 1e-8)
+    return near
+
+
+def tied_at_zero(head):
+    """A copy of ``head`` with W0 = 0 and b0 = [0, 1e-17, −1, ...]: every logit row is b0,
+    action 1 leads action 0 by 1e-17; exp of the two (1.0 both, shifted by the max or not)
+    ties them."""
+    near = {k: np.zeros_like(v) for k, v in head.items()}
+    near["b0"][1], near["b0"][2:] = 1e-17, -1.0
     return near
 
 
@@ -115,5 +124,12 @@ def compare(with_head, act, seed=SEED, cases=CASES):
             f"actions (W0[:, 1] = W0[:, 0] (1 + 1e-8), equal biases): "
             f"{np.sum(actions != expected)} of 40 wrong; the logits in the head's float64 "
             "(its weights too) tell actions 0 and 1 apart, float32 weights tie them")
+        near = tied_at_zero(expected_head)
+        actions = np.asarray(act({"encoder": {k: v.copy() for k, v in frozen.items()},
+                                  "head": near}, obs))
+        expected = reference_act(frozen, near, obs)
+        assert np.array_equal(actions, expected), (
+            f"actions (W0 = 0, b0 = [0, 1e-17, −1, ...]): {np.sum(actions != expected)} of 40 "
+            "wrong; logits 1e-17 apart near 0: exp of them ties; compare the logits themselves")
         for k in frozen:
             assert np.array_equal(theta_s[k], frozen[k]), f"θ_s[{k!r}] changed"
