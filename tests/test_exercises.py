@@ -14,6 +14,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from exercise_solutions import hidden
 
 ROOT = Path(__file__).resolve().parent.parent
 TESTS = ROOT / "tests"
@@ -43,19 +44,6 @@ def check(name, *functions):
 def stubs(name):
     """The functions of the exercise's file as shipped (the blanks)."""
     return [getattr(load(name), function) for function in load(f"checks.{name}").FUNCTIONS]
-
-
-def hidden(name):
-    """The lecturer's hidden cases of the exercise (tests/exercise_solutions/hidden/)."""
-    spec = importlib.util.spec_from_file_location(
-        f"hidden_{name}", TESTS / "exercise_solutions" / "hidden" / f"{name}.py")
-    module = importlib.util.module_from_spec(spec)
-    sys.path.insert(0, str(EXERCISES))
-    try:
-        spec.loader.exec_module(module)
-    finally:
-        sys.path.remove(str(EXERCISES))
-    return module
 
 
 WRONG = [(name, what) for name in NAMES for what in solution(name).WRONG]

@@ -13,6 +13,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from exercise_solutions import hidden
 
 ROOT = Path(__file__).resolve().parent.parent
 TESTS = ROOT / "tests"
@@ -33,17 +34,6 @@ def load(name):
 
 def solution(name):
     return importlib.import_module(f"exercise_solutions.{name}")
-
-
-def hidden(name):
-    spec = importlib.util.spec_from_file_location(f"hidden_{name}", HIDDEN / f"{name}.py")
-    module = importlib.util.module_from_spec(spec)
-    sys.path.insert(0, str(EXERCISES))
-    try:
-        spec.loader.exec_module(module)
-    finally:
-        sys.path.remove(str(EXERCISES))
-    return module
 
 
 def run_grader(*args, cwd):

@@ -448,17 +448,9 @@ def test_a_class_s_switch_study_tables_pool_by_seed(tmp_path):
     assert done.returncode == 0, done.stderr[-2000:]
     assert "switch 1000, eps0 0.1, all (+0.0149 [+0.0015, +0.0387])" in done.stdout
 
-def srl_tutorial():
-    spec = importlib.util.spec_from_file_location(
-        "srl_tutorial", ROOT / "tutorials" / "11_state_representation_learning.py")
-    tutorial = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(tutorial)
-    return tutorial
-
-
 def test_srl_tutorial_arms_are_one_dqn_run_each_branched_by_frames():
     from mini_drlcma.study.branching import drl_setting
-    tutorial = srl_tutorial()
+    tutorial = load_tutorial("11_state_representation_learning")
     for frames, lab, switches, budget, decay in (
             (1_000_000, False, (250_000, 500_000, 1_000_000), 500_000, 100_000),
             (100_000, False, (25_000, 50_000, 100_000), 50_000, 10_000),
@@ -499,7 +491,7 @@ def srl_rows():
 
 
 def test_srl_table_pairs_every_comparison_by_seed(capsys):
-    tutorial = srl_tutorial()
+    tutorial = load_tutorial("11_state_representation_learning")
     gains = tutorial.table(srl_rows(), budget=10)
     out = capsys.readouterr().out
     d = lambda x: f"{x:+.2f} [{x:+.2f}, {x:+.2f}]"  # noqa: E731
@@ -518,7 +510,7 @@ def test_srl_table_pairs_every_comparison_by_seed(capsys):
 
 
 def test_srl_pairing_refuses_different_seeds():
-    tutorial = srl_tutorial()
+    tutorial = load_tutorial("11_state_representation_learning")
     rows = srl_rows()
     a = [r for r in rows if (r["arm"], r["switch_frames"]) == ("on", 10)]
     b = [r for r in rows if (r["arm"], r["switch_frames"]) == ("off", 10) and r["seed"] != 1]
@@ -530,7 +522,7 @@ def test_srl_replot_of_the_shipped_lab_run_prints_the_documented_table(tmp_path,
                                                                         monkeypatch):
     shutil.copy(ROOT / "docs" / "srl" / "cells_lab.csv", tmp_path / "cells.csv")
     monkeypatch.setattr(sys, "argv", ["11", "--replot", "--lab", "--out", str(tmp_path)])
-    srl_tutorial().main()
+    load_tutorial("11_state_representation_learning").main()
     out = capsys.readouterr().out
     documented = (ROOT / "docs" / "results.md").read_text()
     # two seeds: each mean with the two seeds' own values, no interval
@@ -544,7 +536,7 @@ def test_srl_replot_of_the_shipped_lab_run_prints_the_documented_table(tmp_path,
     assert "[" not in out.split("re-scored − θ*", 1)[1].split("figure:")[0]
     monkeypatch.setattr(sys, "argv", ["11", "--replot", "--out", str(tmp_path)])   # not the lab's
     with pytest.raises(SystemExit) as stop:
-        srl_tutorial().main()
+        load_tutorial("11_state_representation_learning").main()
     assert stop.value.code == 2
     assert "has the switch points [10000, 20000], these flags [250000, 500000, 1000000]" in \
         capsys.readouterr().err
@@ -554,7 +546,7 @@ def test_srl_weight_selection_table_and_pick_follow_from_the_shipped_rows():
     """docs/results.md's seed-100 table is the three shipped runs' rows, and its rule (the
     highest re-scored pick at the last switch) picks B."""
     documented = (ROOT / "docs" / "results.md").read_text()
-    read = srl_tutorial().read_cells
+    read = load_tutorial("11_state_representation_learning").read_cells
     last = {}
     for setting in "ABC":
         for r in read(ROOT / "docs" / "srl" / f"cells_select_{setting}.csv"):
@@ -573,7 +565,7 @@ def test_srl_paper_scale_per_seed_rows_are_the_shipped_rows():
     """docs/results.md's per-seed table of the paper-scale run is the shipped cells file, row
     by row, both arms on the same seeds."""
     documented = (ROOT / "docs" / "results.md").read_text()
-    rows = srl_tutorial().read_cells(ROOT / "docs" / "srl" / "cells_1M.csv")
+    rows = load_tutorial("11_state_representation_learning").read_cells(ROOT / "docs" / "srl" / "cells_1M.csv")
     for r in rows:
         arm = "SRL " + r["arm"]
         line = (f"{arm:<8} {r['switch_frames']:>7} {r['seed']:>4} {r['theta_test']:>9.2f} "
@@ -655,19 +647,11 @@ def test_the_switch_study_resumed_from_its_folder_gives_the_same_table(tmp_path)
         "finished: 11 of 11 branches" in again.stdout
 
 
-def limit_tutorial():
-    spec = importlib.util.spec_from_file_location(
-        "magman_limit", ROOT / "tutorials" / "13_magman_limit_by_dynamic_programming.py")
-    tutorial = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(tutorial)
-    return tutorial
-
-
 def test_limit_model_step_is_the_envs_step_bit_for_bit():
     import gymnasium as gym
     import numpy as np
     from mini_drlcma.magman import X_MAX, X_MIN
-    tutorial = limit_tutorial()
+    tutorial = load_tutorial("13_magman_limit_by_dynamic_programming")
     rng = np.random.default_rng(0)
     x = np.r_[rng.uniform(X_MIN, X_MAX, 300), X_MIN, X_MAX, 0.104]   # and off the track's ends
     v = np.r_[rng.uniform(-1.0, 1.0, 300), -0.5, 0.5, 1.0]
@@ -688,7 +672,7 @@ def test_limit_dp_value_and_controller_match_brute_force_on_four_steps():
     max is off by a step's reward, 1e-3 to 3e-2)."""
     import itertools
     import numpy as np
-    tutorial = limit_tutorial()
+    tutorial = load_tutorial("13_magman_limit_by_dynamic_programming")
     steps, actions, grid = 4, tutorial.action_set(2), tutorial.Grid(0.5)
     values = tutorial.solve(grid, actions, steps=steps)
     sequences = np.array(list(itertools.product(range(len(actions)), repeat=steps)))

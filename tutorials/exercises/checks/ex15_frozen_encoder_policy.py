@@ -108,28 +108,18 @@ def compare(with_head, act, seed=SEED, cases=CASES):
         assert np.array_equal(np.asarray(actions), expected), \
             f"actions: {np.sum(np.asarray(actions) != expected)} of 40 wrong"
         compare_one_observation(act, new, obs[:1], expected[:1])
-        near = nearly_tied(expected_head)
-        actions = np.asarray(act({"encoder": {k: v.copy() for k, v in frozen.items()},
-                                  "head": near}, obs))
-        expected = reference_act(frozen, near, obs)
-        assert np.array_equal(actions, expected), (
-            f"actions (actions 0 and 1 are 1e-9 apart, 1 the higher): "
-            f"{np.sum(actions != expected)} of 40 wrong; in the head's float64 the logits tell "
-            "them apart, in float32 they tie")
-        near = nearly_tied_weights(expected_head)
-        actions = np.asarray(act({"encoder": {k: v.copy() for k, v in frozen.items()},
-                                  "head": near}, obs))
-        expected = reference_act(frozen, near, obs)
-        assert np.array_equal(actions, expected), (
-            f"actions (W0[:, 1] = W0[:, 0] (1 + 1e-8), equal biases): "
-            f"{np.sum(actions != expected)} of 40 wrong; the logits in the head's float64 "
-            "(its weights too) tell actions 0 and 1 apart, float32 weights tie them")
-        near = tied_at_zero(expected_head)
-        actions = np.asarray(act({"encoder": {k: v.copy() for k, v in frozen.items()},
-                                  "head": near}, obs))
-        expected = reference_act(frozen, near, obs)
-        assert np.array_equal(actions, expected), (
-            f"actions (W0 = 0, b0 = [0, 1e-17, −1, ...]): {np.sum(actions != expected)} of 40 "
-            "wrong; logits 1e-17 apart near 0: exp of them ties; compare the logits themselves")
+        for near, what, why in (
+                (nearly_tied(expected_head), "actions 0 and 1 are 1e-9 apart, 1 the higher",
+                 "in the head's float64 the logits tell them apart, in float32 they tie"),
+                (nearly_tied_weights(expected_head), "W0[:, 1] = W0[:, 0] (1 + 1e-8), equal biases",
+                 "the logits in the head's float64 (its weights too) tell actions 0 and 1 apart, "
+                 "float32 weights tie them"),
+                (tied_at_zero(expected_head), "W0 = 0, b0 = [0, 1e-17, −1, ...]",
+                 "logits 1e-17 apart near 0: exp of them ties; compare the logits themselves")):
+            actions = np.asarray(act({"encoder": {k: v.copy() for k, v in frozen.items()},
+                                      "head": near}, obs))
+            expected = reference_act(frozen, near, obs)
+            assert np.array_equal(actions, expected), (
+                f"actions ({what}): {np.sum(actions != expected)} of 40 wrong; {why}")
         for k in frozen:
             assert np.array_equal(theta_s[k], frozen[k]), f"θ_s[{k!r}] changed"
