@@ -117,6 +117,9 @@ def test_a_right_answer_of_another_style_passes_and_passes_the_hidden_cases(name
 # what the FAIL line says of a mistake the check can tell (issue 46, item 3)
 SAYS = {
     ("ex01_dense_backward", "db kept as (1, n_out)"): "db has shape (1, 4), the reference (4,)",
+    ("ex01_dense_backward", "computed in float32"): "dW has dtype float32: the inputs are float64",
+    ("ex01_dense_backward", "computed in float32, the gradients cast back to float64"):
+        "dW (x = 1e8 + whole numbers: compute in float64",
     ("ex01_dense_backward", "dW and db divided by the batch size"):
         "dW (0.2 × the reference: a mean over the batch",
     ("ex02_layer_norm_backward", "1/sqrt(var) for 1/sqrt(var + ε) in dz"): "var ≈ 9e-06 against ε",
@@ -161,6 +164,9 @@ SAYS = {
         "mean (n = 3, c_m = 0.8, μ = s.mu = 3, not λ // 2 = 4;",
     ("ex06_cmaes_mean_and_path", "the path not decayed by 1 − c_σ"):
         "p_σ is not decayed by 1 − c_σ",
+    ("ex06_cmaes_mean_and_path", "the first μ weights renormalised to sum to 1"):
+        "the first μ weights summing to 0.8: use them as they are, do not renormalise; its added "
+        "term is 1.25 × c_m σ ⟨y⟩_w",
     ("ex06_cmaes_mean_and_path", "sqrt(μ_eff) forgotten"):
         "its added term is 0.5933 × sqrt(c_σ (2 − c_σ) μ_eff) C^-1/2 ⟨y⟩_w",
     ("ex07_csa_step_size", "the exponent capped at e, not 1"): "the exponent 3.385 is capped at 1",
@@ -244,6 +250,9 @@ SAYS = {
         "np.percentile's method 'nearest' (step 5",
     ("ex18_the_switch", "μ₀ from the episode's own arrays in memory order (ravel(order='K'))"):
         "row by row; θ*'s W0 is held column by column: read it row by row, not in memory order",
+    ("ex18_the_switch", "μ₀ the restored head's one array reshaped (a view of it)"):
+        "mean0 shares memory with the restored head['W0'] (a head of one array: its reshape is a "
+        "view of it)",
     ("ex18_the_switch", "the caller's episodes sorted by return in place, θ* the first"):
         "changes episodes in place",
     ("ex18_the_switch", "the running best started at a sentinel −1e6, not −inf"):

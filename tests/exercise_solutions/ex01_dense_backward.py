@@ -7,6 +7,15 @@ def dense_backward(x, W, dz):
     return x.T @ dz, dz.sum(axis=0), dz @ W.T     # (n_in, B) @ (B, n_out), (n_out,), (B, n_in)
 
 
+def _in_float32(x, W, dz):
+    x, W, dz = (a.astype(np.float32) for a in (x, W, dz))
+    return x.T @ dz, dz.sum(axis=0), dz @ W.T
+
+
+def _float32_cast_back(x, W, dz):
+    return tuple(g.astype(np.float64) for g in _in_float32(x, W, dz))
+
+
 def _einsum(x, W, dz):
     return np.einsum("bi,bo->io", x, dz), np.einsum("bo->o", dz), np.einsum("bo,io->bi", dz, W)
 
@@ -39,5 +48,7 @@ WRONG = {
         (lambda x, W, dz: (x.T @ dz / len(x), dz.sum(axis=0) / len(x), dz @ W.T),),
     "dW as the outer product of the batch's sums":
         (lambda x, W, dz: (np.outer(x.sum(axis=0), dz.sum(axis=0)), dz.sum(axis=0), dz @ W.T),),
+    "computed in float32": (_in_float32,),
+    "computed in float32, the gradients cast back to float64": (_float32_cast_back,),
     "dx transposed (W dzᵀ, (n_in, B))": (lambda x, W, dz: (x.T @ dz, dz.sum(axis=0), W @ dz.T),),
 }

@@ -1,6 +1,7 @@
 """ex06: [H16] eqs. 41–43."""
 
 import math
+from types import SimpleNamespace
 
 import numpy as np
 
@@ -64,6 +65,12 @@ def _not_rotated_back(mean, sigma, p_sigma, Y_sorted, s, B, D):
     return mean + s.c_m * sigma * y_w, (1 - s.c_sigma) * p_sigma + coefficient * (B.T @ y_w) / D
 
 
+def _weights_renormalised(mean, sigma, p_sigma, Y_sorted, s, B, D):
+    w = s.weights[:s.mu] / s.weights[:s.mu].sum()            # the weights made to sum to 1
+    return _mean_and_path(mean, sigma, p_sigma, Y_sorted,
+                          SimpleNamespace(**{**vars(s), "weights": w}), B, D)
+
+
 def _c_sigma_recomputed(mean, sigma, p_sigma, Y_sorted, s, B, D):
     c_sigma = (s.mu_eff + 2) / (len(mean) + s.mu_eff + 5)     # [H16]'s default, not s.c_sigma
     y_w = s.weights[:s.mu] @ Y_sorted[:s.mu]
@@ -97,4 +104,5 @@ WRONG = {
     "the path from the mean's shift c_m ⟨y⟩_w, not ⟨y⟩_w": (_path_from_the_mean_shift,),
     "C^{-1/2} as Bᵀ diag(1/D) B (eigenvectors taken as rows)": (_eigenvectors_as_rows,),
     "C^{-1/2} without the rotation back (diag(1/D) Bᵀ)": (_not_rotated_back,),
+    "the first μ weights renormalised to sum to 1": (_weights_renormalised,),
 }

@@ -97,6 +97,14 @@ def _mean_in_memory_order(episodes, calibrate):
     return start
 
 
+def _mean_a_view_of_one_array(episodes, calibrate):
+    """μ₀ concatenated, but the reshaped array itself when the head has one (a view of it)."""
+    start = switch(episodes, calibrate)
+    parts = [v.reshape(-1) for v in start["head"].values()]
+    start["mean"] = parts[0] if len(parts) == 1 else np.concatenate(parts)
+    return start
+
+
 def _sorts_the_episodes(episodes, calibrate):
     episodes.sort(key=lambda episode: episode["return"], reverse=True)   # stable: ties kept
     return _switch(episodes, calibrate, pick=lambda eps: 0)
@@ -125,6 +133,7 @@ WRONG = {
     "μ₀ column by column": (_variant(flat=lambda v: v.ravel(order="F")),),
     "μ₀ from the episode's own arrays in memory order (ravel(order='K'))":
         (_mean_in_memory_order,),
+    "μ₀ the restored head's one array reshaped (a view of it)": (_mean_a_view_of_one_array,),
     "σ₀ squared (σ read as a variance)": (_variant(sigma_of=lambda sigma: sigma ** 2),),
     "the caller's episodes sorted by return in place, θ* the first": (_sorts_the_episodes,),
     "the running best started at a sentinel −1e6, not −inf": (

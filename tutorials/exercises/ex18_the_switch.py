@@ -17,7 +17,8 @@ Task: ``switch(episodes, calibrate)`` where ``episodes`` is a list of dicts
 (dict)} and ``calibrate(encoder, head) -> σ₀`` is given (call it once).
 Return a dict {"encoder", "head", "mean", "sigma", "C"}: the encoder and head
 of θ* as **copies**, and a mean that shares no memory with them (CMA-ES
-moves its mean in place; the restored θ* must not move with it). Leave
+moves its mean in place; the restored θ* must not move with it), also when
+the head holds one array (a head without a bias: its reshape is a view). Leave
 ``episodes`` as it was: the list in its order, each episode's dicts and
 arrays (the run's log is not the switch's to change).
 

@@ -1,5 +1,6 @@
 """The check of ex06: [H16] eqs. 41–43 written out term by term, also with μ ≠ λ // 2 and with
-a c_σ that is not [H16]'s default, the inputs left as they were."""
+a c_σ that is not [H16]'s default, with positive weights that do not sum to 1, the inputs left
+as they were."""
 
 import math
 from types import SimpleNamespace
@@ -11,8 +12,8 @@ from checking import assert_close, call_keeping_inputs
 NAME = "CMA-ES mean and evolution path"
 FUNCTIONS = ("mean_and_path",)
 SEED = 5
-CASES = ((6, 9, 0.7), (3, 6, 1.5), (10, 10, 1.0), (3, 8, 0.8, 3),   # (n, λ, c_m[, μ[, c_σ]])
-         (4, 8, 1.2, 4, 0.3))
+CASES = ((6, 9, 0.7), (3, 6, 1.5), (10, 10, 1.0), (3, 8, 0.8, 3),   # (n, λ, c_m[, μ[, c_σ
+         (4, 8, 1.2, 4, 0.3), (5, 8, 0.9, 4, None, 0.8))            # [, Σ of the positive w]]])
 
 
 def default_c_sigma(n, mu_eff):
@@ -20,13 +21,15 @@ def default_c_sigma(n, mu_eff):
     return (mu_eff + 2) / (n + mu_eff + 5)
 
 
-def strategy(lam, n, c_m, mu=None, c_sigma=None):
+def strategy(lam, n, c_m, mu=None, c_sigma=None, positive_sum=1.0):
     """Constants shaped like [H16]'s defaults (eqs. 49, 53, 55), with a chosen c_m; with a
-    chosen μ, the weights ln(μ + ½) − ln i (eq. 49's at μ = λ/2); with a chosen c_σ, that."""
+    chosen μ, the weights ln(μ + ½) − ln i (eq. 49's at μ = λ/2); with a chosen c_σ, that;
+    the positive weights summing to ``positive_sum`` (eq. 53's 1 by default; μ_eff is the
+    same for any sum)."""
     top = math.log((lam + 1) / 2) if mu is None else math.log(mu + 0.5)
     mu = lam // 2 if mu is None else mu
     w_prime = top - np.log(np.arange(1, lam + 1))
-    weights = np.where(w_prime >= 0, w_prime / w_prime[:mu].sum(), 0.3 * w_prime)
+    weights = np.where(w_prime >= 0, positive_sum * w_prime / w_prime[:mu].sum(), 0.3 * w_prime)
     mu_eff = weights[:mu].sum() ** 2 / (weights[:mu] ** 2).sum()
     return SimpleNamespace(weights=weights, mu=mu, c_m=c_m, mu_eff=mu_eff,
                            c_sigma=default_c_sigma(n, mu_eff) if c_sigma is None else c_sigma)
@@ -73,6 +76,9 @@ def compare(mean_and_path, seed=SEED, cases=CASES):
         if s.c_sigma != default_c_sigma(n, s.mu_eff):
             case += f", c_σ = s.c_sigma = {s.c_sigma:g}, not [H16]'s default " \
                 f"(μ_eff + 2)/(n + μ_eff + 5) = {default_c_sigma(n, s.mu_eff):.4g}"
+        if not np.isclose(s.weights[:s.mu].sum(), 1):
+            case += f", the first μ weights summing to {s.weights[:s.mu].sum():g}: use them " \
+                "as they are, do not renormalise"
         assert_close(new_mean, old_mean + mean_step,
                      f"mean ({case}{what_differs(new_mean, old_mean, mean_step, 'c_m σ ⟨y⟩_w')})")
         if np.shape(new_path) == np.shape(p_sigma) and \

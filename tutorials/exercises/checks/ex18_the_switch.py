@@ -1,7 +1,8 @@
 """The check of ex18: the switch written out, on a run whose best return is tied later, and on
 one whose best beats an earlier return by 1e-12 only, on one whose returns are all below
 −1e307, and on one whose returns are all the lowest float (no finite sentinel is low enough);
-heads whose keys are not in sorted order, θ*'s W0 held column by column; the dtypes of μ₀
+heads whose keys are not in sorted order, θ*'s W0 held column by column, a head of one array
+(held row by row, so that its reshape is a view); μ₀ sharing no memory with θ*; the dtypes of μ₀
 and C₀; the episodes left as they were (their order too)."""
 
 import math
@@ -18,14 +19,16 @@ TIED = (-30.0, -12.5, -4.25, -9.0, -4.25, -6.0)            # best: episode 2, ti
 NEAR = (-30.0, -4.25, -9.0, -4.25 + 1e-12, -4.25, -6.0)    # best: episode 3, by 1e-12
 LOWEST = -sys.float_info.max                               # the lowest finite float, −1.8e308
 LOW = tuple(G / 30 * -LOWEST for G in TIED)                # best: episode 2, all below −1e307
-# (n_obs, d, n_actions, the returns, the head's key order: "b0" first is not sorted)
+# (n_obs, d, n_actions, the returns, the head's keys in order: "b0" first is not sorted; "W0"
+# alone is a head without a bias)
 CASES = ((2, 4, 3, TIED, ("W0", "b0")), (3, 3, 2, NEAR, ("b0", "W0")),
-         (2, 3, 2, LOW, ("W0", "b0")), (2, 2, 2, (LOWEST,) * 3, ("b0", "W0")))
+         (2, 3, 2, LOW, ("W0", "b0")), (2, 2, 2, (LOWEST,) * 3, ("b0", "W0")),
+         (3, 2, 2, (-3.0, -1.5, -2.0), ("W0",)))
 
 
 def policy_actions(encoder, head, obs):
-    """π(o) = tanh(tanh(o W + b) W0 + b0): (B, n_obs) → (B, n_act)."""
-    return np.tanh(np.tanh(obs @ encoder["W"] + encoder["b"]) @ head["W0"] + head["b0"])
+    """π(o) = tanh(tanh(o W + b) W0 + b0), b0 = 0 in a head without it: (B, n_obs) → (B, n_act)."""
+    return np.tanh(np.tanh(obs @ encoder["W"] + encoder["b"]) @ head["W0"] + head.get("b0", 0.0))
 
 
 def make_calibrate(obs, delta, calls):
@@ -54,8 +57,9 @@ def not_contiguous(a):
 
 def training_run(rng, n_obs, d, n_act, returns, order):
     """DRL episodes of these returns: the encoder changes each episode, the head (its keys
-    in ``order``) is a perturbed one. θ* is the first episode of the highest return; its W0
-    is held column by column (its memory order is not its row order)."""
+    in ``order``) is a perturbed one. θ* is the first episode of the highest return; in a head
+    of two arrays its W0 is held column by column (its memory order is not its row order); a
+    head of one array stays row by row (a copy of it, reshaped, is a view of the copy)."""
     encoder = {"W": rng.standard_normal((n_obs, d)), "b": rng.standard_normal(d)}
     shapes = {"W0": (d, n_act), "b0": (n_act,)}
     head = {k: rng.standard_normal(shapes[k]) for k in order}
@@ -65,7 +69,8 @@ def training_run(rng, n_obs, d, n_act, returns, order):
         perturbed = {k: v + 0.5 * rng.standard_normal(v.shape) for k, v in head.items()}
         run.append({"return": G, "encoder": encoder, "head": perturbed})
     best = max(range(len(returns)), key=lambda i: returns[i])
-    run[best]["head"]["W0"] = not_contiguous(run[best]["head"]["W0"])
+    if len(order) > 1:
+        run[best]["head"]["W0"] = not_contiguous(run[best]["head"]["W0"])
     return run, best
 
 
@@ -88,7 +93,7 @@ def compare(switch, seed=SEED, cases=CASES):
             if not low or isinstance(err, AssertionError):
                 raise
             raise AssertionError(f"switch raised {one_line_cause(err)}{low}") from None
-        n = d * n_act + n_act
+        n = sum(v.size for v in star["head"].values())
         mu0 = np.concatenate([kept[best]["head"][k].ravel() for k in order])   # the dict's order
         assert len(calls) == 1, f"call calibrate once, it was called {len(calls)} times"
         expected_sigma = make_calibrate(obs, 0.2, [])(kept[best]["encoder"], kept[best]["head"])
@@ -112,6 +117,12 @@ def compare(switch, seed=SEED, cases=CASES):
             "(ravel(order='K'))" if np.array_equal(start["mean"], in_memory) else ""
         assert_close(start["mean"], mu0, f"mean0 = θ_a* (head keys in order {order}, row by "
                                          f"row{why})")
+        for k in order:
+            for where, arrays in (("the restored", start["head"]), ("the episode's", star["head"])):
+                view = " (a head of one array: its reshape is a view of it)" if len(order) == 1 else ""
+                assert not np.shares_memory(start["mean"], arrays[k]), \
+                    f"mean0 shares memory with {where} head[{k!r}]{view}: CMA-ES moves its " \
+                    "mean in place, build mean0 as a new array"
         start["mean"] += 1.0          # CMA-ES moves its mean
         for k, v in kept[best]["head"].items():
             assert np.array_equal(start["head"][k], v), f"head[{k!r}] moved with the mean"
