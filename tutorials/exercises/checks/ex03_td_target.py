@@ -73,7 +73,7 @@ def label(y, expected, args):
     top_two = np.sort(logits_next, axis=1)[:, -2:]
     gap = top_two[:, 1] - top_two[:, 0]
     kinds = {"the rows whose logits lie near 800–900: exp overflows there (beyond ~709); "
-             "compare the logits themselves, or shift them by the row's max":
+             "compare the logits themselves (the argmax of a softmax is theirs)":
                  (terminated == 0) & (np.abs(logits_next).max(axis=1) > 709),
              "the rows whose two leading logits are 1e-17 apart near 0: exp of them ties; "
              "compare the logits themselves": (terminated == 0) & (gap > 0) & (gap < 1e-15),
