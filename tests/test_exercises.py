@@ -119,7 +119,13 @@ SAYS = {
     ("ex01_dense_backward", "db kept as (1, n_out)"): "db has shape (1, 4), the reference (4,)",
     ("ex01_dense_backward", "computed in float32"): "dW has dtype float32: the inputs are float64",
     ("ex01_dense_backward", "computed in float32, the gradients cast back to float64"):
-        "dW (x = 1e8 + whole numbers: compute in float64",
+        "dW (normal values) is off the exact sums by",
+    ("ex01_dense_backward", "dx in float32 (dz and W cast), cast back to float64"):
+        "dx (normal values) is off the exact sums by",
+    ("ex01_dense_backward", "db summed in a float32 accumulator, cast back to float64"):
+        "db (normal values) is off the exact sums by",
+    ("ex01_dense_backward", "dW as x's mean ⊗ Σ dz plus the centred part in float32"):
+        "dW (normal values) is off the exact sums by",
     ("ex01_dense_backward", "dW and db divided by the batch size"):
         "dW (0.2 × the reference: a mean over the batch",
     ("ex02_layer_norm_backward", "1/sqrt(var) for 1/sqrt(var + ε) in dz"): "var ≈ 9e-06 against ε",

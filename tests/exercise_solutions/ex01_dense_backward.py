@@ -16,6 +16,18 @@ def _float32_cast_back(x, W, dz):
     return tuple(g.astype(np.float64) for g in _in_float32(x, W, dz))
 
 
+def _dx_in_float32(x, W, dz):
+    dx = dz.astype(np.float32) @ W.T.astype(np.float32)
+    return x.T @ dz, dz.sum(axis=0), dx.astype(np.float64)
+
+
+def _centred_in_float32(x, W, dz):
+    """dW = x̄ ⊗ Σ dz + (x − x̄)ᵀ dz, the centred part in float32."""
+    mean = x.mean(axis=0)
+    centred = ((x - mean).astype(np.float32).T @ dz.astype(np.float32)).astype(np.float64)
+    return np.outer(mean, dz.sum(axis=0)) + centred, dz.sum(axis=0), dz @ W.T
+
+
 def _einsum(x, W, dz):
     return np.einsum("bi,bo->io", x, dz), np.einsum("bo->o", dz), np.einsum("bo,io->bi", dz, W)
 
@@ -50,5 +62,10 @@ WRONG = {
         (lambda x, W, dz: (np.outer(x.sum(axis=0), dz.sum(axis=0)), dz.sum(axis=0), dz @ W.T),),
     "computed in float32": (_in_float32,),
     "computed in float32, the gradients cast back to float64": (_float32_cast_back,),
+    "dx in float32 (dz and W cast), cast back to float64": (_dx_in_float32,),
+    "db summed in a float32 accumulator, cast back to float64":
+        (lambda x, W, dz: (x.T @ dz, dz.sum(axis=0, dtype=np.float32).astype(np.float64),
+                           dz @ W.T),),
+    "dW as x's mean ⊗ Σ dz plus the centred part in float32": (_centred_in_float32,),
     "dx transposed (W dzᵀ, (n_in, B))": (lambda x, W, dz: (x.T @ dz, dz.sum(axis=0), W @ dz.T),),
 }

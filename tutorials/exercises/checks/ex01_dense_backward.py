@@ -1,10 +1,12 @@
 """The check of ex01: dW, db, dx against central finite differences of loss = Σ dz · z, and
-exactly on a batch near 1e8 (whole numbers, which float64 holds exactly and float32 does not);
-the gradients float64, as the inputs are."""
+against their sums computed exactly, to float64's rounding, on a batch of normal values and on
+one near 1e8 (float32 anywhere is off by far more); the gradients float64, as the inputs are."""
+
+from fractions import Fraction
 
 import numpy as np
 
-from checking import assert_close, assert_close_fd, call_keeping_inputs, numeric_gradient, off_by_a_factor
+from checking import assert_close_fd, call_keeping_inputs, numeric_gradient, off_by_a_factor
 
 NAME = "dense layer backward"
 FUNCTIONS = ("dense_backward",)
@@ -23,25 +25,35 @@ def compare(dense_backward, seed=SEED, cases=CASES):
         for name, grad, array in zip(("dW", "db", "dx"), mine, (W, b, x)):
             numeric = numeric_gradient(loss, array)
             assert_close_fd(grad, numeric, name + off_by_a_factor(grad, numeric, known))
-    near_1e8(dense_backward, rng)
+    exactly(dense_backward, rng)
 
 
-def near_1e8(dense_backward, rng):
-    """x = 1e8 + whole numbers 0–3, W and dz whole numbers: every product and sum is a whole
-    number below 2**53, so float64 gives the gradients exactly (the reference is computed with
-    Python's integers); float32 holds 1e8 + k only to a multiple of 8."""
-    x = 1e8 + rng.integers(0, 4, (5, 3)).astype(float)
-    W = rng.integers(-2, 3, (3, 2)).astype(float)
-    dz = rng.choice([-1.0, 1.0], (5, 2))
-    mine = call_keeping_inputs(dense_backward, (x, W, dz), "x W dz")
-    ints = lambda a: a.astype(np.int64).tolist()  # noqa: E731
-    X, Wi, DZ = ints(x), ints(W), ints(dz)
-    exact = ([[sum(X[b][i] * DZ[b][o] for b in range(5)) for o in range(2)] for i in range(3)],
-             [sum(DZ[b][o] for b in range(5)) for o in range(2)],
-             [[sum(DZ[b][o] * Wi[i][o] for o in range(2)) for i in range(3)] for b in range(5)])
-    for name, grad, reference in zip(("dW", "db", "dx"), mine, exact):
-        dtype = np.asarray(grad).dtype
-        assert dtype == np.float64, f"{name} has dtype {dtype}: the inputs are float64, keep it"
-        assert_close(grad, np.array(reference, dtype=float),
-                     f"{name} (x = 1e8 + whole numbers: compute in float64, float32 keeps "
-                     "about 7 digits)")
+def exactly(dense_backward, rng):
+    """The gradients against their sums computed exactly (in fractions), on a batch of plain
+    normal values and on one near 1e8: each may be off by float64's rounding of those sums,
+    not more (1e-12 of the sum of the terms' sizes); a float32 step anywhere is off by about
+    1e-7 of it, on x near 1e8 by 4 in every term (float32 holds 1e8 + u to a multiple of 8)."""
+    for where, offset in (("normal values", 0.0), ("x near 1e8", 1e8)):
+        x = offset + (rng.uniform(0, 4, (5, 3)) if offset else rng.standard_normal((5, 3)))
+        W, dz = rng.standard_normal((3, 2)), rng.standard_normal((5, 2))
+        mine = call_keeping_inputs(dense_backward, (x, W, dz), "x W dz")
+        X, Wf, DZ = ([[Fraction(float(v)) for v in row] for row in a] for a in (x, W, dz))
+        terms = ([[[X[b][i] * DZ[b][o] for b in range(5)] for o in range(2)] for i in range(3)],
+                 [[DZ[b][o] for b in range(5)] for o in range(2)],
+                 [[[DZ[b][o] * Wf[i][o] for o in range(2)] for i in range(3)] for b in range(5)])
+        for name, grad, sums in zip(("dW", "db", "dx"), mine, terms):
+            dtype = np.asarray(grad).dtype
+            assert dtype == np.float64, f"{name} has dtype {dtype}: the inputs are float64, keep it"
+            exact = np.array(nested(sums, lambda t: float(sum(t))))
+            size = np.array(nested(sums, lambda t: float(sum(abs(v) for v in t))))
+            assert np.shape(grad) == exact.shape, \
+                f"{name} has shape {np.shape(grad)}, the reference {exact.shape}"
+            off = float(np.max(np.abs(grad - exact) / size))
+            assert off <= 1e-12, (f"{name} ({where}) is off the exact sums by {off:.2g} × the sum "
+                                  "of the terms' sizes, more than float64's rounding (1e-12): "
+                                  "compute in float64, no step in float32")
+
+
+def nested(lists, leaf):
+    """``leaf`` applied to each innermost list of ``lists`` (lists of lists of terms)."""
+    return [nested(item, leaf) if isinstance(item[0], list) else leaf(item) for item in lists]
