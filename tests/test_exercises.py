@@ -254,8 +254,14 @@ SAYS = {
         "the bounds are those of the ranks round(q/100 · (n_boot − 1)) (the nearest, not "
         "interpolated) or the ranks int(0.025 n_boot) and int(0.975 n_boot) − 1 or "
         "np.percentile's method 'nearest' (step 5",
+    ("ex12_keep_theta_star", "strictly greater by more than a tolerance of 1e-13"):
+        "after episode 8 (episode 8's θ̃, copied) (its return beats the best by 1.8e-15: strictly "
+        "greater replaces, with no tolerance)",
     ("ex18_the_switch", "μ₀ from the episode's own arrays in memory order (ravel(order='K'))"):
         "row by row; θ*'s W0 is held column by column: read it row by row, not in memory order",
+    ("ex18_the_switch", "a later return replaces the best only if higher by more than 1e-14"):
+        "(episode 2's return beats the earlier best by 2.2e-16 only: strictly greater replaces, "
+        "with no tolerance)",
     ("ex18_the_switch", "μ₀ the restored head's one array reshaped (a view of it)"):
         "mean0 shares memory with the restored head['W0'] (a head of one array: its reshape is a "
         "view of it)",

@@ -56,6 +56,14 @@ def _near_ties_kept(best_return, best_params, rewards, theta_tilde):
     return best_return, best_params
 
 
+def _with_a_tolerance(best_return, best_params, rewards, theta_tilde):
+    """Strictly greater by more than 1e-13 (a tolerance for float noise)."""
+    G = float(np.sum(rewards))
+    if G > best_return + 1e-13:
+        return G, {k: v.copy() for k, v in theta_tilde.items()}
+    return best_return, best_params
+
+
 def _fsum_deepcopy(best_return, best_params, rewards, theta_tilde):
     G = math.fsum(rewards)
     if not G > best_return:
@@ -99,6 +107,7 @@ WRONG = {
     "fitness −max of the K rollouts": (keep_theta_star, lambda returns: -float(np.max(returns))),
     "θ* copied in sorted key order": (_sorted_keys, cmaes_fitness),
     "a return within np.isclose of the best kept as a tie": (_near_ties_kept, cmaes_fitness),
+    "strictly greater by more than a tolerance of 1e-13": (_with_a_tolerance, cmaes_fitness),
     "fitness a (1,) array, not a float":
         (keep_theta_star, lambda returns: -np.mean(np.atleast_1d(returns), keepdims=True)),
 }

@@ -54,6 +54,17 @@ def _best_above(sentinel):
     return pick
 
 
+def _best_by_more_than(tolerance):
+    """A later return replaces the best only if higher by more than ``tolerance``."""
+    def pick(episodes):
+        best = 0
+        for i, episode in enumerate(episodes):
+            if episode["return"] > episodes[best]["return"] + tolerance:
+                best = i
+        return best
+    return pick
+
+
 def _best_unless_close(episodes):
     """A return within np.isclose of the best counted as a tie."""
     best = 0
@@ -129,6 +140,8 @@ WRONG = {
     "μ₀ in sorted key order": (_variant(keys=sorted),),
     "C₀ an int identity": (_variant(C=lambda n, sigma: np.eye(n, dtype=int)),),
     "a return within np.isclose of the best kept as a tie": (_variant(pick=_best_unless_close),),
+    "a later return replaces the best only if higher by more than 1e-14":
+        (_variant(pick=_best_by_more_than(1e-14)),),
     "μ₀ in float32": (_variant(flat=lambda v: v.ravel().astype(np.float32)),),
     "μ₀ column by column": (_variant(flat=lambda v: v.ravel(order="F")),),
     "μ₀ from the episode's own arrays in memory order (ravel(order='K'))":

@@ -17,13 +17,15 @@ def episodes(rng):
     """Rewards of a run of episodes, each with the index of the episode that holds θ*
     after it. Episode 2's early rewards beat episode 1 when discounted (γ = 0.99) but not
     undiscounted; episode 3 ties the best (it must not replace it); episode 5 wins late;
-    episode 7 beats episode 6 by 1e-11 only (strictly greater: it replaces θ*)."""
+    episode 7 beats episode 6 by 1e-11 only, episode 8 beats episode 7 by one float spacing
+    (1.8e-15) only (strictly greater: each replaces θ*; every sum of these rewards is exact)."""
     long_late = np.r_[np.zeros(199), 10.0]           # G = 10, discounted ≈ 1.35
     short_early = np.r_[9.0, np.zeros(9)]            # G = 9,  discounted = 9
     return [(rng.normal(-5, 1, 50), 0), (long_late, 1), (short_early, 1),
             (long_late[::-1].copy(), 1),             # G = 10 again: a tie, θ* stays episode 1
             (rng.normal(-1, 0.1, 30), 1), (np.r_[np.full(99, 0.1), 1.5], 5),
-            (np.r_[12.0, np.zeros(4)], 6), (np.r_[np.zeros(4), 12.0 + 1e-11], 7)]
+            (np.r_[12.0, np.zeros(4)], 6), (np.r_[np.zeros(4), 12.0 + 1e-11], 7),
+            (np.r_[math.nextafter(12.0 + 1e-11, math.inf), np.zeros(3)], 8)]
 
 
 def compare(keep_theta_star, cmaes_fitness, seed=SEED, cases=CASES):
@@ -43,9 +45,11 @@ def compare(keep_theta_star, cmaes_fitness, seed=SEED, cases=CASES):
         assert_close(best_return, returns[holder], f"best return after episode {i}")
         assert isinstance(best_params, dict) and list(best_params) == list(kept[holder]), \
             f"θ* after episode {i}: a dict with the keys of θ̃, in θ̃'s order"
+        win = f" (its return beats the best by {returns[i] - returns[i - 1]:.2g}: strictly " \
+            "greater replaces, with no tolerance)" if i >= 7 else ""
         for k in kept[holder]:
             assert_close(best_params[k], kept[holder][k],
-                         f"θ*[{k!r}] after episode {i} (episode {holder}'s θ̃, copied)")
+                         f"θ*[{k!r}] after episode {i} (episode {holder}'s θ̃, copied){win}")
     for K in cases:
         returns = rng.normal(-2, 3, K)
         f = cmaes_fitness(returns)

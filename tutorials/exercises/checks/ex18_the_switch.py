@@ -1,5 +1,6 @@
 """The check of ex18: the switch written out, on a run whose best return is tied later, and on
-one whose best beats an earlier return by 1e-12 only, on one whose returns are all below
+one whose best beats an earlier return by 1e-12 only, and by one float spacing only (strictly
+greater, no tolerance), on one whose returns are all below
 −1e307, and on one whose returns are all the lowest float (no finite sentinel is low enough);
 heads whose keys are not in sorted order, θ*'s W0 held column by column, a head of one array
 (held row by row, so that its reshape is a view); μ₀ sharing no memory with θ*; the dtypes of μ₀
@@ -17,13 +18,14 @@ FUNCTIONS = ("switch",)
 SEED = 18
 TIED = (-30.0, -12.5, -4.25, -9.0, -4.25, -6.0)            # best: episode 2, tied by 4
 NEAR = (-30.0, -4.25, -9.0, -4.25 + 1e-12, -4.25, -6.0)    # best: episode 3, by 1e-12
+ULP = (-7.5, -2.0, math.nextafter(-2.0, math.inf), -2.0)  # best: episode 2, by one float spacing
 LOWEST = -sys.float_info.max                               # the lowest finite float, −1.8e308
 LOW = tuple(G / 30 * -LOWEST for G in TIED)                # best: episode 2, all below −1e307
 # (n_obs, d, n_actions, the returns, the head's keys in order: "b0" first is not sorted; "W0"
 # alone is a head without a bias)
 CASES = ((2, 4, 3, TIED, ("W0", "b0")), (3, 3, 2, NEAR, ("b0", "W0")),
          (2, 3, 2, LOW, ("W0", "b0")), (2, 2, 2, (LOWEST,) * 3, ("b0", "W0")),
-         (3, 2, 2, (-3.0, -1.5, -2.0), ("W0",)))
+         (3, 2, 2, (-3.0, -1.5, -2.0), ("W0",)), (2, 3, 2, ULP, ("W0", "b0")))
 
 
 def policy_actions(encoder, head, obs):
@@ -86,6 +88,10 @@ def compare(switch, seed=SEED, cases=CASES):
         calibrate = make_calibrate(obs, 0.2, calls)
         low = f" (every return below −1e6, the highest {max(returns):g}: start the running best " \
             "at −inf or at the first episode, not at a sentinel)" if max(returns) < -1e6 else ""
+        margin, near = returns[best] - max(returns[:best], default=-math.inf), ""
+        if 0 < margin < 1e-9:       # the best beats an earlier return by a hair: still θ*
+            near = f" (episode {best}'s return beats the earlier best by {margin:.2g} only: " \
+                "strictly greater replaces, with no tolerance)"
         try:
             start = call_keeping_inputs(switch, (run, calibrate), "episodes calibrate",
                                         changes=("calibrate",))
@@ -100,9 +106,9 @@ def compare(switch, seed=SEED, cases=CASES):
         for part in ("encoder", "head"):
             for k, v in kept[best][part].items():
                 assert np.array_equal(calls[0][0 if part == "encoder" else 1][k], v), \
-                    f"calibrate was not given θ*'s {part} (episode {best}){low}"
+                    f"calibrate was not given θ*'s {part} (episode {best}){low}{near}"
                 assert np.array_equal(start[part][k], v), \
-                    f"{part}[{k!r}] is not θ*'s (episode {best}){low}"
+                    f"{part}[{k!r}] is not θ*'s (episode {best}){low}{near}"
                 assert not np.shares_memory(start[part][k], star[part][k]), \
                     f"{part}[{k!r}] aliases the episode's array: copy it"
         assert_close(start["sigma"], expected_sigma, "sigma0 (the eq. 2 loop on θ*)")
