@@ -235,6 +235,8 @@ SAYS = {
     ("ex15_frozen_encoder_policy", "act: W0 cast to float32 for the matmul, b0 added in float64 "
                                    "(near-ties by the weights flip)"):
         "actions (W0[:, 1] = W0[:, 0] (1 + 1e-8), equal biases): 14 of 40 wrong",
+    ("ex15_frozen_encoder_policy", "act's actions as int8 (compact: wraps past 127 actions)"):
+        "an array of dtype int8 (a smaller integer type wraps past its range)",
     ("ex15_frozen_encoder_policy", "act: argmax of the softmax shifted by the row's max (logits "
                                    "1e-17 apart near 0 tie)"):
         "logits 1e-17 apart near 0: exp of them ties; compare the logits themselves",

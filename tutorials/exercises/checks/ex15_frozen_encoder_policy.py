@@ -57,7 +57,7 @@ def tied_at_zero(head):
 
 
 def compare_one_observation(act, policy, obs, expected):
-    """act on a batch of one observation (B = 1): still an int array of shape (1,)."""
+    """act on a batch of one observation (B = 1): still an np.intp array of shape (1,)."""
     shape = np.shape(act(policy, obs))
     dropped = " (a 0-d array: keep the batch axis, do not squeeze it)" if shape == () else ""
     assert shape == (1,), f"act on one observation (B = 1) must return (1,), got {shape}{dropped}"
@@ -100,10 +100,12 @@ def compare(with_head, act, seed=SEED, cases=CASES):
         obs = rng.standard_normal((40, n_obs)).astype(np.float32)
         actions = act(new, obs)
         expected = reference_act(frozen, expected_head, obs)
-        assert isinstance(actions, np.ndarray) and np.issubdtype(actions.dtype, np.integer), \
-            ("act must return an int array, got "
+        assert isinstance(actions, np.ndarray) and actions.dtype == np.intp, \
+            ("act must return an array of np.argmax's np.intp, got "
              + (f"an array of dtype {actions.dtype}" if isinstance(actions, np.ndarray)
-                else f"a {type(actions).__name__}"))
+                else f"a {type(actions).__name__}")
+             + (" (a smaller integer type wraps past its range)" if isinstance(actions, np.ndarray)
+                and np.issubdtype(actions.dtype, np.integer) else ""))
         assert np.shape(actions) == (40,), f"act must return (B,) = (40,), got {np.shape(actions)}"
         assert np.array_equal(np.asarray(actions), expected), \
             f"actions: {np.sum(np.asarray(actions) != expected)} of 40 wrong"
