@@ -240,6 +240,12 @@ SAYS = {
     ("ex15_frozen_encoder_policy", "act: argmax of the softmax shifted by the row's max (logits "
                                    "1e-17 apart near 0 tie)"):
         "logits 1e-17 apart near 0: exp of them ties; compare the logits themselves",
+    ("ex16_distilled_head_gradient", "the student's logits shifted by the batch-wide maximum (its "
+                                     "rows far below it: 0/0)"):
+        "the student's logits of row b shifted by 400·b: subtract each row's own maximum",
+    ("ex16_distilled_head_gradient", "row loop in the log domain, the student's logits shifted "
+                                     "by the batch-wide max (its rows far below it: 0/0)"):
+        "the student's logits of row b shifted by 400·b: subtract each row's own maximum",
     ("ex16_distilled_head_gradient", "the caller's q_teacher shifted by its rows' maxima in "
                                      "place"):
         "changes q_teacher in place",
@@ -256,6 +262,8 @@ SAYS = {
         "the bounds are those of the ranks round(q/100 · (n_boot − 1)) (the nearest, not "
         "interpolated) or the ranks int(0.025 n_boot) and int(0.975 n_boot) − 1 or "
         "np.percentile's method 'nearest' (step 5",
+    ("ex11_calibrate_sigma0", "d from the actions cast to float32"):
+        "sigma (one step, δ 1e-10 below its d: compute d in float64",
     ("ex12_keep_theta_star", "strictly greater by more than a tolerance of 1e-13"):
         "after episode 8 (episode 8's θ̃, copied) (its return beats the best by 1.8e-15: strictly "
         "greater replaces, with no tolerance)",

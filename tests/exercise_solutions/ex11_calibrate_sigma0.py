@@ -8,15 +8,16 @@ import numpy as np
 
 def _loop(head, head_params, features, delta, rng, sigma, alpha, max_steps, window, min_moves,
           *, use_window=True, swap=False, return_before=False, cap=True, sorted_keys=False,
-          full_window=True, strict=False, more_than=False, paper_window=False):
+          full_window=True, strict=False, more_than=False, paper_window=False,
+          dtype=np.float64):
     if paper_window:                                # the paper's 10 and 4, not the arguments
         window, min_moves = 10, 4
-    clean = head(head_params, features)
+    clean = head(head_params, features).astype(dtype)
     ups = []
     while not cap or len(ups) < max_steps:
         items = sorted(head_params.items()) if sorted_keys else head_params.items()
         noisy = {k: v + sigma * rng.standard_normal(v.shape) for k, v in items}
-        diff = clean - head(noisy, features)
+        diff = clean - head(noisy, features).astype(dtype)
         d = np.sqrt(np.mean(diff * diff))                           # [dB20 sec. 4.3]
         up = d < delta if strict else d <= delta
         before = sigma
@@ -155,4 +156,5 @@ WRONG = {
     "steps counted by the for loop's variable (unbound at a cap of 0)":
         (_steps_from_the_loop_variable,),
     "more than min_moves increases and decreases (> instead of ≥)": (_variant(more_than=True),),
+    "d from the actions cast to float32": (_variant(dtype=np.float32),),
 }

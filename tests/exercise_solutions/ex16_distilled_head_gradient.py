@@ -53,17 +53,16 @@ def _log_of_softmax(z):
     return np.log(e / e.sum(axis=1, keepdims=True))
 
 
-def _row_loop_batch_max(features, q_teacher, tau, W, b):
-    """Row by row, log-softmaxes in the log domain; the student's logits shifted by the
-    batch's maximum (a constant for each row too, so exact here, where the student's rows'
-    maxima stay within ~700 of each other; rows further apart would underflow to 0/0), the
-    teacher's by its row's."""
+def _row_loop(features, q_teacher, tau, W, b, batch_max=False):
+    """Row by row, log-softmaxes in the log domain, each shifted by its row's maximum; with
+    ``batch_max`` the student's logits by the batch's (a constant for each row too, but a row
+    far below it underflows to 0/0)."""
     z = features @ W + b
-    top = z.max()
     loss, dz = 0.0, np.zeros_like(z)
     for i, (q, z_row) in enumerate(zip(q_teacher, z)):
         t = q / tau - np.max(q / tau)
         log_p = t - np.log(np.exp(t).sum())
+        top = z.max() if batch_max else z_row.max()
         log_p_s = (z_row - top) - np.log(np.exp(z_row - top).sum())
         p = np.exp(log_p)
         loss += float(np.sum(p * (log_p - log_p_s)))
@@ -101,8 +100,7 @@ def _teacher_shifted_in_place(features, q_teacher, tau, W, b):
 SOLUTION = (distill_loss_and_grad,)
 
 RIGHT = {
-    "row loop in the log domain; the student shifted by the batch-wide max, the teacher by its "
-    "row's": (_row_loop_batch_max,),
+    "row loop in the log domain, each row shifted by its maximum, einsum": (_row_loop,),
     "each row's log Σ exp by np.logaddexp.reduce": (_logaddexp_reduce,),
 }
 
@@ -117,6 +115,8 @@ WRONG = {
         (_variant(teacher=_naive_log_softmax, student=_naive_log_softmax),),
     "the teacher shifted by the batch-wide maximum (its rows far below it: 0/0)":
         (_variant(teacher=_batch_max_log_softmax),),
+    "the student's logits shifted by the batch-wide maximum (its rows far below it: 0/0)":
+        (_variant(student=_batch_max_log_softmax),),
     "the maximum subtracted per column (axis 0)":
         (_variant(teacher=_column_max_log_softmax, student=_column_max_log_softmax),),
     "loss the cross-entropy (the teacher's entropy dropped)": (_variant(entropy=False),),
@@ -129,4 +129,6 @@ WRONG = {
     "np.log of the student's softmax (its logits over 745 apart: log 0)":
         (_variant(student=_log_of_softmax),),
     "the caller's q_teacher shifted by its rows' maxima in place": (_teacher_shifted_in_place,),
+    "row loop in the log domain, the student's logits shifted by the batch-wide max (its rows "
+    "far below it: 0/0)": (lambda *args: _row_loop(*args, batch_max=True),),
 }

@@ -1,6 +1,8 @@
 """The check of ex11: the σ₀ loop written out, on a head where σ settles (from far and from
 near its target, with other windows), on targets it cannot reach (the cap), on a cap of 0
-(no step), and on a head whose actions ignore θ_a (every d = 0 = δ: d ≤ δ is an increase)."""
+(no step), on a head whose actions ignore θ_a (every d = 0 = δ: d ≤ δ is an increase), and on
+one step whose δ is 1e-10 above, and 1e-10 below, that step's d (float64 tells the sides apart;
+float32 rounds d by ~1e-7 and puts it on the other side of one of them)."""
 
 import math
 
@@ -97,3 +99,21 @@ def compare(calibrate_sigma, seed=SEED, cases=CASES):
         assert mine[1] == expected[1], f"steps {what}: {mine[1]}, expected {expected[1]}"
         assert_close(mine[0], expected[0], f"sigma {what}")
         assert calls[0] <= 2 * expected[1] + 1, f"head called {calls[0]} times {what}"
+    for side, factor in (("above", 1 + 1e-10), ("below", 1 - 1e-10)):
+        one_step_near_delta(calibrate_sigma, params, features, int(rng.integers(1 << 30)), side,
+                            factor)
+
+
+def one_step_near_delta(calibrate_sigma, params, features, run_seed, side, factor):
+    """A cap of one step whose δ is ``factor`` × that step's d: d ≤ δ (σ grows) when δ is
+    above it, not when it is below."""
+    draws = np.random.default_rng(run_seed)              # the step's ξ, as the task draws them
+    noisy = {k: v + 0.01 * draws.standard_normal(v.shape) for k, v in params.items()}
+    diff = tiny_head(params, features) - tiny_head(noisy, features)
+    delta = factor * math.sqrt(float((diff ** 2).sum()) / diff.size)
+    expected = reference(tiny_head, params, features, delta, np.random.default_rng(run_seed),
+                         0.01, 1.05, 1, 10, 4)
+    mine = calibrate_sigma(tiny_head, params, features, delta, np.random.default_rng(run_seed),
+                           sigma=0.01, alpha=1.05, max_steps=1)
+    assert_close(mine[0], expected[0], f"sigma (one step, δ 1e-10 {side} its d: compute d in "
+                                       "float64, the actions' dtype; float32 rounds it by ~1e-7)")

@@ -15,10 +15,13 @@ SEED = 16
 # and offset + gap·a on the student's b_a: with offset 1000 exp overflows unless each row's
 # maximum is subtracted first. Gap 1000 puts the student's logits 1000s apart within a row,
 # τ = 0.002 the teacher's Q/τ: where a row's values lie over ~745 apart its smaller
-# probabilities underflow to 0, and np.log of a softmax is −inf there (a log-softmax is not)
+# probabilities underflow to 0, and np.log of a softmax is −inf there (a log-softmax is not).
+# [, row shift]: the first feature set to shift·b on row b, W's first row to 1, so that the
+# student's logits of row b are shifted by shift·b: rows 1000s apart, the same gaps within each
 CASES = ((6, 4, 3, 0.5, 1.0, 0.0, 0.0), (1, 3, 5, 2.0, 3.0, 0.0, 0.0),
          (9, 2, 4, 40.0, 100.0, 0.0, 0.0), (5, 3, 4, 1.0, 3.0, 1000.0, 0.0),
-         (5, 3, 4, 1.0, 3.0, 0.0, 1000.0), (5, 3, 4, 0.002, 3.0, 0.0, 0.0))
+         (5, 3, 4, 1.0, 3.0, 0.0, 1000.0), (5, 3, 4, 0.002, 3.0, 0.0, 0.0),
+         (4, 3, 3, 1.0, 2.0, 0.0, 0.0, 400.0))
 
 
 def log_softmax_row(values):
@@ -71,16 +74,20 @@ def loss_note(mine, args) -> str:
 
 def compare(distill_loss_and_grad, seed=SEED, cases=CASES):
     rng = np.random.default_rng(seed)
-    for batch, d, k, tau, q_scale, offset, gap in cases:
+    for batch, d, k, tau, q_scale, offset, gap, *row_shift in cases:
         features = rng.standard_normal((batch, d))
         q_teacher = rng.standard_normal((batch, k)) * q_scale + q_scale \
             + offset * np.arange(1, batch + 1)[:, None]
         W, b = rng.standard_normal((d, k)), rng.standard_normal(k) + offset + gap * np.arange(k)
+        if row_shift:
+            features[:, 0], W[0] = row_shift[0] * np.arange(batch), 1.0
         loss = lambda: reference_loss(features, q_teacher, tau, W, b)  # noqa: E731
         mine, dW, db = call_keeping_inputs(distill_loss_and_grad, (features, q_teacher, tau, W, b),
                                            "features q_teacher tau W b")
         what = (f"(B = {batch}, K = {k}, τ = {tau}{f', logits offset by {offset:g}' if offset else ''}"
-                f"{gaps(features, q_teacher, tau, W, b)})")
+                f"{gaps(features, q_teacher, tau, W, b)}"
+                + (f", the student's logits of row b shifted by {row_shift[0]:g}·b: subtract each "
+                   "row's own maximum" if row_shift else "") + ")")
         note = loss_note(mine, (features, q_teacher, tau, W, b))
         assert_close(mine, loss(), f"loss {what}{note}")
         assert_close_fd(dW, numeric_gradient(loss, W), f"dW {what}")
