@@ -1,7 +1,9 @@
 """Exercise 8 — the adaptive parameter-noise rule of [dB20] eq. 2.
 
 Task: return the next σ: α σ if the measured action distance d ≤ δ
-(explore more), σ / α otherwise (explore less).
+(explore more), σ / α otherwise (explore less), for any σ > 0 (the rule has
+no floor and no cap) and any d, δ ≥ 0 (d = δ = 0 too: a head whose actions
+ignore θ_a); α defaults to 1.01, as the stub has it.
 
 Run ``python ex08_adaptive_sigma.py`` to check against the rule written out in
 ``checks/ex08_adaptive_sigma.py`` (exit code 0 on PASS, 1 on FAIL).
