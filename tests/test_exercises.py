@@ -208,6 +208,8 @@ SAYS = {
         "like ['out_gain'] is 0-d (a scalar parameter), whose size np.prod(()) is the float 1.0",
     ("ex09_flatten_head", "unflatten casts each piece to float64 (a float32 vec's dtype lost)"):
         "unflatten: 'W0' is float64 on a float64 like and a float32 vec: keep vec's dtype",
+    ("ex09_flatten_head", "unflatten copies by adding 0.0 (a 0-d piece comes back a NumPy scalar)"):
+        "unflatten: 'out_gain' is a float64, not an array (a 0-d piece",
     ("ex10_action_distances", "DDPG: the mean square expanded as mean(a²) + mean(ã²) − "
                               "2 mean(a ã) (cancellation)"):
         "DDPG distance (B = 32, N = 2, ã − a ~ 1e-06: square the differences",

@@ -115,6 +115,14 @@ def _rebound_to_slices(vec, like):
     return out
 
 
+def _copied_by_adding_zero(vec, like):
+    out, start = {}, 0
+    for key, v in like.items():
+        out[key] = vec[start:start + v.size].reshape(v.shape) + 0.0   # a 0-d piece: a scalar
+        start += v.size
+    return out
+
+
 SOLUTION = (flatten_head, unflatten_head)
 
 RIGHT = {
@@ -141,4 +149,6 @@ WRONG = {
         (flatten_head, _sized_by_prod),
     "unflatten casts each piece to float64 (a float32 vec's dtype lost)":
         (flatten_head, _cast_to_float64),
+    "unflatten copies by adding 0.0 (a 0-d piece comes back a NumPy scalar)":
+        (flatten_head, _copied_by_adding_zero),
 }

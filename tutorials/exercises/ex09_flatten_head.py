@@ -8,7 +8,8 @@ the keys and shapes of ``like`` holding **copies**, not views of ``vec``:
 CMA-ES reuses and changes its vectors (its mean moves in place), and a head
 made of views would change with them. The copies keep ``vec``'s dtype
 (float64 from CMA-ES) whatever the dtype of ``like``, which gives only the
-keys and shapes. An array may be 0-d (a scalar parameter, as in ex04).
+keys and shapes. An array may be 0-d (a scalar parameter, as in ex04): its
+piece is a 0-d array too, not a NumPy scalar.
 Neither function changes its input.
 
 Run ``python ex09_flatten_head.py`` to check against the layout written out in

@@ -68,6 +68,10 @@ def compare(flatten_head, unflatten_head, seed=SEED, cases=CASES, transposed=TRA
         assert list(mine) == list(shapes), "same keys, same order"
         vec += 1.0      # CMA-ES moves its vector in place: the head must not move with it
         for k, shape in shapes.items():
+            assert isinstance(mine[k], np.ndarray), \
+                (f"unflatten: {k!r} is a {type(mine[k]).__name__}, not an array"
+                 + (" (a 0-d piece: v + 0.0 or v[()] gives a NumPy scalar, which cannot be "
+                    "written in place; copy it with np.array or .copy())" if shape == () else ""))
             assert not np.shares_memory(mine[k], vec), f"unflatten: {k!r} is a view of vec"
             assert_close(mine[k], kept[slice(*pieces[k])].reshape(shape), k)
         for vec_dtype, like_dtype in ((np.float64, np.float32), (np.float32, np.float64)):
