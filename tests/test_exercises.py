@@ -269,8 +269,10 @@ SAYS = {
         "the bounds are those of the ranks round(q/100 · (n_boot − 1)) (the nearest, not "
         "interpolated) or the ranks int(0.025 n_boot) and int(0.975 n_boot) − 1 or "
         "np.percentile's method 'nearest' (step 5",
+    ("ex11_calibrate_sigma0", "d ≤ δ + 1e-12 (a tolerance)"):
+        "sigma (one step, δ 1e-13 × d below its d: compare d ≤ δ with no tolerance",
     ("ex11_calibrate_sigma0", "d from the actions cast to float32"):
-        "sigma (one step, δ 1e-10 below its d: compute d in float64",
+        "sigma (one step, δ 1e-13 × d below its d: compare d ≤ δ with no tolerance, d in float64",
     ("ex12_keep_theta_star", "strictly greater by more than a tolerance of 1e-13"):
         "after episode 8 (episode 8's θ̃, copied) (its return beats the best by 1.8e-15: strictly "
         "greater replaces, with no tolerance)",

@@ -9,7 +9,7 @@ import numpy as np
 def _loop(head, head_params, features, delta, rng, sigma, alpha, max_steps, window, min_moves,
           *, use_window=True, swap=False, return_before=False, cap=True, sorted_keys=False,
           full_window=True, strict=False, more_than=False, paper_window=False,
-          dtype=np.float64):
+          dtype=np.float64, tolerance=0.0, window_read=0):
     if paper_window:                                # the paper's 10 and 4, not the arguments
         window, min_moves = 10, 4
     clean = head(head_params, features).astype(dtype)
@@ -19,11 +19,11 @@ def _loop(head, head_params, features, delta, rng, sigma, alpha, max_steps, wind
         noisy = {k: v + sigma * rng.standard_normal(v.shape) for k, v in items}
         diff = clean - head(noisy, features).astype(dtype)
         d = np.sqrt(np.mean(diff * diff))                           # [dB20 sec. 4.3]
-        up = d < delta if strict else d <= delta
+        up = d < delta if strict else d <= delta + tolerance
         before = sigma
         sigma = sigma * alpha if up != swap else sigma / alpha      # [dB20 eq. 2]
         ups.append(bool(up))
-        recent = ups[-window:] if use_window else ups
+        recent = ups[-(window + window_read):] if use_window else ups
         enough = min_moves + 1 if more_than else min_moves
         if ((len(recent) >= window or not full_window) and sum(recent) >= enough
                 and len(recent) - sum(recent) >= enough):
@@ -157,4 +157,7 @@ WRONG = {
         (_steps_from_the_loop_variable,),
     "more than min_moves increases and decreases (> instead of ≥)": (_variant(more_than=True),),
     "d from the actions cast to float32": (_variant(dtype=np.float32),),
+    "d ≤ δ + 1e-12 (a tolerance)": (_variant(tolerance=1e-12),),
+    "the stop test reads the last window + 1 moves": (_variant(window_read=1),),
+    "the stop test reads the last window − 1 moves": (_variant(window_read=-1),),
 }

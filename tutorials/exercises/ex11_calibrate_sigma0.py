@@ -10,7 +10,8 @@ Each step
                                                                       [dB20 eq. 1]
     2. measures d = sqrt(mean over batch and action dims of
        (head(θ_a, features) − head(θ̃_a, features))²)                 [dB20 sec. 4.3]
-       in float64, the actions' dtype (the check puts δ within 1e-10 of a d)
+       in float64, the actions' dtype, and compares d ≤ δ with no tolerance
+       (the check puts δ within 1e-13 × d of a d)
     3. applies eq. 2:  σ ← α σ if d ≤ δ, else σ ← σ / α               [dB20 eq. 2]
 
 and the loop stops as soon as the last ``window`` = 10 moves hold at least

@@ -1,5 +1,6 @@
 """Hidden cases of ex11 (grade.py --hidden): other targets, starts, caps and windows, σ starting
-where it settles, d = δ = 0, a cap of 0, another seed."""
+where it settles, d = δ = 0, a cap of 0, more settling runs, δ 1e-13 × d either side of a step's
+d, another seed."""
 
 from checks.ex11_calibrate_sigma0 import blind_head, compare as shipped, tiny_head
 
@@ -15,4 +16,6 @@ def compare(calibrate_sigma):
                    (tiny_head, 0.15, 0.02, 1.04, 3000, 8, 3),
                    (tiny_head, 0.25, 0.3, 1.03, 3000, 12, 5),
                    (blind_head, 0.0, 0.2, 1.05, 30, 10, 4),
-                   (tiny_head, 0.15, 0.02, 1.04, 0, 8, 3)))
+                   (tiny_head, 0.15, 0.02, 1.04, 0, 8, 3),
+                   (tiny_head, 0.2, 0.25, 1.06, 3000, 7, 3),
+                   (tiny_head, 0.28, 0.02, 1.06, 3000, 10, 2)))

@@ -1,8 +1,8 @@
 """The check of ex11: the σ₀ loop written out, on a head where σ settles (from far and from
 near its target, with other windows), on targets it cannot reach (the cap), on a cap of 0
 (no step), on a head whose actions ignore θ_a (every d = 0 = δ: d ≤ δ is an increase), and on
-one step whose δ is 1e-10 above, and 1e-10 below, that step's d (float64 tells the sides apart;
-float32 rounds d by ~1e-7 and puts it on the other side of one of them)."""
+one step whose δ is 1e-13 above, and 1e-13 below, that step's d (float64 tells the sides apart,
+with no tolerance; float32 rounds d by ~1e-7 and puts it on the other side of one of them)."""
 
 import math
 
@@ -28,12 +28,15 @@ def blind_head(params, features):
 # (head, δ, σ start, α, cap, window, min_moves): settles from below, from above, cap (δ out
 # of reach), cap with a short budget and a large α, δ so small σ only shrinks, σ starting
 # where it settles (the window must fill before the stop test), other windows and
-# min_moves, d = δ = 0 exactly (σ only grows), a cap of 0 (no step: σ as it started)
+# min_moves, d = δ = 0 exactly (σ only grows), a cap of 0 (no step: σ as it started), and more
+# settling runs (a window read one move too long or too short stops at another step in some)
 CASES = ((tiny_head, 0.2, 0.01, 1.05, 3000, 10, 4), (tiny_head, 0.1, 0.5, 1.01, 3000, 10, 4),
          (tiny_head, 5.0, 0.01, 1.01, 150, 10, 4), (tiny_head, 0.3, 0.01, 1.2, 7, 10, 4),
          (tiny_head, 1e-9, 1.0, 1.1, 40, 10, 4), (tiny_head, 0.2, 0.13, 1.05, 3000, 10, 4),
          (tiny_head, 0.2, 0.01, 1.05, 3000, 6, 2), (tiny_head, 0.1, 0.5, 1.02, 3000, 14, 6),
-         (blind_head, 0.0, 0.05, 1.1, 25, 10, 4), (tiny_head, 0.2, 0.01, 1.05, 0, 10, 4))
+         (blind_head, 0.0, 0.05, 1.1, 25, 10, 4), (tiny_head, 0.2, 0.01, 1.05, 0, 10, 4),
+         (tiny_head, 0.25, 0.01, 1.05, 3000, 10, 4), (tiny_head, 0.3, 0.01, 1.1, 3000, 8, 3),
+         (tiny_head, 0.15, 0.3, 1.1, 3000, 8, 3), (tiny_head, 0.3, 0.01, 1.05, 3000, 5, 2))
 
 
 def reference(head, head_params, features, delta, rng, sigma, alpha, max_steps, window,
@@ -99,9 +102,9 @@ def compare(calibrate_sigma, seed=SEED, cases=CASES):
         assert mine[1] == expected[1], f"steps {what}: {mine[1]}, expected {expected[1]}"
         assert_close(mine[0], expected[0], f"sigma {what}")
         assert calls[0] <= 2 * expected[1] + 1, f"head called {calls[0]} times {what}"
-    for side, factor in (("above", 1 + 1e-10), ("below", 1 - 1e-10)):
-        one_step_near_delta(calibrate_sigma, params, features, int(rng.integers(1 << 30)), side,
-                            factor)
+    run_seed = int(rng.integers(1 << 30))       # one step's draws: δ on each side of its d
+    for side, factor in (("above", 1 + 1e-13), ("below", 1 - 1e-13)):
+        one_step_near_delta(calibrate_sigma, params, features, run_seed, side, factor)
 
 
 def one_step_near_delta(calibrate_sigma, params, features, run_seed, side, factor):
@@ -115,5 +118,6 @@ def one_step_near_delta(calibrate_sigma, params, features, run_seed, side, facto
                          0.01, 1.05, 1, 10, 4)
     mine = calibrate_sigma(tiny_head, params, features, delta, np.random.default_rng(run_seed),
                            sigma=0.01, alpha=1.05, max_steps=1)
-    assert_close(mine[0], expected[0], f"sigma (one step, δ 1e-10 {side} its d: compute d in "
-                                       "float64, the actions' dtype; float32 rounds it by ~1e-7)")
+    assert_close(mine[0], expected[0], f"sigma (one step, δ 1e-13 × d {side} its d: compare d ≤ δ "
+                                       "with no tolerance, d in float64, the actions' dtype; "
+                                       "float32 rounds it by ~1e-7)")
