@@ -224,6 +224,8 @@ SAYS = {
         "near 0, their order flipped in some rows: logits 1e-17 apart near 0: exp of them ties",
     ("ex11_calibrate_sigma0", "steps counted by the for loop's variable (unbound at a cap of 0)"):
         "a cap of 0: no step, σ as it started): return (σ start, 0)",
+    ("ex13_cmaes_sampling", "Z drawn for an even λ (λ + λ % 2 rows), the first λ kept"):
+        "the next generation from the same rng: draw exactly rng.standard_normal((λ, n))",
     ("ex14_cmaes_covariance", "h_σ threshold with E‖N(0, I)‖ recomputed by [H16]'s "
                               "approximation, s.chi_n not read"):
         "h_sigma (n = 2, g = 100, ‖p_σ‖ = 2.0675 E‖N(0, I)‖): 1, expected 0: s.chi_n = 1.25331 "

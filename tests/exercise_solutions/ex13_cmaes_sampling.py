@@ -45,6 +45,12 @@ def _float32_draw(mean, sigma, B, D, lam, rng):
     return Y, mean + sigma * Y
 
 
+def _even_draw(mean, sigma, B, D, lam, rng):
+    Z = rng.standard_normal((lam + lam % 2, len(mean)))[:lam]     # an even count, one row unused
+    Y = (Z * D) @ B.T
+    return Y, mean + sigma * Y
+
+
 def _einsum(mean, sigma, B, D, lam, rng):
     Z = rng.standard_normal((lam, mean.size))
     Y = np.einsum("ij,kj->ki", B * D, Z)                            # (B D) z_k for each k
@@ -76,4 +82,5 @@ WRONG = {
     "sqrt(D): D taken as the eigenvalues": (_with(lambda Z, B, D: (Z * np.sqrt(D)) @ B.T),),
     "Y returned already multiplied by σ": (_sigma_in_Y,),
     "Z drawn in float32": (_float32_draw,),
+    "Z drawn for an even λ (λ + λ % 2 rows), the first λ kept": (_even_draw,),
 }

@@ -8,8 +8,9 @@ D (n,): square roots of the eigenvalues), a generation of λ candidates is
     x_k = m + σ y_k      ~ N(m, σ² C)                           [H16 eq. 40]
 
 Task: return ``(Y, X)``, both (λ, n), row k holding y_k and x_k. Draw all
-the z_k in ONE call, Z = rng.standard_normal((lam, n)) (row k is z_k), so
-that your numbers and the check's match. (D z_k scales the coordinates, B
+the z_k in ONE call, Z = rng.standard_normal((lam, n)) (row k is z_k), and
+nothing more from rng (the next generation continues its stream), so that
+your numbers and the check's match. (D z_k scales the coordinates, B
 then rotates them.)
 
 Run ``python ex13_cmaes_sampling.py`` to check against the three equations

@@ -1,4 +1,5 @@
-"""The check of ex13: [H16] eqs. 38–40 written out candidate by candidate."""
+"""The check of ex13: [H16] eqs. 38–40 written out candidate by candidate, for two generations
+drawn one after the other from the same rng (the first must take exactly its λ × n draws)."""
 
 import numpy as np
 
@@ -29,9 +30,12 @@ def compare(sample_population, seed=SEED, cases=CASES):
         D = rng.uniform(0.2, 3.0, n)                        # axes of different lengths
         mean = rng.standard_normal(n)
         run_seed = int(rng.integers(1 << 30))
-        Y, X = sample_population(mean, sigma, B, D, lam, np.random.default_rng(run_seed))
-        Y_ref, X_ref = reference(mean, sigma, B, D, lam, np.random.default_rng(run_seed))
-        assert np.shape(Y) == (lam, n) and np.shape(X) == (lam, n), \
-            f"Y and X must be (λ, n) = {(lam, n)}, got {np.shape(Y)} and {np.shape(X)}"
-        assert_close(Y, Y_ref, f"Y = B D Z (n = {n}, λ = {lam})")
-        assert_close(X, X_ref, f"X = m + σ Y (n = {n}, λ = {lam}, σ = {sigma})")
+        mine_rng, reference_rng = np.random.default_rng(run_seed), np.random.default_rng(run_seed)
+        for generation in ("", ", the next generation from the same rng: draw exactly "
+                               "rng.standard_normal((λ, n)) per generation, nothing more"):
+            Y, X = sample_population(mean, sigma, B, D, lam, mine_rng)
+            Y_ref, X_ref = reference(mean, sigma, B, D, lam, reference_rng)
+            assert np.shape(Y) == (lam, n) and np.shape(X) == (lam, n), \
+                f"Y and X must be (λ, n) = {(lam, n)}, got {np.shape(Y)} and {np.shape(X)}"
+            assert_close(Y, Y_ref, f"Y = B D Z (n = {n}, λ = {lam}{generation})")
+            assert_close(X, X_ref, f"X = m + σ Y (n = {n}, λ = {lam}, σ = {sigma}{generation})")
