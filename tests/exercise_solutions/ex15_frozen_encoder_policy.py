@@ -130,6 +130,9 @@ RIGHT = {
         (_offsets_and_astype, _act_astype),
     "copy.deepcopy of θ_s, np.split views of one private copy; actions row by row":
         (_deepcopy_and_split, _act_row_by_row),
+    "the encoder on the observations cast to float64 (its features in float64, the task lets "
+    "ties within float32's rounding go either way)":
+        (with_head, lambda policy, obs: act(policy, np.asarray(obs, dtype=np.float64))),
 }
 
 WRONG = {

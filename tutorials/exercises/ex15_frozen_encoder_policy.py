@@ -19,7 +19,11 @@ batch obs (B, n_obs): an array (B,) of np.argmax's integer type, np.intp
 actions), of shape (1,) for B = 1 too. Use ``encode`` and ``head_logits``;
 the logits in the head's float64, its weights and its bias both (float32
 would tie actions 1e-9 apart), compared as they are (two may be 1e-17 apart
-near 0, where exp of them, shifted by the max or not, is 1.0 for both).
+near 0, where exp of them, shifted by the max or not, is 1.0 for both). The
+features are the float32 encoder's; two actions whose logits differ by no
+more than float32's rounding of the features (~1e-7 of them) may go either
+way (the check has no such tie: a sum of float32 products in another order,
+or in float64, may differ in its last bit).
 
 Run ``python ex15_frozen_encoder_policy.py`` to check against the layout and
 the forward pass written out in ``checks/ex15_frozen_encoder_policy.py`` (exit
