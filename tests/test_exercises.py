@@ -186,8 +186,6 @@ SAYS = {
         "another approximation here)",
     ("ex08_adaptive_sigma", "< instead of ≤ (d = δ shrinks σ)"): "(d = δ = 0.4943, the tie",
     ("ex08_adaptive_sigma", "a tolerance on the tie (d ≤ δ (1 + 1e-6))"): "(d just above δ",
-    ("ex08_adaptive_sigma", "the test as the ratio d / δ ≤ 1 (δ = 0 divides by 0)"):
-        "raised ZeroDivisionError: float division by zero",
     ("ex08_adaptive_sigma", "σ floored at 1e-3"): "eq. 2 has no floor and no cap",
     ("ex08_adaptive_sigma", "σ capped at 5"): "eq. 2 has no floor and no cap",
     ("ex08_adaptive_sigma", "α's default changed to 1.1"): "(α not given: its default, 1.01)",

@@ -44,9 +44,6 @@ WRONG = {
                                                     else sigma / alpha,),
     "σ (2 − α) for σ / α": (lambda sigma, d, delta, alpha=1.01:
                             sigma * alpha if d <= delta else sigma * (2 - alpha),),
-    "the test as the ratio d / δ ≤ 1 (δ = 0 divides by 0)": (lambda sigma, d, delta, alpha=1.01:
-                                                             sigma * alpha if d / delta <= 1
-                                                             else sigma / alpha,),
     "σ floored at 1e-3": (lambda sigma, d, delta, alpha=1.01:
                           sigma * alpha if d <= delta else max(sigma / alpha, 1e-3),),
     "σ capped at 5": (lambda sigma, d, delta, alpha=1.01:

@@ -2,8 +2,8 @@
 
 Task: return the next σ: α σ if the measured action distance d ≤ δ
 (explore more), σ / α otherwise (explore less), for any σ > 0 (the rule has
-no floor and no cap) and any d, δ ≥ 0 (d = δ = 0 too: a head whose actions
-ignore θ_a); α defaults to 1.01, as the stub has it.
+no floor and no cap), d ≥ 0 and δ > 0 (as ``mini_drlcma.param_noise``'s
+AdaptiveSigma requires); α defaults to 1.01, as the stub has it.
 
 Run ``python ex08_adaptive_sigma.py`` to check against the rule written out in
 ``checks/ex08_adaptive_sigma.py`` (exit code 0 on PASS, 1 on FAIL).

@@ -1,10 +1,10 @@
 """The check of ex08: [dB20] eq. 2, one step, at d = δ (the tie), at the floats just above
-and just below δ, and at random d; at d = δ = 0; at σ far below and far above the usual (no
-floor, no cap); with α left at its default."""
+and just below δ, and at random d; at σ far below and far above the usual (no floor, no
+cap); with α left at its default."""
 
 import numpy as np
 
-from checking import assert_close, one_line_cause
+from checking import assert_close
 
 NAME = "eq. 2 sigma rule"
 FUNCTIONS = ("adapt_sigma",)
@@ -32,15 +32,8 @@ def compare(adapt_sigma, seed=SEED, cases=CASES):
 
 
 def edges(adapt_sigma, rng):
-    """d = δ = 0 (a head whose actions ignore θ_a: the tie, σ grows); σ of 1e-8–1e-4 and of
-    10–1000, each way (the rule has no floor and no cap); α not given (the default, 1.01)."""
-    sigma, at_zero = rng.uniform(0.01, 1), "d = δ = 0, the tie: d ≤ δ multiplies σ by α; " \
-        "compare d and δ themselves"
-    try:
-        mine = adapt_sigma(sigma, 0.0, 0.0, 1.05)
-    except ArithmeticError as err:      # d / δ at δ = 0
-        raise AssertionError(f"adapt_sigma raised {one_line_cause(err)} ({at_zero})") from None
-    assert_close(mine, sigma * 1.05, f"sigma ({at_zero})")
+    """σ of 1e-8–1e-4 and of 10–1000, each way (the rule has no floor and no cap); α not given
+    (the default, 1.01)."""
     for sigma in (10 ** rng.uniform(-8, -4), 10 ** rng.uniform(1, 3)):
         for d, expected in ((0.05, sigma * 1.1), (0.3, sigma / 1.1)):
             assert_close(adapt_sigma(sigma, d, 0.1, 1.1), expected,
