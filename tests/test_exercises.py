@@ -117,6 +117,11 @@ def test_a_right_answer_of_another_style_passes_and_passes_the_hidden_cases(name
 # what the FAIL line says of a mistake the check can tell (issue 46, item 3)
 SAYS = {
     ("ex01_dense_backward", "db kept as (1, n_out)"): "db has shape (1, 4), the reference (4,)",
+    ("ex01_dense_backward", "db squeezed (0-d for n_out = 1)"): "db has shape (), the reference (1,)",
+    ("ex01_dense_backward", "dW squeezed ((n_in,) for n_out = 1)"):
+        "dW has shape (4,), the reference (4, 1)",
+    ("ex02_layer_norm_backward", "dgain and dshift squeezed (0-d for a layer of width 1)"):
+        "dgain has shape (), the reference (1,)",
     ("ex01_dense_backward", "computed in float32"): "dW has dtype float32: the inputs are float64",
     ("ex01_dense_backward", "computed in float32, the gradients cast back to float64"):
         "dW (normal values) is off the exact sums by",

@@ -60,6 +60,10 @@ WRONG = {
         (lambda x, W, dz: (x.T @ dz / len(x), dz.sum(axis=0) / len(x), dz @ W.T),),
     "dW as the outer product of the batch's sums":
         (lambda x, W, dz: (np.outer(x.sum(axis=0), dz.sum(axis=0)), dz.sum(axis=0), dz @ W.T),),
+    "db squeezed (0-d for n_out = 1)": (lambda x, W, dz: (x.T @ dz, dz.sum(axis=0).squeeze(),
+                                                          dz @ W.T),),
+    "dW squeezed ((n_in,) for n_out = 1)": (lambda x, W, dz: ((x.T @ dz).squeeze(),
+                                                              dz.sum(axis=0), dz @ W.T),),
     "computed in float32": (_in_float32,),
     "computed in float32, the gradients cast back to float64": (_float32_cast_back,),
     "dx in float32 (dz and W cast), cast back to float64": (_dx_in_float32,),

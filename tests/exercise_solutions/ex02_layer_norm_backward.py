@@ -111,6 +111,9 @@ RIGHT = {
 }
 
 WRONG = {
+    "dgain and dshift squeezed (0-d for a layer of width 1)":
+        (lambda *args: (lambda dz, dgain, dshift: (dz, dgain.squeeze(), dshift.squeeze()))(
+            *layer_norm_backward(*args)),),
     "ẑ treated as (z − mean)·inv_std with mean and var constant": (_no_mean_or_variance_path,),
     "the variance's path left out": (_no_variance_path,),
     "gain forgotten in dẑ": (_gain_forgotten,),

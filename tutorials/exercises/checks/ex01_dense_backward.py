@@ -11,7 +11,7 @@ from checking import assert_close_fd, call_keeping_inputs, numeric_gradient, off
 NAME = "dense layer backward"
 FUNCTIONS = ("dense_backward",)
 SEED = 0
-CASES = ((3, 4, 5), (7, 2, 1), (5, 5, 8))      # (n_in, n_out, batch)
+CASES = ((3, 4, 5), (7, 2, 1), (5, 5, 8), (4, 1, 3))      # (n_in, n_out, batch)
 
 
 def compare(dense_backward, seed=SEED, cases=CASES):

@@ -10,8 +10,8 @@ NAME = "layer norm backward"
 FUNCTIONS = ("layer_norm_backward",)
 SEED = 1
 EPS = 1e-5  # added to the variance, as in mini_drlcma.mlp
-# (batch, n, scale of z): var ≈ 9 ≫ ε; var ≈ 1e-5 ≈ ε; var ≈ 1e-8 ≪ ε
-CASES = ((4, 6, 3.0), (1, 3, 3.0), (9, 16, 3.0), (5, 6, 3e-3), (3, 4, 1e-4))
+# (batch, n, scale of z): var ≈ 9 ≫ ε; var ≈ 1e-5 ≈ ε; var ≈ 1e-8 ≪ ε; a layer of width 1
+CASES = ((4, 6, 3.0), (1, 3, 3.0), (9, 16, 3.0), (5, 6, 3e-3), (3, 4, 1e-4), (4, 1, 3.0))
 
 
 def forward(z, gain, shift):
