@@ -135,6 +135,10 @@ SAYS = {
         "dW (0.2 × the reference: a mean over the batch",
     ("ex02_layer_norm_backward", "1/sqrt(var) for 1/sqrt(var + ε) in dz"): "var ≈ 9e-06 against ε",
     ("ex02_layer_norm_backward", "dh scaled by the gain in place"): "changes dh in place",
+    ("ex03_td_target", "argmax π⁻ of the logits less their row's mean"):
+        "one float spacing apart at 0.9, beside logits of −13",
+    ("ex03_td_target", "argmax π⁻ of the logits divided by the row's largest |logit|"):
+        "one float spacing apart at 0.9, beside logits of −13",
     ("ex03_td_target", "max Q⁻ instead of Q⁻ at argmax π⁻"):
         "y (only at the samples whose argmax π⁻ is not argmax Q⁻",
     ("ex03_td_target", "bootstraps from terminal states"): "y (only at the terminal samples",

@@ -79,6 +79,11 @@ RIGHT = {
 }
 
 WRONG = {
+    "argmax π⁻ of the logits less their row's mean":
+        (lambda r, t, g, q, logits: td_target(r, t, g, q, logits - logits.mean(axis=1, keepdims=True)),),
+    "argmax π⁻ of the logits divided by the row's largest |logit|":
+        (lambda r, t, g, q, logits: td_target(
+            r, t, g, q, logits / np.maximum(np.abs(logits).max(axis=1, keepdims=True), 1e-300)),),
     "max Q⁻ instead of Q⁻ at argmax π⁻":
         (lambda r, t, g, q, logits: r + (1 - t) * g * q.max(axis=1),),
     "bootstraps from terminal states": (lambda r, t, g, q, logits: r + g * _rows(q, logits),),

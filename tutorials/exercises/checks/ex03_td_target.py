@@ -1,7 +1,8 @@
 """The check of ex03: the DQN target computed sample by sample, on rows of tied logits (argmax
 π⁻ the first of equal maxima), of two logits 1e-9 apart (float64 tells them apart, float32
-ties them), of logits near 800–900 (where exp overflows) and of two logits 1e-17 apart near 0
-(where exp ties them), and the inputs left as they were (a replay batch is not the target's to
+ties them), of logits near 800–900 (where exp overflows), of two logits 1e-17 apart near 0
+(where exp ties them) and of two one float spacing apart at 0.9 beside logits of −13 (which
+dividing by the largest |logit| or subtracting the mean ties), and the inputs left as they were (a replay batch is not the target's to
 change)."""
 
 import numpy as np
@@ -34,7 +35,10 @@ def check_batches(seed=SEED, cases=CASES):
     Row 4 (non-terminal, where the batch has it) holds logits offset by 800, its last action
     100 above the rest: exp of them overflows (beyond ~709), their argmax does not.
     Row 6 (non-terminal, where the batch has it) holds zeros but action 1, 1e-17 above them:
-    the logits tell the two apart, exp of them (1.0 both, even shifted by the max) ties them."""
+    the logits tell the two apart, exp of them (1.0 both, even shifted by the max) ties them.
+    Row 7 (non-terminal, where the batch has it and 3 actions or more) leads with actions 0 and
+    1 one float spacing apart at 0.9, 1 the higher, the rest at −13: the logits tell them
+    apart; divided by the row's largest |logit|, or less the row's mean, they round together."""
     rng = np.random.default_rng(seed)
     batches = []
     for batch, n_act in cases:
@@ -57,6 +61,9 @@ def check_batches(seed=SEED, cases=CASES):
         if batch > 6:
             terminated[6], logits_next[6] = 0.0, 0.0
             logits_next[6, 1] = 1e-17
+        if batch > 7 and n_act > 2:
+            terminated[7], logits_next[7] = 0.0, -13.0
+            logits_next[7, :2] = 0.9, np.nextafter(0.9, np.inf)
         batches.append((r, terminated, 0.97, q_next, logits_next))
     return batches
 
@@ -76,7 +83,12 @@ def label(y, expected, args):
              "compare the logits themselves (the argmax of a softmax is theirs)":
                  (terminated == 0) & (np.abs(logits_next).max(axis=1) > 709),
              "the rows whose two leading logits are 1e-17 apart near 0: exp of them ties; "
-             "compare the logits themselves": (terminated == 0) & (gap > 0) & (gap < 1e-15),
+             "compare the logits themselves":
+                 (terminated == 0) & (gap > 0) & (gap < 1e-15) & (top_two[:, 1] < 1e-12),
+             "the rows whose two leading logits are one float spacing apart at 0.9, beside "
+             "logits of −13: divided by the largest |logit|, or less the row's mean, they round "
+             "together; compare the logits themselves":
+                 (terminated == 0) & (gap > 0) & (gap < 1e-15) & (top_two[:, 1] > 0.5),
              "the rows whose two leading logits are 1e-9 apart: float64 tells them apart, "
              "float32 ties them": (terminated == 0) & (gap >= 1e-15) & (gap < 1e-6),
              "the rows of tied logits: argmax π⁻ is the first of the maxima, as np.argmax "
