@@ -91,6 +91,9 @@ RIGHT = {
 }
 
 WRONG = {
+    "DQN: the argmax of the logits divided by each row's largest |logit|":
+        (ddpg_distance, lambda q, q_tilde: dqn_distance(*(
+            x / np.maximum(np.abs(x).max(axis=1, keepdims=True), 1e-300) for x in (q, q_tilde)))),
     "DDPG: 1/N forgotten (mean over the batch of the squared norm)":
         (lambda a, b: float(np.sqrt(np.mean(np.sum((a - b) ** 2, axis=1)))), dqn_distance),
     "DDPG: mean of per-dimension RMS (the root before the mean over dims)":

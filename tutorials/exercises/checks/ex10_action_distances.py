@@ -1,7 +1,9 @@
 """The check of ex10: both distances computed element by element, on copies of the inputs
 taken before the call (a distance must not change its inputs); perturbations of 1e-6 and 1e-9
 (where an expanded square cancels), logits 1e-9 apart (which float32 ties), logits in the
-thousands (where exp overflows) and logits 1e-17 apart near 0 (where exp ties them)."""
+thousands (where exp overflows), logits 1e-17 apart near 0 (where exp ties them) and logits
+one float spacing apart at 0.9 beside logits of −13 (which dividing by the largest |logit| or
+subtracting the mean ties)."""
 
 import math
 
@@ -16,8 +18,9 @@ CASES = (((7, 3), (1, 4), (32, 2),              # DDPG: (B, N[, perturbation]), 
           (32, 2, 1e-6), (16, 3, 1e-9)),         # spans both axes; a tiny perturbation last
          ((10, 4, 0), (25, 3, 0), (6, 18, 0),   # DQN: (B, n_actions, levels[, scale]); levels
           (16, 3, 2), (12, 4, -1), (20, 3, 0, 1000.0),   # 0: real logits; −1: near ties;
-          (14, 3, -2)))                         # −2: near ties at 0, 1e-17 apart; else
-#                                                 integers 0..levels−1 (ties); × scale
+          (14, 3, -2), (12, 4, -3)))            # −2: near ties at 0, 1e-17 apart; −3: one
+#                                                 spacing apart at 0.9; else integers
+#                                                 0..levels−1 (ties); × scale
 
 
 def reference_ddpg(a, a_tilde):
@@ -52,7 +55,9 @@ def called(distance, label, first, second, names):
 def logits(rng, batch, k, levels):
     """Q values (B, k) and a perturbed copy; with ``levels`` > 0 both are small integers,
     so rows hold equal maxima (a zero-initialised or saturated head); with −1, near ties;
-    with −2, near ties at 0, 1e-17 apart."""
+    with −2, near ties at 0, 1e-17 apart; with −3, one float spacing apart."""
+    if levels == -3:
+        return one_spacing_apart(rng, batch, k)
     if levels == -2:
         return nearly_tied(rng, batch, k, gap=1e-17, at_zero=True)
     if levels < 0:
@@ -78,6 +83,19 @@ def nearly_tied(rng, batch, k, gap=1e-9, at_zero=False):
     q_tilde, flipped = q.copy(), rng.random(batch) < 0.5
     flipped[0] = True
     q_tilde[flipped, 1] = q[flipped, 0] - gap
+    return q, q_tilde
+
+
+def one_spacing_apart(rng, batch, k):
+    """Q values whose actions 0 and 1 are 0.9 and the next float above it, the rest −13, and
+    a copy where in some rows (row 0 among them) the two are swapped: the logits tell them
+    apart; divided by the row's largest |logit| (13), or less the row's mean, they round
+    together."""
+    q = np.full((batch, k), -13.0)
+    q[:, 0], q[:, 1] = 0.9, np.nextafter(0.9, np.inf)
+    q_tilde, flipped = q.copy(), rng.random(batch) < 0.5
+    flipped[0] = True
+    q_tilde[flipped, :2] = q[flipped, 1::-1][:, :2]
     return q, q_tilde
 
 
@@ -107,7 +125,10 @@ def compare(ddpg_distance, dqn_distance, seed=SEED, cases=CASES):
         ties = {0: "", -1: ", actions 0 and 1 1e-9 apart, their order flipped in some rows: "
                            "float64 tells them apart, float32 ties them",
                 -2: ", actions 0 and 1 near 0, their order flipped in some rows: logits 1e-17 "
-                    "apart near 0: exp of them ties; compare the logits themselves"}.get(
+                    "apart near 0: exp of them ties; compare the logits themselves",
+                -3: ", actions 0 and 1 one float spacing apart at 0.9, the rest −13, their "
+                    "order flipped in some rows: divided by the largest |logit|, or less the "
+                    "mean, they round together; compare the logits themselves"}.get(
             levels, ", ties: the first of equal maxima is the greedy action")
         if scale:
             ties += f", logits × {scale[0]:g}: exp of them overflows (beyond ~709); compare " \
