@@ -197,6 +197,7 @@ SAYS = {
     ("ex08_adaptive_sigma", "a tolerance on the tie (d ≤ δ (1 + 1e-6))"): "(d just above δ",
     ("ex08_adaptive_sigma", "σ floored at 1e-3"): "eq. 2 has no floor and no cap",
     ("ex08_adaptive_sigma", "σ capped at 5"): "eq. 2 has no floor and no cap",
+    ("ex08_adaptive_sigma", "σ clipped to [1e-12, 1e5]"): "eq. 2 has no floor and no cap",
     ("ex08_adaptive_sigma", "α's default changed to 1.1"): "(α not given: its default, 1.01)",
     ("ex09_flatten_head", "unflatten writes vec into like and returns it"): "changes like in place",
     ("ex09_flatten_head", "unflatten clears vec after copying it"): "changes vec in place",

@@ -32,9 +32,10 @@ def compare(adapt_sigma, seed=SEED, cases=CASES):
 
 
 def edges(adapt_sigma, rng):
-    """σ of 1e-8–1e-4 and of 10–1000, each way (the rule has no floor and no cap); α not given
-    (the default, 1.01)."""
-    for sigma in (10 ** rng.uniform(-8, -4), 10 ** rng.uniform(1, 3)):
+    """σ of 1e-300–1e-4 and of 10–1e300, each way (the rule has no floor and no cap); α not
+    given (the default, 1.01)."""
+    for sigma in (10 ** rng.uniform(-8, -4), 10 ** rng.uniform(1, 3),
+                  10 ** rng.uniform(-300, -10), 10 ** rng.uniform(10, 300)):
         for d, expected in ((0.05, sigma * 1.1), (0.3, sigma / 1.1)):
             assert_close(adapt_sigma(sigma, d, 0.1, 1.1), expected,
                          f"sigma (σ = {sigma:.3g}, d = {d}, δ = 0.1: eq. 2 has no floor and no cap)")
