@@ -285,6 +285,8 @@ SAYS = {
         "sigma (one step, δ 1e-13 × d below its d: compare d ≤ δ with no tolerance",
     ("ex11_calibrate_sigma0", "d from the actions cast to float32"):
         "sigma (one step, δ 1e-13 × d below its d: compare d ≤ δ with no tolerance, d in float64",
+    ("ex12_keep_theta_star", "θ̃ copied with astype(float) (a float32 array made float64)"):
+        "θ*['b1'] after episode 0 has dtype float64: copy θ̃'s arrays as they are (float32 here)",
     ("ex12_keep_theta_star", "strictly greater by more than a tolerance of 1e-13"):
         "after episode 8 (episode 8's θ̃, copied) (its return beats the best by 1.8e-15: strictly "
         "greater replaces, with no tolerance)",

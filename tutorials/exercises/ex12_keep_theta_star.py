@@ -7,8 +7,9 @@ highest **undiscounted** return so far, and the switch restores them
 
 ``keep_theta_star(best_return, best_params, rewards, theta_tilde)`` — after
 an episode with rewards (T,) played with the dict ``theta_tilde``: its
-return is G = Σ_t r_t (no γ). If G > best_return, return (G, a **copy** of
-theta_tilde: the learner changes its arrays in place afterwards); otherwise
+return is G = Σ_t r_t (no γ; every G is finite). If G > best_return, return
+(G, a **copy** of theta_tilde, each array as it is, dtype too: the learner
+changes its arrays in place afterwards); otherwise
 return (best_return, best_params) unchanged. Tie rule: an episode that only
 *equals* the best keeps the earlier θ* (strictly greater replaces).
 The first call has best_return = −inf and best_params = None.

@@ -1,5 +1,5 @@
-"""The check of ex12: θ* by undiscounted return (ties keep the earlier), copied; the sign
-of the fitness."""
+"""The check of ex12: θ* by undiscounted return (ties keep the earlier), copied (a float32
+array stays float32); the sign of the fitness."""
 
 import math
 
@@ -33,11 +33,12 @@ def compare(keep_theta_star, cmaes_fitness, seed=SEED, cases=CASES):
     best_return, best_params, kept = -math.inf, None, []
     run = episodes(rng)
     returns = [sum(float(r) for r in rewards) for rewards, _ in run]   # G = Σ_t r_t
-    # a network's order, not sorted (sorted: W0, W1, b0, b1)
+    # a network's order, not sorted (sorted: W0, W1, b0, b1); b1 in float32 (a copy keeps it)
     theta_tilde = {"W0": rng.standard_normal((3, 2)), "b0": rng.standard_normal(2),
-                   "W1": rng.standard_normal((2, 2)), "b1": rng.standard_normal(2)}
+                   "W1": rng.standard_normal((2, 2)), "b1": rng.standard_normal(2).astype(np.float32)}
     for i, (rewards, holder) in enumerate(run):
-        theta_tilde = {k: v + 0.1 * rng.standard_normal(v.shape) for k, v in theta_tilde.items()}
+        theta_tilde = {k: (v + 0.1 * rng.standard_normal(v.shape)).astype(v.dtype)
+                       for k, v in theta_tilde.items()}
         kept.append({k: v.copy() for k, v in theta_tilde.items()})
         best_return, best_params = keep_theta_star(best_return, best_params, rewards, theta_tilde)
         for v in theta_tilde.values():
@@ -48,6 +49,10 @@ def compare(keep_theta_star, cmaes_fitness, seed=SEED, cases=CASES):
         win = f" (its return beats the best by {returns[i] - returns[i - 1]:.2g}: strictly " \
             "greater replaces, with no tolerance)" if i >= 7 else ""
         for k in kept[holder]:
+            dtype = np.asarray(best_params[k]).dtype
+            assert dtype == kept[holder][k].dtype, (f"θ*[{k!r}] after episode {i} has dtype "
+                                                    f"{dtype}: copy θ̃'s arrays as they are "
+                                                    f"({kept[holder][k].dtype} here)")
             assert_close(best_params[k], kept[holder][k],
                          f"θ*[{k!r}] after episode {i} (episode {holder}'s θ̃, copied){win}")
     for K in cases:
