@@ -283,13 +283,17 @@ SAYS = {
         "np.percentile's method 'nearest' (step 5",
     ("ex11_calibrate_sigma0", "d ≤ δ + 1e-12 (a tolerance)"):
         "sigma (one step, δ 1e-13 × d below its d: compare d ≤ δ with no tolerance",
+    ("ex11_calibrate_sigma0", "window's default changed to 20"):
+        "max_steps, window, min_moves not given: the defaults 0.01, 1.01, 3000, 10, 4)",
     ("ex11_calibrate_sigma0", "d from the actions cast to float32"):
-        "sigma (one step, δ 1e-13 × d below its d: compare d ≤ δ with no tolerance, d in float64",
+        "its d: compare d ≤ δ with no tolerance, d in float64",
     ("ex12_keep_theta_star", "θ̃ copied with astype(float) (a float32 array made float64)"):
         "θ*['b1'] after episode 0 has dtype float64: copy θ̃'s arrays as they are (float32 here)",
     ("ex12_keep_theta_star", "strictly greater by more than a tolerance of 1e-13"):
         "after episode 8 (episode 8's θ̃, copied) (its return beats the best by 1.8e-15: strictly "
         "greater replaces, with no tolerance)",
+    ("ex17_paired_bootstrap_ci", "n_boot's default changed to 1000"):
+        "the interval (8 seeds, n_boot not given: its default, 2000)",
     ("ex18_the_switch", "μ₀ from the episode's own arrays in memory order (ravel(order='K'))"):
         "row by row; θ*'s W0 is held column by column: read it row by row, not in memory order",
     ("ex18_the_switch", "a later return replaces the best only if higher by more than 1e-14"):

@@ -45,6 +45,17 @@ def _variant(**how):
     return calibrate
 
 
+def _defaults(**changed):
+    """The loop with the stub's defaults changed: {name: its new default}."""
+    defaults = dict(sigma=0.01, alpha=1.01, max_steps=3000, window=10, min_moves=4)
+
+    def calibrate(head, head_params, features, delta, rng, **given):
+        how = {**defaults, **changed, **given}
+        return _loop(head, head_params, features, delta, rng, how["sigma"], how["alpha"],
+                     how["max_steps"], how["window"], how["min_moves"])
+    return calibrate
+
+
 def _one_perturbation(head, head_params, features, delta, rng, sigma=0.01, alpha=1.01,
                       max_steps=3000, window=10, min_moves=4):
     """ξ drawn once and reused: only σ changes from step to step."""
@@ -158,6 +169,11 @@ WRONG = {
     "more than min_moves increases and decreases (> instead of ≥)": (_variant(more_than=True),),
     "d from the actions cast to float32": (_variant(dtype=np.float32),),
     "d ≤ δ + 1e-12 (a tolerance)": (_variant(tolerance=1e-12),),
+    "window's default changed to 20": (_defaults(window=20),),
+    "window's default changed to 11": (_defaults(window=11),),
+    "min_moves's default changed to 3": (_defaults(min_moves=3),),
+    "α's default changed to 1.02": (_defaults(alpha=1.02),),
+    "max_steps's default changed to 1000": (_defaults(max_steps=1000),),
     "the stop test reads the last window + 1 moves": (_variant(window_read=1),),
     "the stop test reads the last window − 1 moves": (_variant(window_read=-1),),
 }

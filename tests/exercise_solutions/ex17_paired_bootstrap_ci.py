@@ -138,6 +138,8 @@ KIND_OF = {"paired by position in the dicts, not by seed": "the pairing",
            "the ranks round(q/100 · (n_boot − 1)), not interpolated": "the percentile"}
 
 WRONG = {
+    "n_boot's default changed to 1000": (lambda a, b, rng, n_boot=1000:
+                                         paired_bootstrap_ci(a, b, rng, n_boot),),
     "paired by position in the dicts, not by seed": (_paired_by_position,),
     "unpaired: A and B resampled independently": (_unpaired,),
     "5th and 95th percentiles (a 90 % interval)": (_quantiles(5, 95),),

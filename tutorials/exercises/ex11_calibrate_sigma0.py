@@ -18,7 +18,8 @@ and the loop stops as soon as the last ``window`` = 10 moves hold at least
 ``min_moves`` = 4 increases and at least 4 decreases (σ oscillates around its
 target), or after ``max_steps`` steps (the cap). Return ``(sigma, steps)``:
 the σ after the last update and the number of steps taken (a cap of 0 takes
-no step: σ as it started, and 0).
+no step: σ as it started, and 0). The stub's defaults are the task's (the check calls
+without them too).
 
 ``head(params, features)`` maps a (B, d) batch to (B, N) actions; call it
 only on the head's own and the perturbed parameters, once each per step

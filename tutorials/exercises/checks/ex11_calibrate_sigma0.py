@@ -102,6 +102,14 @@ def compare(calibrate_sigma, seed=SEED, cases=CASES):
         assert mine[1] == expected[1], f"steps {what}: {mine[1]}, expected {expected[1]}"
         assert_close(mine[0], expected[0], f"sigma {what}")
         assert calls[0] <= 2 * expected[1] + 1, f"head called {calls[0]} times {what}"
+    for delta in (0.075, 0.425, 5.0):      # the defaults: two runs that settle, one to the cap
+        run_seed = int(rng.integers(1 << 30))
+        mine = calibrate_sigma(tiny_head, params, features, delta, np.random.default_rng(run_seed))
+        expected = reference(tiny_head, params, features, delta, np.random.default_rng(run_seed),
+                             0.01, 1.01, 3000, 10, 4)
+        assert tuple(mine) == expected, (
+            f"(sigma, steps) {tuple(mine)}, expected {expected} (δ = {delta}; sigma, alpha, "
+            "max_steps, window, min_moves not given: the defaults 0.01, 1.01, 3000, 10, 4)")
     run_seed = int(rng.integers(1 << 30))       # one step's draws: δ on each side of its d
     for side, factor in (("above", 1 + 1e-13), ("below", 1 - 1e-13)):
         one_step_near_delta(calibrate_sigma, params, features, run_seed, side, factor)

@@ -176,3 +176,8 @@ def compare(paired_bootstrap_ci, seed=SEED, cases=CASES):
                     f"({found[2]})\n answer    ({low!r}, {high!r})\n reference {expected!r}")
         assert_close(low, expected[0], f"lower bound {what}")
         assert_close(high, expected[1], f"upper bound {what}")
+    a, b = results(rng, 8)
+    run_seed = int(rng.integers(1 << 30))
+    mine = paired_bootstrap_ci(a, b, np.random.default_rng(run_seed))
+    assert_close(np.asarray(mine, dtype=float), reference(a, b, np.random.default_rng(run_seed), 2000),
+                 "the interval (8 seeds, n_boot not given: its default, 2000)")
