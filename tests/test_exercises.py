@@ -370,13 +370,16 @@ NEEDS_ROWS = {"argmax π⁻ of the logits cast to float32 (near-ties go to the f
               "argmax π⁻ of the softmax exp(l)/Σ exp(l), not shifted by the row's max "
               "(nan beyond ~709)": 5,
               "argmax π⁻ of the softmax shifted by the row's max (logits 1e-17 apart near 0 tie)":
-                  7}
+                  7,
+              "argmax π⁻ of the logits less their row's mean": 8,
+              "argmax π⁻ of the logits divided by the row's largest |logit|": 8}
 
 
 @pytest.mark.filterwarnings("ignore::RuntimeWarning")   # the unshifted softmax overflows on purpose
 def test_every_batch_of_the_td_target_check_catches_every_catalogued_mistake():
     """Every batch, except that a mistake only its near tie (row 3), its logits near 800–900
-    (row 4) or its logits 1e-17 apart near 0 (row 6) show needs 4, 5 or 7 rows."""
+    (row 4), its logits 1e-17 apart near 0 (row 6) or one float spacing apart at 0.9 (row 7)
+    show needs 4, 5, 7 or 8 rows."""
     module, answers = load("checks.ex03_td_target"), solution("ex03_td_target")
     checking = load("checking")
     for i, (batch, _) in enumerate(module.CASES):
