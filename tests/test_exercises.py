@@ -135,10 +135,15 @@ SAYS = {
         "dW (0.2 × the reference: a mean over the batch",
     ("ex02_layer_norm_backward", "1/sqrt(var) for 1/sqrt(var + ε) in dz"): "var ≈ 9e-06 against ε",
     ("ex02_layer_norm_backward", "dh scaled by the gain in place"): "changes dh in place",
+    ("ex03_td_target", "γ hard-coded at 0.97"): "y (with γ = 0.97, not the gamma given, 0.9",
+    ("ex03_td_target", "argmax π⁻ of the logits / 1.5 (a temperature)"):
+        "one float spacing apart (at 0.2–3), beside logits of −13",
+    ("ex03_td_target", "argmax π⁻ of the logits divided by each row's L2 norm"):
+        "one float spacing apart (at 0.2–3), beside logits of −13",
     ("ex03_td_target", "argmax π⁻ of the logits less their row's mean"):
-        "one float spacing apart at 0.9, beside logits of −13",
+        "one float spacing apart (at 0.2–3), beside logits of −13",
     ("ex03_td_target", "argmax π⁻ of the logits divided by the row's largest |logit|"):
-        "one float spacing apart at 0.9, beside logits of −13",
+        "one float spacing apart (at 0.2–3), beside logits of −13",
     ("ex03_td_target", "max Q⁻ instead of Q⁻ at argmax π⁻"):
         "y (only at the samples whose argmax π⁻ is not argmax Q⁻",
     ("ex03_td_target", "bootstraps from terminal states"): "y (only at the terminal samples",
@@ -371,6 +376,8 @@ NEEDS_ROWS = {"argmax π⁻ of the logits cast to float32 (near-ties go to the f
               "(nan beyond ~709)": 5,
               "argmax π⁻ of the softmax shifted by the row's max (logits 1e-17 apart near 0 tie)":
                   7,
+              "argmax π⁻ of the logits / 1.5 (a temperature)": 30,
+              "argmax π⁻ of the logits divided by each row's L2 norm": 30,
               "argmax π⁻ of the logits less their row's mean": 8,
               "argmax π⁻ of the logits divided by the row's largest |logit|": 8}
 
@@ -386,7 +393,8 @@ def test_every_batch_of_the_td_target_check_catches_every_catalogued_mistake():
         args = module.check_batches()[i]
         module.compare_batch(answers.td_target, args)
         for what, (wrong,) in answers.WRONG.items():
-            if batch < NEEDS_ROWS.get(what, 0):
+            if batch < NEEDS_ROWS.get(what, 0) or (what == "γ hard-coded at 0.97"
+                                                   and module.GAMMAS[i % 3] == 0.97):
                 continue
             args = module.check_batches()[i]                 # fresh: some change their inputs
             assert not checking.outcome(lambda: module.compare_batch(wrong, args))[0], (what, i)

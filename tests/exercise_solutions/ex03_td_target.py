@@ -79,6 +79,12 @@ RIGHT = {
 }
 
 WRONG = {
+    "γ hard-coded at 0.97": (lambda r, t, g, q, logits: td_target(r, t, 0.97, q, logits),),
+    "argmax π⁻ of the logits / 1.5 (a temperature)":
+        (lambda r, t, g, q, logits: td_target(r, t, g, q, logits / 1.5),),
+    "argmax π⁻ of the logits divided by each row's L2 norm":
+        (lambda r, t, g, q, logits: td_target(
+            r, t, g, q, logits / np.maximum(np.linalg.norm(logits, axis=1, keepdims=True), 1e-300)),),
     "argmax π⁻ of the logits less their row's mean":
         (lambda r, t, g, q, logits: td_target(r, t, g, q, logits - logits.mean(axis=1, keepdims=True)),),
     "argmax π⁻ of the logits divided by the row's largest |logit|":

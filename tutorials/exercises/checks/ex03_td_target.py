@@ -12,7 +12,8 @@ from checking import assert_close, call_keeping_inputs
 NAME = "TD target"
 FUNCTIONS = ("td_target",)
 SEED = 2
-CASES = ((6, 3), (2, 2), (20, 7))               # (batch, n_actions)
+CASES = ((6, 3), (2, 2), (20, 7), (30, 4))      # (batch, n_actions)
+GAMMAS = (0.97, 0.9, 0.99)                     # γ of batch i: GAMMAS[i % 3]
 
 
 def reference(r, terminated, gamma, q_next, logits_next):
@@ -38,10 +39,13 @@ def check_batches(seed=SEED, cases=CASES):
     the logits tell the two apart, exp of them (1.0 both, even shifted by the max) ties them.
     Row 7 (non-terminal, where the batch has it and 3 actions or more) leads with actions 0 and
     1 one float spacing apart at 0.9, 1 the higher, the rest at −13: the logits tell them
-    apart; divided by the row's largest |logit|, or less the row's mean, they round together."""
+    apart; divided by the row's largest |logit|, or less the row's mean, they round together.
+    In a batch of 30 rows or more, rows 8 on do the same at leaders from 0.2 to 3 (any
+    rescaling of the logits, by a temperature or a norm, rounds some such pair together).
+    γ is not the same in every batch."""
     rng = np.random.default_rng(seed)
     batches = []
-    for batch, n_act in cases:
+    for i, (batch, n_act) in enumerate(cases):
         r, q_next = rng.standard_normal(batch), rng.standard_normal((batch, n_act))
         logits_next = rng.standard_normal((batch, n_act))
         terminated = (rng.random(batch) < 0.4).astype(float)
@@ -64,18 +68,27 @@ def check_batches(seed=SEED, cases=CASES):
         if batch > 7 and n_act > 2:
             terminated[7], logits_next[7] = 0.0, -13.0
             logits_next[7, :2] = 0.9, np.nextafter(0.9, np.inf)
-        batches.append((r, terminated, 0.97, q_next, logits_next))
+        if batch >= 30 and n_act > 2:
+            leaders = 0.2 * 15 ** np.linspace(0, 1, batch - 8)        # 0.2 … 3
+            terminated[8:], logits_next[8:] = 0.0, -13.0
+            logits_next[8:, 0], logits_next[8:, 1] = leaders, np.nextafter(leaders, np.inf)
+        batches.append((r, terminated, GAMMAS[i % 3], q_next, logits_next))
     return batches
 
 
 def label(y, expected, args):
-    """"y", and the samples where it differs when they are just those of one kind: the
+    """"y", and the samples where it differs when they are those of one kind, or some of them: the
     rows of large, tied or nearly tied logits, the terminal ones, or the others whose π⁻ action is
     not the argmax of Q⁻."""
-    _, terminated, _, q_next, logits_next = args
+    r, terminated, gamma, q_next, logits_next = args
     if np.shape(y) != expected.shape:
         return "y"
     off = ~np.isclose(y, expected, rtol=1e-9, atol=1e-12)
+    bootstrapped = (expected - r) / gamma                       # Q⁻ at argmax π⁻, where T = 0
+    other = (np.asarray(y, dtype=float) - r)[terminated == 0] / bootstrapped[terminated == 0]
+    if off.any() and other.size and np.allclose(other, other[0], rtol=1e-9) and \
+            not np.isclose(other[0], gamma):
+        return f"y (with γ = {other[0]:.4g}, not the gamma given, {gamma}: use the argument)"
     tied = (logits_next == logits_next.max(axis=1, keepdims=True)).sum(axis=1) > 1
     top_two = np.sort(logits_next, axis=1)[:, -2:]
     gap = top_two[:, 1] - top_two[:, 0]
@@ -85,10 +98,10 @@ def label(y, expected, args):
              "the rows whose two leading logits are 1e-17 apart near 0: exp of them ties; "
              "compare the logits themselves":
                  (terminated == 0) & (gap > 0) & (gap < 1e-15) & (top_two[:, 1] < 1e-12),
-             "the rows whose two leading logits are one float spacing apart at 0.9, beside "
-             "logits of −13: divided by the largest |logit|, or less the row's mean, they round "
-             "together; compare the logits themselves":
-                 (terminated == 0) & (gap > 0) & (gap < 1e-15) & (top_two[:, 1] > 0.5),
+             "the rows whose two leading logits are one float spacing apart (at 0.2–3), beside "
+             "logits of −13: divided by a temperature, a norm or the largest |logit|, or less "
+             "the row's mean, they round together; compare the logits themselves":
+                 (terminated == 0) & (gap > 0) & (gap < 1e-15) & (top_two[:, 1] > 0.1),
              "the rows whose two leading logits are 1e-9 apart: float64 tells them apart, "
              "float32 ties them": (terminated == 0) & (gap >= 1e-15) & (gap < 1e-6),
              "the rows of tied logits: argmax π⁻ is the first of the maxima, as np.argmax "
@@ -96,8 +109,10 @@ def label(y, expected, args):
              "the terminal samples, where T = 1 and y = r": terminated == 1,
              "the samples whose argmax π⁻ is not argmax Q⁻: Q⁻ is read at argmax π⁻":
                  (terminated == 0) & (logits_next.argmax(axis=1) != q_next.argmax(axis=1))}
-    return next((f"y (only at {kind})" for kind, rows in kinds.items()
-                 if off.any() and np.array_equal(off, rows)), "y")
+    exactly = next((f"y (only at {kind})" for kind, rows in kinds.items()
+                    if off.any() and np.array_equal(off, rows)), None)
+    return exactly or next((f"y (at some of {kind})" for kind, rows in kinds.items()
+                            if off.any() and np.all(rows[off])), "y")
 
 
 def compare_batch(td_target, args):
