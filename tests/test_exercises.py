@@ -224,7 +224,9 @@ SAYS = {
     ("ex09_flatten_head", "unflatten copies by adding 0.0 (a 0-d piece comes back a NumPy scalar)"):
         "unflatten: 'out_gain' is a float64, not an array (a 0-d piece",
     ("ex10_action_distances", "DQN: the argmax of the logits divided by each row's largest |logit|"):
-        "actions 0 and 1 one float spacing apart at 0.9, the rest −13",
+        "actions 0 and 1 one float spacing apart (at 0.2–3), the rest −13",
+    ("ex10_action_distances", "DQN: the argmax of the logits / 1.5 (a temperature)"):
+        "actions 0 and 1 one float spacing apart (at 0.2–3), the rest −13",
     ("ex10_action_distances", "DDPG: the mean square expanded as mean(a²) + mean(ã²) − "
                               "2 mean(a ã) (cancellation)"):
         "DDPG distance (B = 32, N = 2, ã − a ~ 1e-06: square the differences",

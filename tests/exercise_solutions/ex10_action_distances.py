@@ -91,6 +91,8 @@ RIGHT = {
 }
 
 WRONG = {
+    "DQN: the argmax of the logits / 1.5 (a temperature)":
+        (ddpg_distance, lambda q, q_tilde: dqn_distance(q / 1.5, q_tilde / 1.5)),
     "DQN: the argmax of the logits divided by each row's largest |logit|":
         (ddpg_distance, lambda q, q_tilde: dqn_distance(*(
             x / np.maximum(np.abs(x).max(axis=1, keepdims=True), 1e-300) for x in (q, q_tilde)))),

@@ -2,8 +2,8 @@
 taken before the call (a distance must not change its inputs); perturbations of 1e-6 and 1e-9
 (where an expanded square cancels), logits 1e-9 apart (which float32 ties), logits in the
 thousands (where exp overflows), logits 1e-17 apart near 0 (where exp ties them) and logits
-one float spacing apart at 0.9 beside logits of −13 (which dividing by the largest |logit| or
-subtracting the mean ties)."""
+one float spacing apart at leaders from 0.2 to 3 beside logits of −13 (which any rescaling, or
+subtracting the mean, ties in some rows)."""
 
 import math
 
@@ -18,7 +18,7 @@ CASES = (((7, 3), (1, 4), (32, 2),              # DDPG: (B, N[, perturbation]), 
           (32, 2, 1e-6), (16, 3, 1e-9)),         # spans both axes; a tiny perturbation last
          ((10, 4, 0), (25, 3, 0), (6, 18, 0),   # DQN: (B, n_actions, levels[, scale]); levels
           (16, 3, 2), (12, 4, -1), (20, 3, 0, 1000.0),   # 0: real logits; −1: near ties;
-          (14, 3, -2), (12, 4, -3)))            # −2: near ties at 0, 1e-17 apart; −3: one
+          (14, 3, -2), (30, 4, -3)))            # −2: near ties at 0, 1e-17 apart; −3: one
 #                                                 spacing apart at 0.9; else integers
 #                                                 0..levels−1 (ties); × scale
 
@@ -87,12 +87,13 @@ def nearly_tied(rng, batch, k, gap=1e-9, at_zero=False):
 
 
 def one_spacing_apart(rng, batch, k):
-    """Q values whose actions 0 and 1 are 0.9 and the next float above it, the rest −13, and
-    a copy where in some rows (row 0 among them) the two are swapped: the logits tell them
-    apart; divided by the row's largest |logit| (13), or less the row's mean, they round
-    together."""
+    """Q values whose actions 0 and 1 are a leader and the next float above it (0.9 in row 0,
+    from 0.2 to 3 in the others), the rest −13, and a copy where in some rows (row 0 among
+    them) the two are swapped: the logits tell them apart; divided by the row's largest
+    |logit|, by a temperature or a norm, or less the row's mean, some pairs round together."""
+    leaders = np.r_[0.9, 0.2 * 15 ** np.linspace(0, 1, batch - 1)]
     q = np.full((batch, k), -13.0)
-    q[:, 0], q[:, 1] = 0.9, np.nextafter(0.9, np.inf)
+    q[:, 0], q[:, 1] = leaders, np.nextafter(leaders, np.inf)
     q_tilde, flipped = q.copy(), rng.random(batch) < 0.5
     flipped[0] = True
     q_tilde[flipped, :2] = q[flipped, 1::-1][:, :2]
@@ -126,9 +127,10 @@ def compare(ddpg_distance, dqn_distance, seed=SEED, cases=CASES):
                            "float64 tells them apart, float32 ties them",
                 -2: ", actions 0 and 1 near 0, their order flipped in some rows: logits 1e-17 "
                     "apart near 0: exp of them ties; compare the logits themselves",
-                -3: ", actions 0 and 1 one float spacing apart at 0.9, the rest −13, their "
-                    "order flipped in some rows: divided by the largest |logit|, or less the "
-                    "mean, they round together; compare the logits themselves"}.get(
+                -3: ", actions 0 and 1 one float spacing apart (at 0.2–3), the rest −13, "
+                    "their order flipped in some rows: divided by a temperature, a norm or the "
+                    "largest |logit|, or less the mean, some pairs round together; compare the "
+                    "logits themselves"}.get(
             levels, ", ties: the first of equal maxima is the greedy action")
         if scale:
             ties += f", logits × {scale[0]:g}: exp of them overflows (beyond ~709); compare " \
