@@ -200,6 +200,10 @@ SAYS = {
         "another approximation here)",
     ("ex08_adaptive_sigma", "< instead of ≤ (d = δ shrinks σ)"): "(d = δ = 0.4943, the tie",
     ("ex08_adaptive_sigma", "a tolerance on the tie (d ≤ δ (1 + 1e-6))"): "(d just above δ",
+    ("ex08_adaptive_sigma", "d = 0 counted as no measurement (σ shrinks)"): "(d = 0 ≤ δ: σ grows)",
+    ("ex04_soft_update", "no update for τ ≤ 1e-4"): "did not change",
+    ("ex15_frozen_encoder_policy", "the new head's dict in sorted key order (each array cut right)"):
+        "the new head's keys are ['W0', 'b0']: keep policy['head']'s order ['b0', 'W0']",
     ("ex08_adaptive_sigma", "σ floored at 1e-3"): "eq. 2 has no floor and no cap",
     ("ex08_adaptive_sigma", "σ capped at 5"): "eq. 2 has no floor and no cap",
     ("ex08_adaptive_sigma", "σ clipped to [1e-12, 1e5]"): "eq. 2 has no floor and no cap",

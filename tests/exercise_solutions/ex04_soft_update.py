@@ -9,6 +9,12 @@ def soft_update(target, online, tau):
         t += tau * online[key]
 
 
+def _small_tau_skipped(target, online, tau):
+    if tau <= 1e-4:                                   # "too small to matter"
+        return
+    soft_update(target, online, tau)
+
+
 def _tau_swapped(target, online, tau):
     for key, t in target.items():
         t *= tau
@@ -103,6 +109,7 @@ RIGHT = {
 }
 
 WRONG = {
+    "no update for τ ≤ 1e-4": (_small_tau_skipped,),
     "τ and 1 − τ swapped": (_tau_swapped,),
     "new arrays put in the dict, not updated in place": (_new_arrays_in_the_dict,),
     "rebinds a local name (the target never changes)": (_rebinds_a_local_name,),

@@ -48,6 +48,9 @@ WRONG = {
                           sigma * alpha if d <= delta else max(sigma / alpha, 1e-3),),
     "σ capped at 5": (lambda sigma, d, delta, alpha=1.01:
                       min(sigma * alpha, 5.0) if d <= delta else sigma / alpha,),
+    "d = 0 counted as no measurement (σ shrinks)": (lambda sigma, d, delta, alpha=1.01:
+                                                    sigma * alpha if 0 < d <= delta
+                                                    else sigma / alpha,),
     "σ clipped to [1e-12, 1e5]": (lambda sigma, d, delta, alpha=1.01:
                                   float(np.clip(sigma * alpha if d <= delta else sigma / alpha,
                                                 1e-12, 1e5)),),

@@ -136,6 +136,9 @@ RIGHT = {
 }
 
 WRONG = {
+    "the new head's dict in sorted key order (each array cut right)":
+        (lambda policy, theta_a: (lambda new: {"encoder": new["encoder"], "head": dict(
+            sorted(new["head"].items()))})(with_head(policy, theta_a)), act),
     "the new policy shares θ_s's arrays (aliased)": (_shares_the_encoder, act),
     "θ_s cast to float64 (not bit-identical)": (_encoder_in_float64, act),
     "head arrays are views of the vector": (_head_views, act),

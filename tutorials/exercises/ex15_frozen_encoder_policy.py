@@ -7,8 +7,9 @@ after the switch (sec. 4.4). A policy here is a dict
 
 ``with_head(policy, theta_a)`` — return a NEW policy whose encoder holds
 **copies** of θ_s, bit-identical (same values, same dtype: float32 here),
-and whose head is the vector ``theta_a`` (N,) cut, in key order, each array
-row by row, into **copies** shaped like ``policy["head"]`` (in the
+and whose head, a dict with ``policy["head"]``'s keys in their order, is the
+vector ``theta_a`` (N,) cut, in that order, each array row by row, into
+**copies** shaped like ``policy["head"]``'s (in the
 vector's dtype, float64). The given policy
 must not change, and nothing done later to the new policy or to the vector
 (CMA-ES changes it in place) may reach the other.

@@ -11,7 +11,7 @@ from checking import assert_close, call_keeping_inputs
 NAME = "soft target update"
 FUNCTIONS = ("soft_update",)
 SEED = 3
-CASES = (0.001, 0.5, 1.0)                       # τ
+CASES = (0.001, 0.5, 1.0, 1e-5)                 # τ (1e-5: a small step is a step too)
 SHAPES = {"W0": (3, 4), "b0": (4,), "W1": (4, 2), "b1": (2,),   # a network's key order
           "out_gain": ()}                                          # a scalar parameter, 0-d
 

@@ -33,10 +33,11 @@ def compare(adapt_sigma, seed=SEED, cases=CASES):
 
 def edges(adapt_sigma, rng):
     """σ of 1e-300–1e-4 and of 10–1e300, each way (the rule has no floor and no cap); α not
-    given (the default, 1.01)."""
+    given (the default, 1.01); d = 0 (an unchanged action: σ grows)."""
     for sigma in (10 ** rng.uniform(-8, -4), 10 ** rng.uniform(1, 3),
                   10 ** rng.uniform(-300, -10), 10 ** rng.uniform(10, 300)):
         for d, expected in ((0.05, sigma * 1.1), (0.3, sigma / 1.1)):
             assert_close(adapt_sigma(sigma, d, 0.1, 1.1), expected,
                          f"sigma (σ = {sigma:.3g}, d = {d}, δ = 0.1: eq. 2 has no floor and no cap)")
     assert_close(adapt_sigma(0.2, 0.05, 0.1), 0.2 * 1.01, "sigma (α not given: its default, 1.01)")
+    assert_close(adapt_sigma(0.3, 0.0, 0.1, 1.05), 0.3 * 1.05, "sigma (d = 0 ≤ δ: σ grows)")

@@ -90,6 +90,9 @@ def compare(with_head, act, seed=SEED, cases=CASES):
             assert not np.shares_memory(mine, theta_s[k]), f"encoder[{k!r}] aliases θ_s: copy it"
         for k in head:
             assert np.array_equal(policy["head"][k], old_head[k]), "the given policy's head changed"
+        assert list(new["head"]) == list(order), (f"the new head's keys are {list(new['head'])}: "
+                                                  f"keep policy['head']'s order {list(order)} "
+                                                  "(a head is read back into a vector in it)")
         vec += 1.0                                        # CMA-ES moves its vector
         for k, v in expected_head.items():
             assert not np.shares_memory(new["head"][k], vec), f"head[{k!r}] is a view of theta_a"
