@@ -313,6 +313,10 @@ SAYS = {
     ("ex18_the_switch", "μ₀ the restored head's one array reshaped (a view of it)"):
         "mean0 shares memory with the restored head['W0'] (a head of one array: its reshape is a "
         "view of it)",
+    ("ex18_the_switch", "θ* restored as v + 0.0 (a −0.0 becomes +0.0)"):
+        "is not θ*'s bit for bit (a −0.0 became +0.0: copy, do not add 0)",
+    ("ex18_the_switch", "the running best started at a sentinel −1e308, not −inf"):
+        "(every return below −1e6, the highest -1.79769e+308: start the running best at −inf",
     ("ex18_the_switch", "the caller's episodes sorted by return in place, θ* the first"):
         "changes episodes in place",
     ("ex18_the_switch", "the running best started at a sentinel −1e6, not −inf"):

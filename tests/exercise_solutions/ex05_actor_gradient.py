@@ -26,6 +26,12 @@ def _obs_part_of_the_input_gradient(actor, critic, ap, cp, obs):
     return _loss_and_grads(actor, critic, ap, cp, obs, -1.0, False)
 
 
+def _batch_of_ten(actor, critic, ap, cp, obs):
+    """1/B with B taken as 10, the size of a batch in the examples."""
+    loss, grads = actor_gradient(actor, critic, ap, cp, obs)
+    return loss, {k: g * len(obs) / 10 for k, g in grads.items()}
+
+
 def _sum_not_mean(actor, critic, ap, cp, obs):
     loss, grads = actor_gradient(actor, critic, ap, cp, obs)
     return loss, {k: g * len(obs) for k, g in grads.items()}
@@ -112,6 +118,7 @@ WRONG = {
     "gradient ascent sign (+mean Q)": (_ascends,),
     "the observation part of ∂Q/∂(o, a)": (_obs_part_of_the_input_gradient,),
     "sum over the batch instead of the mean (1/B forgotten)": (_sum_not_mean,),
+    "the mean's 1/B with B hard-coded as 10": (_batch_of_ten,),
     "the loss's sign flipped": (_loss_sign_only,),
     "no backprop: central finite differences of the loss": (_finite_differences,),
     "no backprop: one-sided finite differences of the loss":

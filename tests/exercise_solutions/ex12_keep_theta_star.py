@@ -64,6 +64,13 @@ def _with_a_tolerance(best_return, best_params, rewards, theta_tilde):
     return best_return, best_params
 
 
+def _plus_zero(best_return, best_params, rewards, theta_tilde):
+    G = float(np.sum(rewards))
+    if G > best_return:
+        return G, {k: v + v.dtype.type(0) for k, v in theta_tilde.items()}    # "a copy"
+    return best_return, best_params
+
+
 def _astype_float(best_return, best_params, rewards, theta_tilde):
     G = float(np.sum(rewards))
     if G > best_return:
@@ -116,6 +123,7 @@ WRONG = {
     "a return within np.isclose of the best kept as a tie": (_near_ties_kept, cmaes_fitness),
     "strictly greater by more than a tolerance of 1e-13": (_with_a_tolerance, cmaes_fitness),
     "θ̃ copied with astype(float) (a float32 array made float64)": (_astype_float, cmaes_fitness),
+    "θ̃ copied as v + 0 (a −0.0 becomes +0.0)": (_plus_zero, cmaes_fitness),
     "fitness a (1,) array, not a float":
         (keep_theta_star, lambda returns: -np.mean(np.atleast_1d(returns), keepdims=True)),
 }

@@ -136,6 +136,10 @@ RIGHT = {
 }
 
 WRONG = {
+    "θ_s copied as v + np.float32(0) (a −0.0 becomes +0.0)":
+        (lambda policy, theta_a: (lambda new: {**new, "encoder": {
+            k: v + np.float32(0) for k, v in policy["encoder"].items()}})(with_head(policy, theta_a)),
+         act),
     "the new head's dict in sorted key order (each array cut right)":
         (lambda policy, theta_a: (lambda new: {"encoder": new["encoder"], "head": dict(
             sorted(new["head"].items()))})(with_head(policy, theta_a)), act),

@@ -116,6 +116,13 @@ def _mean_a_view_of_one_array(episodes, calibrate):
     return start
 
 
+def _plus_zero(episodes, calibrate):
+    start = switch(episodes, calibrate)
+    for part in ("encoder", "head"):
+        start[part] = {k: v + 0.0 for k, v in start[part].items()}       # "a copy"
+    return start
+
+
 def _sorts_the_episodes(episodes, calibrate):
     episodes.sort(key=lambda episode: episode["return"], reverse=True)   # stable: ties kept
     return _switch(episodes, calibrate, pick=lambda eps: 0)
@@ -151,6 +158,9 @@ WRONG = {
     "the caller's episodes sorted by return in place, θ* the first": (_sorts_the_episodes,),
     "the running best started at a sentinel −1e6, not −inf": (
         _variant(pick=_best_above(-1e6)),),
+    "θ* restored as v + 0.0 (a −0.0 becomes +0.0)": (_plus_zero,),
+    "the running best started at a sentinel −1e308, not −inf": (
+        _variant(pick=_best_above(-1e308)),),
     "the running best started at a sentinel −1e300, not −inf": (
         _variant(pick=_best_above(-1e300)),),
     "the running best started at the lowest float −sys.float_info.max, not −inf": (

@@ -121,6 +121,14 @@ def same(a, b) -> bool:
     return np.shape(a) == np.shape(b) and bool(np.array_equal(a, b))
 
 
+def same_bits(a, b) -> bool:
+    """Whether arrays ``a`` and ``b`` are bit-identical: the same dtype, shape and bytes
+    (np.array_equal counts −0.0 equal to 0.0; a copy made as ``v + 0.0`` turns one into the
+    other)."""
+    a, b = np.asarray(a), np.asarray(b)
+    return a.dtype == b.dtype and a.shape == b.shape and a.tobytes() == b.tobytes()
+
+
 def off_by_a_factor(mine, expected, known: dict) -> str:
     """What a FAIL line adds when the answer is the reference times a factor: the factor,
     and the mistake that gives it when it is one of ``known`` ({factor: the mistake})."""

@@ -10,7 +10,7 @@ from checking import (assert_close, assert_close_fd, call_keeping_inputs, numeri
 NAME = "actor gradient through the critic"
 FUNCTIONS = ("actor_gradient",)
 SEED = 4
-CASES = ((2, 4), (3, 1))                        # (n_obs, n_act)
+CASES = ((2, 4), (3, 1), (2, 3, 4))              # (n_obs, n_act[, batch: 10 if not given])
 
 
 def count_backward(network, calls: dict, name: str):
@@ -43,10 +43,10 @@ def known_factors(batch, n_act) -> dict:
 
 def compare(actor_gradient, seed=SEED, cases=CASES):
     rng = np.random.default_rng(seed)
-    for n_obs, n_act in cases:
+    for n_obs, n_act, *batch in cases:
         calls = {"critic": 0, "actor": 0}
         actor, critic, ap, cp = networks(rng, n_obs, n_act, calls)
-        obs = rng.standard_normal((10, n_obs))
+        obs = rng.standard_normal((batch[0] if batch else 10, n_obs))
 
         def loss():  # −mean Q(o, π(o)), by two forward passes
             a = actor.forward(ap, obs)[0]

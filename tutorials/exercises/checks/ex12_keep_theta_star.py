@@ -5,7 +5,7 @@ import math
 
 import numpy as np
 
-from checking import assert_close
+from checking import assert_close, same_bits
 
 NAME = "θ* and the fitness sign"
 FUNCTIONS = ("keep_theta_star", "cmaes_fitness")
@@ -39,6 +39,7 @@ def compare(keep_theta_star, cmaes_fitness, seed=SEED, cases=CASES):
     for i, (rewards, holder) in enumerate(run):
         theta_tilde = {k: (v + 0.1 * rng.standard_normal(v.shape)).astype(v.dtype)
                        for k, v in theta_tilde.items()}
+        theta_tilde["b0"][0] = -0.0                       # a copy keeps its sign
         kept.append({k: v.copy() for k, v in theta_tilde.items()})
         best_return, best_params = keep_theta_star(best_return, best_params, rewards, theta_tilde)
         for v in theta_tilde.values():
@@ -55,6 +56,9 @@ def compare(keep_theta_star, cmaes_fitness, seed=SEED, cases=CASES):
                                                     f"({kept[holder][k].dtype} here)")
             assert_close(best_params[k], kept[holder][k],
                          f"θ*[{k!r}] after episode {i} (episode {holder}'s θ̃, copied){win}")
+            assert same_bits(best_params[k], kept[holder][k]), \
+                f"θ*[{k!r}] after episode {i} is not θ̃'s bit for bit (a −0.0 became +0.0: copy, " \
+                "do not add 0)"
     for K in cases:
         returns = rng.normal(-2, 3, K)
         f = cmaes_fitness(returns)

@@ -5,7 +5,7 @@ the weights (float64 tells them apart, float32 ties them), and where two are 1e-
 
 import numpy as np
 
-from checking import assert_close
+from checking import assert_close, same_bits
 
 NAME = "policy from a flat head on a frozen encoder"
 FUNCTIONS = ("with_head", "act")
@@ -69,6 +69,7 @@ def compare(with_head, act, seed=SEED, cases=CASES):
     for n_obs, d, n_act, order in cases:
         theta_s = {"W": rng.standard_normal((n_obs, d)).astype(np.float32),
                    "b": rng.standard_normal(d).astype(np.float32)}
+        theta_s["b"][0] = -0.0                            # bit-identical keeps its sign
         shapes = {"W0": (d, n_act), "b0": (n_act,)}
         head = {k: rng.standard_normal(shapes[k]).astype(np.float32) for k in order}
         policy = {"encoder": theta_s, "head": head}
@@ -87,6 +88,8 @@ def compare(with_head, act, seed=SEED, cases=CASES):
             assert mine.dtype == frozen[k].dtype, \
                 f"encoder[{k!r}] has dtype {mine.dtype}: keep θ_s's, {frozen[k].dtype}"
             assert np.array_equal(mine, frozen[k]), f"encoder[{k!r}] is not bit-identical to θ_s"
+            assert same_bits(mine, frozen[k]), (f"encoder[{k!r}] is not bit-identical to θ_s "
+                                                "(a −0.0 became +0.0: copy, do not add 0)")
             assert not np.shares_memory(mine, theta_s[k]), f"encoder[{k!r}] aliases θ_s: copy it"
         for k in head:
             assert np.array_equal(policy["head"][k], old_head[k]), "the given policy's head changed"

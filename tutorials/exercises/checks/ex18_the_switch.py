@@ -1,6 +1,7 @@
 """The check of ex18: the switch written out, on a run whose best return is tied later, and on
 one whose best beats an earlier return by 1e-12 only, and by one float spacing only (strictly
-greater, no tolerance), on one whose returns are all below
+greater, no tolerance), on one whose returns are all below −1e308 (the best not the first), on
+one whose returns are all below
 −1e307, and on one whose returns are all the lowest float (no finite sentinel is low enough);
 heads whose keys are not in sorted order, θ*'s W0 held column by column, a head of one array
 (held row by row, so that its reshape is a view); μ₀ sharing no memory with θ*; the dtypes of μ₀
@@ -11,7 +12,7 @@ import sys
 
 import numpy as np
 
-from checking import assert_close, call_keeping_inputs, one_line_cause
+from checking import assert_close, call_keeping_inputs, one_line_cause, same_bits
 
 NAME = "the switch"
 FUNCTIONS = ("switch",)
@@ -25,7 +26,8 @@ LOW = tuple(G / 30 * -LOWEST for G in TIED)                # best: episode 2, al
 # alone is a head without a bias)
 CASES = ((2, 4, 3, TIED, ("W0", "b0")), (3, 3, 2, NEAR, ("b0", "W0")),
          (2, 3, 2, LOW, ("W0", "b0")), (2, 2, 2, (LOWEST,) * 3, ("b0", "W0")),
-         (3, 2, 2, (-3.0, -1.5, -2.0), ("W0",)), (2, 3, 2, ULP, ("W0", "b0")))
+         (3, 2, 2, (-3.0, -1.5, -2.0), ("W0",)), (2, 3, 2, ULP, ("W0", "b0")),
+         (2, 2, 3, (-1.7e308, -1.2e308, -1.5e308), ("b0", "W0")))
 
 
 def policy_actions(encoder, head, obs):
@@ -59,7 +61,8 @@ def not_contiguous(a):
 
 def training_run(rng, n_obs, d, n_act, returns, order):
     """DRL episodes of these returns: the encoder changes each episode, the head (its keys
-    in ``order``) is a perturbed one. θ* is the first episode of the highest return; in a head
+    in ``order``) is a perturbed one; θ*'s b and W0[0, 0] are −0.0. θ* is the first episode of
+    the highest return; in a head
     of two arrays its W0 is held column by column (its memory order is not its row order); a
     head of one array stays row by row (a copy of it, reshaped, is a view of the copy)."""
     encoder = {"W": rng.standard_normal((n_obs, d)), "b": rng.standard_normal(d)}
@@ -73,6 +76,7 @@ def training_run(rng, n_obs, d, n_act, returns, order):
     best = max(range(len(returns)), key=lambda i: returns[i])
     if len(order) > 1:
         run[best]["head"]["W0"] = not_contiguous(run[best]["head"]["W0"])
+    run[best]["encoder"]["b"][0] = run[best]["head"]["W0"][0, 0] = -0.0   # a copy keeps the sign
     return run, best
 
 
@@ -109,6 +113,8 @@ def compare(switch, seed=SEED, cases=CASES):
                     f"calibrate was not given θ*'s {part} (episode {best}){low}{near}"
                 assert np.array_equal(start[part][k], v), \
                     f"{part}[{k!r}] is not θ*'s (episode {best}){low}{near}"
+                assert same_bits(start[part][k], v), \
+                    f"{part}[{k!r}] is not θ*'s bit for bit (a −0.0 became +0.0: copy, do not add 0)"
                 assert not np.shares_memory(start[part][k], star[part][k]), \
                     f"{part}[{k!r}] aliases the episode's array: copy it"
         assert_close(start["sigma"], expected_sigma, "sigma0 (the eq. 2 loop on θ*)")
