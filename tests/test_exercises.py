@@ -303,6 +303,9 @@ SAYS = {
     ("ex12_keep_theta_star", "strictly greater by more than a tolerance of 1e-13"):
         "after episode 8 (episode 8's θ̃, copied) (its return beats the best by 1.8e-15: strictly "
         "greater replaces, with no tolerance)",
+    ("ex17_paired_bootstrap_ci", "mean(A) − mean(B) of each resample, not the mean of the "
+                                 "differences (they cancel near 1e15)"):
+        "returns near 1e+15: average the differences by seed, the means of A and of B cancel",
     ("ex17_paired_bootstrap_ci", "n_boot's default changed to 1000"):
         "the interval (8 seeds, n_boot not given: its default, 2000)",
     ("ex18_the_switch", "μ₀ from the episode's own arrays in memory order (ravel(order='K'))"):

@@ -90,14 +90,16 @@ def _position_without_minus_1(returns_a, returns_b, rng, n_boot=2000):
     return at(2.5), at(97.5)
 
 
-def _choice_and_hand_percentile(returns_a, returns_b, rng, n_boot=2000):
+def _choice_and_hand_percentile(returns_a, returns_b, rng, n_boot=2000, separately=False):
     """rng.choice(T, ...) (the same draws as rng.integers(0, T, ...)); the percentile by
-    hand; the mean difference as mean(A) − mean(B) of each resample."""
+    hand; with ``separately``, the mean difference as mean(A) − mean(B) of each resample
+    (near 1e15 the two means cancel)."""
     seeds = sorted(returns_a)
     a = np.array([returns_a[s] for s in seeds])
     b = np.array([returns_b[s] for s in seeds])
     idx = rng.choice(len(seeds), size=(n_boot, len(seeds)))
-    means = np.sort(a[idx].mean(axis=1) - b[idx].mean(axis=1))
+    means = np.sort(a[idx].mean(axis=1) - b[idx].mean(axis=1) if separately
+                    else (a - b)[idx].mean(axis=1))
 
     def at(q):
         position = q / 100 * (n_boot - 1)
@@ -118,8 +120,7 @@ def _one_call_per_sample(returns_a, returns_b, rng, n_boot=2000):
 SOLUTION = (paired_bootstrap_ci,)
 
 RIGHT = {
-    "rng.choice, mean(A) − mean(B) of each resample, the percentile by hand":
-        (_choice_and_hand_percentile,),
+    "rng.choice, the percentile by hand": (_choice_and_hand_percentile,),
     "n_boot calls of rng.integers(0, T, T), np.quantile": (_one_call_per_sample,),
 }
 
@@ -138,6 +139,8 @@ KIND_OF = {"paired by position in the dicts, not by seed": "the pairing",
            "the ranks round(q/100 · (n_boot − 1)), not interpolated": "the percentile"}
 
 WRONG = {
+    "mean(A) − mean(B) of each resample, not the mean of the differences (they cancel near 1e15)":
+        (lambda a, b, rng, n_boot=2000: _choice_and_hand_percentile(a, b, rng, n_boot, True),),
     "n_boot's default changed to 1000": (lambda a, b, rng, n_boot=1000:
                                          paired_bootstrap_ci(a, b, rng, n_boot),),
     "paired by position in the dicts, not by seed": (_paired_by_position,),

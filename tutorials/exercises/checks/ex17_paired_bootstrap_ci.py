@@ -11,7 +11,7 @@ from checking import assert_close
 NAME = "paired bootstrap CI"
 FUNCTIONS = ("paired_bootstrap_ci",)
 SEED = 17
-CASES = ((12, 2000), (5, 333), (30, 1000))      # (seeds T, n_boot)
+CASES = ((12, 2000), (5, 333), (30, 1000), (10, 400, 1e15))   # (seeds T, n_boot[, offset])
 
 
 def percentile(sorted_values, q):
@@ -144,11 +144,13 @@ def either(names) -> str:
     return " or ".join(names + ([prefix + " or ".join(methods)] if methods else []))
 
 
-def results(rng, n_seeds):
+def results(rng, n_seeds, offset=0.0):
     """Final returns of two methods: a large per-seed difficulty shared by both, A better
-    than B by about 0.3. B's dict lists the seeds in another order than A's."""
+    than B by about 0.3, both shifted by ``offset`` (near 1e15 the means of A and of B
+    cancel in their difference; the differences by seed do not). B's dict lists the seeds
+    in another order than A's."""
     seeds = rng.choice(1000, n_seeds, replace=False)
-    difficulty = rng.normal(0, 5, n_seeds)
+    difficulty = offset + rng.normal(0, 5, n_seeds)
     a = {int(s): float(h + 0.3 + rng.normal(0, 0.2)) for s, h in zip(seeds, difficulty)}
     b = {int(s): float(h + rng.normal(0, 0.2)) for s, h in zip(seeds, difficulty)}
     b = dict(reversed(list(b.items())))
@@ -157,12 +159,14 @@ def results(rng, n_seeds):
 
 def compare(paired_bootstrap_ci, seed=SEED, cases=CASES):
     rng = np.random.default_rng(seed)
-    for n_seeds, n_boot in cases:
-        a, b = results(rng, n_seeds)
+    for n_seeds, n_boot, *offset in cases:
+        a, b = results(rng, n_seeds, *offset)
         run_seed = int(rng.integers(1 << 30))
         low, high = paired_bootstrap_ci(a, b, np.random.default_rng(run_seed), n_boot=n_boot)
         expected = reference(a, b, np.random.default_rng(run_seed), n_boot)
-        what = f"({n_seeds} seeds, {n_boot} bootstrap samples)"
+        what = f"({n_seeds} seeds, {n_boot} bootstrap samples" + (
+            f", returns near {offset[0]:g}: average the differences by seed, the means of A "
+            "and of B cancel in theirs)" if offset else ")")
         assert isinstance(low, float) and isinstance(high, float), "return two floats"
         if not np.allclose((low, high), expected, rtol=1e-9, atol=1e-12):
             found = diagnosis((low, high), a, b, run_seed, n_boot)
