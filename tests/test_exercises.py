@@ -202,6 +202,10 @@ SAYS = {
     ("ex08_adaptive_sigma", "a tolerance on the tie (d ≤ δ (1 + 1e-6))"): "(d just above δ",
     ("ex08_adaptive_sigma", "d = 0 counted as no measurement (σ shrinks)"): "(d = 0 ≤ δ: σ grows)",
     ("ex04_soft_update", "no update for τ ≤ 1e-4"): "did not change",
+    ("ex04_soft_update", "returns the target after updating it"):
+        "soft_update returns a dict: update target in place and return nothing (None)",
+    ("ex14_cmaes_covariance", "h_σ returned as a NumPy bool"):
+        "h_sigma is a bool: return the number 0 or 1",
     ("ex15_frozen_encoder_policy", "the new head's dict in sorted key order (each array cut right)"):
         "the new head's keys are ['W0', 'b0']: keep policy['head']'s order ['b0', 'W0']",
     ("ex08_adaptive_sigma", "σ floored at 1e-3"): "eq. 2 has no floor and no cap",
@@ -226,7 +230,7 @@ SAYS = {
     ("ex09_flatten_head", "unflatten casts each piece to float64 (a float32 vec's dtype lost)"):
         "unflatten: 'W0' is float64 on a float64 like and a float32 vec: keep vec's dtype",
     ("ex09_flatten_head", "unflatten copies by adding 0.0 (a 0-d piece comes back a NumPy scalar)"):
-        "unflatten: 'out_gain' is a float64, not an array (a 0-d piece",
+        "is not vec's piece bit for bit (a −0.0 became +0.0: copy, do not add 0)",
     ("ex10_action_distances", "DQN: the argmax of the logits divided by each row's largest |logit|"):
         "actions 0 and 1 one float spacing apart (at 0.2–3), the rest −13",
     ("ex10_action_distances", "DQN: the argmax of the logits / 1.5 (a temperature)"):

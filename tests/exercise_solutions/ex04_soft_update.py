@@ -109,6 +109,8 @@ RIGHT = {
 }
 
 WRONG = {
+    "returns the target after updating it": (lambda target, online, tau: (
+        soft_update(target, online, tau), target)[1],),
     "no update for τ ≤ 1e-4": (_small_tau_skipped,),
     "τ and 1 − τ swapped": (_tau_swapped,),
     "new arrays put in the dict, not updated in place": (_new_arrays_in_the_dict,),

@@ -99,6 +99,8 @@ TERM_OF = {"δ(h_σ) left out of the decay": "decay", "decay 1 − c₁ − c_μ
            "rank-one term with the old p_c": "rank-one"}
 
 WRONG = {
+    "h_σ returned as a NumPy bool": (lambda *args: (lambda p_c, C, h: (p_c, C, np.bool_(h)))(
+        *covariance_update(*args)),),
     "h_σ without the 1/sqrt(1 − (1 − c_σ)^(2g)) correction": (_variant(correct=False),),
     "h_σ left out of the p_c update": (_variant(stall=False),),
     "δ(h_σ) left out of the decay": (_variant(delta_h=False),),

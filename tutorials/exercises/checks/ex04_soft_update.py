@@ -32,8 +32,10 @@ def updated(soft_update, target, online, tau):
     """The answer run on (target, online, τ); a broadcast error in it means that arrays of
     two keys were combined, an index error that a 0-d array was sliced."""
     try:
-        call_keeping_inputs(soft_update, (target, online, tau), "target online tau",
-                            changes=("target",))
+        returned = call_keeping_inputs(soft_update, (target, online, tau), "target online tau",
+                                       changes=("target",))
+        assert returned is None, (f"soft_update returns a {type(returned).__name__}: update "
+                                  "target in place and return nothing (None)")
     except IndexError as err:
         scalars = [k for k, v in target.items() if np.ndim(v) == 0]
         if not scalars:

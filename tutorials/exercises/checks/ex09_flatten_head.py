@@ -6,7 +6,7 @@ template from a float32 vector (the pieces keep vec's dtype)."""
 
 import numpy as np
 
-from checking import assert_close, call_keeping_inputs
+from checking import assert_close, call_keeping_inputs, same_bits
 
 NAME = "flatten and unflatten the head"
 FUNCTIONS = ("flatten_head", "unflatten_head")
@@ -48,12 +48,15 @@ def compare(flatten_head, unflatten_head, seed=SEED, cases=CASES, transposed=TRA
     for shapes in cases:
         params = {k: rng.standard_normal(shape) for k, shape in shapes.items()}
         params = {k: not_contiguous(v) if k in transposed else v for k, v in params.items()}
+        params[next(iter(params))][(0,) * len(shapes[next(iter(params))])] = -0.0  # kept by copies
         expected, pieces = [], {}
         for k in shapes:  # key order, each array row by row
             pieces[k] = (len(expected), len(expected) + params[k].size)
             expected.extend(params[k].ravel().tolist())
         flat = call_keeping_inputs(flatten_head, (params,), "params")
         assert_close(flat, np.array(expected), "flat vector" + layout_note(flat, params))
+        assert same_bits(flat, np.array(expected)), \
+            "flatten: the vector is not the head's bit for bit (a −0.0 became +0.0: do not add 0)"
         alone = " (the head's only array)" if len(shapes) == 1 else ""
         for k in shapes:
             assert not np.shares_memory(flat, params[k]), \
@@ -63,6 +66,7 @@ def compare(flatten_head, unflatten_head, seed=SEED, cases=CASES, transposed=TRA
             assert_close(params[k].ravel(), np.array(expected[slice(*pieces[k])]),
                          f"params[{k!r}] after writing into flatten's vector (copy it)")
         vec = rng.standard_normal(len(expected))
+        vec[0] = -0.0
         kept = vec.copy()
         mine = unflattened(unflatten_head, vec, params)
         assert list(mine) == list(shapes), "same keys, same order"
@@ -74,6 +78,9 @@ def compare(flatten_head, unflatten_head, seed=SEED, cases=CASES, transposed=TRA
                     "written in place; copy it with np.array or .copy())" if shape == () else ""))
             assert not np.shares_memory(mine[k], vec), f"unflatten: {k!r} is a view of vec"
             assert_close(mine[k], kept[slice(*pieces[k])].reshape(shape), k)
+            assert same_bits(mine[k], kept[slice(*pieces[k])].reshape(shape)), \
+                f"unflatten: {k!r} is not vec's piece bit for bit (a −0.0 became +0.0: copy, do " \
+                "not add 0)"
         for vec_dtype, like_dtype in ((np.float64, np.float32), (np.float32, np.float64)):
             compare_dtypes(unflatten_head, kept.astype(vec_dtype), params, pieces, like_dtype)
 

@@ -144,6 +144,9 @@ def compare(covariance_update, seed=SEED, cases=CASES):
         expected = reference(*args)
         what = (f"(n = {n}, g = {g}, ‖p_σ‖ = {length} E‖N(0, I)‖)" if length is not None else
                 f"(n = {n}, g = {g}, ‖p_σ‖ exactly on the threshold: the test is strict)")
+        assert not isinstance(h_sigma, (bool, np.bool_)), \
+            f"h_sigma is a {type(h_sigma).__name__}: return the number 0 or 1 (−h and h + h are " \
+            "not a bool's)"
         assert h_sigma == expected[2], h_sigma_off(h_sigma, args, what, chi)
         assert_close(new_p_c, expected[0], f"p_c {what}")
         if not np.allclose(new_C, expected[1], rtol=1e-9, atol=1e-12):
