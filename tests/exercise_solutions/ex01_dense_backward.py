@@ -64,6 +64,7 @@ WRONG = {
                                                           dz @ W.T),),
     "dW squeezed ((n_in,) for n_out = 1)": (lambda x, W, dz: ((x.T @ dz).squeeze(),
                                                               dz.sum(axis=0), dz @ W.T),),
+    "dz clipped to ±1e3": (lambda x, W, dz: dense_backward(x, W, np.clip(dz, -1e3, 1e3)),),
     "computed in float32": (_in_float32,),
     "computed in float32, the gradients cast back to float64": (_float32_cast_back,),
     "dx in float32 (dz and W cast), cast back to float64": (_dx_in_float32,),

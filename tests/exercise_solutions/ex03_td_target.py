@@ -79,6 +79,8 @@ RIGHT = {
 }
 
 WRONG = {
+    "r + γQ − T γQ (the terminal target r only up to rounding)":
+        (lambda r, t, g, q, logits: r + g * _rows(q, logits) - t * g * _rows(q, logits),),
     "γ hard-coded at 0.97": (lambda r, t, g, q, logits: td_target(r, t, 0.97, q, logits),),
     "argmax π⁻ of the logits / 1.5 (a temperature)":
         (lambda r, t, g, q, logits: td_target(r, t, g, q, logits / 1.5),),

@@ -119,6 +119,8 @@ WRONG = {
     "the observation part of ∂Q/∂(o, a)": (_obs_part_of_the_input_gradient,),
     "sum over the batch instead of the mean (1/B forgotten)": (_sum_not_mean,),
     "the mean's 1/B with B hard-coded as 10": (_batch_of_ten,),
+    "the gradients clipped to [−1, 1]": (lambda *args: (lambda loss, grads: (loss, {
+        k: np.clip(g, -1, 1) for k, g in grads.items()}))(*actor_gradient(*args)),),
     "the loss's sign flipped": (_loss_sign_only,),
     "no backprop: central finite differences of the loss": (_finite_differences,),
     "no backprop: one-sided finite differences of the loss":

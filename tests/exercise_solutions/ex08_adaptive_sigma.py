@@ -51,6 +51,8 @@ WRONG = {
     "d = 0 counted as no measurement (σ shrinks)": (lambda sigma, d, delta, alpha=1.01:
                                                     sigma * alpha if 0 < d <= delta
                                                     else sigma / alpha,),
+    "σ floored at 1e-12": (lambda sigma, d, delta, alpha=1.01:
+                           max(sigma * alpha if d <= delta else sigma / alpha, 1e-12),),
     "σ clipped to [1e-12, 1e5]": (lambda sigma, d, delta, alpha=1.01:
                                   float(np.clip(sigma * alpha if d <= delta else sigma / alpha,
                                                 1e-12, 1e5)),),

@@ -64,6 +64,17 @@ def _with_a_tolerance(best_return, best_params, rewards, theta_tilde):
     return best_return, best_params
 
 
+def _into_the_old_arrays(best_return, best_params, rewards, theta_tilde):
+    G = float(np.sum(rewards))
+    if G <= best_return:
+        return best_return, best_params
+    if best_params is None:
+        return G, {k: v.copy() for k, v in theta_tilde.items()}
+    for k in best_params:
+        best_params[k][...] = theta_tilde[k]                  # the earlier θ* overwritten
+    return G, best_params
+
+
 def _plus_zero(best_return, best_params, rewards, theta_tilde):
     G = float(np.sum(rewards))
     if G > best_return:
@@ -124,6 +135,7 @@ WRONG = {
     "strictly greater by more than a tolerance of 1e-13": (_with_a_tolerance, cmaes_fitness),
     "θ̃ copied with astype(float) (a float32 array made float64)": (_astype_float, cmaes_fitness),
     "θ̃ copied as v + 0 (a −0.0 becomes +0.0)": (_plus_zero, cmaes_fitness),
+    "the new θ* written into the arrays of the θ* it replaces": (_into_the_old_arrays, cmaes_fitness),
     "fitness a (1,) array, not a float":
         (keep_theta_star, lambda returns: -np.mean(np.atleast_1d(returns), keepdims=True)),
 }

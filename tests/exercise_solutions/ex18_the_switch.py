@@ -116,6 +116,12 @@ def _mean_a_view_of_one_array(episodes, calibrate):
     return start
 
 
+def _encoder_as_float64(episodes, calibrate):
+    start = switch(episodes, calibrate)
+    start["encoder"] = {k: v.astype(np.float64) for k, v in start["encoder"].items()}
+    return start
+
+
 def _plus_zero(episodes, calibrate):
     start = switch(episodes, calibrate)
     for part in ("encoder", "head"):
@@ -159,6 +165,7 @@ WRONG = {
     "the running best started at a sentinel −1e6, not −inf": (
         _variant(pick=_best_above(-1e6)),),
     "θ* restored as v + 0.0 (a −0.0 becomes +0.0)": (_plus_zero,),
+    "θ*'s encoder copied as float64": (_encoder_as_float64,),
     "the running best started at a sentinel −1e308, not −inf": (
         _variant(pick=_best_above(-1e308)),),
     "the running best started at a sentinel −1e300, not −inf": (

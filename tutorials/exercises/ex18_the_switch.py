@@ -16,7 +16,7 @@ Task: ``switch(episodes, calibrate)`` where ``episodes`` is a list of dicts
 {"return": G, "encoder": θ_s of that episode (dict), "head": θ̃_a played
 (dict)} and ``calibrate(encoder, head) -> σ₀`` is given (call it once).
 Return a dict {"encoder", "head", "mean", "sigma", "C"}: the encoder and head
-of θ* as **copies**, and a mean that shares no memory with them (CMA-ES
+of θ* as **copies** (each array's values and dtype as they are), and a mean that shares no memory with them (CMA-ES
 moves its mean in place; the restored θ* must not move with it), also when
 the head holds one array (a head without a bias: its reshape is a view). Leave
 ``episodes`` as it was: the list in its order, each episode's dicts and

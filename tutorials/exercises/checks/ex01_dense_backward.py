@@ -32,10 +32,12 @@ def exactly(dense_backward, rng):
     """The gradients against their sums computed exactly (in fractions), on a batch of plain
     normal values and on one near 1e8: each may be off by float64's rounding of those sums,
     not more (1e-12 of the sum of the terms' sizes); a float32 step anywhere is off by about
-    1e-7 of it, on x near 1e8 by 4 in every term (float32 holds 1e8 + u to a multiple of 8)."""
-    for where, offset in (("normal values", 0.0), ("x near 1e8", 1e8)):
+    1e-7 of it, on x near 1e8 by 4 in every term (float32 holds 1e8 + u to a multiple of 8); dz
+    of about 1e6 and 1e-13 too (no clipping, no rounding of small values to 0)."""
+    for where, offset, dz_scale in (("normal values", 0.0, 1.0), ("x near 1e8", 1e8, 1.0),
+                                    ("dz of about 1e6", 0.0, 1e6), ("dz of about 1e-13", 0.0, 1e-13)):
         x = offset + (rng.uniform(0, 4, (5, 3)) if offset else rng.standard_normal((5, 3)))
-        W, dz = rng.standard_normal((3, 2)), rng.standard_normal((5, 2))
+        W, dz = rng.standard_normal((3, 2)), rng.standard_normal((5, 2)) * dz_scale
         mine = call_keeping_inputs(dense_backward, (x, W, dz), "x W dz")
         X, Wf, DZ = ([[Fraction(float(v)) for v in row] for row in a] for a in (x, W, dz))
         terms = ([[[X[b][i] * DZ[b][o] for b in range(5)] for o in range(2)] for i in range(3)],

@@ -52,6 +52,7 @@ def check_batches(seed=SEED, cases=CASES):
         terminated[:2] = 1.0, 0.0
         logits_next[1, np.argmin(q_next[1])] = logits_next[1].max() + 1.0  # π⁻ ≠ argmax Q⁻
         logits_next[0] = 0.0                                    # tied: every action 0
+        q_next[0] *= 1e8                                        # terminal: y = r exactly
         if batch > 2:
             terminated[2], logits_next[2] = 0.0, 0.0
         if batch > 3:
@@ -128,6 +129,10 @@ def compare_batch(td_target, args):
             from None
     expected = reference(*args)
     assert_close(y, expected, label(y, expected, args))
+    terminal = args[1] == 1
+    assert np.array_equal(np.asarray(y)[terminal], args[0][terminal]), \
+        "y at the terminal samples is not r exactly (its Q⁻ of about 1e8 was added and taken " \
+        "away: multiply it by (1 − T), do not subtract it)"
 
 
 def compare(td_target, seed=SEED, cases=CASES):

@@ -10,7 +10,7 @@ from checking import (assert_close, assert_close_fd, call_keeping_inputs, numeri
 NAME = "actor gradient through the critic"
 FUNCTIONS = ("actor_gradient",)
 SEED = 4
-CASES = ((2, 4), (3, 1), (2, 3, 4))              # (n_obs, n_act[, batch: 10 if not given])
+CASES = ((2, 4), (3, 1), (2, 3, 4), (1, 3))      # (n_obs, n_act[, batch: 10 if not given])
 
 
 def count_backward(network, calls: dict, name: str):

@@ -4,7 +4,7 @@ cap); with α left at its default."""
 
 import numpy as np
 
-from checking import assert_close
+from checking import assert_allclose, assert_close
 
 NAME = "eq. 2 sigma rule"
 FUNCTIONS = ("adapt_sigma",)
@@ -37,7 +37,8 @@ def edges(adapt_sigma, rng):
     for sigma in (10 ** rng.uniform(-8, -4), 10 ** rng.uniform(1, 3),
                   10 ** rng.uniform(-300, -10), 10 ** rng.uniform(10, 300)):
         for d, expected in ((0.05, sigma * 1.1), (0.3, sigma / 1.1)):
-            assert_close(adapt_sigma(sigma, d, 0.1, 1.1), expected,
-                         f"sigma (σ = {sigma:.3g}, d = {d}, δ = 0.1: eq. 2 has no floor and no cap)")
+            assert_allclose(adapt_sigma(sigma, d, 0.1, 1.1), expected, 1e-9, 0.0,
+                            f"sigma (σ = {sigma:.3g}, d = {d}, δ = 0.1: eq. 2 has no floor and "
+                            "no cap)")
     assert_close(adapt_sigma(0.2, 0.05, 0.1), 0.2 * 1.01, "sigma (α not given: its default, 1.01)")
     assert_close(adapt_sigma(0.3, 0.0, 0.1, 1.05), 0.3 * 1.05, "sigma (d = 0 ≤ δ: σ grows)")

@@ -61,7 +61,8 @@ def not_contiguous(a):
 
 def training_run(rng, n_obs, d, n_act, returns, order):
     """DRL episodes of these returns: the encoder changes each episode, the head (its keys
-    in ``order``) is a perturbed one; θ*'s b and W0[0, 0] are −0.0. θ* is the first episode of
+    in ``order``) is a perturbed one; the encoder's b is float32; θ*'s b and W0[0, 0] are −0.0.
+    θ* is the first episode of
     the highest return; in a head
     of two arrays its W0 is held column by column (its memory order is not its row order); a
     head of one array stays row by row (a copy of it, reshaped, is a view of the copy)."""
@@ -70,7 +71,9 @@ def training_run(rng, n_obs, d, n_act, returns, order):
     head = {k: rng.standard_normal(shapes[k]) for k in order}
     run = []
     for G in returns:
-        encoder = {k: v + 0.3 * rng.standard_normal(v.shape) for k, v in encoder.items()}
+        encoder = {k: (v + 0.3 * rng.standard_normal(v.shape)).astype(np.float32 if k == "b"
+                                                                       else np.float64)
+                   for k, v in encoder.items()}
         perturbed = {k: v + 0.5 * rng.standard_normal(v.shape) for k, v in head.items()}
         run.append({"return": G, "encoder": encoder, "head": perturbed})
     best = max(range(len(returns)), key=lambda i: returns[i])
@@ -113,6 +116,9 @@ def compare(switch, seed=SEED, cases=CASES):
                     f"calibrate was not given θ*'s {part} (episode {best}){low}{near}"
                 assert np.array_equal(start[part][k], v), \
                     f"{part}[{k!r}] is not θ*'s (episode {best}){low}{near}"
+                assert np.asarray(start[part][k]).dtype == v.dtype, \
+                    f"{part}[{k!r}] has dtype {np.asarray(start[part][k]).dtype}: a copy keeps " \
+                    f"θ*'s {v.dtype}"
                 assert same_bits(start[part][k], v), \
                     f"{part}[{k!r}] is not θ*'s bit for bit (a −0.0 became +0.0: copy, do not add 0)"
                 assert not np.shares_memory(start[part][k], star[part][k]), \
