@@ -34,6 +34,7 @@ import importlib.util
 import inspect
 import re
 import sys
+import threading
 import time
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
@@ -122,6 +123,10 @@ def missing_cause(hand_in: HandIn, exercise: str) -> str:
 
 # --- one verdict ----------------------------------------------------------------------
 
+PARSING = threading.Lock()   # one ast.parse at a time: CPython 3.11's can fail in threads
+#                              ("AST constructor recursion depth mismatch", cpython gh-106905)
+
+
 def is_main_block(node) -> bool:
     """``if __name__ == "__main__":`` (never run when grading)."""
     return isinstance(node, ast.If) and isinstance(node.test, ast.Compare) and \
@@ -135,7 +140,9 @@ def uses_the_check(source: str, check) -> str:
     define itself, or a ``reference`` (the checks' name for theirs) even where the file
     holds a copy (as the exercises' files once did); "" if nothing. SyntaxError if it is
     not Python."""
-    body = [node for node in ast.parse(source).body if not is_main_block(node)]
+    with PARSING:
+        tree = ast.parse(source)
+    body = [node for node in tree.body if not is_main_block(node)]
     defined, used = set(), set()
     for node in ast.walk(ast.Module(body=body, type_ignores=[])):
         if isinstance(node, (ast.Import, ast.ImportFrom)):
