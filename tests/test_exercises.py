@@ -394,6 +394,7 @@ NEEDS_ROWS = {"argmax π⁻ of the logits cast to float32 (near-ties go to the f
               "argmax π⁻ of the softmax shifted by the row's max (logits 1e-17 apart near 0 tie)":
                   7,
               "argmax π⁻ of the logits / 1.5 (a temperature)": 30,
+              "Q⁻ at argmax π⁻ by np.choose (64 actions at most)": 10 ** 9,
               "argmax π⁻ of the logits divided by each row's L2 norm": 30,
               "argmax π⁻ of the logits less their row's mean": 8,
               "argmax π⁻ of the logits divided by the row's largest |logit|": 8}

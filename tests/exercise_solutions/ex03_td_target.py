@@ -81,6 +81,8 @@ RIGHT = {
 WRONG = {
     "r + γQ − T γQ (the terminal target r only up to rounding)":
         (lambda r, t, g, q, logits: r + g * _rows(q, logits) - t * g * _rows(q, logits),),
+    "Q⁻ at argmax π⁻ by np.choose (64 actions at most)":
+        (lambda r, t, g, q, logits: r + (1 - t) * g * np.choose(logits.argmax(axis=1), q.T),),
     "γ hard-coded at 0.97": (lambda r, t, g, q, logits: td_target(r, t, 0.97, q, logits),),
     "argmax π⁻ of the logits / 1.5 (a temperature)":
         (lambda r, t, g, q, logits: td_target(r, t, g, q, logits / 1.5),),

@@ -12,7 +12,7 @@ from checking import assert_close, call_keeping_inputs
 NAME = "TD target"
 FUNCTIONS = ("td_target",)
 SEED = 2
-CASES = ((6, 3), (2, 2), (20, 7), (30, 4))      # (batch, n_actions)
+CASES = ((6, 3), (2, 2), (20, 7), (30, 4), (3, 200))   # (batch, n_actions): 200 ties in row 0
 GAMMAS = (0.97, 0.9, 0.99)                     # γ of batch i: GAMMAS[i % 3]
 
 

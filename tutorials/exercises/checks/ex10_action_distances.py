@@ -18,7 +18,7 @@ CASES = (((7, 3), (1, 4), (32, 2),              # DDPG: (B, N[, perturbation]), 
           (32, 2, 1e-6), (16, 3, 1e-9)),         # spans both axes; a tiny perturbation last
          ((10, 4, 0), (25, 3, 0), (6, 18, 0),   # DQN: (B, n_actions, levels[, scale]); levels
           (16, 3, 2), (12, 4, -1), (20, 3, 0, 1000.0),   # 0: real logits; −1: near ties;
-          (14, 3, -2), (30, 4, -3)))            # −2: near ties at 0, 1e-17 apart; −3: one
+          (14, 3, -2), (30, 4, -3), (6, 200, 2)))  # −2: near ties at 0, 1e-17 apart; −3: one
 #                                                 spacing apart at 0.9; else integers
 #                                                 0..levels−1 (ties); × scale
 

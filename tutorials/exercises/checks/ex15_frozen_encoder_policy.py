@@ -12,7 +12,7 @@ FUNCTIONS = ("with_head", "act")
 SEED = 15
 # (n_obs, d, n_actions, the head's key order): the order the vector is cut in is the dict's,
 # which need not be sorted ("b0" before "W0": sorted would put W0 first)
-CASES = ((3, 5, 4, ("W0", "b0")), (2, 6, 3, ("b0", "W0")))
+CASES = ((3, 5, 4, ("W0", "b0")), (2, 6, 3, ("b0", "W0")), (2, 3, 200, ("W0", "b0")))
 
 
 def reference_act(theta_s, theta_a, obs):
@@ -123,7 +123,10 @@ def compare(with_head, act, seed=SEED, cases=CASES):
                  "the logits in the head's float64 (its weights too) tell actions 0 and 1 apart, "
                  "float32 weights tie them"),
                 (tied_at_zero(expected_head), "W0 = 0, b0 = [0, 1e-17, −1, ...]",
-                 "logits 1e-17 apart near 0: exp of them ties; compare the logits themselves")):
+                 "logits 1e-17 apart near 0: exp of them ties; compare the logits themselves"),
+                ({k: np.zeros_like(v) for k, v in expected_head.items()}, "W0 = 0, b0 = 0",
+                 "every action ties: the first of the maxima, as np.argmax takes it (a sort "
+                 "need not keep the first of equal keys)")):
             actions = np.asarray(act({"encoder": {k: v.copy() for k, v in frozen.items()},
                                       "head": near}, obs))
             expected = reference_act(frozen, near, obs)
