@@ -39,15 +39,13 @@ def exactly(dense_backward, rng):
         x = offset + (rng.uniform(0, 4, (5, 3)) if offset else rng.standard_normal((5, 3)))
         W, dz = rng.standard_normal((3, 2)), rng.standard_normal((5, 2)) * dz_scale
         mine = call_keeping_inputs(dense_backward, (x, W, dz), "x W dz")
-        X, Wf, DZ = ([[Fraction(float(v)) for v in row] for row in a] for a in (x, W, dz))
-        terms = ([[[X[b][i] * DZ[b][o] for b in range(5)] for o in range(2)] for i in range(3)],
-                 [[DZ[b][o] for b in range(5)] for o in range(2)],
-                 [[[DZ[b][o] * Wf[i][o] for o in range(2)] for i in range(3)] for b in range(5)])
-        for name, grad, sums in zip(("dW", "db", "dx"), mine, terms):
+        X, Wf, DZ = (np.vectorize(Fraction, otypes=[object])(a) for a in (x, W, dz))
+        sums = (X.T @ DZ, DZ.sum(axis=0), DZ @ Wf.T)                 # in fractions: exact
+        sizes = (abs(X).T @ abs(DZ), abs(DZ).sum(axis=0), abs(DZ) @ abs(Wf).T)
+        for name, grad, exact, size in zip(("dW", "db", "dx"), mine, sums, sizes):
             dtype = np.asarray(grad).dtype
             assert dtype == np.float64, f"{name} has dtype {dtype}: the inputs are float64, keep it"
-            exact = np.array(nested(sums, lambda t: float(sum(t))))
-            size = np.array(nested(sums, lambda t: float(sum(abs(v) for v in t))))
+            exact, size = exact.astype(float), size.astype(float)
             assert np.shape(grad) == exact.shape, \
                 f"{name} has shape {np.shape(grad)}, the reference {exact.shape}"
             off = float(np.max(np.abs(grad - exact) / size))
@@ -55,7 +53,3 @@ def exactly(dense_backward, rng):
                                   "of the terms' sizes, more than float64's rounding (1e-12): "
                                   "compute in float64, no step in float32")
 
-
-def nested(lists, leaf):
-    """``leaf`` applied to each innermost list of ``lists`` (lists of lists of terms)."""
-    return [nested(item, leaf) if isinstance(item[0], list) else leaf(item) for item in lists]

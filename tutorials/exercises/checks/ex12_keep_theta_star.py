@@ -41,10 +41,11 @@ def compare(keep_theta_star, cmaes_fitness, seed=SEED, cases=CASES):
                        for k, v in theta_tilde.items()}
         theta_tilde["b0"][0] = -0.0                       # a copy keeps its sign
         kept.append({k: v.copy() for k, v in theta_tilde.items()})
-        previous = best_params, best_params and {k: v.copy() for k, v in best_params.items()}
+        earlier = best_params
+        earlier_kept = None if earlier is None else {k: v.copy() for k, v in earlier.items()}
         best_return, best_params = keep_theta_star(best_return, best_params, rewards, theta_tilde)
-        if previous[0] is not None and holder == i:       # replaced: the earlier θ* stays as it was
-            assert all(same_bits(previous[0][k], v) for k, v in previous[1].items()), \
+        if earlier is not None and holder == i:           # replaced: the earlier θ* stays as it was
+            assert all(same_bits(earlier[k], v) for k, v in earlier_kept.items()), \
                 f"the earlier θ* changed after episode {i}: return new copies, do not write " \
                 "into the arrays of the θ* it replaces"
         for v in theta_tilde.values():
