@@ -152,6 +152,10 @@ SAYS = {
     ("ex03_td_target", "y accumulated into the caller's rewards"): "changes rewards in place",
     ("ex03_td_target", "Q⁻ picked by the mask logits == the row's max (a tied row gives every "
                        "tied action)"): "rows of logits_next_target tie here",
+    ("ex03_td_target", "argmax π⁻ as the first of np.argsort(−logits) (its default sort is not "
+                       "stable)"):
+        "y (at some of the rows of tied logits: argmax π⁻ is the first of the maxima, as "
+        "np.argmax takes it (a sort that is not stable need not put it first)",
     ("ex03_td_target", "argmax π⁻ of the logits cast to float32 (near-ties go to the first)"):
         "y (only at the rows whose two leading logits are 1e-9 apart",
     ("ex03_td_target", "argmax π⁻ of the softmax exp(l)/Σ exp(l), not shifted by the row's max "
@@ -233,6 +237,10 @@ SAYS = {
         "is not vec's piece bit for bit (a −0.0 became +0.0: copy, do not add 0)",
     ("ex10_action_distances", "DQN: the argmax of the logits divided by each row's largest |logit|"):
         "actions 0 and 1 one float spacing apart (at 0.2–3), the rest −13",
+    ("ex10_action_distances", "DQN: the greedy action the first of np.argsort(−q) (its default "
+                              "sort is not stable)"):
+        "each row's later equal maxima lowered by 1 or not in the copy of half the rows: the "
+        "first of equal maxima is the greedy action (a sort that is not stable",
     ("ex10_action_distances", "DQN: the argmax of the logits / 1.5 (a temperature)"):
         "actions 0 and 1 one float spacing apart (at 0.2–3), the rest −13",
     ("ex10_action_distances", "DDPG: the mean square expanded as mean(a²) + mean(ã²) − "
@@ -269,6 +277,11 @@ SAYS = {
     ("ex15_frozen_encoder_policy", "act: W0 cast to float32 for the matmul, b0 added in float64 "
                                    "(near-ties by the weights flip)"):
         "actions (W0[:, 1] = W0[:, 0] (1 + 1e-8), equal biases): 14 of 40 wrong",
+    ("ex15_frozen_encoder_policy", "act: the first of np.argsort(−logits) (its default sort is "
+                                   "not stable)"):
+        "actions (logits of small integers over 200 actions, a few equal at each row's maximum)"
+        ": 5 of 40 wrong; the first of equal maxima, as np.argmax takes it (a sort that is not "
+        "stable",
     ("ex15_frozen_encoder_policy", "act's actions as int8 (compact: wraps past 127 actions)"):
         "an array of dtype int8 (a smaller integer type wraps past its range)",
     ("ex15_frozen_encoder_policy", "act: argmax of the softmax shifted by the row's max (logits "
@@ -397,20 +410,29 @@ NEEDS_ROWS = {"argmax π⁻ of the logits cast to float32 (near-ties go to the f
               "Q⁻ at argmax π⁻ by np.choose (64 actions at most)": 10 ** 9,
               "argmax π⁻ of the logits divided by each row's L2 norm": 30,
               "argmax π⁻ of the logits less their row's mean": 8,
-              "argmax π⁻ of the logits divided by the row's largest |logit|": 8}
+              "argmax π⁻ of the logits divided by the row's largest |logit|": 8,
+              "argmax π⁻ as the first of np.argsort(−logits) (its default sort is not stable)": 9}
+NEEDS_ACTIONS = {"argmax π⁻ as the first of np.argsort(−logits) (its default sort is not stable)":
+                     100,      # rows 8 on of integers 0–9 (below 100: the leaders at 0.2–3)
+                 "argmax π⁻ of the logits / 1.5 (a temperature)": -100,
+                 "argmax π⁻ of the logits divided by each row's L2 norm": -100}
 
 
 @pytest.mark.filterwarnings("ignore::RuntimeWarning")   # the unshifted softmax overflows on purpose
 def test_every_batch_of_the_td_target_check_catches_every_catalogued_mistake():
     """Every batch, except that a mistake only its near tie (row 3), its logits near 800–900
     (row 4), its logits 1e-17 apart near 0 (row 6) or one float spacing apart at 0.9 (row 7)
-    show needs 4, 5, 7 or 8 rows."""
+    show needs 4, 5, 7 or 8 rows; one only rows 8 on show needs 9 rows and 100 actions or more
+    (integers 0–9) or fewer (leaders at 0.2–3): NEEDS_ACTIONS's 100 or −100."""
     module, answers = load("checks.ex03_td_target"), solution("ex03_td_target")
     checking = load("checking")
-    for i, (batch, _) in enumerate(module.CASES):
+    for i, (batch, n_act) in enumerate(module.CASES):
         args = module.check_batches()[i]
         module.compare_batch(answers.td_target, args)
         for what, (wrong,) in answers.WRONG.items():
+            needs = NEEDS_ACTIONS.get(what, 0)
+            if needs and (n_act >= abs(needs)) != (needs > 0):
+                continue
             if batch < NEEDS_ROWS.get(what, 0) or (what == "γ hard-coded at 0.97"
                                                    and module.GAMMAS[i % 3] == 0.97):
                 continue

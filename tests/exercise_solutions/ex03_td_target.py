@@ -13,6 +13,10 @@ def _rows(q, logits):
     return q[np.arange(len(q)), logits.argmax(axis=1)]
 
 
+def _rows_at(q, chosen):
+    return q[np.arange(len(q)), chosen]
+
+
 def _where_terminal(rewards, terminated, gamma, q_next_target, logits_next_target):
     chosen = logits_next_target.argmax(axis=-1)[:, None]
     q_chosen = np.take_along_axis(q_next_target, chosen, axis=-1)[:, 0]
@@ -83,6 +87,8 @@ WRONG = {
         (lambda r, t, g, q, logits: r + g * _rows(q, logits) - t * g * _rows(q, logits),),
     "Q⁻ at argmax π⁻ by np.choose (64 actions at most)":
         (lambda r, t, g, q, logits: r + (1 - t) * g * np.choose(logits.argmax(axis=1), q.T),),
+    "argmax π⁻ as the first of np.argsort(−logits) (its default sort is not stable)":
+        (lambda r, t, g, q, logits: r + (1 - t) * g * _rows_at(q, np.argsort(-logits, axis=1)[:, 0]),),
     "γ hard-coded at 0.97": (lambda r, t, g, q, logits: td_target(r, t, 0.97, q, logits),),
     "argmax π⁻ of the logits / 1.5 (a temperature)":
         (lambda r, t, g, q, logits: td_target(r, t, g, q, logits / 1.5),),

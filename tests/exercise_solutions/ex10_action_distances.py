@@ -111,6 +111,9 @@ WRONG = {
         (ddpg_distance, _dqn_shifted_in_place),
     "DDPG: the difference taken in place in actions": (_ddpg_difference_in_place, dqn_distance),
     "DQN: the last of equal maxima is the greedy action": (ddpg_distance, _last_of_equal_maxima),
+    "DQN: the greedy action the first of np.argsort(−q) (its default sort is not stable)":
+        (ddpg_distance, lambda q, p: float(np.mean(np.argsort(-q, axis=1)[:, 0]
+                                                   != np.argsort(-p, axis=1)[:, 0]))),
     "DDPG: np.std of the difference (its mean subtracted)":
         (lambda a, b: float(np.std(a - b)), dqn_distance),
     "DDPG: the mean square expanded as mean(a²) + mean(ã²) − 2 mean(a ã) (cancellation)":

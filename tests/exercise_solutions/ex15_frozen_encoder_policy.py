@@ -146,6 +146,8 @@ WRONG = {
     "the new policy shares θ_s's arrays (aliased)": (_shares_the_encoder, act),
     "θ_s cast to float64 (not bit-identical)": (_encoder_in_float64, act),
     "head arrays are views of the vector": (_head_views, act),
+    "act: the first of np.argsort(−logits) (its default sort is not stable)":
+        (with_head, lambda policy, obs: np.argsort(-_logits(policy, obs), axis=1)[:, 0]),
     "act's actions as int8 (compact: wraps past 127 actions)":
         (with_head, lambda policy, obs: act(policy, obs).astype(np.int8)),
     "writes the new head into the given policy": (_writes_into_the_old_policy, act),

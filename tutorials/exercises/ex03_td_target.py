@@ -3,13 +3,13 @@
 Task: return y = r + (1 − T) γ Q⁻(s̄', argmax_a π⁻(s̄')) ([dB20] sec. 4.2):
 the target network's Q value at the action its *policy head* prefers (of
 equal maxima, the first, as np.argmax takes it: a zero-initialised head ties
-every action), the logits compared in their float64 (float32 would tie
-logits 1e-9 apart) and as they are: a logit may be any float64, in the
-hundreds too, where exp overflows, and two may be 1e-17 apart near 0, where
-exp (shifted by the row's max or not) gives 1.0 for both and ties them.
-rewards (B,), terminated (B,) of 0/1 floats, q_next_target and
-logits_next_target (B, n_actions). A time-limit truncation is stored as
-terminated = 0: it must still bootstrap.
+every action, and a sort that is not stable need not put it first), the
+logits compared in their float64 (float32 would tie logits 1e-9 apart) and
+as they are: a logit may be any float64, in the hundreds too, where exp
+overflows, and two may be 1e-17 apart near 0, where exp (shifted by the
+row's max or not) gives 1.0 for both and ties them. rewards (B,), terminated
+(B,) of 0/1 floats, q_next_target and logits_next_target (B, n_actions). A
+time-limit truncation is stored as terminated = 0: it must still bootstrap.
 
 Run ``python ex03_td_target.py`` to check against the target computed sample by
 sample in ``checks/ex03_td_target.py`` (exit code 0 on PASS, 1 on FAIL).

@@ -8,8 +8,10 @@ batch of B observations:
            — the root of the mean over the batch AND the N action dimensions;
            ``actions`` and ``perturbed_actions`` are (B, N).
     DQN:   d = (1/B) Σ_b [argmax_a π(o_b)_a ≠ argmax_a π̃(o_b)_a]          [dB20 sec. 4.3]
-           — the fraction of observations whose greedy action changes;
-           ``logits`` and ``perturbed_logits`` are (B, n_actions).
+           — the fraction of observations whose greedy action changes
+           (of equal maxima, the first, as np.argmax takes it; a sort that
+           is not stable need not put it first); ``logits`` and
+           ``perturbed_logits`` are (B, n_actions).
 
 Both return a Python float, computed in the inputs' float64: the check
 gives perturbations as small as 1e-9 (square the differences, not

@@ -15,7 +15,8 @@ must not change, and nothing done later to the new policy or to the vector
 (CMA-ES changes it in place) may reach the other.
 
 ``act(policy, obs)`` — the greedy actions argmax_a h(g(o; θ_s); θ_a)_a for a
-batch obs (B, n_obs): an array (B,) of np.argmax's integer type, np.intp
+batch obs (B, n_obs) (of equal maxima, the first, as np.argmax takes it; a
+sort that is not stable need not put it first): an array (B,) of np.argmax's integer type, np.intp
 (int64 on a 64-bit machine: a smaller type wraps past its range, int8 past 127
 actions), of shape (1,) for B = 1 too. Use ``encode`` and ``head_logits``;
 the logits in the head's float64, its weights and its bias both (float32

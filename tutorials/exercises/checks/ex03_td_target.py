@@ -1,9 +1,10 @@
 """The check of ex03: the DQN target computed sample by sample, on rows of tied logits (argmax
-π⁻ the first of equal maxima), of two logits 1e-9 apart (float64 tells them apart, float32
-ties them), of logits near 800–900 (where exp overflows), of two logits 1e-17 apart near 0
-(where exp ties them) and of two one float spacing apart at 0.9 beside logits of −13 (which
-dividing by the largest |logit| or subtracting the mean ties), and the inputs left as they were (a replay batch is not the target's to
-change)."""
+π⁻ the first of equal maxima), of small integers over 100 actions (a few equal maxima, which a
+sort that is not stable may reorder), of two logits 1e-9 apart (float64 tells them apart,
+float32 ties them), of logits near 800–900 (where exp overflows), of two logits 1e-17 apart
+near 0 (where exp ties them) and of two one float spacing apart at 0.9 beside logits of −13
+(which dividing by the largest |logit| or subtracting the mean ties), and the inputs left as
+they were (a replay batch is not the target's to change)."""
 
 import numpy as np
 
@@ -12,7 +13,8 @@ from checking import assert_close, call_keeping_inputs
 NAME = "TD target"
 FUNCTIONS = ("td_target",)
 SEED = 2
-CASES = ((6, 3), (2, 2), (20, 7), (30, 4), (3, 200))   # (batch, n_actions): 200 ties in row 0
+CASES = ((6, 3), (2, 2), (20, 7), (30, 4), (3, 200),   # (batch, n_actions): 200 ties in row 0
+         (40, 100))                                    # rows 8 on: integers 0–9
 GAMMAS = (0.97, 0.9, 0.99)                     # γ of batch i: GAMMAS[i % 3]
 
 
@@ -40,8 +42,11 @@ def check_batches(seed=SEED, cases=CASES):
     Row 7 (non-terminal, where the batch has it and 3 actions or more) leads with actions 0 and
     1 one float spacing apart at 0.9, 1 the higher, the rest at −13: the logits tell them
     apart; divided by the row's largest |logit|, or less the row's mean, they round together.
-    In a batch of 30 rows or more, rows 8 on do the same at leaders from 0.2 to 3 (any
-    rescaling of the logits, by a temperature or a norm, rounds some such pair together).
+    In a batch of 30 rows or more and fewer than 100 actions, rows 8 on do the same at leaders
+    from 0.2 to 3 (any rescaling of the logits, by a temperature or a norm, rounds some such
+    pair together). In a batch of 100 actions or more, rows 8 on (non-terminal) hold integers
+    0–9: a few equal maxima among many actions, whose first a sort that is not stable (as
+    np.argsort's default) need not put first.
     γ is not the same in every batch."""
     rng = np.random.default_rng(seed)
     batches = []
@@ -69,10 +74,13 @@ def check_batches(seed=SEED, cases=CASES):
         if batch > 7 and n_act > 2:
             terminated[7], logits_next[7] = 0.0, -13.0
             logits_next[7, :2] = 0.9, np.nextafter(0.9, np.inf)
-        if batch >= 30 and n_act > 2:
+        if batch >= 30 and 2 < n_act < 100:
             leaders = 0.2 * 15 ** np.linspace(0, 1, batch - 8)        # 0.2 … 3
             terminated[8:], logits_next[8:] = 0.0, -13.0
             logits_next[8:, 0], logits_next[8:, 1] = leaders, np.nextafter(leaders, np.inf)
+        if batch > 8 and n_act >= 100:
+            terminated[8:] = 0.0
+            logits_next[8:] = rng.integers(0, 10, (batch - 8, n_act))   # a few equal maxima
         batches.append((r, terminated, GAMMAS[i % 3], q_next, logits_next))
     return batches
 
@@ -106,7 +114,7 @@ def label(y, expected, args):
              "the rows whose two leading logits are 1e-9 apart: float64 tells them apart, "
              "float32 ties them": (terminated == 0) & (gap >= 1e-15) & (gap < 1e-6),
              "the rows of tied logits: argmax π⁻ is the first of the maxima, as np.argmax "
-             "takes it": (terminated == 0) & tied,
+             "takes it (a sort that is not stable need not put it first)": (terminated == 0) & tied,
              "the terminal samples, where T = 1 and y = r": terminated == 1,
              "the samples whose argmax π⁻ is not argmax Q⁻: Q⁻ is read at argmax π⁻":
                  (terminated == 0) & (logits_next.argmax(axis=1) != q_next.argmax(axis=1))}

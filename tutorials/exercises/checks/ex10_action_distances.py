@@ -1,6 +1,7 @@
 """The check of ex10: both distances computed element by element, on copies of the inputs
 taken before the call (a distance must not change its inputs); perturbations of 1e-6 and 1e-9
-(where an expanded square cancels), logits 1e-9 apart (which float32 ties), logits in the
+(where an expanded square cancels), a few equal maxima among 100 actions (whose first a sort
+that is not stable need not put first), logits 1e-9 apart (which float32 ties), logits in the
 thousands (where exp overflows), logits 1e-17 apart near 0 (where exp ties them) and logits
 one float spacing apart at leaders from 0.2 to 3 beside logits of −13 (which any rescaling, or
 subtracting the mean, ties in some rows)."""
@@ -18,8 +19,9 @@ CASES = (((7, 3), (1, 4), (32, 2),              # DDPG: (B, N[, perturbation]), 
           (32, 2, 1e-6), (16, 3, 1e-9)),         # spans both axes; a tiny perturbation last
          ((10, 4, 0), (25, 3, 0), (6, 18, 0),   # DQN: (B, n_actions, levels[, scale]); levels
           (16, 3, 2), (12, 4, -1), (20, 3, 0, 1000.0),   # 0: real logits; −1: near ties;
-          (14, 3, -2), (30, 4, -3), (6, 200, 2)))  # −2: near ties at 0, 1e-17 apart; −3: one
-#                                                 spacing apart at 0.9; else integers
+          (14, 3, -2), (30, 4, -3), (6, 200, 2),   # −2: near ties at 0, 1e-17 apart; −3:
+          (40, 100, -4)))                        # one spacing apart at 0.9; −4: a few equal
+#                                                 maxima kept or lowered; else integers
 #                                                 0..levels−1 (ties); × scale
 
 
@@ -55,7 +57,10 @@ def called(distance, label, first, second, names):
 def logits(rng, batch, k, levels):
     """Q values (B, k) and a perturbed copy; with ``levels`` > 0 both are small integers,
     so rows hold equal maxima (a zero-initialised or saturated head); with −1, near ties;
-    with −2, near ties at 0, 1e-17 apart; with −3, one float spacing apart."""
+    with −2, near ties at 0, 1e-17 apart; with −3, one float spacing apart; with −4, a few
+    equal maxima, some of them lowered in the copy."""
+    if levels == -4:
+        return later_maxima_lowered(rng, batch, k)
     if levels == -3:
         return one_spacing_apart(rng, batch, k)
     if levels == -2:
@@ -100,6 +105,20 @@ def one_spacing_apart(rng, batch, k):
     return q, q_tilde
 
 
+def later_maxima_lowered(rng, batch, k):
+    """Q values of integers 0–9 (a few equal maxima among many actions) and a copy where in
+    half the rows each maximum after the first is lowered by 1 or not, at random (the greedy
+    action stays), the other half drawn anew: a sort that is not stable need not put the
+    first of equal maxima first, and which it puts first changes with the others."""
+    q = rng.integers(0, 10, (batch, k)).astype(float)
+    later = q == q.max(axis=1, keepdims=True)
+    later[np.arange(batch), q.argmax(axis=1)] = False
+    q_tilde = q - (later & (rng.random((batch, k)) < 0.5))
+    anew = rng.random(batch) < 0.5
+    q_tilde[anew] = rng.integers(0, 10, (anew.sum(), k))
+    return q, q_tilde
+
+
 def perturbed(rng, a, scale):
     """a moved by N(0, 1) noise, each dimension by its own scale in [0.05, 0.6] (some move
     more than others), or all by ``scale``; clipped to the action range [−1, 1]."""
@@ -130,7 +149,10 @@ def compare(ddpg_distance, dqn_distance, seed=SEED, cases=CASES):
                 -3: ", actions 0 and 1 one float spacing apart (at 0.2–3), the rest −13, "
                     "their order flipped in some rows: divided by a temperature, a norm or the "
                     "largest |logit|, or less the mean, some pairs round together; compare the "
-                    "logits themselves"}.get(
+                    "logits themselves",
+                -4: ", integers 0–9, each row's later equal maxima lowered by 1 or not in the "
+                    "copy of half the rows: the first of equal maxima is the greedy action (a "
+                    "sort that is not stable need not put it first)"}.get(
             levels, ", ties: the first of equal maxima is the greedy action")
         if scale:
             ties += f", logits × {scale[0]:g}: exp of them overflows (beyond ~709); compare " \

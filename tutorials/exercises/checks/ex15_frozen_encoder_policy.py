@@ -56,6 +56,31 @@ def tied_at_zero(head):
     return near
 
 
+def saturated_integer_policy(rng, n_act, order, n_obs=8, d=6):
+    """A policy whose logits are small integers, and 40 observations: encoder weights ±100 and
+    biases ±50 on observations ±1 put every pre-activation 50 or more from 0, so s̄ is ±1
+    exactly (tanh, float32 or float64); head weights −1, 0 or 1 and biases 0–2 (in ``order``)
+    give logits of integers from −d to d + 2, a few of them equal at each row's maximum."""
+    encoder = {"W": (100 * rng.choice([-1, 1], (n_obs, d))).astype(np.float32),
+               "b": (50 * rng.choice([-1, 1], d)).astype(np.float32)}
+    draws = {"W0": lambda: rng.integers(-1, 2, (d, n_act)), "b0": lambda: rng.integers(0, 3, n_act)}
+    head = {k: draws[k]().astype(float) for k in order}
+    return {"encoder": encoder, "head": head}, rng.choice([-1, 1], (40, n_obs)).astype(np.float32)
+
+
+def compare_integer_logits(act, rng, cases):
+    """The greedy actions where each row's logits are small integers with a few equal maxima
+    (saturated_integer_policy, one policy per case): the first of them, as np.argmax takes it."""
+    for _, _, n_act, order in cases:
+        policy, obs = saturated_integer_policy(rng, n_act, order)
+        expected = reference_act(policy["encoder"], policy["head"], obs)
+        actions = np.asarray(act(policy, obs))
+        assert np.array_equal(actions, expected), (
+            f"actions (logits of small integers over {n_act} actions, a few equal at each row's "
+            f"maximum): {np.sum(actions != expected)} of 40 wrong; the first of equal maxima, "
+            "as np.argmax takes it (a sort that is not stable need not put it first)")
+
+
 def compare_one_observation(act, policy, obs, expected):
     """act on a batch of one observation (B = 1): still an np.intp array of shape (1,)."""
     shape = np.shape(act(policy, obs))
@@ -134,3 +159,4 @@ def compare(with_head, act, seed=SEED, cases=CASES):
                 f"actions ({what}): {np.sum(actions != expected)} of 40 wrong; {why}")
         for k in frozen:
             assert np.array_equal(theta_s[k], frozen[k]), f"θ_s[{k!r}] changed"
+    compare_integer_logits(act, rng, cases)
