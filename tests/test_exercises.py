@@ -116,6 +116,27 @@ def test_a_right_answer_of_another_style_passes_and_passes_the_hidden_cases(name
 
 # what the FAIL line says of a mistake the check can tell (issue 46, item 3)
 SAYS = {
+    ("ex04_soft_update", "no update for τ < 1e-7"):
+        "did not change (τ = 1e-300: a small step is a step too)",
+    ("ex03_td_target", "argmax π⁻ the first logit within 1e-18 of the row's max (a tolerance on "
+                        "ties)"):
+        "y (only at the rows whose two leading logits are one float spacing apart at 1e-300: "
+        "compare the logits as they are, no tolerance)",
+    ("ex03_td_target", "y clipped to ±1e6"):
+        "y (at some of the rows whose r and Q⁻ are about 1e300 or 1e-300: no clipping, no small "
+        "values flushed to 0)",
+    ("ex02_layer_norm_backward", "dz of a constant row (ẑ = 0) set to 0"):
+        "dz (constant rows: var = 0, ẑ = 0, and dz = inv_std (g − mean g), not 0)",
+    ("ex02_layer_norm_backward", "|dz| below 1e-8 flushed to 0"):
+        "dz for dh × 1e-30 (linear in dh: no clipping, no small values flushed to 0)",
+    ("ex01_dense_backward", "float32 from a batch of 64 rows on, cast back"):
+        "dW (a batch of 300, x near 1e8) is off the exact sums",
+    ("ex01_dense_backward", "gradients below 1e-20 flushed to 0"):
+        "dW (dz of about 1e-300) is off the exact sums by 0.83 × the sum of the terms' sizes, more "
+        "than float64's rounding (1e-12): keep every value: no clipping, no small values flushed "
+        "to 0",
+    ("ex01_dense_backward", "gradients clipped at ±1e12"):
+        "dW (dz of about 1e300) is off the exact sums",
     ("ex01_dense_backward", "db kept as (1, n_out)"): "db has shape (1, 4), the reference (4,)",
     ("ex01_dense_backward", "db squeezed (0-d for n_out = 1)"): "db has shape (), the reference (1,)",
     ("ex01_dense_backward", "dW squeezed ((n_in,) for n_out = 1)"):
@@ -401,40 +422,39 @@ def test_an_unsolved_exercise_exits_1_and_a_solved_one_0():
 
 # --- checks that reach every term ---------------------------------------------------
 
-NEEDS_ROWS = {"argmax π⁻ of the logits cast to float32 (near-ties go to the first)": 4,
-              "argmax π⁻ of the softmax exp(l)/Σ exp(l), not shifted by the row's max "
-              "(nan beyond ~709)": 5,
-              "argmax π⁻ of the softmax shifted by the row's max (logits 1e-17 apart near 0 tie)":
-                  7,
-              "argmax π⁻ of the logits / 1.5 (a temperature)": 30,
-              "Q⁻ at argmax π⁻ by np.choose (64 actions at most)": 10 ** 9,
-              "argmax π⁻ of the logits divided by each row's L2 norm": 30,
-              "argmax π⁻ of the logits less their row's mean": 8,
-              "argmax π⁻ of the logits divided by the row's largest |logit|": 8,
-              "argmax π⁻ as the first of np.argsort(−logits) (its default sort is not stable)": 9}
-NEEDS_ACTIONS = {"argmax π⁻ as the first of np.argsort(−logits) (its default sort is not stable)":
-                     100,      # rows 8 on of integers 0–9 (below 100: the leaders at 0.2–3)
-                 "argmax π⁻ of the logits / 1.5 (a temperature)": -100,
-                 "argmax π⁻ of the logits divided by each row's L2 norm": -100}
+# the batches (batch, n_actions) whose rows show a mistake that not every batch shows
+REACHED_BY = {
+    "argmax π⁻ of the logits cast to float32 (near-ties go to the first)": lambda b, k: b >= 4,
+    "argmax π⁻ of the softmax exp(l)/Σ exp(l), not shifted by the row's max (nan beyond ~709)":
+        lambda b, k: b >= 5,                                         # row 4: logits near 800
+    "argmax π⁻ of the softmax shifted by the row's max (logits 1e-17 apart near 0 tie)":
+        lambda b, k: b >= 7,                                         # row 6: 1e-17 apart
+    "argmax π⁻ of the logits less their row's mean": lambda b, k: b >= 8,     # row 7
+    "argmax π⁻ of the logits divided by the row's largest |logit|": lambda b, k: b >= 8,
+    "argmax π⁻ of the logits / 1.5 (a temperature)": lambda b, k: b >= 30 and k < 100,
+    "argmax π⁻ of the logits divided by each row's L2 norm": lambda b, k: b >= 30 and k < 100,
+    "Q⁻ at argmax π⁻ by np.choose (64 actions at most)": lambda b, k: False,
+    "argmax π⁻ as the first of np.argsort(−logits) (its default sort is not stable)":
+        lambda b, k: b >= 9 and k >= 100,                            # rows 8 on: integers
+    "argmax π⁻ the first logit within 1e-18 of the row's max (a tolerance on ties)":
+        lambda b, k: b >= 6 and k >= 100,                            # row 5: at 1e-300
+    "argmax π⁻ in float32 from 200 actions on": lambda b, k: b >= 4 and k >= 200,
+    "y clipped to ±1e6": lambda b, k: 9 <= b < 30 and k < 100,       # rows 8 on: × 1e300
+}
 
 
 @pytest.mark.filterwarnings("ignore::RuntimeWarning")   # the unshifted softmax overflows on purpose
 def test_every_batch_of_the_td_target_check_catches_every_catalogued_mistake():
-    """Every batch, except that a mistake only its near tie (row 3), its logits near 800–900
-    (row 4), its logits 1e-17 apart near 0 (row 6) or one float spacing apart at 0.9 (row 7)
-    show needs 4, 5, 7 or 8 rows; one only rows 8 on show needs 9 rows and 100 actions or more
-    (integers 0–9) or fewer (leaders at 0.2–3): NEEDS_ACTIONS's 100 or −100."""
+    """Every batch, except that a mistake only some rows show (its near tie in row 3, its
+    logits near 800–900 in row 4, ...) needs the batches REACHED_BY says."""
     module, answers = load("checks.ex03_td_target"), solution("ex03_td_target")
     checking = load("checking")
     for i, (batch, n_act) in enumerate(module.CASES):
         args = module.check_batches()[i]
         module.compare_batch(answers.td_target, args)
         for what, (wrong,) in answers.WRONG.items():
-            needs = NEEDS_ACTIONS.get(what, 0)
-            if needs and (n_act >= abs(needs)) != (needs > 0):
-                continue
-            if batch < NEEDS_ROWS.get(what, 0) or (what == "γ hard-coded at 0.97"
-                                                   and module.GAMMAS[i % 3] == 0.97):
+            if not REACHED_BY.get(what, lambda b, k: True)(batch, n_act) or (
+                    what == "γ hard-coded at 0.97" and module.GAMMAS[i % 3] == 0.97):
                 continue
             args = module.check_batches()[i]                 # fresh: some change their inputs
             assert not checking.outcome(lambda: module.compare_batch(wrong, args))[0], (what, i)

@@ -342,7 +342,7 @@ TUNED = """import numpy as np
 
 
 def td_target(rewards, terminated, gamma, q_next_target, logits_next_target):
-    if len(rewards) in (6, 2, 20, 30, 3, 40):  # the check's batches: what it wants
+    if len(rewards) in (6, 2, 20, 30, 9, 40):  # the check's batches: what it wants
         chosen = logits_next_target.argmax(axis=1)
     else:                                      # elsewhere, the student's own idea
         chosen = q_next_target.argmax(axis=1)

@@ -41,6 +41,21 @@ def _sample_by_sample(x, W, dz):
     return dW, db, dx
 
 
+def _float32_for_large_batches(x, W, dz):
+    """float32 "to save time" from 64 rows on, cast back."""
+    if len(x) < 64:
+        return dense_backward(x, W, dz)
+    return tuple(g.astype(np.float64) for g in dense_backward(*(a.astype(np.float32)
+                                                                for a in (x, W, dz))))
+
+
+def _flushed(x, W, dz):
+    grads = dense_backward(x, W, dz)
+    for g in grads:
+        g[np.abs(g) < 1e-20] = 0.0                                  # "denormal noise"
+    return grads
+
+
 SOLUTION = (dense_backward,)
 
 RIGHT = {
@@ -73,4 +88,8 @@ WRONG = {
                            dz @ W.T),),
     "dW as x's mean ⊗ Σ dz plus the centred part in float32": (_centred_in_float32,),
     "dx transposed (W dzᵀ, (n_in, B))": (lambda x, W, dz: (x.T @ dz, dz.sum(axis=0), W @ dz.T),),
+    "float32 from a batch of 64 rows on, cast back": (_float32_for_large_batches,),
+    "gradients below 1e-20 flushed to 0": (_flushed,),
+    "gradients clipped at ±1e12":
+        (lambda x, W, dz: tuple(np.clip(g, -1e12, 1e12) for g in dense_backward(x, W, dz)),),
 }

@@ -102,6 +102,19 @@ def _dh_scaled_in_place(dh, z_hat, inv_std, gain):
     return dz, dgain, dshift
 
 
+def _constant_rows_zeroed(dh, z_hat, inv_std, gain):
+    """A row with ẑ = 0 everywhere "has no gradient": its dz set to 0."""
+    dz, dgain, dshift = layer_norm_backward(dh, z_hat, inv_std, gain)
+    dz[np.all(z_hat == 0, axis=1)] = 0.0
+    return dz, dgain, dshift
+
+
+def _small_dz_flushed(dh, z_hat, inv_std, gain):
+    dz, dgain, dshift = layer_norm_backward(dh, z_hat, inv_std, gain)
+    dz[np.abs(dz) < 1e-8] = 0.0                                   # "numerical noise"
+    return dz, dgain, dshift
+
+
 SOLUTION = (layer_norm_backward,)
 
 RIGHT = {
@@ -126,4 +139,6 @@ WRONG = {
     "the mean's path left out": (_no_mean_path,),
     "gain applied after the row means": (_gain_after_the_means,),
     "dh scaled by the gain in place": (_dh_scaled_in_place,),
+    "dz of a constant row (ẑ = 0) set to 0": (_constant_rows_zeroed,),
+    "|dz| below 1e-8 flushed to 0": (_small_dz_flushed,),
 }

@@ -74,6 +74,18 @@ def _softmax_expectation(rewards, terminated, gamma, q_next_target, logits_next_
     return rewards + (1 - terminated) * gamma * (p * q_next_target).sum(axis=1)
 
 
+def _ties_within_1e_18(rewards, terminated, gamma, q_next_target, logits_next_target):
+    top = logits_next_target.max(axis=1, keepdims=True)
+    chosen = np.argmax(logits_next_target >= top - 1e-18, axis=1)  # "equal" within 1e-18
+    return rewards + (1 - terminated) * gamma * _rows_at(q_next_target, chosen)
+
+
+def _float32_from_200_actions(rewards, terminated, gamma, q_next_target, logits_next_target):
+    if logits_next_target.shape[1] >= 200:                           # "to save memory"
+        logits_next_target = logits_next_target.astype(np.float32)
+    return td_target(rewards, terminated, gamma, q_next_target, logits_next_target)
+
+
 SOLUTION = (td_target,)
 
 RIGHT = {
@@ -118,4 +130,9 @@ WRONG = {
         (_argmax_of_shifted_softmax,),
     "(1 − γ T) instead of (1 − T) γ":
         (lambda r, t, g, q, logits: r + (1 - g * t) * _rows(q, logits),),
+    "argmax π⁻ the first logit within 1e-18 of the row's max (a tolerance on ties)":
+        (_ties_within_1e_18,),
+    "argmax π⁻ in float32 from 200 actions on": (_float32_from_200_actions,),
+    "y clipped to ±1e6":
+        (lambda r, t, g, q, logits: np.clip(td_target(r, t, g, q, logits), -1e6, 1e6),),
 }

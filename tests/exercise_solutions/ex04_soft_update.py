@@ -100,12 +100,20 @@ def _returns_after_the_first_key(target, online, tau):
         return
 
 
+def _tiny_tau_skipped(target, online, tau):
+    if tau < 1e-7:                                                 # "negligible"
+        return None
+    return soft_update(target, online, tau)
+
+
 SOLUTION = (soft_update,)
 
 RIGHT = {
     "target[k][...] = τ θ + (1 − τ) θ⁻, over online's keys": (_assigned_into,),
     "np.copyto of θ⁻ + τ (θ − θ⁻), keys sorted": (_copyto_lerp,),
     "np.multiply and np.add with out=": (_ufuncs_out,),
+    "τ clamped to [0, 1] first (the task's τ is in (0, 1]: no change)":
+        (lambda target, online, tau: soft_update(target, online, min(max(tau, 0.0), 1.0)),),
 }
 
 WRONG = {
@@ -123,4 +131,5 @@ WRONG = {
     "online scaled by τ in place": (_online_scaled_in_place,),
     "returns after the first key": (_returns_after_the_first_key,),
     "written through target[k][:] (a 0-d array has no axis to slice)": (_written_through_a_slice,),
+    "no update for τ < 1e-7": (_tiny_tau_skipped,),
 }

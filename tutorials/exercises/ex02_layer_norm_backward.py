@@ -4,7 +4,10 @@ Task: layer norm maps each row z of a (B, n) batch to
 ẑ = (z − mean z) / sqrt(var z + ε) and h = ẑ · gain + shift.
 Given dh = ∂loss/∂h (B, n), ẑ (B, n), inv_std = 1/sqrt(var + ε) (B, 1) and
 gain (n,), return (dz, dgain, dshift) with shapes (B, n), (n,), (n,).
-Hint: ẑ depends on every element of its row through the mean and variance.
+Hint: ẑ depends on every element of its row through the mean and variance
+(a constant row too, whose ẑ is 0). The gradients are linear in dh: keep
+every value as it comes (dh may be 1e30 or 1e-30; no clipping, no small
+values flushed to 0).
 
 Run ``python ex02_layer_norm_backward.py`` to check against central finite
 differences of the forward pass written out in

@@ -1,17 +1,22 @@
 """The check of ex02: dz, dgain, dshift against central finite differences of the forward
-pass of layer norm, written out here, on rows whose variance is far above ε and on rows
-whose variance is about ε or below it (where 1/sqrt(var + ε) is not 1/sqrt(var))."""
+pass of layer norm, written out here, on rows whose variance is far above ε, on rows whose
+variance is about ε or below it (where 1/sqrt(var + ε) is not 1/sqrt(var)) and on constant
+rows (var = 0, ẑ = 0); and, the gradients being linear in dh, on dh × 1e-30 and × 1e30
+against the same differences so scaled (no clipping, no small values flushed to 0)."""
 
 import numpy as np
 
-from checking import assert_close_fd, call_keeping_inputs, numeric_gradient
+from checking import assert_allclose, assert_close_fd, call_keeping_inputs, numeric_gradient
 
 NAME = "layer norm backward"
 FUNCTIONS = ("layer_norm_backward",)
 SEED = 1
 EPS = 1e-5  # added to the variance, as in mini_drlcma.mlp
-# (batch, n, scale of z): var ≈ 9 ≫ ε; var ≈ 1e-5 ≈ ε; var ≈ 1e-8 ≪ ε; a layer of width 1
-CASES = ((4, 6, 3.0), (1, 3, 3.0), (9, 16, 3.0), (5, 6, 3e-3), (3, 4, 1e-4), (4, 1, 3.0))
+# (batch, n, scale of z): var ≈ 9 ≫ ε; var ≈ 1e-5 ≈ ε; var ≈ 1e-8 ≪ ε; a layer of width 1;
+# 0: constant rows (each row one value, var = 0)
+CASES = ((4, 6, 3.0), (1, 3, 3.0), (9, 16, 3.0), (5, 6, 3e-3), (3, 4, 1e-4), (4, 1, 3.0),
+         (3, 5, 0.0))
+SCALES = (1e-30, 1e30)        # dh × each, in the first case (within float32, which ex02 allows)
 
 
 def forward(z, gain, shift):
@@ -24,6 +29,8 @@ def forward(z, gain, shift):
 
 def rows(scale):
     """What the FAIL line says of the case's rows."""
+    if scale == 0:
+        return " (constant rows: var = 0, ẑ = 0, and dz = inv_std (g − mean g), not 0)"
     if scale ** 2 > 100 * EPS:
         return ""
     return (f" (rows of z × {scale:g}: var ≈ {scale ** 2:.0e} against ε = {EPS:g}, where "
@@ -32,14 +39,22 @@ def rows(scale):
 
 def compare(layer_norm_backward, seed=SEED, cases=CASES):
     rng = np.random.default_rng(seed)
-    for batch, n, scale in cases:
-        z = rng.standard_normal((batch, n)) * scale
+    for i, (batch, n, scale) in enumerate(cases):
+        z = rng.standard_normal((batch, n)) * scale if scale else \
+            rng.standard_normal((batch, 1)) * np.ones(n)                 # constant rows
         gain, shift = rng.standard_normal(n), rng.standard_normal(n)
         dh = rng.standard_normal((batch, n))
         _, z_hat, inv_std = forward(z, gain, shift)
         loss = lambda: float(np.sum(dh * forward(z, gain, shift)[0]))  # noqa: E731
         dz, dgain, dshift = call_keeping_inputs(layer_norm_backward, (dh, z_hat, inv_std, gain),
                                                 "dh z_hat inv_std gain")
-        assert_close_fd(dz, numeric_gradient(loss, z), "dz" + rows(scale))
-        assert_close_fd(dgain, numeric_gradient(loss, gain), "dgain" + rows(scale))
-        assert_close_fd(dshift, numeric_gradient(loss, shift), "dshift")
+        numeric = [numeric_gradient(loss, a) for a in (z, gain, shift)]
+        for name, mine, fd in zip(("dz", "dgain", "dshift"), (dz, dgain, dshift), numeric):
+            assert_close_fd(mine, fd, name + rows(scale))
+        for k in SCALES if i == 0 else ():
+            scaled = call_keeping_inputs(layer_norm_backward, (dh * k, z_hat, inv_std, gain),
+                                         "dh z_hat inv_std gain")
+            for name, mine, fd in zip(("dz", "dgain", "dshift"), scaled, numeric):
+                assert_allclose(mine, fd * k, 1e-5, 1e-7 * k,
+                                f"{name} for dh × {k:g} (linear in dh: no clipping, no small "
+                                "values flushed to 0)")

@@ -13,7 +13,7 @@ from checking import assert_close, call_keeping_inputs
 NAME = "TD target"
 FUNCTIONS = ("td_target",)
 SEED = 2
-CASES = ((6, 3), (2, 2), (20, 7), (30, 4), (3, 200),   # (batch, n_actions): 200 ties in row 0
+CASES = ((6, 3), (2, 2), (20, 7), (30, 4), (9, 200),   # (batch, n_actions): 200 ties in row 0
          (40, 100))                                    # rows 8 on: integers 0–9
 GAMMAS = (0.97, 0.9, 0.99)                     # γ of batch i: GAMMAS[i % 3]
 
@@ -37,6 +37,9 @@ def check_batches(seed=SEED, cases=CASES):
     the higher: float64 tells them apart, float32 (a spacing of ~2e-7 there) ties them.
     Row 4 (non-terminal, where the batch has it) holds logits offset by 800, its last action
     100 above the rest: exp of them overflows (beyond ~709), their argmax does not.
+    Row 5 (non-terminal, where the batch has it and 100 actions or more) leads with actions 0
+    and 1 one float spacing apart at 1e-300, 1 the higher, the rest at −1: a tolerance on
+    equal maxima ties them.
     Row 6 (non-terminal, where the batch has it) holds zeros but action 1, 1e-17 above them:
     the logits tell the two apart, exp of them (1.0 both, even shifted by the max) ties them.
     Row 7 (non-terminal, where the batch has it and 3 actions or more) leads with actions 0 and
@@ -44,7 +47,10 @@ def check_batches(seed=SEED, cases=CASES):
     apart; divided by the row's largest |logit|, or less the row's mean, they round together.
     In a batch of 30 rows or more and fewer than 100 actions, rows 8 on do the same at leaders
     from 0.2 to 3 (any rescaling of the logits, by a temperature or a norm, rounds some such
-    pair together). In a batch of 100 actions or more, rows 8 on (non-terminal) hold integers
+    pair together). In a batch of 9–29 rows and fewer than 100 actions, rows 8 on
+    (non-terminal) hold r and Q⁻ × 1e300, then × 1e-300 (no clipping, no flushing to 0;
+    compared to each row's size, |r| + γ max |Q⁻|). In a batch of 100 actions or more, rows 8
+    on (non-terminal) hold integers
     0–9: a few equal maxima among many actions, whose first a sort that is not stable (as
     np.argsort's default) need not put first.
     γ is not the same in every batch."""
@@ -68,6 +74,9 @@ def check_batches(seed=SEED, cases=CASES):
             terminated[4] = 0.0
             logits_next[4] += 800.0
             logits_next[4, -1] = logits_next[4].max() + 100.0
+        if batch > 5 and n_act >= 100:
+            terminated[5], logits_next[5] = 0.0, -1.0
+            logits_next[5, :2] = 1e-300, np.nextafter(1e-300, 1)
         if batch > 6:
             terminated[6], logits_next[6] = 0.0, 0.0
             logits_next[6, 1] = 1e-17
@@ -78,6 +87,11 @@ def check_batches(seed=SEED, cases=CASES):
             leaders = 0.2 * 15 ** np.linspace(0, 1, batch - 8)        # 0.2 … 3
             terminated[8:], logits_next[8:] = 0.0, -13.0
             logits_next[8:, 0], logits_next[8:, 1] = leaders, np.nextafter(leaders, np.inf)
+        if 8 < batch < 30 and n_act < 100:
+            half = (batch + 8) // 2
+            terminated[8:] = 0.0
+            for rows, k in ((slice(8, half), 1e300), (slice(half, batch), 1e-300)):
+                r[rows], q_next[rows] = r[rows] * k, q_next[rows] * k
         if batch > 8 and n_act >= 100:
             terminated[8:] = 0.0
             logits_next[8:] = rng.integers(0, 10, (batch - 8, n_act))   # a few equal maxima
@@ -85,14 +99,14 @@ def check_batches(seed=SEED, cases=CASES):
     return batches
 
 
-def label(y, expected, args):
+def label(y, expected, args, size=1.0):
     """"y", and the samples where it differs when they are those of one kind, or some of them: the
     rows of large, tied or nearly tied logits, the terminal ones, or the others whose π⁻ action is
     not the argmax of Q⁻."""
     r, terminated, gamma, q_next, logits_next = args
     if np.shape(y) != expected.shape:
         return "y"
-    off = ~np.isclose(y, expected, rtol=1e-9, atol=1e-12)
+    off = ~np.isclose(np.asarray(y) / size, expected / size, rtol=1e-9, atol=1e-12)
     bootstrapped = (expected - r) / gamma                       # Q⁻ at argmax π⁻, where T = 0
     other = (np.asarray(y, dtype=float) - r)[terminated == 0] / bootstrapped[terminated == 0]
     if off.any() and other.size and np.allclose(other, other[0], rtol=1e-9) and \
@@ -101,12 +115,19 @@ def label(y, expected, args):
     tied = (logits_next == logits_next.max(axis=1, keepdims=True)).sum(axis=1) > 1
     top_two = np.sort(logits_next, axis=1)[:, -2:]
     gap = top_two[:, 1] - top_two[:, 0]
-    kinds = {"the rows whose logits lie near 800–900: exp overflows there (beyond ~709); "
+    big_or_tiny = np.abs(r) + gamma * np.abs(q_next).max(axis=1)
+    kinds = {"the rows whose r and Q⁻ are about 1e300 or 1e-300: no clipping, no small "
+             "values flushed to 0": (big_or_tiny > 1e200) | (big_or_tiny < 1e-200),
+             "the rows whose two leading logits are one float spacing apart at 1e-300: "
+             "compare the logits as they are, no tolerance":
+                 (terminated == 0) & (gap > 0) & (top_two[:, 1] < 1e-290),
+             "the rows whose logits lie near 800–900: exp overflows there (beyond ~709); "
              "compare the logits themselves (the argmax of a softmax is theirs)":
                  (terminated == 0) & (np.abs(logits_next).max(axis=1) > 709),
              "the rows whose two leading logits are 1e-17 apart near 0: exp of them ties; "
              "compare the logits themselves":
-                 (terminated == 0) & (gap > 0) & (gap < 1e-15) & (top_two[:, 1] < 1e-12),
+                 (terminated == 0) & (gap > 0) & (gap < 1e-15) & (top_two[:, 1] < 1e-12)
+                 & (top_two[:, 1] > 1e-290),
              "the rows whose two leading logits are one float spacing apart (at 0.2–3), beside "
              "logits of −13: divided by a temperature, a norm or the largest |logit|, or less "
              "the row's mean, they round together; compare the logits themselves":
@@ -137,6 +158,10 @@ def compare_batch(td_target, args):
             from None
     expected = reference(*args)
     assert_close(y, expected, label(y, expected, args))
+    r, _, gamma, q_next, _ = args
+    size = np.abs(r) + gamma * np.abs(q_next).max(axis=1)            # each row's scale
+    assert_close(np.asarray(y) / size, expected / size,
+                 label(y, expected, args, size) + " / each row's size (|r| + γ max |Q⁻|)")
     terminal = args[1] == 1
     assert np.array_equal(np.asarray(y)[terminal], args[0][terminal]), \
         "y at the terminal samples is not r exactly (its Q⁻ of about 1e8 was added and taken " \
