@@ -116,6 +116,21 @@ def test_a_right_answer_of_another_style_passes_and_passes_the_hidden_cases(name
 
 # what the FAIL line says of a mistake the check can tell (issue 46, item 3)
 SAYS = {
+    ("ex08_adaptive_sigma", "σ kept within [1e-303, 1e303] (an overflow guard)"):
+        "sigma (σ = 1e-307, d = 0.3, δ = 0.1: eq. 2 has no floor and no cap)",
+    ("ex08_adaptive_sigma", "d ≤ δ + 1e-18 (an absolute tolerance on the tie)"):
+        "sigma (δ = 1e-300, d one float above δ: d ≤ δ exactly, no tolerance)",
+    ("ex07_csa_step_size", "the exponent clamped to [−5, 1] (a lower cap as well)"):
+        "the exponent -300, under the cap of 1 and below −1: there is no lower cap",
+    ("ex06_cmaes_mean_and_path", "the first μ weights renormalised when their sum is within 0.1 "
+                                  "of 1"):
+        "the first μ weights summing to 0.95: use them as they are, do not renormalise",
+    ("ex05_actor_gradient", "∂Q/∂a by finite differences of critic.forward (critic.backward's "
+                             "result unused)"):
+        "∂Q/∂a comes from critic.backward (one forward pass for it), not from finite differences "
+        "of the critic",
+    ("ex05_actor_gradient", "each gradient's norm clipped at 100"):
+        "W0 (Q × 1e+200: no clipping, no small values flushed to 0)",
     ("ex04_soft_update", "no update for τ < 1e-7"):
         "did not change (τ = 1e-300: a small step is a step too)",
     ("ex03_td_target", "argmax π⁻ the first logit within 1e-18 of the row's max (a tolerance on "

@@ -107,6 +107,30 @@ def _gradient_sign_only(actor, critic, ap, cp, obs):
     return loss, {k: -g for k, g in grads.items()}
 
 
+def _differenced_critic(actor, critic, actor_params, critic_params, obs):
+    """∂Q/∂a by central differences of critic.forward (critic.backward called, its result
+    unused): close to the gradient, not it."""
+    actions, actor_cache = actor.forward(actor_params, obs)
+    q = critic.forward(critic_params, np.hstack([obs, actions]))[0]
+    critic.backward(critic_params, critic.forward(critic_params, np.hstack([obs, actions]))[1],
+                    np.ones_like(q))
+    dq_da = np.zeros_like(actions)
+    for j in range(actions.shape[1]):
+        step = np.zeros_like(actions)
+        step[:, j] = 1e-6
+        up, down = (critic.forward(critic_params, np.hstack([obs, actions + s]))[0][:, 0]
+                    for s in (step, -step))
+        dq_da[:, j] = (up - down) / 2e-6
+    grads, _ = actor.backward(actor_params, actor_cache, -dq_da / len(obs))
+    return -float(q.mean()), grads
+
+
+def _gradient_norm_clipped(actor, critic, actor_params, critic_params, obs):
+    loss, grads = actor_gradient(actor, critic, actor_params, critic_params, obs)
+    norms = {k: np.linalg.norm(g) for k, g in grads.items()}
+    return loss, {k: g * min(1.0, 100.0 / norms[k]) if norms[k] else g for k, g in grads.items()}
+
+
 SOLUTION = (actor_gradient,)
 
 RIGHT = {
@@ -129,4 +153,7 @@ WRONG = {
     "the loss summed over the batch": (_loss_summed,),
     "the gradient's sign flipped (the loss right)": (_gradient_sign_only,),
     "the loss as a (1,) array (the mean over axis 0 of Q's (B, 1))": (_loss_of_shape_1,),
+    "∂Q/∂a by finite differences of critic.forward (critic.backward's result unused)":
+        (_differenced_critic,),
+    "each gradient's norm clipped at 100": (_gradient_norm_clipped,),
 }

@@ -78,6 +78,13 @@ def _c_sigma_recomputed(mean, sigma, p_sigma, Y_sorted, s, B, D):
     return mean + s.c_m * sigma * y_w, (1 - c_sigma) * p_sigma + step
 
 
+def _renormalised_near_one(mean, sigma, p_sigma, Y_sorted, s, B, D):
+    """Renormalised only when the sum is "nearly 1 anyway" (within 0.1)."""
+    if abs(s.weights[:s.mu].sum() - 1) < 0.1:
+        return _weights_renormalised(mean, sigma, p_sigma, Y_sorted, s, B, D)
+    return mean_and_path(mean, sigma, p_sigma, Y_sorted, s, B, D)
+
+
 SOLUTION = (mean_and_path,)
 
 RIGHT = {
@@ -105,4 +112,6 @@ WRONG = {
     "C^{-1/2} as Bᵀ diag(1/D) B (eigenvectors taken as rows)": (_eigenvectors_as_rows,),
     "C^{-1/2} without the rotation back (diag(1/D) Bᵀ)": (_not_rotated_back,),
     "the first μ weights renormalised to sum to 1": (_weights_renormalised,),
+    "the first μ weights renormalised when their sum is within 0.1 of 1":
+        (_renormalised_near_one,),
 }

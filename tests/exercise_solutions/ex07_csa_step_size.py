@@ -57,4 +57,7 @@ WRONG = {
     "the exponent clipped to [−1, 1] (a lower cap the rule has not)": (
         lambda sigma, p, s: sigma * math.exp(
             np.clip(s.c_sigma / s.d_sigma * (np.linalg.norm(p) / s.chi_n - 1), -1.0, 1.0)),),
+    "the exponent clamped to [−5, 1] (a lower cap as well)":
+        (lambda sigma, p, s: sigma * math.exp(min(1.0, max(-5.0, s.c_sigma / s.d_sigma * (
+            np.linalg.norm(p) / s.chi_n - 1)))),),
 }

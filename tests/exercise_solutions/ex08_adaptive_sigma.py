@@ -58,4 +58,10 @@ WRONG = {
                                                 1e-12, 1e5)),),
     "α's default changed to 1.1": (lambda sigma, d, delta, alpha=1.1:
                                    sigma * alpha if d <= delta else sigma / alpha,),
+    "σ kept within [1e-303, 1e303] (an overflow guard)":
+        (lambda sigma, d, delta, alpha=1.01: min(sigma * alpha, 1e303) if d <= delta
+         else max(sigma / alpha, 1e-303),),
+    "d ≤ δ + 1e-18 (an absolute tolerance on the tie)":
+        (lambda sigma, d, delta, alpha=1.01: sigma * alpha if d <= delta + 1e-18
+         else sigma / alpha,),
 }

@@ -4,7 +4,10 @@ Task: with loss = −mean over the batch of Q(o, π(o)), return
 (loss, grads): the loss a number (a float, not an array of shape (1,)),
 grads are ∂loss/∂θ_π keyed like ``actor_params``.
 Use ``critic.backward`` to get ∂Q/∂(o, a) — the critic's *input* gradient —
-and backpropagate its action part through the actor with ``actor.backward``.
+and backpropagate its action part through the actor with ``actor.backward``
+(one critic.forward for each critic.backward: not finite differences of the
+critic). The loss and gradients as they come (Q may be 1e200 or 1e-200: no
+clipping, no small values flushed to 0).
 The critic takes ``np.hstack([obs, actions])``; obs is (B, n_obs).
 
 Run ``python ex05_actor_gradient.py`` to check the loss against its definition

@@ -10,9 +10,10 @@ y_i = (x_i − m)/σ, return (new_mean, new_p_sigma):
 with C^{-1/2} = B diag(1/D) Bᵀ (B (n, n): orthonormal eigenvectors of C in
 its columns, D (n,): square roots of its eigenvalues). ``s`` holds the
 strategy constants s.weights (λ,) (the first μ positive, the rest ≤ 0 and
-not used here; used as they are: the check's do not always sum to 1), s.mu (μ, not always λ // 2), s.c_m, s.c_sigma (not always
-[H16]'s default), s.mu_eff. The default c_m is 1; the check uses c_m ≠ 1,
-μ ≠ λ // 2 and other c_σ, so do not leave them out: read each from s.
+not used here; used as they are, never renormalised: the check's sum to 0.8,
+0.95, 1 − 1e-7 or 1), s.mu (μ, not always λ // 2), s.c_m, s.c_sigma (not
+always [H16]'s default), s.mu_eff. The default c_m is 1; the check uses c_m
+≠ 1, μ ≠ λ // 2 and other c_σ, so do not leave them out: read each from s.
 
 Run ``python ex06_cmaes_mean_and_path.py`` to check against the three equations
 written out term by term in ``checks/ex06_cmaes_mean_and_path.py`` (exit code 0

@@ -1,6 +1,9 @@
 """The check of ex05: the loss (a number) against its definition, the gradients against
 central finite differences of it, and backpropagated as the task asks (the check counts the
-answer's calls of critic.backward and actor.backward)."""
+answer's calls of critic.backward and actor.backward, and of critic.forward: one forward pass
+per backward pass, not the many of finite differences); and, Q scaled by 1e-200 and by 1e200
+(the critic's last layer so scaled), the loss and gradients scaled alike (no clipping, no
+small values flushed to 0)."""
 
 import numpy as np
 
@@ -11,17 +14,23 @@ NAME = "actor gradient through the critic"
 FUNCTIONS = ("actor_gradient",)
 SEED = 4
 CASES = ((2, 4), (3, 1), (2, 3, 4), (1, 3))      # (n_obs, n_act[, batch: 10 if not given])
+SCALES = (1e-200, 1e200)                         # Q × each, in the first case
 
 
 def count_backward(network, calls: dict, name: str):
-    """``network``, its backward passes counted in ``calls[name]``."""
-    backward = network.backward
-
-    def counted(*args, **kwargs):
-        calls[name] += 1
-        return backward(*args, **kwargs)
-    network.backward = counted
+    """``network``, its backward passes counted in ``calls[name]``, its forward passes in
+    ``calls[name + " forward"]``."""
+    for method, key in (("backward", name), ("forward", name + " forward")):
+        setattr(network, method, counted(getattr(network, method), calls, key))
     return network
+
+
+def counted(method, calls: dict, key: str):
+    """``method``, its calls counted in ``calls[key]``."""
+    def count(*args, **kwargs):
+        calls[key] = calls.get(key, 0) + 1
+        return method(*args, **kwargs)
+    return count
 
 
 def networks(rng, n_obs, n_act, calls):
@@ -44,7 +53,7 @@ def known_factors(batch, n_act) -> dict:
 def compare(actor_gradient, seed=SEED, cases=CASES):
     rng = np.random.default_rng(seed)
     for n_obs, n_act, *batch in cases:
-        calls = {"critic": 0, "actor": 0}
+        calls = {"critic": 0, "actor": 0, "critic forward": 0}
         actor, critic, ap, cp = networks(rng, n_obs, n_act, calls)
         obs = rng.standard_normal((batch[0] if batch else 10, n_obs))
 
@@ -58,11 +67,25 @@ def compare(actor_gradient, seed=SEED, cases=CASES):
             f"the gradients were not backpropagated (critic.backward called {calls['critic']} "
             f"times, actor.backward {calls['actor']}): the task asks for ∂Q/∂a from "
             "critic.backward, carried through the actor by actor.backward")
+        forward = calls["critic forward"]
+        assert forward <= calls["critic"] + 1, (
+            f"critic.forward was called {forward} times, critic.backward {calls['critic']}: "
+            "∂Q/∂a comes from critic.backward (one forward pass for it), not from finite "
+            "differences of the critic")
         assert np.ndim(mine) == 0, (
             f"the loss has shape {np.shape(mine)}: return it as a number (a float or a 0-d "
             "array), the mean over the batch of the critic's (B, 1) output")
         known = known_factors(len(obs), n_act)
         assert_close(mine, loss(), "loss" + off_by_a_factor(mine, loss(), known))
+        numeric = {k: numeric_gradient(loss, ap[k]) for k in ap}
         for k in ap:
-            numeric = numeric_gradient(loss, ap[k])
-            assert_close_fd(grads[k], numeric, k + off_by_a_factor(grads[k], numeric, known))
+            assert_close_fd(grads[k], numeric[k], k + off_by_a_factor(grads[k], numeric[k], known))
+        for scale in SCALES if (n_obs, n_act, *batch) == cases[0] else ():
+            scaled = dict(cp, W1=cp["W1"] * scale, b1=cp["b1"] * scale)      # Q × scale
+            mine, grads = call_keeping_inputs(actor_gradient, (actor, critic, ap, scaled, obs),
+                                              "actor critic actor_params critic_params obs",
+                                              changes=("actor", "critic"))
+            why = f" (Q × {scale:g}: no clipping, no small values flushed to 0)"
+            assert_close(mine / scale, loss(), "loss" + why)
+            for k in ap:
+                assert_close_fd(grads[k] / scale, numeric[k], k + why)

@@ -13,7 +13,8 @@ NAME = "CMA-ES mean and evolution path"
 FUNCTIONS = ("mean_and_path",)
 SEED = 5
 CASES = ((6, 9, 0.7), (3, 6, 1.5), (10, 10, 1.0), (3, 8, 0.8, 3),   # (n, λ, c_m[, μ[, c_σ
-         (4, 8, 1.2, 4, 0.3), (5, 8, 0.9, 4, None, 0.8))            # [, Σ of the positive w]]])
+         (4, 8, 1.2, 4, 0.3), (5, 8, 0.9, 4, None, 0.8),            # [, Σ of the positive w]]])
+         (4, 8, 1.1, 4, None, 0.95), (3, 7, 0.9, 3, None, 1 - 1e-7))
 
 
 def default_c_sigma(n, mu_eff):
@@ -76,8 +77,8 @@ def compare(mean_and_path, seed=SEED, cases=CASES):
         if s.c_sigma != default_c_sigma(n, s.mu_eff):
             case += f", c_σ = s.c_sigma = {s.c_sigma:g}, not [H16]'s default " \
                 f"(μ_eff + 2)/(n + μ_eff + 5) = {default_c_sigma(n, s.mu_eff):.4g}"
-        if not np.isclose(s.weights[:s.mu].sum(), 1):
-            case += f", the first μ weights summing to {s.weights[:s.mu].sum():g}: use them " \
+        if abs(s.weights[:s.mu].sum() - 1) > 1e-12:
+            case += f", the first μ weights summing to {s.weights[:s.mu].sum():.9g}: use them " \
                 "as they are, do not renormalise"
         assert_close(new_mean, old_mean + mean_step,
                      f"mean ({case}{what_differs(new_mean, old_mean, mean_step, 'c_m σ ⟨y⟩_w')})")

@@ -1,6 +1,7 @@
 """The check of ex07: [H16] eq. 44 with purecma's cap, on paths of every length, with d_σ > c_σ
-(as [H16]'s defaults) and with c_σ > d_σ (where the exponent goes below −1); s.chi_n is the
-exact E‖N(0, I)‖, not the approximation the package stores, then sqrt(n − ½), neither of them."""
+(as [H16]'s defaults) and with c_σ > d_σ (where the exponent goes below −1, and to −300:
+compared relatively, no absolute tolerance); s.chi_n is the exact E‖N(0, I)‖, not the
+approximation the package stores, then sqrt(n − ½), neither of them."""
 
 import itertools
 import math
@@ -8,7 +9,7 @@ from types import SimpleNamespace
 
 import numpy as np
 
-from checking import assert_close, call_keeping_inputs
+from checking import assert_allclose, call_keeping_inputs
 
 NAME = "CSA step-size update"
 FUNCTIONS = ("csa_step_size",)
@@ -18,8 +19,8 @@ CASES = (2, 5, 12)                              # n
 # either side of the cap: the exponent is 1 at 1 + d_σ / c_σ = 4.25
 LENGTHS = (0.2, 1.0, 1.8, 12.0, 40.0, 4.0, 4.5)  # ‖p_σ‖ / E‖N(0, I)‖
 # (c_σ, d_σ): d_σ > c_σ, as [H16]'s defaults have it, and c_σ > d_σ, where a short path's
-# exponent goes below −1 (the rule caps it above only)
-CONSTANTS = ((0.4, 1.3), (0.9, 0.5))
+# exponent goes below −1, and to −300 at c_σ / d_σ = 375 (the rule caps it above only)
+CONSTANTS = ((0.4, 1.3), (0.9, 0.5), (0.9, 0.0024))
 
 
 def exact_chi(n):
@@ -80,6 +81,8 @@ def compare(csa_step_size, seed=SEED, cases=CASES, lengths=LENGTHS, constants=CO
         for n in cases:
             s = SimpleNamespace(c_sigma=c_sigma, d_sigma=d_sigma, chi_n=chi(n))
             for length in lengths:
+                if c_sigma / d_sigma * (length - 1) > 700:      # e^x overflows: capping the
+                    continue                                    # factor at e is right too
                 p_sigma = rng.standard_normal(n)
                 p_sigma *= length * s.chi_n / np.linalg.norm(p_sigma)
                 sigma = rng.uniform(0.1, 2.0)
@@ -90,6 +93,6 @@ def compare(csa_step_size, seed=SEED, cases=CASES, lengths=LENGTHS, constants=CO
                         f"sigma (n = {n}, ‖p_σ‖ = {length} E‖N(0, I)‖) is σ with {recomputed} of "
                         f"E‖N(0, I)‖, not s.chi_n = {s.chi_n:.6g} ({chi_words} here): read "
                         "s.chi_n, do not recompute it")
-                assert_close(mine, reference(sigma, p_sigma, s),
-                             f"sigma (n = {n}, {which}‖p_σ‖ = {length} E‖N(0, I)‖, "
-                             f"{exponent(length, s)})")
+                assert_allclose(mine, reference(sigma, p_sigma, s), 1e-9, 0.0,   # σ e^−300 too
+                                f"sigma (n = {n}, {which}‖p_σ‖ = {length} E‖N(0, I)‖, "
+                                f"{exponent(length, s)})")

@@ -1,6 +1,7 @@
 """The check of ex08: [dB20] eq. 2, one step, at d = δ (the tie), at the floats just above
-and just below δ, and at random d; at σ far below and far above the usual (no floor, no
-cap); with α left at its default."""
+and just below δ, and at random d; at σ far below and far above the usual, to 1e-307 and
+1e307 (no floor, no cap); at δ of 1e-300 and 1e300 (no tolerance on the tie); with α left at
+its default."""
 
 import numpy as np
 
@@ -32,13 +33,19 @@ def compare(adapt_sigma, seed=SEED, cases=CASES):
 
 
 def edges(adapt_sigma, rng):
-    """σ of 1e-300–1e-4 and of 10–1e300, each way (the rule has no floor and no cap); α not
-    given (the default, 1.01); d = 0 (an unchanged action: σ grows)."""
+    """σ of 1e-307–1e-4 and of 10–1e307, each way (the rule has no floor and no cap); δ of
+    1e-300 and 1e300, d at it and one float above it (no tolerance on the tie, absolute or
+    relative); α not given (the default, 1.01); d = 0 (an unchanged action: σ grows)."""
     for sigma in (10 ** rng.uniform(-8, -4), 10 ** rng.uniform(1, 3),
-                  10 ** rng.uniform(-300, -10), 10 ** rng.uniform(10, 300)):
+                  10 ** rng.uniform(-300, -10), 10 ** rng.uniform(10, 300), 1e-307, 1e307):
         for d, expected in ((0.05, sigma * 1.1), (0.3, sigma / 1.1)):
             assert_allclose(adapt_sigma(sigma, d, 0.1, 1.1), expected, 1e-9, 0.0,
                             f"sigma (σ = {sigma:.3g}, d = {d}, δ = 0.1: eq. 2 has no floor and "
                             "no cap)")
+    for delta in (1e-300, 1e300):
+        for d, expected in ((delta, 0.4 * 1.1), (np.nextafter(delta, np.inf), 0.4 / 1.1)):
+            assert_close(adapt_sigma(0.4, d, delta, 1.1), expected,
+                         f"sigma (δ = {delta:g}, d {'=' if d == delta else 'one float above'} δ: "
+                         "d ≤ δ exactly, no tolerance)")
     assert_close(adapt_sigma(0.2, 0.05, 0.1), 0.2 * 1.01, "sigma (α not given: its default, 1.01)")
     assert_close(adapt_sigma(0.3, 0.0, 0.1, 1.05), 0.3 * 1.05, "sigma (d = 0 ≤ δ: σ grows)")
