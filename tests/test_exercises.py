@@ -116,6 +116,12 @@ def test_a_right_answer_of_another_style_passes_and_passes_the_hidden_cases(name
 
 # what the FAIL line says of a mistake the check can tell (issue 46, item 3)
 SAYS = {
+    ("ex09_flatten_head", "unflatten's pieces made read-only"):
+        "unflatten: 'W0' is read-only: a head's arrays are ordinary, writable arrays",
+    ("ex09_flatten_head", "unflatten's pieces views of one buffer kept between calls"):
+        "unflatten: 'W0' of a second call shares memory with the first's",
+    ("ex09_flatten_head", "flatten's vector one buffer kept between calls"):
+        "flatten: a second call's vector shares memory with the first's",
     ("ex08_adaptive_sigma", "σ kept within [1e-303, 1e303] (an overflow guard)"):
         "sigma (σ = 1e-307, d = 0.3, δ = 0.1: eq. 2 has no floor and no cap)",
     ("ex08_adaptive_sigma", "d ≤ δ + 1e-18 (an absolute tolerance on the tie)"):

@@ -123,6 +123,32 @@ def _copied_by_adding_zero(vec, like):
     return out
 
 
+def _read_only_pieces(vec, like):
+    out = unflatten_head(vec, like)
+    for v in out.values():
+        v.setflags(write=False)                                     # "protected" copies
+    return out
+
+
+_KEPT = {}
+
+
+def _one_unflatten_buffer(vec, like):
+    """One buffer per size, reused by every call: copies of vec, but each call overwrites the
+    pieces the previous one returned."""
+    buffer = _KEPT.setdefault(("unflatten", vec.size, vec.dtype), np.empty(vec.size, vec.dtype))
+    buffer[...] = vec
+    return _views(buffer, like)
+
+
+def _one_flatten_buffer(params):
+    n = sum(v.size for v in params.values())
+    dtype = np.result_type(*params.values())
+    flat = _KEPT.setdefault(("flatten", n, dtype), np.empty(n, dtype))
+    flat[...] = flatten_head(params)
+    return flat
+
+
 SOLUTION = (flatten_head, unflatten_head)
 
 RIGHT = {
@@ -151,4 +177,8 @@ WRONG = {
         (flatten_head, _cast_to_float64),
     "unflatten copies by adding 0.0 (a 0-d piece comes back a NumPy scalar)":
         (flatten_head, _copied_by_adding_zero),
+    "unflatten's pieces made read-only": (flatten_head, _read_only_pieces),
+    "unflatten's pieces views of one buffer kept between calls":
+        (flatten_head, _one_unflatten_buffer),
+    "flatten's vector one buffer kept between calls": (_one_flatten_buffer, unflatten_head),
 }

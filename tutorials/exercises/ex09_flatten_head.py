@@ -9,8 +9,9 @@ CMA-ES reuses and changes its vectors (its mean moves in place), and a head
 made of views would change with them. The copies keep ``vec``'s dtype
 (float64 from CMA-ES) whatever the dtype of ``like``, which gives only the
 keys and shapes. An array may be 0-d (a scalar parameter, as in ex04): its
-piece is a 0-d array too, not a NumPy scalar.
-Neither function changes its input.
+piece is a 0-d array too, not a NumPy scalar. Every call returns new,
+writable arrays of its own (no buffer kept between calls: a second call must
+not change what the first returned). Neither function changes its input.
 
 Run ``python ex09_flatten_head.py`` to check against the layout written out in
 ``checks/ex09_flatten_head.py`` (exit code 0 on PASS, 1 on FAIL).

@@ -2,7 +2,8 @@
 too), the inputs left as they were (the head's template θ_a* and CMA-ES's vector are not the
 functions' to change), a matrix held column by column (transposed, as ex04's), a 0-d array (a
 scalar parameter, as ex04's), a float32 template unflattened from a float64 vector and a float64
-template from a float32 vector (the pieces keep vec's dtype)."""
+template from a float32 vector (the pieces keep vec's dtype); new, writable arrays at every
+call (a second call's results share no memory with the first's)."""
 
 import numpy as np
 
@@ -61,6 +62,10 @@ def compare(flatten_head, unflatten_head, seed=SEED, cases=CASES, transposed=TRA
         for k in shapes:
             assert not np.shares_memory(flat, params[k]), \
                 f"flatten: the vector is a view of params[{k!r}]{alone}: return a new array"
+        again = call_keeping_inputs(flatten_head, (params,), "params")
+        assert not np.shares_memory(again, flat), ("flatten: a second call's vector shares "
+                                                   "memory with the first's: return a new "
+                                                   "array at every call (no buffer kept)")
         flat[:] = 0.0   # the flat vector is CMA-ES's to change: the network must not change
         for k in shapes:
             assert_close(params[k].ravel(), np.array(expected[slice(*pieces[k])]),
@@ -81,6 +86,15 @@ def compare(flatten_head, unflatten_head, seed=SEED, cases=CASES, transposed=TRA
             assert same_bits(mine[k], kept[slice(*pieces[k])].reshape(shape)), \
                 f"unflatten: {k!r} is not vec's piece bit for bit (a −0.0 became +0.0: copy, do " \
                 "not add 0)"
+        second = unflattened(unflatten_head, kept + 2.0, params)
+        for k in shapes:
+            assert mine[k].flags.writeable, (f"unflatten: {k!r} is read-only: a head's arrays "
+                                             "are ordinary, writable arrays")
+            assert not np.shares_memory(second[k], mine[k]), (
+                f"unflatten: {k!r} of a second call shares memory with the first's: return new "
+                "arrays at every call (no buffer kept between calls)")
+            assert_close(mine[k], kept[slice(*pieces[k])].reshape(shapes[k]),
+                         f"{k} of the first call, after a second")
         for vec_dtype, like_dtype in ((np.float64, np.float32), (np.float32, np.float64)):
             compare_dtypes(unflatten_head, kept.astype(vec_dtype), params, pieces, like_dtype)
 
