@@ -116,6 +116,16 @@ def test_a_right_answer_of_another_style_passes_and_passes_the_hidden_cases(name
 
 # what the FAIL line says of a mistake the check can tell (issue 46, item 3)
 SAYS = {
+    ("ex10_action_distances", "DDPG: the actions clipped to [−1, 1] first"):
+        "actions × 3: the actions as given (no clipping, no small distances flushed to 0)",
+    ("ex10_action_distances", "DDPG: a distance below 1e-12 returned as 0"):
+        "actions × 1e-150: the actions as given",
+    ("ex10_action_distances", "DQN: the greedy action the first within 1e-18 of the row's max (a "
+                               "tolerance on ties)"):
+        "actions 0 and 1 one float spacing apart at 1e-300, their order flipped in some rows: "
+        "equal means equal, no tolerance",
+    ("ex10_action_distances", "DQN: float32 above 150 actions"):
+        "DQN distance (B = 10, 300 actions, actions 0 and 1 1e-9 apart",
     ("ex09_flatten_head", "unflatten's pieces made read-only"):
         "unflatten: 'W0' is read-only: a head's arrays are ordinary, writable arrays",
     ("ex09_flatten_head", "unflatten's pieces views of one buffer kept between calls"):

@@ -100,7 +100,8 @@ WRONG = {
     "Q⁻ at argmax π⁻ by np.choose (64 actions at most)":
         (lambda r, t, g, q, logits: r + (1 - t) * g * np.choose(logits.argmax(axis=1), q.T),),
     "argmax π⁻ as the first of np.argsort(−logits) (its default sort is not stable)":
-        (lambda r, t, g, q, logits: r + (1 - t) * g * _rows_at(q, np.argsort(-logits, axis=1)[:, 0]),),
+        (lambda r, t, g, q, logits: r + (1 - t) * g * _rows_at(
+            q, np.argsort(-logits, axis=1)[:, 0]),),
     "γ hard-coded at 0.97": (lambda r, t, g, q, logits: td_target(r, t, 0.97, q, logits),),
     "argmax π⁻ of the logits / 1.5 (a temperature)":
         (lambda r, t, g, q, logits: td_target(r, t, g, q, logits / 1.5),),

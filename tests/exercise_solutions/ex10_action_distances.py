@@ -81,6 +81,16 @@ def _dqn_rows_of_shifted_softmax(logits, perturbed_logits):
     return changed / len(logits)
 
 
+def _greedy_within_1e_18(q):
+    return np.argmax(q >= q.max(axis=1, keepdims=True) - 1e-18, axis=1)   # "equal" within 1e-18
+
+
+def _float32_above_150_actions(logits, perturbed_logits):
+    if logits.shape[1] > 150:                                       # "to save memory"
+        logits, perturbed_logits = logits.astype(np.float32), perturbed_logits.astype(np.float32)
+    return dqn_distance(logits, perturbed_logits)
+
+
 SOLUTION = (ddpg_distance, dqn_distance)
 
 RIGHT = {
@@ -124,4 +134,12 @@ WRONG = {
     "~709)": (ddpg_distance, _dqn_unshifted_softmax),
     "DQN: row loop, argmax of the softmax shifted by the row's max (logits 1e-17 apart near 0 "
     "tie)": (ddpg_distance, _dqn_rows_of_shifted_softmax),
+    "DDPG: the actions clipped to [−1, 1] first":
+        (lambda a, p: ddpg_distance(np.clip(a, -1, 1), np.clip(p, -1, 1)), dqn_distance),
+    "DDPG: a distance below 1e-12 returned as 0":
+        (lambda a, p: (lambda d: 0.0 if d < 1e-12 else d)(ddpg_distance(a, p)), dqn_distance),
+    "DQN: the greedy action the first within 1e-18 of the row's max (a tolerance on ties)":
+        (ddpg_distance,
+         lambda q, p: float(np.mean(_greedy_within_1e_18(q) != _greedy_within_1e_18(p)))),
+    "DQN: float32 above 150 actions": (ddpg_distance, _float32_above_150_actions),
 }

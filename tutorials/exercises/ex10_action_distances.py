@@ -18,7 +18,11 @@ gives perturbations as small as 1e-9 (square the differences, not
 mean(a²) + mean(ã²) − 2 mean(a ã), which cancels), logits 1e-9 apart
 (float32 would tie them), logits in the thousands (exp of them
 overflows) and logits 1e-17 apart near 0 (exp of them, shifted by the row's
-max or not, is 1.0 for both and ties them): compare the logits themselves.
+max or not, is 1.0 for both and ties them): compare the logits themselves,
+equal meaning equal (no tolerance: two may be one float spacing apart at
+1e-300), at any number of actions. The actions as given (not clipped: a
+head without tanh gives actions beyond [−1, 1]), d as it comes (no small
+distance flushed to 0: actions may be 1e-150 apart).
 (δ is then σ_a = 0.2 for DDPG, the ε-greedy fraction ε = 0.1 for DQN.)
 
 Run ``python ex10_action_distances.py`` to check against both distances

@@ -57,5 +57,6 @@ def exactly(dense_backward, rng, big_batch):
             hint = "compute in float64, no step in float32" if dz_scale == 1 else \
                 "keep every value: no clipping, no small values flushed to 0"
             assert off <= 1e-12, (f"{name} ({where}) is off the exact sums by {off:.2g} × the sum "
-                                  f"of the terms' sizes, more than float64's rounding (1e-12): {hint}")
+                                  "of the terms' sizes, more than float64's rounding (1e-12): "
+                                  + hint)
 

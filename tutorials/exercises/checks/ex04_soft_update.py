@@ -80,4 +80,5 @@ def compare(soft_update, seed=SEED, cases=CASES, shapes=SHAPES):
             scale = tau if tau < 1e-100 else 1.0          # τ θ of 1e-300 compared as θ
             for k in shapes:
                 expected = tau * online[k] + (1 - tau) * before[k]
-                assert_close(target[k] / scale, expected / scale, f"target[{k!r}] (τ = {tau}{order})")
+                assert_close(target[k] / scale, expected / scale,
+                             f"target[{k!r}] (τ = {tau}{order})")

@@ -10,18 +10,20 @@ import math
 
 import numpy as np
 
-from checking import assert_close
+from checking import assert_allclose, assert_close
 
 NAME = "action-space distances"
 FUNCTIONS = ("ddpg_distance", "dqn_distance")
 SEED = 10
-CASES = (((7, 3), (1, 4), (32, 2),              # DDPG: (B, N[, perturbation]), B ≠ N: the mean
-          (32, 2, 1e-6), (16, 3, 1e-9)),         # spans both axes; a tiny perturbation last
+CASES = (((7, 3), (1, 4), (32, 2),              # DDPG: (B, N[, perturbation[, scale]]), B ≠
+          (32, 2, 1e-6), (16, 3, 1e-9),          # N: the mean spans both axes; tiny
+          (12, 3, None, 3.0), (12, 3, None, 1e-150)),   # perturbations; actions × scale
          ((10, 4, 0), (25, 3, 0), (6, 18, 0),   # DQN: (B, n_actions, levels[, scale]); levels
           (16, 3, 2), (12, 4, -1), (20, 3, 0, 1000.0),   # 0: real logits; −1: near ties;
           (14, 3, -2), (30, 4, -3), (6, 200, 2),   # −2: near ties at 0, 1e-17 apart; −3:
-          (40, 100, -4)))                        # one spacing apart at 0.9; −4: a few equal
-#                                                 maxima kept or lowered; else integers
+          (40, 100, -4), (10, 300, -1), (12, 4, -5)))   # one spacing apart at 0.9; −4: a few
+#                                                 equal maxima kept or lowered; −5: one
+#                                                 spacing apart at 1e-300; else integers
 #                                                 0..levels−1 (ties); × scale
 
 
@@ -59,6 +61,8 @@ def logits(rng, batch, k, levels):
     so rows hold equal maxima (a zero-initialised or saturated head); with −1, near ties;
     with −2, near ties at 0, 1e-17 apart; with −3, one float spacing apart; with −4, a few
     equal maxima, some of them lowered in the copy."""
+    if levels == -5:
+        return one_spacing_apart(rng, batch, k, tiny=True)
     if levels == -4:
         return later_maxima_lowered(rng, batch, k)
     if levels == -3:
@@ -91,12 +95,13 @@ def nearly_tied(rng, batch, k, gap=1e-9, at_zero=False):
     return q, q_tilde
 
 
-def one_spacing_apart(rng, batch, k):
+def one_spacing_apart(rng, batch, k, tiny=False):
     """Q values whose actions 0 and 1 are a leader and the next float above it (0.9 in row 0,
-    from 0.2 to 3 in the others), the rest −13, and a copy where in some rows (row 0 among
-    them) the two are swapped: the logits tell them apart; divided by the row's largest
-    |logit|, by a temperature or a norm, or less the row's mean, some pairs round together."""
-    leaders = np.r_[0.9, 0.2 * 15 ** np.linspace(0, 1, batch - 1)]
+    from 0.2 to 3 in the others; ``tiny``: those × 1e-300), the rest −13, and a copy where in
+    some rows (row 0 among them) the two are swapped: the logits tell them apart; divided by
+    the row's largest |logit|, by a temperature or a norm, or less the row's mean, some pairs
+    round together, and at 1e-300 any tolerance on equal maxima ties them."""
+    leaders = np.r_[0.9, 0.2 * 15 ** np.linspace(0, 1, batch - 1)] * (1e-300 if tiny else 1)
     q = np.full((batch, k), -13.0)
     q[:, 0], q[:, 1] = leaders, np.nextafter(leaders, np.inf)
     q_tilde, flipped = q.copy(), rng.random(batch) < 0.5
@@ -130,14 +135,18 @@ def perturbed(rng, a, scale):
 def compare(ddpg_distance, dqn_distance, seed=SEED, cases=CASES):
     rng = np.random.default_rng(seed)
     ddpg_cases, dqn_cases = cases
-    for batch, n, *tiny in ddpg_cases:
+    for batch, n, *given in ddpg_cases:
+        tiny, scale = given + [None, 1.0][len(given):]                # the defaults
         a = np.tanh(rng.standard_normal((batch, n)))
-        a_tilde = perturbed(rng, a, tiny[0] if tiny else None)
+        a, a_tilde = a * scale, perturbed(rng, a, tiny) * scale
         expected = reference_ddpg(a, a_tilde)
         d = called(ddpg_distance, "ddpg_distance", a, a_tilde, ("actions", "perturbed_actions"))
-        why = f", ã − a ~ {tiny[0]:g}: square the differences; mean(a²) + mean(ã²) − " \
+        why = f", ã − a ~ {tiny:g}: square the differences; mean(a²) + mean(ã²) − " \
             "2 mean(a ã) loses them to cancellation" if tiny else ""
-        assert_close(d, expected, f"DDPG distance (B = {batch}, N = {n}{why})")
+        if scale != 1.0:
+            why += f", actions × {scale:g}: the actions as given (no clipping, no small " \
+                "distances flushed to 0)"
+        assert_allclose(d, expected, 1e-9, 0.0, f"DDPG distance (B = {batch}, N = {n}{why})")
     for batch, k, levels, *scale in dqn_cases:
         q, q_tilde = (x * (scale[0] if scale else 1.0) for x in logits(rng, batch, k, levels))
         expected = reference_dqn(q, q_tilde)
@@ -150,6 +159,8 @@ def compare(ddpg_distance, dqn_distance, seed=SEED, cases=CASES):
                     "their order flipped in some rows: divided by a temperature, a norm or the "
                     "largest |logit|, or less the mean, some pairs round together; compare the "
                     "logits themselves",
+                -5: ", actions 0 and 1 one float spacing apart at 1e-300, their order flipped in "
+                    "some rows: equal means equal, no tolerance",
                 -4: ", integers 0–9, each row's later equal maxima lowered by 1 or not in the "
                     "copy of half the rows: the first of equal maxima is the greedy action (a "
                     "sort that is not stable need not put it first)"}.get(
