@@ -116,6 +116,12 @@ def test_a_right_answer_of_another_style_passes_and_passes_the_hidden_cases(name
 
 # what the FAIL line says of a mistake the check can tell (issue 46, item 3)
 SAYS = {
+    ("ex11_calibrate_sigma0", "d ≤ δ + 1e-17 (a tolerance below the check's 1e-13 × d at σ = "
+                               "0.01)"):
+        "sigma (one step from σ = 1e-150, δ 1e-13 × d below its d",
+    ("ex11_calibrate_sigma0", "the loop also stops once σ exceeds 1e12 (\"diverged\")"):
+        "steps (δ = 5.0, σ start 0.01, α = 2.0, cap 1000, window 10, min_moves 4): 47, expected "
+        "1000",
     ("ex10_action_distances", "DDPG: the actions clipped to [−1, 1] first"):
         "actions × 3: the actions as given (no clipping, no small distances flushed to 0)",
     ("ex10_action_distances", "DDPG: a distance below 1e-12 returned as 0"):
@@ -362,11 +368,11 @@ SAYS = {
         "interpolated) or the ranks int(0.025 n_boot) and int(0.975 n_boot) − 1 or "
         "np.percentile's method 'nearest' (step 5",
     ("ex11_calibrate_sigma0", "d ≤ δ + 1e-12 (a tolerance)"):
-        "sigma (one step, δ 1e-13 × d below its d: compare d ≤ δ with no tolerance",
+        "sigma (one step from σ = 0.01, δ 1e-13 × d below its d = ",
     ("ex11_calibrate_sigma0", "window's default changed to 20"):
         "max_steps, window, min_moves not given: the defaults 0.01, 1.01, 3000, 10, 4)",
     ("ex11_calibrate_sigma0", "d from the actions cast to float32"):
-        "its d: compare d ≤ δ with no tolerance, d in float64",
+        "its d = 0.0108: d ≤ δ with no tolerance, d in float64",
     ("ex12_keep_theta_star", "θ̃ copied with astype(float) (a float32 array made float64)"):
         "θ*['b1'] after episode 0 has dtype float64: copy θ̃'s arrays as they are (float32 here)",
     ("ex12_keep_theta_star", "strictly greater by more than a tolerance of 1e-13"):

@@ -11,15 +11,16 @@ Each step
     2. measures d = sqrt(mean over batch and action dims of
        (head(θ_a, features) − head(θ̃_a, features))²)                 [dB20 sec. 4.3]
        in float64, the actions' dtype, and compares d ≤ δ with no tolerance
-       (the check puts δ within 1e-13 × d of a d)
+       (the check puts δ within 1e-13 × d of a d, at d of 1e-2 and of 1e-150)
     3. applies eq. 2:  σ ← α σ if d ≤ δ, else σ ← σ / α               [dB20 eq. 2]
 
 and the loop stops as soon as the last ``window`` = 10 moves hold at least
-``min_moves`` = 4 increases and at least 4 decreases (σ oscillates around its
-target), or after ``max_steps`` steps (the cap). Return ``(sigma, steps)``:
-the σ after the last update and the number of steps taken (a cap of 0 takes
-no step: σ as it started, and 0). The stub's defaults are the task's (the check calls
-without them too).
+``min_moves`` = 4 increases and at least 4 decreases (σ oscillates around
+its target), or after ``max_steps`` steps (the cap), and on nothing else (σ
+may grow to 1e299 on a target out of reach). Return ``(sigma, steps)``: the
+σ after the last update and the number of steps taken (a cap of 0 takes no
+step: σ as it started, and 0). The stub's defaults are the task's (the check
+calls without them too).
 
 ``head(params, features)`` maps a (B, d) batch to (B, N) actions; call it
 only on the head's own and the perturbed parameters, once each per step

@@ -2,13 +2,15 @@
 near its target, with other windows), on targets it cannot reach (the cap), on a cap of 0
 (no step), on a head whose actions ignore θ_a (every d = 0 = δ: d ≤ δ is an increase), and on
 one step whose δ is 1e-13 above, and 1e-13 below, that step's d (float64 tells the sides apart,
-with no tolerance; float32 rounds d by ~1e-7 and puts it on the other side of one of them)."""
+with no tolerance; float32 rounds d by ~1e-7 and puts it on the other side of one of them),
+also at σ = 1e-150 (no absolute tolerance), and on a run to the cap where σ reaches 1e299 (no
+other stop)."""
 
 import math
 
 import numpy as np
 
-from checking import assert_close, one_line_cause
+from checking import assert_allclose, assert_close, one_line_cause
 
 NAME = "σ₀ calibration loop"
 FUNCTIONS = ("calibrate_sigma",)
@@ -18,6 +20,11 @@ SEED = 11
 def tiny_head(params, features):
     """h(s̄) = tanh(tanh(s̄ W0 + b0) W1 + b1): (B, d) → (B, N)."""
     return np.tanh(np.tanh(features @ params["W0"] + params["b0"]) @ params["W1"] + params["b1"])
+
+
+def linear_head(params, features):
+    """h(s̄) = s̄ W0 + b0: at θ_a = 0 its actions are σ ξ-sized for any σ (1e-150 too)."""
+    return features @ params["W0"] + params["b0"]
 
 
 def blind_head(params, features):
@@ -37,6 +44,7 @@ CASES = ((tiny_head, 0.2, 0.01, 1.05, 3000, 10, 4), (tiny_head, 0.1, 0.5, 1.01, 
          (blind_head, 0.0, 0.05, 1.1, 25, 10, 4), (tiny_head, 0.2, 0.01, 1.05, 0, 10, 4),
          (tiny_head, 0.25, 0.01, 1.05, 3000, 10, 4), (tiny_head, 0.3, 0.01, 1.1, 3000, 8, 3),
          (tiny_head, 0.15, 0.3, 1.1, 3000, 8, 3), (tiny_head, 0.3, 0.01, 1.05, 3000, 5, 2))
+FAR = (tiny_head, 5.0, 0.01, 2.0, 1000, 10, 4)  # last: to the cap, σ to 1e299 (no other stop)
 
 
 def reference(head, head_params, features, delta, rng, sigma, alpha, max_steps, window,
@@ -71,37 +79,14 @@ def counting(head, limit):
     return counted, calls
 
 
-def compare(calibrate_sigma, seed=SEED, cases=CASES):
+def compare(calibrate_sigma, seed=SEED, cases=CASES, far=FAR):
     rng = np.random.default_rng(seed)
     d_in, hidden, n_act = 3, 5, 2
     params = {"W0": rng.standard_normal((d_in, hidden)), "b0": rng.standard_normal(hidden) * 0.1,
               "W1": rng.standard_normal((hidden, n_act)), "b1": rng.standard_normal(n_act) * 0.1}
-    kept = {k: v.copy() for k, v in params.items()}
     features = rng.standard_normal((16, d_in))
-    for head, delta, sigma, alpha, cap, window, min_moves in cases:
-        run_seed = int(rng.integers(1 << 30))
-        counted, calls = counting(head, 2 * cap + 1)
-        what = (f"(δ = {delta}, σ start {sigma}, α = {alpha}, cap {cap}, window {window}, "
-                f"min_moves {min_moves}{', a head that ignores θ_a: d = δ' if delta == 0 else ''}"
-                f"{', a cap of 0: no step, σ as it started' if cap == 0 else ''})")
-        try:
-            mine = calibrate_sigma(counted, params, features, delta,
-                                   np.random.default_rng(run_seed), sigma=sigma, alpha=alpha,
-                                   max_steps=cap, window=window, min_moves=min_moves)
-        except Exception as err:  # noqa: BLE001  the cap of 0 is told; the rest, as raised
-            if cap or isinstance(err, AssertionError):
-                raise
-            raise AssertionError(f"calibrate_sigma raised {one_line_cause(err)} {what}: "
-                                 "return (σ start, 0)") from None
-        for k, v in kept.items():
-            assert np.array_equal(params[k], v), \
-                f"head_params[{k!r}] changed in place {what}: perturb a copy, never θ_a itself"
-        expected = reference(head, kept, features, delta, np.random.default_rng(run_seed),
-                             sigma, alpha, cap, window, min_moves)
-        assert len(mine) == 2, "return (sigma, steps)"
-        assert mine[1] == expected[1], f"steps {what}: {mine[1]}, expected {expected[1]}"
-        assert_close(mine[0], expected[0], f"sigma {what}")
-        assert calls[0] <= 2 * expected[1] + 1, f"head called {calls[0]} times {what}"
+    for case in cases:
+        compare_run(calibrate_sigma, case, params, features, int(rng.integers(1 << 30)))
     for delta in (0.075, 0.425, 5.0):      # the defaults: two runs that settle, one to the cap
         run_seed = int(rng.integers(1 << 30))
         mine = calibrate_sigma(tiny_head, params, features, delta, np.random.default_rng(run_seed))
@@ -111,21 +96,54 @@ def compare(calibrate_sigma, seed=SEED, cases=CASES):
             f"(sigma, steps) {tuple(mine)}, expected {expected} (δ = {delta}; sigma, alpha, "
             "max_steps, window, min_moves not given: the defaults 0.01, 1.01, 3000, 10, 4)")
     run_seed = int(rng.integers(1 << 30))       # one step's draws: δ on each side of its d
-    for side, factor in (("above", 1 + 1e-13), ("below", 1 - 1e-13)):
-        one_step_near_delta(calibrate_sigma, params, features, run_seed, side, factor)
+    at_zero = {"W0": np.zeros((d_in, n_act)), "b0": np.zeros(n_act)}
+    for head, head_params, sigma in ((tiny_head, params, 0.01), (linear_head, at_zero, 1e-150)):
+        for side, factor in (("above", 1 + 1e-13), ("below", 1 - 1e-13)):
+            one_step_near_delta(calibrate_sigma, head, head_params, features, run_seed, sigma,
+                                side, factor)
+    compare_run(calibrate_sigma, far, params, features, int(rng.integers(1 << 30)))
 
 
-def one_step_near_delta(calibrate_sigma, params, features, run_seed, side, factor):
-    """A cap of one step whose δ is ``factor`` × that step's d: d ≤ δ (σ grows) when δ is
-    above it, not when it is below."""
+def compare_run(calibrate_sigma, case, params, features, run_seed):
+    """One run of ``case`` (head, δ, σ start, α, cap, window, min_moves) from ``run_seed``."""
+    head, delta, sigma, alpha, cap, window, min_moves = case
+    kept = {k: v.copy() for k, v in params.items()}
+    counted, calls = counting(head, 2 * cap + 1)
+    what = (f"(δ = {delta}, σ start {sigma}, α = {alpha}, cap {cap}, window {window}, "
+            f"min_moves {min_moves}{', a head that ignores θ_a: d = δ' if delta == 0 else ''}"
+            f"{', a cap of 0: no step, σ as it started' if cap == 0 else ''})")
+    try:
+        mine = calibrate_sigma(counted, params, features, delta,
+                               np.random.default_rng(run_seed), sigma=sigma, alpha=alpha,
+                               max_steps=cap, window=window, min_moves=min_moves)
+    except Exception as err:  # noqa: BLE001  the cap of 0 is told; the rest, as raised
+        if cap or isinstance(err, AssertionError):
+            raise
+        raise AssertionError(f"calibrate_sigma raised {one_line_cause(err)} {what}: "
+                             "return (σ start, 0)") from None
+    for k, v in kept.items():
+        assert np.array_equal(params[k], v), \
+            f"head_params[{k!r}] changed in place {what}: perturb a copy, never θ_a itself"
+    expected = reference(head, kept, features, delta, np.random.default_rng(run_seed),
+                         sigma, alpha, cap, window, min_moves)
+    assert len(mine) == 2, "return (sigma, steps)"
+    assert mine[1] == expected[1], f"steps {what}: {mine[1]}, expected {expected[1]}"
+    assert_close(mine[0], expected[0], f"sigma {what}")
+    assert calls[0] <= 2 * expected[1] + 1, f"head called {calls[0]} times {what}"
+
+
+def one_step_near_delta(calibrate_sigma, head, params, features, run_seed, sigma, side, factor):
+    """A cap of one step from ``sigma`` whose δ is ``factor`` × that step's d: d ≤ δ (σ grows)
+    when δ is above it, not when it is below (at σ = 1e-150, d and δ are about 1e-150: no
+    absolute tolerance either)."""
     draws = np.random.default_rng(run_seed)              # the step's ξ, as the task draws them
-    noisy = {k: v + 0.01 * draws.standard_normal(v.shape) for k, v in params.items()}
-    diff = tiny_head(params, features) - tiny_head(noisy, features)
+    noisy = {k: v + sigma * draws.standard_normal(v.shape) for k, v in params.items()}
+    diff = head(params, features) - head(noisy, features)
     delta = factor * math.sqrt(float((diff ** 2).sum()) / diff.size)
-    expected = reference(tiny_head, params, features, delta, np.random.default_rng(run_seed),
-                         0.01, 1.05, 1, 10, 4)
-    mine = calibrate_sigma(tiny_head, params, features, delta, np.random.default_rng(run_seed),
-                           sigma=0.01, alpha=1.05, max_steps=1)
-    assert_close(mine[0], expected[0], f"sigma (one step, δ 1e-13 × d {side} its d: compare d ≤ δ "
-                                       "with no tolerance, d in float64, the actions' dtype; "
-                                       "float32 rounds it by ~1e-7)")
+    expected = reference(head, params, features, delta, np.random.default_rng(run_seed),
+                         sigma, 1.05, 1, 10, 4)
+    mine = calibrate_sigma(head, params, features, delta, np.random.default_rng(run_seed),
+                           sigma=sigma, alpha=1.05, max_steps=1)
+    assert_allclose(mine[0], expected[0], 1e-9, 0.0,
+                    f"sigma (one step from σ = {sigma:g}, δ 1e-13 × d {side} its d = {delta:.3g}: "
+                    "d ≤ δ with no tolerance, d in float64 (float32 rounds it by ~1e-7))")
