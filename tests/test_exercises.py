@@ -116,6 +116,11 @@ def test_a_right_answer_of_another_style_passes_and_passes_the_hidden_cases(name
 
 # what the FAIL line says of a mistake the check can tell (issue 46, item 3)
 SAYS = {
+    ("ex12_keep_theta_star", "G as mean(r) · T (Σ_t r_t only up to rounding)"):
+        "θ*['W0'] after episode 10 (episode 10's θ̃, copied) (its return beats the best by "
+        "1.8e-15",
+    ("ex12_keep_theta_star", "the fitness rounded to 12 decimals"):
+        "returns × 1e-20 (f as it comes: no rounding, no clipping)",
     ("ex11_calibrate_sigma0", "d ≤ δ + 1e-17 (a tolerance below the check's 1e-13 × d at σ = "
                                "0.01)"):
         "sigma (one step from σ = 1e-150, δ 1e-13 × d below its d",

@@ -112,6 +112,14 @@ def _loop_copy(best_return, best_params, rewards, theta_tilde):
     return float(G), kept
 
 
+def _mean_times_length(best_return, best_params, rewards, theta_tilde):
+    """G as mean(r) · T: Σ_t r_t only up to rounding (here one float spacing above it)."""
+    G = float(np.mean(rewards) * len(rewards))
+    if G > best_return:
+        return G, {k: v.copy() for k, v in theta_tilde.items()}
+    return best_return, best_params
+
+
 SOLUTION = (keep_theta_star, cmaes_fitness)
 
 RIGHT = {
@@ -138,4 +146,7 @@ WRONG = {
     "the new θ* written into the arrays of the θ* it replaces": (_into_the_old_arrays, cmaes_fitness),
     "fitness a (1,) array, not a float":
         (keep_theta_star, lambda returns: -np.mean(np.atleast_1d(returns), keepdims=True)),
+    "G as mean(r) · T (Σ_t r_t only up to rounding)": (_mean_times_length, cmaes_fitness),
+    "the fitness rounded to 12 decimals":
+        (keep_theta_star, lambda returns: round(cmaes_fitness(returns), 12)),
 }

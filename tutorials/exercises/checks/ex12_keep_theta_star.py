@@ -1,11 +1,12 @@
-"""The check of ex12: θ* by undiscounted return (ties keep the earlier), copied (a float32
-array stays float32); the sign of the fitness."""
+"""The check of ex12: θ* by undiscounted return Σ_t r_t (ties keep the earlier; one float
+spacing replaces), copied (a float32 array stays float32); the fitness and its sign, also of
+returns × 1e-20 and × 1e200 (no rounding, no clipping)."""
 
 import math
 
 import numpy as np
 
-from checking import assert_close, same_bits
+from checking import assert_allclose, assert_close, same_bits
 
 NAME = "θ* and the fitness sign"
 FUNCTIONS = ("keep_theta_star", "cmaes_fitness")
@@ -13,19 +14,26 @@ SEED = 12
 CASES = (1, 3, 8)                               # K, the rollouts a fitness averages
 
 
+ABOVE_13 = math.nextafter(13.0, math.inf)        # 5 · (ABOVE_13 / 5) rounds one spacing up
+
+
 def episodes(rng):
     """Rewards of a run of episodes, each with the index of the episode that holds θ*
     after it. Episode 2's early rewards beat episode 1 when discounted (γ = 0.99) but not
     undiscounted; episode 3 ties the best (it must not replace it); episode 5 wins late;
     episode 7 beats episode 6 by 1e-11 only, episode 8 beats episode 7 by one float spacing
-    (1.8e-15) only (strictly greater: each replaces θ*; every sum of these rewards is exact)."""
+    (1.8e-15) only, and episode 10 beats episode 9 by one spacing, where 5 · mean(r) of
+    episode 9 is one spacing above its Σ_t r_t (strictly greater: each replaces θ*; every sum
+    of these rewards is exact)."""
     long_late = np.r_[np.zeros(199), 10.0]           # G = 10, discounted ≈ 1.35
     short_early = np.r_[9.0, np.zeros(9)]            # G = 9,  discounted = 9
     return [(rng.normal(-5, 1, 50), 0), (long_late, 1), (short_early, 1),
             (long_late[::-1].copy(), 1),             # G = 10 again: a tie, θ* stays episode 1
             (rng.normal(-1, 0.1, 30), 1), (np.r_[np.full(99, 0.1), 1.5], 5),
             (np.r_[12.0, np.zeros(4)], 6), (np.r_[np.zeros(4), 12.0 + 1e-11], 7),
-            (np.r_[math.nextafter(12.0 + 1e-11, math.inf), np.zeros(3)], 8)]
+            (np.r_[math.nextafter(12.0 + 1e-11, math.inf), np.zeros(3)], 8),
+            (np.r_[np.zeros(4), ABOVE_13], 9),               # mean · T: one spacing too high
+            (np.r_[math.nextafter(ABOVE_13, math.inf), np.zeros(4)], 10)]
 
 
 def compare(keep_theta_star, cmaes_fitness, seed=SEED, cases=CASES):
@@ -74,3 +82,8 @@ def compare(keep_theta_star, cmaes_fitness, seed=SEED, cases=CASES):
         better = returns + 1.0
         assert cmaes_fitness(better) < cmaes_fitness(returns), \
             "a higher return must be a smaller fitness"
+        for scale in (1e-20, 1e200):                  # no rounding, no clipping of f
+            scaled = returns * scale
+            assert_allclose(cmaes_fitness(scaled), -(sum(scaled) / K), 1e-9, 0.0,
+                            f"fitness of {K} returns × {scale:g} (f as it comes: no rounding, "
+                            "no clipping)")
