@@ -116,6 +116,10 @@ def test_a_right_answer_of_another_style_passes_and_passes_the_hidden_cases(name
 
 # what the FAIL line says of a mistake the check can tell (issue 46, item 3)
 SAYS = {
+    ("ex13_cmaes_sampling", "Y and X written into buffers kept between calls"):
+        "Y of the first generation changed when the next was sampled",
+    ("ex13_cmaes_sampling", "Z squeezed (λ = 1 or n = 1 loses an axis)"):
+        "Y and X must be (λ, n) = (1, 3), got (3,) and (3,)",
     ("ex12_keep_theta_star", "G as mean(r) · T (Σ_t r_t only up to rounding)"):
         "θ*['W0'] after episode 10 (episode 10's θ̃, copied) (its return beats the best by "
         "1.8e-15",

@@ -64,6 +64,23 @@ def _one_candidate_at_a_time(mean, sigma, B, D, lam, rng):
     return Y, X
 
 
+_KEPT = {}
+
+
+def _buffers_kept(mean, sigma, B, D, lam, rng):
+    """Y and X written into buffers kept between calls ("no allocation per generation")."""
+    Y, X = _KEPT.setdefault((lam, mean.size), (np.empty((lam, mean.size)),
+                                               np.empty((lam, mean.size))))
+    Y[...], X[...] = sample_population(mean, sigma, B, D, lam, rng)
+    return Y, X
+
+
+def _squeezed(mean, sigma, B, D, lam, rng):
+    Z = rng.standard_normal((lam, mean.size)).squeeze()             # λ = 1 or n = 1: an axis lost
+    Y = (Z * D) @ B.T if Z.ndim == 2 else Z * D * np.diag(B) if mean.size == 1 else B @ (D * Z)
+    return Y, mean + sigma * Y
+
+
 SOLUTION = (sample_population,)
 
 RIGHT = {
@@ -83,4 +100,6 @@ WRONG = {
     "Y returned already multiplied by σ": (_sigma_in_Y,),
     "Z drawn in float32": (_float32_draw,),
     "Z drawn for an even λ (λ + λ % 2 rows), the first λ kept": (_even_draw,),
+    "Y and X written into buffers kept between calls": (_buffers_kept,),
+    "Z squeezed (λ = 1 or n = 1 loses an axis)": (_squeezed,),
 }

@@ -7,11 +7,12 @@ D (n,): square roots of the eigenvalues), a generation of λ candidates is
     y_k = B D z_k        ~ N(0, C)                              [H16 eq. 39]
     x_k = m + σ y_k      ~ N(m, σ² C)                           [H16 eq. 40]
 
-Task: return ``(Y, X)``, both (λ, n), row k holding y_k and x_k. Draw all
-the z_k in ONE call, Z = rng.standard_normal((lam, n)) (row k is z_k), and
-nothing more from rng (the next generation continues its stream), so that
-your numbers and the check's match. (D z_k scales the coordinates, B
-then rotates them.)
+Task: return ``(Y, X)``, both (λ, n) (λ = 1 and n = 1 too), row k holding
+y_k and x_k, new arrays at every call (a caller keeps the previous
+generation: the next must not change it). Draw all the z_k in ONE call, Z =
+rng.standard_normal((lam, n)) (row k is z_k), and nothing more from rng (the
+next generation continues its stream), so that your numbers and the check's
+match. (D z_k scales the coordinates, B then rotates them.)
 
 Run ``python ex13_cmaes_sampling.py`` to check against the three equations
 written out candidate by candidate in ``checks/ex13_cmaes_sampling.py`` (exit

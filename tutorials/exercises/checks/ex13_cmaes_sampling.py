@@ -1,5 +1,6 @@
 """The check of ex13: [H16] eqs. 38–40 written out candidate by candidate, for two generations
-drawn one after the other from the same rng (the first must take exactly its λ × n draws)."""
+drawn one after the other from the same rng (the first must take exactly its λ × n draws, and
+must not change when the second is drawn), λ = 1 and n = 1 among them."""
 
 import numpy as np
 
@@ -8,7 +9,8 @@ from checking import assert_close
 NAME = "CMA-ES sampling"
 FUNCTIONS = ("sample_population",)
 SEED = 13
-CASES = ((4, 7, 0.3), (2, 6, 2.5), (6, 9, 1.0))    # (n, λ, σ)
+CASES = ((4, 7, 0.3), (2, 6, 2.5), (6, 9, 1.0),    # (n, λ, σ)
+         (3, 1, 0.5), (1, 4, 0.8))                 # one candidate; one dimension
 
 
 def reference(mean, sigma, B, D, lam, rng):
@@ -31,11 +33,18 @@ def compare(sample_population, seed=SEED, cases=CASES):
         mean = rng.standard_normal(n)
         run_seed = int(rng.integers(1 << 30))
         mine_rng, reference_rng = np.random.default_rng(run_seed), np.random.default_rng(run_seed)
+        returned = []
         for generation in ("", ", the next generation from the same rng: draw exactly "
                                "rng.standard_normal((λ, n)) per generation, nothing more"):
             Y, X = sample_population(mean, sigma, B, D, lam, mine_rng)
+            returned.append((Y, X, np.copy(Y), np.copy(X)))
             Y_ref, X_ref = reference(mean, sigma, B, D, lam, reference_rng)
             assert np.shape(Y) == (lam, n) and np.shape(X) == (lam, n), \
                 f"Y and X must be (λ, n) = {(lam, n)}, got {np.shape(Y)} and {np.shape(X)}"
             assert_close(Y, Y_ref, f"Y = B D Z (n = {n}, λ = {lam}{generation})")
             assert_close(X, X_ref, f"X = m + σ Y (n = {n}, λ = {lam}, σ = {sigma}{generation})")
+        (Y1, X1, Y1_then, X1_then), (Y2, X2, _, _) = returned
+        for name, first, then, second in (("Y", Y1, Y1_then, Y2), ("X", X1, X1_then, X2)):
+            assert np.array_equal(first, then) and not np.shares_memory(first, second), (
+                f"{name} of the first generation changed when the next was sampled (n = {n}, "
+                f"λ = {lam}): return new arrays at every call (no buffer kept between calls)")
