@@ -8,11 +8,13 @@ import numpy as np
 def _update(C, B, D, p_c, Y, p_sigma, g, s, *, correct=True, stall=True, delta_h=True,
             w_circ=True, sum_w=True, mu_eff=True, new_path=True, all_lambda=True,
             power=2, root=True, offset=1, chi=lambda n, s: s.chi_n, strict=True, plain_norm=False,
-            delta_sign=1):
+            delta_sign=1, correction_at=None):
     n = p_c.size
     y_w = s.weights[:s.mu] @ Y[:s.mu]                                          # eq. 41
     correction = 1 - (1 - s.c_sigma) ** (power * g)
     correction = math.sqrt(correction) if root else correction
+    if correction_at:                                       # another correction, (c_σ, g) → it
+        correction = correction_at(s.c_sigma, g)
     norm = np.linalg.norm(p_sigma) / (correction if correct else 1)
     threshold = (1.4 + 2 / (n + offset)) * chi(n, s)
     h_sigma = int(norm < threshold if strict else norm <= threshold)             # p. 28
@@ -83,6 +85,7 @@ def _einsum_and_where(C, B, D, p_c, Y_sorted, p_sigma, generation, s):
     return new_p_c, decay * C + s.c_1 * np.outer(new_p_c, new_p_c) + s.c_mu * rank_mu, h_sigma
 
 
+
 SOLUTION = (covariance_update,)
 
 RIGHT = {
@@ -122,4 +125,9 @@ WRONG = {
     "w° with ‖y_i‖², not ‖C^{-1/2} y_i‖²": (_variant(plain_norm=True),),
     "c₁ δ(h_σ) subtracted in the decay": (_variant(delta_sign=-1),),
     "the caller's C and p_c updated in place (and returned)": (_updated_in_place,),
+    "h_σ's correction written (1 − c_σ) ** 2 ** g, that is (1 − c_σ)^(2^g)":
+        (_variant(correction_at=lambda c, g: math.sqrt(1 - (1 - c) ** 2 ** g)),),
+    "h_σ's correction dropped after generation 20":
+        (_variant(correction_at=lambda c, g: 1.0 if g > 20 else
+                  math.sqrt(1 - (1 - c) ** (2 * g))),),
 }

@@ -46,6 +46,10 @@ CHI_WORDS = {exact_chi: "the exact E‖N(0, I)‖", half_chi: "sqrt(n − ½), a
 # threshold (h_σ = 0; below it with E‖N(0, I)‖ recomputed, exactly or by [H16]'s approximation)
 CASES = ((4, 8, 1, 1.5), (3, 7, 30, 0.8), (5, 9, 3, 4.0), (2, 6, 50, 1.9), (4, 8, 2, 1.45),
          (2, 6, 50, 2.2), (2, 6, 100, 2.0675), (3, 7, 100, None), (2, 6, 100, 2.07, half_chi))
+# (n, λ, g, ε): ‖p_σ‖ a factor 1 + ε above the threshold once divided by the correction at
+# g (h_σ = 0): at g = 5 the correction is 0.986, at g = 30 1 − 2.5e-10 (not 1: the correction
+# holds at every g, and its exponent is 2g, not 2^g)
+NEAR = ((4, 8, 5, 1e-3), (3, 7, 30, 1e-11))
 
 
 def strategy(n, lam, chi=exact_chi):
@@ -69,7 +73,7 @@ def h_sigma_off(h_sigma, args, what, chi) -> str:
     for name, other in (("the exact E‖N(0, I)‖", exact_chi),
                         ("[H16]'s approximation", approximate_chi)):
         recomputed = SimpleNamespace(**{**vars(s), "chi_n": other(n)})
-        if (other is not chi and "on the threshold" not in what
+        if (other is not chi and "on the threshold" not in what and "a factor 1 +" not in what
                 and reference(*args[:-1], recomputed)[2] == h_sigma):
             return (f"h_sigma {what}: {h_sigma}, expected {expected}: s.chi_n = {s.chi_n:.6g} "
                     f"({CHI_WORDS[chi]} here), not {name} {other(n):.6g}: read s.chi_n, "
@@ -128,11 +132,20 @@ def path(rng, n, length, s):
     return p_sigma * (length * s.chi_n / np.linalg.norm(p_sigma))
 
 
-def compare(covariance_update, seed=SEED, cases=CASES):
+def corrected(n, g, epsilon, s):
+    """‖p_σ‖ / E‖N(0, I)‖ that puts ‖p_σ‖ / sqrt(1 − (1 − c_σ)^(2g)) a factor 1 + ε above the
+    threshold."""
+    return (1.4 + 2 / (n + 1)) * math.sqrt(1 - (1 - s.c_sigma) ** (2 * g)) * (1 + epsilon)
+
+
+def compare(covariance_update, seed=SEED, cases=CASES, near=NEAR):
     rng = np.random.default_rng(seed)
-    for n, lam, g, length, *chi in cases:
+    near_cases = [(n, lam, g, ("ε", epsilon)) for n, lam, g, epsilon in near]
+    for n, lam, g, length, *chi in (*cases, *near_cases):
         chi = chi[0] if chi else exact_chi
         s = strategy(n, lam, chi)
+        length, epsilon = (corrected(n, g, length[1], s), length[1]) if isinstance(length, tuple) \
+            else (length, None)
         B = np.linalg.qr(rng.standard_normal((n, n)))[0]
         D = rng.uniform(0.4, 2.0, n)
         C = B @ np.diag(D ** 2) @ B.T
@@ -144,6 +157,9 @@ def compare(covariance_update, seed=SEED, cases=CASES):
         expected = reference(*args)
         what = (f"(n = {n}, g = {g}, ‖p_σ‖ = {length} E‖N(0, I)‖)" if length is not None else
                 f"(n = {n}, g = {g}, ‖p_σ‖ exactly on the threshold: the test is strict)")
+        if epsilon:
+            what = (f"(n = {n}, g = {g}, ‖p_σ‖ / sqrt(1 − (1 − c_σ)^(2g)) a factor 1 + {epsilon:g} "
+                    "above the threshold: the correction at every g, its exponent 2g)")
         assert not isinstance(h_sigma, (bool, np.bool_)), \
             f"h_sigma is a {type(h_sigma).__name__}: return the number 0 or 1 (−h and h + h are " \
             "not a bool's)"
