@@ -116,6 +116,13 @@ def test_a_right_answer_of_another_style_passes_and_passes_the_hidden_cases(name
 
 # what the FAIL line says of a mistake the check can tell (issue 46, item 3)
 SAYS = {
+    ("ex15_frozen_encoder_policy", "act: the first logit within 1e-18 of the row's max (a "
+                                    "tolerance on ties)"):
+        "actions (W0 = 0, b0 = [1e-300, the next float, −1, ...]): 40 of 40 wrong; equal means "
+        "equal: no tolerance on the maxima",
+    ("ex15_frozen_encoder_policy", "act: the logits squeezed (a head of one action loses its "
+                                    "axis)"):
+        "act on a head of one action",
     ("ex14_cmaes_covariance", "h_σ's correction written (1 − c_σ) ** 2 ** g, that is (1 − "
                                "c_σ)^(2^g)"):
         "g = 5, ‖p_σ‖ / sqrt(1 − (1 − c_σ)^(2g)) a factor 1 + 0.001 above the threshold: the "

@@ -168,4 +168,10 @@ WRONG = {
         (with_head, _act_weights_in_float32),
     "act: argmax of the softmax shifted by the row's max (logits 1e-17 apart near 0 tie)":
         (with_head, _act_shifted_softmax),
+    "act: the first logit within 1e-18 of the row's max (a tolerance on ties)":
+        (with_head, lambda policy, obs: (lambda z: np.argmax(
+            z >= z.max(axis=1, keepdims=True) - 1e-18, axis=1))(_logits(policy, obs))),
+    "act: the logits squeezed (a head of one action loses its axis)":
+        (with_head,
+         lambda policy, obs: np.atleast_1d(np.argmax(np.squeeze(_logits(policy, obs)), axis=-1))),
 }

@@ -1,7 +1,8 @@
-"""The check of ex15: the new policy's layout and copies, and the greedy actions by the
-forward pass written out, also where two actions are 1e-9 apart, through the bias and through
-the weights (float64 tells them apart, float32 ties them), and where two are 1e-17 apart near 0
-(exp of them ties); a batch of one observation gets an array of shape (1,)."""
+"""The check of ex15: the new policy's layout and copies, and the greedy actions by the forward
+pass written out, also where two actions are 1e-9 apart, through the bias and through the
+weights (float64 tells them apart, float32 ties them), where two are 1e-17 apart near 0 (exp of
+them ties) and one float spacing apart at 1e-300 (no tolerance); a batch of one observation
+gets an array of shape (1,), a head of one action actions 0."""
 
 import numpy as np
 
@@ -81,6 +82,26 @@ def compare_integer_logits(act, rng, cases):
             "as np.argmax takes it (a sort that is not stable need not put it first)")
 
 
+def tied_at_tiny(head):
+    """A copy of ``head`` with W0 = 0 and b0 = [1e-300, the next float, −1, ...]: action 1 leads
+    action 0 by one float spacing at 1e-300 (equal means equal: no tolerance)."""
+    near = {k: np.zeros_like(v) for k, v in head.items()}
+    near["b0"][:2], near["b0"][2:] = (1e-300, np.nextafter(1e-300, 1)), -1.0
+    return near
+
+
+def compare_one_action(act, rng):
+    """A head of one action: every observation's action is 0 (the argmax over the actions
+    axis, not the batch's)."""
+    policy = {"encoder": {"W": rng.standard_normal((3, 4)).astype(np.float32),
+                          "b": rng.standard_normal(4).astype(np.float32)},
+              "head": {"W0": rng.standard_normal((4, 1)), "b0": rng.standard_normal(1)}}
+    actions = act(policy, rng.standard_normal((5, 3)).astype(np.float32))
+    assert np.shape(actions) == (5,) and np.array_equal(actions, np.zeros(5)), (
+        f"act on a head of one action: {actions!r}, expected [0 0 0 0 0] (the argmax over "
+        "the actions axis: do not squeeze the logits)")
+
+
 def compare_one_observation(act, policy, obs, expected):
     """act on a batch of one observation (B = 1): still an np.intp array of shape (1,)."""
     shape = np.shape(act(policy, obs))
@@ -149,6 +170,8 @@ def compare(with_head, act, seed=SEED, cases=CASES):
                  "float32 weights tie them"),
                 (tied_at_zero(expected_head), "W0 = 0, b0 = [0, 1e-17, −1, ...]",
                  "logits 1e-17 apart near 0: exp of them ties; compare the logits themselves"),
+                (tied_at_tiny(expected_head), "W0 = 0, b0 = [1e-300, the next float, −1, ...]",
+                 "equal means equal: no tolerance on the maxima"),
                 ({k: np.zeros_like(v) for k, v in expected_head.items()}, "W0 = 0, b0 = 0",
                  "every action ties: the first of the maxima, as np.argmax takes it (a sort "
                  "need not keep the first of equal keys)")):
@@ -160,3 +183,4 @@ def compare(with_head, act, seed=SEED, cases=CASES):
         for k in frozen:
             assert np.array_equal(theta_s[k], frozen[k]), f"θ_s[{k!r}] changed"
     compare_integer_logits(act, rng, cases)
+    compare_one_action(act, rng)
