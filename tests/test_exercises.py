@@ -116,6 +116,14 @@ def test_a_right_answer_of_another_style_passes_and_passes_the_hidden_cases(name
 
 # what the FAIL line says of a mistake the check can tell (issue 46, item 3)
 SAYS = {
+    ("ex16_distilled_head_gradient", "the loss an array of shape (1,)"):
+        "the loss has shape (1,): return it as a number",
+    ("ex16_distilled_head_gradient", "the log-probabilities floored at −1e5"):
+        "loss (the student's logits 1e6 apart within a row: log-probabilities down to −1e6, no "
+        "floor)",
+    ("ex16_distilled_head_gradient", "∂L/∂z below 1e-9 flushed to 0"):
+        "of actions 1–3 (probabilities of about e^−30: ∂L/∂z of about 1e-13, every value as it "
+        "comes, no small values flushed to 0)",
     ("ex15_frozen_encoder_policy", "act: the first logit within 1e-18 of the row's max (a "
                                     "tolerance on ties)"):
         "actions (W0 = 0, b0 = [1e-300, the next float, −1, ...]): 40 of 40 wrong; equal means "

@@ -97,6 +97,19 @@ def _teacher_shifted_in_place(features, q_teacher, tau, W, b):
     return distill_loss_and_grad(features, q_teacher, tau, W, b)
 
 
+def _floored_log_softmax(z):
+    return np.maximum(_log_softmax(z), -1e5)                        # "nothing near −inf"
+
+
+def _small_dz_flushed(features, q_teacher, tau, W, b):
+    p = np.exp(_log_softmax(q_teacher / tau))
+    q = np.exp(_log_softmax(features @ W + b))
+    dz = (q - p) / len(features)
+    dz[np.abs(dz) < 1e-9] = 0.0                                     # "sparsify"
+    loss = distill_loss_and_grad(features, q_teacher, tau, W, b)[0]
+    return loss, features.T @ dz, dz.sum(axis=0)
+
+
 SOLUTION = (distill_loss_and_grad,)
 
 RIGHT = {
@@ -131,4 +144,10 @@ WRONG = {
     "the caller's q_teacher shifted by its rows' maxima in place": (_teacher_shifted_in_place,),
     "row loop in the log domain, the student's logits shifted by the batch-wide max (its rows "
     "far below it: 0/0)": (lambda *args: _row_loop(*args, batch_max=True),),
+    "the loss an array of shape (1,)":
+        (lambda *args: (lambda loss, dW, db: (np.array([loss]), dW, db))(
+            *distill_loss_and_grad(*args)),),
+    "the log-probabilities floored at −1e5":
+        (_variant(teacher=_floored_log_softmax, student=_floored_log_softmax),),
+    "∂L/∂z below 1e-9 flushed to 0": (_small_dz_flushed,),
 }

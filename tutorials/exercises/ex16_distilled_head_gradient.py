@@ -18,8 +18,10 @@ exponentiating: softmax does not change, and exp cannot overflow. Take the
 logs as a log-softmax, z − max z − log Σ exp(z − max z), not as np.log of a
 softmax: where a row's values lie over ~745 apart (the check has such rows,
 in Q/τ and in the student's logits), its smaller probabilities underflow to 0.
-Leave the inputs as they were (q_teacher too: shift a copy, not the
-caller's array).
+The loss a number (not an array of shape (1,)), the log-probabilities and
+gradients as they come (no floor: a row's logits may lie 1e6 apart; no
+small values flushed to 0: a probability may be e^−30). Leave the inputs
+as they were (q_teacher too: shift a copy, not the caller's array).
 
 Run ``python ex16_distilled_head_gradient.py`` to check the loss against the
 sum written out in ``checks/ex16_distilled_head_gradient.py`` and the gradients

@@ -1,12 +1,15 @@
-"""The check of ex16: the loss against the sum written out (a log-softmax shifted by each row's
-maximum, finite for any offset and any gap within a row), the gradients against central finite
-differences of it; the inputs left as they were."""
+"""The check of ex16: the loss (a number) against the sum written out (a log-softmax shifted by
+each row's maximum, finite for any offset and any gap within a row), the gradients against
+central finite differences of it; the inputs left as they were; and, against the gradients
+written out, a student whose logits lie 1e6 apart within a row (no floor on the
+log-probabilities) and actions of probability e^−30 (no small values flushed to 0)."""
 
 import math
 
 import numpy as np
 
-from checking import assert_close, assert_close_fd, call_keeping_inputs, numeric_gradient
+from checking import (assert_allclose, assert_close, assert_close_fd, call_keeping_inputs,
+                      numeric_gradient)
 
 NAME = "distilled head gradient"
 FUNCTIONS = ("distill_loss_and_grad",)
@@ -72,6 +75,41 @@ def loss_note(mine, args) -> str:
             "log-softmax, z − max z − log Σ exp(z − max z)")
 
 
+def gradients(features, q_teacher, tau, W, b):
+    """∂L/∂W and ∂L/∂b row by row: ∂L/∂z_b = (π'(·|s̄_b) − π(·|s̄_b)) / B."""
+    dz = []
+    for s_bar, q in zip(features, q_teacher):
+        teacher = log_softmax_row([v / tau for v in q])
+        student = log_softmax_row(list(s_bar @ W + b))
+        dz.append([(math.exp(s) - math.exp(t)) / len(features) for t, s in zip(teacher, student)])
+    dz = np.array(dz)
+    return features.T @ dz, dz.sum(axis=0)
+
+
+def compare_extremes(distill_loss_and_grad, rng):
+    """The student's logits 1e6 apart within a row (the log-probabilities as they come, down
+    to −1e6: no floor), and a student and a teacher whose actions 1–3 have probabilities of
+    about e^−30 (∂L/∂z of about 1e-13 there: no small values flushed to 0; compared relatively,
+    action 0's, 1 − 1e-13, rounds too coarsely for that), against the loss and the gradients
+    written out."""
+    features, W = rng.standard_normal((5, 3)), rng.standard_normal((3, 4))
+    q_teacher, b = rng.standard_normal((5, 4)) * 3.0, 1e6 * np.arange(4.0)
+    args = (features, q_teacher, 1.0, W, b)
+    mine, dW, db = call_keeping_inputs(distill_loss_and_grad, args, "features q_teacher tau W b")
+    where = "the student's logits 1e6 apart within a row: log-probabilities down to −1e6, no floor"
+    assert_close(mine, reference_loss(*args), f"loss ({where})")
+    for name, grad, expected in zip(("dW", "db"), (dW, db), gradients(*args)):
+        assert_close(grad, expected, f"{name} ({where})")
+    W, b = rng.standard_normal((3, 4)) * 1e-3, np.array([0.0, -30.0, -31.0, -32.0])
+    q_teacher = np.array([0.0, -32.0, -29.0, -33.0]) + 1e-3 * rng.standard_normal((5, 4))
+    args = (features, q_teacher, 1.0, W, b)
+    mine, dW, db = call_keeping_inputs(distill_loss_and_grad, args, "features q_teacher tau W b")
+    for name, grad, expected in zip(("dW", "db"), (dW, db), gradients(*args)):
+        assert_allclose(np.asarray(grad)[..., 1:], expected[..., 1:], 1e-6, 0.0,
+                        f"{name} of actions 1–3 (probabilities of about e^−30: ∂L/∂z of about "
+                        "1e-13, every value as it comes, no small values flushed to 0)")
+
+
 def compare(distill_loss_and_grad, seed=SEED, cases=CASES):
     rng = np.random.default_rng(seed)
     for batch, d, k, tau, q_scale, offset, gap, *row_shift in cases:
@@ -89,6 +127,10 @@ def compare(distill_loss_and_grad, seed=SEED, cases=CASES):
                 + (f", the student's logits of row b shifted by {row_shift[0]:g}·b: subtract each "
                    "row's own maximum" if row_shift else "") + ")")
         note = loss_note(mine, (features, q_teacher, tau, W, b))
+        assert np.ndim(mine) == 0, (
+            f"the loss has shape {np.shape(mine)}: return it as a number (a float or a 0-d "
+            "array), the mean over the batch")
         assert_close(mine, loss(), f"loss {what}{note}")
         assert_close_fd(dW, numeric_gradient(loss, W), f"dW {what}")
         assert_close_fd(db, numeric_gradient(loss, b), f"db {what}")
+    compare_extremes(distill_loss_and_grad, rng)
