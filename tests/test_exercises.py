@@ -116,6 +116,8 @@ def test_a_right_answer_of_another_style_passes_and_passes_the_hidden_cases(name
 
 # what the FAIL line says of a mistake the check can tell (issue 46, item 3)
 SAYS = {
+    ("ex17_paired_bootstrap_ci", "the bounds rounded to 10 decimals"):
+        "the interval (9 seeds, returns × 1e-20: the bounds as they come, no rounding)",
     ("ex16_distilled_head_gradient", "the loss an array of shape (1,)"):
         "the loss has shape (1,): return it as a number",
     ("ex16_distilled_head_gradient", "the log-probabilities floored at −1e5"):

@@ -163,4 +163,7 @@ WRONG = {
     "the ranks round(q/100 · (n_boot − 1)), not interpolated": (_rounded_ranks,),
     "the differences in float32": (_from_differences(
         lambda a, b: [a[s] - b[s] for s in sorted(a)], dtype=np.float32),),
+    "the bounds rounded to 10 decimals":
+        (lambda a, b, rng, n_boot=2000: tuple(round(x, 10)
+                                              for x in paired_bootstrap_ci(a, b, rng, n_boot)),),
 }

@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 
-from checking import assert_close
+from checking import assert_allclose, assert_close
 
 NAME = "paired bootstrap CI"
 FUNCTIONS = ("paired_bootstrap_ci",)
@@ -185,3 +185,22 @@ def compare(paired_bootstrap_ci, seed=SEED, cases=CASES):
     mine = paired_bootstrap_ci(a, b, np.random.default_rng(run_seed))
     assert_close(np.asarray(mine, dtype=float), reference(a, b, np.random.default_rng(run_seed), 2000),
                  "the interval (8 seeds, n_boot not given: its default, 2000)")
+    compare_extremes(paired_bootstrap_ci, rng)
+
+
+def compare_extremes(paired_bootstrap_ci, rng):
+    """Returns × 1e-20 (bounds of about 1e-21: no rounding, compared relatively), and n_boot =
+    2, the fewest the task allows (step 5's positions 0.025 and 0.975)."""
+    a, b = results(rng, 9)
+    a, b = ({s: r * 1e-20 for s, r in x.items()} for x in (a, b))
+    run_seed = int(rng.integers(1 << 30))
+    mine = paired_bootstrap_ci(a, b, np.random.default_rng(run_seed), n_boot=500)
+    assert_allclose(np.asarray(mine, dtype=float),
+                    reference(a, b, np.random.default_rng(run_seed), 500), 1e-9, 0.0,
+                    "the interval (9 seeds, returns × 1e-20: the bounds as they come, no "
+                    "rounding)")
+    a, b = results(rng, 6)
+    run_seed = int(rng.integers(1 << 30))
+    mine = paired_bootstrap_ci(a, b, np.random.default_rng(run_seed), n_boot=2)
+    assert_close(np.asarray(mine, dtype=float), reference(a, b, np.random.default_rng(run_seed), 2),
+                 "the interval (6 seeds, n_boot = 2: step 5's positions 0.025 and 0.975)")
