@@ -116,6 +116,10 @@ def test_a_right_answer_of_another_style_passes_and_passes_the_hidden_cases(name
 
 # what the FAIL line says of a mistake the check can tell (issue 46, item 3)
 SAYS = {
+    ("ex18_the_switch", "C₀ one identity per n, kept between switches"):
+        "C0 must be the (n, n) identity, a new one at every switch",
+    ("ex18_the_switch", "the restored head's keys sorted"):
+        "the restored head's keys are ['W0', 'b0']: keep θ*'s order ['b0', 'W0']",
     ("ex17_paired_bootstrap_ci", "the bounds rounded to 10 decimals"):
         "the interval (9 seeds, returns × 1e-20: the bounds as they come, no rounding)",
     ("ex16_distilled_head_gradient", "the loss an array of shape (1,)"):

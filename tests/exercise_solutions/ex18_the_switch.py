@@ -134,6 +134,23 @@ def _sorts_the_episodes(episodes, calibrate):
     return _switch(episodes, calibrate, pick=lambda eps: 0)
 
 
+_IDENTITIES = {}
+
+
+def _identity_kept(episodes, calibrate):
+    """C₀ from a cache of identities, one per n ("build I once"): every switch shares it."""
+    start = switch(episodes, calibrate)
+    n = len(start["mean"])
+    start["C"] = _IDENTITIES.setdefault(n, np.eye(n))
+    return start
+
+
+def _head_keys_sorted(episodes, calibrate):
+    start = switch(episodes, calibrate)
+    start["head"] = dict(sorted(start["head"].items()))             # "deterministic"
+    return start
+
+
 SOLUTION = (switch,)
 
 RIGHT = {
@@ -172,4 +189,6 @@ WRONG = {
         _variant(pick=_best_above(-1e300)),),
     "the running best started at the lowest float −sys.float_info.max, not −inf": (
         _variant(pick=_best_above(-sys.float_info.max)),),
+    "C₀ one identity per n, kept between switches": (_identity_kept,),
+    "the restored head's keys sorted": (_head_keys_sorted,),
 }

@@ -1,11 +1,12 @@
 """The check of ex18: the switch written out, on a run whose best return is tied later, and on
 one whose best beats an earlier return by 1e-12 only, and by one float spacing only (strictly
 greater, no tolerance), on one whose returns are all below −1e308 (the best not the first), on
-one whose returns are all below
-−1e307, and on one whose returns are all the lowest float (no finite sentinel is low enough);
-heads whose keys are not in sorted order, θ*'s W0 held column by column, a head of one array
-(held row by row, so that its reshape is a view); μ₀ sharing no memory with θ*; the dtypes of μ₀
-and C₀; the episodes left as they were (their order too)."""
+one whose returns are all below −1e307, and on one whose returns are all the lowest float (no
+finite sentinel is low enough); heads whose keys are not in sorted order, θ*'s W0 held column
+by column, a head of one array (held row by row, so that its reshape is a view); μ₀ sharing no
+memory with θ*; the dtypes of μ₀ and C₀ (a new identity at every switch: a second switch after
+CMA-ES changed the first's C still starts at I); the restored dicts in θ*'s key order; the
+episodes left as they were (their order too)."""
 
 import math
 import sys
@@ -125,7 +126,8 @@ def compare(switch, seed=SEED, cases=CASES):
                     f"{part}[{k!r}] aliases the episode's array: copy it"
         assert_close(start["sigma"], expected_sigma, "sigma0 (the eq. 2 loop on θ*)")
         assert np.shape(start["C"]) == (n, n) and np.array_equal(start["C"], np.eye(n)), \
-            "C0 must be the (n, n) identity"
+            "C0 must be the (n, n) identity, a new one at every switch (CMA-ES updates the " \
+            "last one in place)"
         assert np.issubdtype(np.asarray(start["C"]).dtype, np.floating), \
             f"C0 has dtype {np.asarray(start['C']).dtype}: a float array (CMA-ES updates it in place)"
         assert np.asarray(start["mean"]).dtype == np.float64, \
@@ -144,3 +146,13 @@ def compare(switch, seed=SEED, cases=CASES):
         start["mean"] += 1.0          # CMA-ES moves its mean
         for k, v in kept[best]["head"].items():
             assert np.array_equal(start["head"][k], v), f"head[{k!r}] moved with the mean"
+        for part in ("encoder", "head"):
+            assert list(start[part]) == list(star[part]), (
+                f"the restored {part}'s keys are {list(start[part])}: keep θ*'s order "
+                f"{list(star[part])} (μ₀ and every later candidate are read in it)")
+        start["C"] *= 2.0             # CMA-ES updates C in place: the next switch starts at I
+        again = switch(run, make_calibrate(obs, 0.2, []))
+        assert np.array_equal(again["C"], np.eye(n)) and not np.shares_memory(again["C"],
+                                                                               start["C"]), \
+            "C0 of a second switch is not a new identity (it shares memory with the first's, " \
+            "which CMA-ES updates in place): build C0 at every switch"
