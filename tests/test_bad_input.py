@@ -12,7 +12,7 @@ from pathlib import Path
 
 import pytest
 
-from mini_drlcma.__main__ import main
+from mini_drlcma.__main__ import budget_warnings, config_from_args, main, parse_args
 
 ROOT = Path(__file__).resolve().parent.parent
 TUTORIALS = {p.name[:2]: p for p in (ROOT / "tutorials").glob("[01][0-9]_*.py")}
@@ -299,13 +299,14 @@ def test_ctrl_c_in_a_tutorial_that_cannot_continue_says_so_in_one_line(tmp_path)
 
 
 def test_a_budget_with_no_room_for_cmaes_says_so_before_it_runs(tmp_path, capsys):
-    assert main(["--episodes", "55", "--trials", "1", "--workers", "1", "--test-episodes", "1",
-                 "--quiet", "--out", str(tmp_path / "r")]) == 0
+    assert main(["--episodes", "12", "--switch-episode", "7", "--trials", "1", "--workers", "1",
+                 "--test-episodes", "1", "--quiet", "--out", str(tmp_path / "r")]) == 0
     err = capsys.readouterr().err
     assert "leaves 5 episodes after the switch, fewer than one CMA-ES generation (λ·K = 29)" in err
-    assert main(["--episodes", "79", "--trials", "1", "--workers", "1", "--test-episodes", "1",
-                 "--quiet", "--out", str(tmp_path / "s")]) == 0
-    assert "warning" not in capsys.readouterr().err         # 50 + 29: one generation fits
+    def warned(*argv):
+        return budget_warnings(config_from_args(parse_args(list(argv))))
+    assert "fewer than one CMA-ES generation (λ·K = 29)" in warned("--episodes", "78")[0]
+    assert warned("--episodes", "79") == []                  # 50 + 29: one generation fits
 
 
 def test_resume_with_other_settings_is_refused_and_names_the_difference(tmp_path, capsys):
