@@ -383,14 +383,19 @@ def adapt_sigma(sigma, distance, delta, alpha=1.01):
 
 # --- the wire: plain data, identity, views and changes in place ---------------------
 
-def loopback(function, *args):
-    """Call ``function`` on ``args`` through the wire's JSON both ways, as grade.py does."""
+def sessions():
+    """A grader's and a student's session, as grade.py opens them for one student's process."""
     wire = load("wire")
 
     def refuse(session, value):
         raise wire.NotPlainData(type(value).__name__)
-    grader, student = wire.Session(wire.exact_kind_of, refuse, None), \
-        wire.Session(wire.kind_of, refuse, None)
+    return wire.Session(wire.exact_kind_of, refuse, None), wire.Session(wire.kind_of, refuse, None)
+
+
+def loopback(function, *args, across=None):
+    """Call ``function`` on ``args`` through the wire's JSON both ways, as grade.py does, in
+    new sessions or in the pair ``across`` (the same process's)."""
+    grader, student = across or sessions()
     message = json.loads(json.dumps(grader.pack((args, {}), "call", args=args, kwargs={})))
     received, kwargs = student.unpack(message, "args", "kwargs")
     value = function(*received)
@@ -414,6 +419,40 @@ def test_the_wire_keeps_identity_views_and_changes_in_place():
     drawn = loopback(lambda g: g.standard_normal(3), rng)
     assert np.array_equal(drawn, np.random.default_rng(0).standard_normal(3))
     assert rng.standard_normal() == np.random.default_rng(0).standard_normal(4)[3]
+
+
+def test_the_wire_knows_an_array_returned_again_in_a_later_call():
+    kept, across = np.zeros(3), sessions()
+
+    def fill(x):                                 # one buffer, kept between calls
+        kept[...] = x
+        return kept
+    first = loopback(fill, 1.0, across=across)
+    second = loopback(fill, 2.0, across=across)
+    assert second is first and np.all(first == 2.0)     # as in the student's own process
+    other = loopback(fill, 3.0)                         # another process: another array
+    assert other is not first and np.all(first == 2.0)
+
+
+KEPT_BUFFER = """import numpy as np
+
+KEPT = {}
+
+
+def sample_population(mean, sigma, B, D, lam, rng):
+    Y = KEPT.setdefault(lam, np.empty((lam, len(mean))))      # one buffer for every call
+    Y[...] = (rng.standard_normal((lam, len(mean))) * D) @ B.T
+    return Y, mean + sigma * Y
+"""
+
+
+def test_the_grader_sees_a_buffer_an_answer_keeps_between_calls(tmp_path):
+    (tmp_path / "ex13_cmaes_sampling.py").write_text(KEPT_BUFFER)
+    done = run_grader("ex13_cmaes_sampling.py", "--csv", "out.csv", cwd=tmp_path)
+    assert done.returncode == 0, done.stderr
+    [row] = read_csv(tmp_path / "out.csv")
+    assert row["result"] == "FAIL" and "Y of the first generation changed when the next was " \
+        "sampled" in row["cause"], row
 
 
 def test_the_wire_keeps_dtypes_and_scalar_types():

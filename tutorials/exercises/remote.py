@@ -60,6 +60,10 @@ class StudentProcess:
         threading.Thread(target=self.stderr.extend, args=(self.process.stderr,),
                          daemon=True).start()
         self.timeout, self.timed_out, self.blocked = timeout, False, []
+        # one session for the process's life: what crossed in one call is the same object in
+        # the next (a buffer an answer returns twice arrives as the same array, changed)
+        self.handles = set()
+        self.session = Session(exact_kind_of, self.handle, no_handles)
         self.timer = threading.Timer(timeout, self.stop_for_time)
         self.timer.daemon = True
         self.timer.start()
@@ -135,16 +139,16 @@ class StudentProcess:
         remote.__name__ = name
         return remote
 
+    def handle(self, session: Session, value) -> dict:
+        """The node of one of the check's objects that is not data: a handle, its number."""
+        self.handles.add(id(value))
+        return {"t": "handle", "i": session.register(value), "type": type(value).__name__}
+
     def call(self, name: str, args: tuple, kwargs: dict):
         """Call the student's function ``name``: send the arguments, serve what it asks of
         the check's objects, and return its value or raise its exception."""
-        handles = set()
-
-        def handle(session, value):
-            handles.add(id(value))
-            return {"t": "handle", "i": session.register(value), "type": type(value).__name__}
         # data on the grader's side is of the very types (a subclass stays here, a handle)
-        session, roots = Session(exact_kind_of, handle, no_handles), (args, kwargs)
+        session, handles, roots = self.session, self.handles, (args, kwargs)
         try:
             self.send(session.pack(roots, "call", name=name, args=args, kwargs=kwargs))
         except NotPlainData as err:

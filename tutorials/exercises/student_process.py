@@ -29,11 +29,13 @@ STARTS_A_PROGRAM = ("subprocess.Popen", "os.system", "os.exec", "os.posix_spawn"
 
 
 class Link:
-    """The pipes to the grader, and the session of the call being answered."""
+    """The pipes to the grader, the session (one for the process's life: what crossed in an
+    earlier call is known by its number) and the roots of the call being answered."""
 
     def __init__(self, incoming, outgoing):
         self.incoming, self.outgoing = incoming, outgoing
-        self.session, self.roots = None, None
+        self.session = Session(kind_of, not_data, lambda i, kind: Handle(self, i, kind))
+        self.roots = None
 
     def ask(self, index: int, how: str, *args, **kwargs):
         """Ask the grader to use its object ``index``: call it, read an attribute, ..."""
@@ -100,7 +102,6 @@ def guard(protected: list, report) -> None:
 
 def answer(link: Link, functions: dict, message: dict) -> dict:
     """Call the student's function a ``call`` message names; the message to send back."""
-    link.session = Session(kind_of, not_data, lambda i, kind: Handle(link, i, kind))
     args, kwargs = link.session.unpack(message, "args", "kwargs")
     link.roots = (args, kwargs)
     function = functions.get(message.get("name"))

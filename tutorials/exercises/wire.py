@@ -5,12 +5,14 @@ themselves; arrays and NumPy scalars as their dtype, shape and bytes (base64);
 lists, tuples, dicts, ``SimpleNamespace`` and random generators (their state)
 as tagged nodes. Nothing that crosses can run code when it is read.
 
-One call of a student's function is a ``Session``: every object that crosses
-(both ways, in the order it crosses) gets the next number on both sides, so an
-object that crosses again is sent as its number. That keeps what the checks
-test in the student's own process true across the wire too:
+One student's process is a ``Session``: every object that crosses (both ways,
+in the order it crosses, over all the calls of its functions) gets the next
+number on both sides, so an object that crosses again, in the same call or a
+later one, is sent as its number. That keeps what the checks test in the
+student's own process true across the wire too:
 
-- identity: a dict the function returns unchanged *is* the caller's dict;
+- identity: a dict the function returns unchanged *is* the caller's dict, and an
+  array it returns in two calls (a buffer kept between calls) is one array;
 - views: an array that shares memory with one that crossed arrives as a view
   of it (same offset and strides), so a view where a copy is asked for still
   shares memory on the grader's side;
