@@ -116,6 +116,8 @@ def test_a_right_answer_of_another_style_passes_and_passes_the_hidden_cases(name
 
 # what the FAIL line says of a mistake the check can tell (issue 46, item 3)
 SAYS = {
+    ("ex06_cmaes_mean_and_path", "σ taken as 0.7 whatever the sigma given"):
+        "σ = 0.3; its added term is 2.333 × c_m σ ⟨y⟩_w",
     ("ex18_the_switch", "C₀ one identity per n, kept between switches"):
         "C0 must be the (n, n) identity, a new one at every switch",
     ("ex18_the_switch", "the restored head's keys sorted"):
@@ -277,10 +279,10 @@ SAYS = {
     ("ex06_cmaes_mean_and_path", "p_σ updated in place"): "changes p_sigma in place",
     ("ex06_cmaes_mean_and_path", "c_σ recomputed as [H16]'s default (μ_eff + 2)/(n + μ_eff + 5), "
                                  "not s.c_sigma"):
-        "p_sigma (n = 4, c_m = 1.2, c_σ = s.c_sigma = 0.3, not [H16]'s default "
+        "p_sigma (n = 4, c_m = 1.2, σ = 0.3, c_σ = s.c_sigma = 0.3, not [H16]'s default "
         "(μ_eff + 2)/(n + μ_eff + 5) = 0.3966;",
     ("ex06_cmaes_mean_and_path", "μ taken as λ // 2, not s.mu"):
-        "mean (n = 3, c_m = 0.8, μ = s.mu = 3, not λ // 2 = 4;",
+        "mean (n = 3, c_m = 0.8, σ = 0.7, μ = s.mu = 3, not λ // 2 = 4;",
     ("ex06_cmaes_mean_and_path", "the path not decayed by 1 − c_σ"):
         "p_σ is not decayed by 1 − c_σ",
     ("ex06_cmaes_mean_and_path", "the first μ weights renormalised to sum to 1"):

@@ -85,6 +85,17 @@ def _renormalised_near_one(mean, sigma, p_sigma, Y_sorted, s, B, D):
     return mean_and_path(mean, sigma, p_sigma, Y_sorted, s, B, D)
 
 
+def _sigma_at_0_7(mean, sigma, p_sigma, Y_sorted, s, B, D):
+    return mean_and_path(mean, 0.7, p_sigma, Y_sorted, s, B, D)     # the σ of a first test
+
+
+def _squeezed(mean, sigma, p_sigma, Y_sorted, s, B, D):
+    y_w = np.squeeze(s.weights[:s.mu] @ Y_sorted[:s.mu])            # n = 1: 0-d
+    C_inv_half = np.squeeze(B @ np.diag(1 / D) @ B.T)
+    coefficient = math.sqrt(s.c_sigma * (2 - s.c_sigma) * s.mu_eff)
+    return mean + s.c_m * sigma * y_w, (1 - s.c_sigma) * p_sigma + coefficient * C_inv_half @ y_w
+
+
 SOLUTION = (mean_and_path,)
 
 RIGHT = {
@@ -114,4 +125,6 @@ WRONG = {
     "the first μ weights renormalised to sum to 1": (_weights_renormalised,),
     "the first μ weights renormalised when their sum is within 0.1 of 1":
         (_renormalised_near_one,),
+    "σ taken as 0.7 whatever the sigma given": (_sigma_at_0_7,),
+    "⟨y⟩_w and C^-1/2 squeezed (n = 1: 0-d, matmul fails)": (_squeezed,),
 }

@@ -14,6 +14,8 @@ not used here; used as they are, never renormalised: the check's sum to 0.8,
 0.95, 1 − 1e-7 or 1), s.mu (μ, not always λ // 2), s.c_m, s.c_sigma (not
 always [H16]'s default), s.mu_eff. The default c_m is 1; the check uses c_m
 ≠ 1, μ ≠ λ // 2 and other c_σ, so do not leave them out: read each from s.
+σ is the sigma given (the check's differ by case), and both results are (n,)
+arrays, for n = 1 too.
 
 Run ``python ex06_cmaes_mean_and_path.py`` to check against the three equations
 written out term by term in ``checks/ex06_cmaes_mean_and_path.py`` (exit code 0

@@ -14,7 +14,9 @@ FUNCTIONS = ("mean_and_path",)
 SEED = 5
 CASES = ((6, 9, 0.7), (3, 6, 1.5), (10, 10, 1.0), (3, 8, 0.8, 3),   # (n, λ, c_m[, μ[, c_σ
          (4, 8, 1.2, 4, 0.3), (5, 8, 0.9, 4, None, 0.8),            # [, Σ of the positive w]]])
-         (4, 8, 1.1, 4, None, 0.95), (3, 7, 0.9, 3, None, 1 - 1e-7))
+         (4, 8, 1.1, 4, None, 0.95), (3, 7, 0.9, 3, None, 1 - 1e-7),
+         (1, 4, 0.8))                                               # n = 1: still (n,) arrays
+SIGMAS = (0.7, 0.3, 1.9)                        # σ of case i: SIGMAS[i % 3]
 
 
 def default_c_sigma(n, mu_eff):
@@ -62,17 +64,17 @@ def what_differs(mine, kept, added, name) -> str:
 
 def compare(mean_and_path, seed=SEED, cases=CASES):
     rng = np.random.default_rng(seed)
-    for n, lam, c_m, *mu_c_sigma in cases:
+    for i, (n, lam, c_m, *mu_c_sigma) in enumerate(cases):
         s = strategy(lam, n, c_m, *mu_c_sigma)
         B = np.linalg.qr(rng.standard_normal((n, n)))[0]    # a rotation, not I
         D = rng.uniform(0.3, 2.0, n)                        # axes of different lengths
         mean, p_sigma = rng.standard_normal(n), rng.standard_normal(n)
         Y_sorted = rng.standard_normal((lam, n))
-        args = (mean, 0.7, p_sigma, Y_sorted, s, B, D)
+        args = (mean, SIGMAS[i % 3], p_sigma, Y_sorted, s, B, D)
         new_mean, new_path = call_keeping_inputs(mean_and_path, args,
                                                  "mean sigma p_sigma Y_sorted s B D")
         (old_mean, mean_step), (decayed, path_step) = reference(*args)
-        case = f"n = {n}, c_m = {c_m}" + ("" if s.mu == lam // 2 else
+        case = f"n = {n}, c_m = {c_m}, σ = {SIGMAS[i % 3]}" + ("" if s.mu == lam // 2 else
                                           f", μ = s.mu = {s.mu}, not λ // 2 = {lam // 2}")
         if s.c_sigma != default_c_sigma(n, s.mu_eff):
             case += f", c_σ = s.c_sigma = {s.c_sigma:g}, not [H16]'s default " \
