@@ -116,6 +116,10 @@ def test_a_right_answer_of_another_style_passes_and_passes_the_hidden_cases(name
 
 # what the FAIL line says of a mistake the check can tell (issue 46, item 3)
 SAYS = {
+    ("ex14_cmaes_covariance", "μ taken as λ // 2, not s.mu"):
+        "μ = s.mu = 3, not λ // 2 = 4)",
+    ("ex14_cmaes_covariance", "p_c and C squeezed (n = 1: 0-d)"):
+        "p_c (n = 1, g = 10, ‖p_σ‖ = 0.7 E‖N(0, I)‖) has shape (), the reference (1,)",
     ("ex06_cmaes_mean_and_path", "σ taken as 0.7 whatever the sigma given"):
         "σ = 0.3; its added term is 2.333 × c_m σ ⟨y⟩_w",
     ("ex18_the_switch", "C₀ one identity per n, kept between switches"):
@@ -142,10 +146,10 @@ SAYS = {
     ("ex14_cmaes_covariance", "h_σ's correction written (1 − c_σ) ** 2 ** g, that is (1 − "
                                "c_σ)^(2^g)"):
         "g = 5, ‖p_σ‖ / sqrt(1 − (1 − c_σ)^(2g)) a factor 1 + 0.001 above the threshold: the "
-        "correction at every g, its exponent 2g): 1, expected 0",
+        "correction at every g, its exponent 2g",
     ("ex14_cmaes_covariance", "h_σ's correction dropped after generation 20"):
         "g = 30, ‖p_σ‖ / sqrt(1 − (1 − c_σ)^(2g)) a factor 1 + 1e-11 above the threshold: the "
-        "correction at every g, its exponent 2g): 1, expected 0",
+        "correction at every g, its exponent 2g",
     ("ex13_cmaes_sampling", "Y and X written into buffers kept between calls"):
         "Y of the first generation changed when the next was sampled",
     ("ex13_cmaes_sampling", "Z squeezed (λ = 1 or n = 1 loses an axis)"):

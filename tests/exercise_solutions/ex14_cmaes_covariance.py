@@ -8,9 +8,9 @@ import numpy as np
 def _update(C, B, D, p_c, Y, p_sigma, g, s, *, correct=True, stall=True, delta_h=True,
             w_circ=True, sum_w=True, mu_eff=True, new_path=True, all_lambda=True,
             power=2, root=True, offset=1, chi=lambda n, s: s.chi_n, strict=True, plain_norm=False,
-            delta_sign=1, correction_at=None):
+            delta_sign=1, correction_at=None, mu=lambda s, lam: s.mu):
     n = p_c.size
-    y_w = s.weights[:s.mu] @ Y[:s.mu]                                          # eq. 41
+    y_w = s.weights[:mu(s, len(Y))] @ Y[:mu(s, len(Y))]                        # eq. 41
     correction = 1 - (1 - s.c_sigma) ** (power * g)
     correction = math.sqrt(correction) if root else correction
     if correction_at:                                       # another correction, (c_σ, g) → it
@@ -85,6 +85,10 @@ def _einsum_and_where(C, B, D, p_c, Y_sorted, p_sigma, generation, s):
     return new_p_c, decay * C + s.c_1 * np.outer(new_p_c, new_p_c) + s.c_mu * rank_mu, h_sigma
 
 
+def _squeezed(C, B, D, p_c, Y_sorted, p_sigma, generation, s):
+    new_p_c, new_C, h_sigma = covariance_update(C, B, D, p_c, Y_sorted, p_sigma, generation, s)
+    return np.squeeze(new_p_c), np.squeeze(new_C), h_sigma          # n = 1: 0-d
+
 
 SOLUTION = (covariance_update,)
 
@@ -130,4 +134,6 @@ WRONG = {
     "h_σ's correction dropped after generation 20":
         (_variant(correction_at=lambda c, g: 1.0 if g > 20 else
                   math.sqrt(1 - (1 - c) ** (2 * g))),),
+    "μ taken as λ // 2, not s.mu": (_variant(mu=lambda s, lam: lam // 2),),
+    "p_c and C squeezed (n = 1: 0-d)": (_squeezed,),
 }

@@ -45,17 +45,21 @@ CHI_WORDS = {exact_chi: "the exact E‖N(0, I)‖", half_chi: "sqrt(n − ½), a
 # s.chi_n = sqrt(n − ½), 2.3 % below the exact E‖N(0, I)‖, and a path 1.6e-3 above the
 # threshold (h_σ = 0; below it with E‖N(0, I)‖ recomputed, exactly or by [H16]'s approximation)
 CASES = ((4, 8, 1, 1.5), (3, 7, 30, 0.8), (5, 9, 3, 4.0), (2, 6, 50, 1.9), (4, 8, 2, 1.45),
-         (2, 6, 50, 2.2), (2, 6, 100, 2.0675), (3, 7, 100, None), (2, 6, 100, 2.07, half_chi))
-# (n, λ, g, ε): ‖p_σ‖ a factor 1 + ε above the threshold once divided by the correction at
-# g (h_σ = 0): at g = 5 the correction is 0.986, at g = 30 1 − 2.5e-10 (not 1: the correction
-# holds at every g, and its exponent is 2g, not 2^g)
-NEAR = ((4, 8, 5, 1e-3), (3, 7, 30, 1e-11))
+         (2, 6, 50, 2.2), (2, 6, 100, 2.0675), (3, 7, 100, None), (2, 6, 100, 2.07, half_chi),
+         (1, 4, 10, 0.7),                                # n = 1: p_c (1,), C (1, 1)
+         (3, 8, 4, 0.8, exact_chi, 3))                   # μ = s.mu = 3 ≠ λ // 2, h_σ = 1
+# (n, λ, g, ε, μ): ‖p_σ‖ a factor 1 + ε above the threshold once divided by the correction
+# at g (h_σ = 0): at g = 5 the correction is 0.986, at g = 30 1 − 2.5e-10 (not 1: the
+# correction holds at every g, and its exponent is 2g, not 2^g); μ ≠ λ // 2 (read s.mu)
+NEAR = ((4, 8, 5, 1e-3, 3), (3, 7, 30, 1e-11, 2))
 
 
-def strategy(n, lam, chi=exact_chi):
-    """Constants of the shape of [H16]'s (weights eq. 49/53), rates chosen so each term shows."""
-    mu = lam // 2
-    w_prime = math.log((lam + 1) / 2) - np.log(np.arange(1, lam + 1))
+def strategy(n, lam, chi=exact_chi, mu=None):
+    """Constants of the shape of [H16]'s (weights eq. 49/53), rates chosen so each term shows;
+    with a chosen μ, the weights ln(μ + ½) − ln i (eq. 49's at μ = λ/2)."""
+    top = math.log((lam + 1) / 2) if mu is None else math.log(mu + 0.5)
+    mu = lam // 2 if mu is None else mu
+    w_prime = top - np.log(np.arange(1, lam + 1))
     negative = w_prime < 0
     weights = np.where(negative, 0.6 * w_prime / -w_prime[negative].sum(),
                        w_prime / w_prime[:mu].sum())       # Σ w_j = 1 − 0.6 ≠ 0
@@ -140,10 +144,10 @@ def corrected(n, g, epsilon, s):
 
 def compare(covariance_update, seed=SEED, cases=CASES, near=NEAR):
     rng = np.random.default_rng(seed)
-    near_cases = [(n, lam, g, ("ε", epsilon)) for n, lam, g, epsilon in near]
-    for n, lam, g, length, *chi in (*cases, *near_cases):
-        chi = chi[0] if chi else exact_chi
-        s = strategy(n, lam, chi)
+    near_cases = [(n, lam, g, ("ε", epsilon), exact_chi, mu) for n, lam, g, epsilon, mu in near]
+    for n, lam, g, length, *chi_mu in (*cases, *near_cases):
+        chi, mu = (list(chi_mu) + [exact_chi, None][len(chi_mu):])[:2]      # the defaults
+        s = strategy(n, lam, chi, mu)
         length, epsilon = (corrected(n, g, length[1], s), length[1]) if isinstance(length, tuple) \
             else (length, None)
         B = np.linalg.qr(rng.standard_normal((n, n)))[0]
@@ -157,9 +161,12 @@ def compare(covariance_update, seed=SEED, cases=CASES, near=NEAR):
         expected = reference(*args)
         what = (f"(n = {n}, g = {g}, ‖p_σ‖ = {length} E‖N(0, I)‖)" if length is not None else
                 f"(n = {n}, g = {g}, ‖p_σ‖ exactly on the threshold: the test is strict)")
+        if mu is not None:
+            what = what[:-1] + f", μ = s.mu = {mu}, not λ // 2 = {lam // 2})"
         if epsilon:
             what = (f"(n = {n}, g = {g}, ‖p_σ‖ / sqrt(1 − (1 − c_σ)^(2g)) a factor 1 + {epsilon:g} "
-                    "above the threshold: the correction at every g, its exponent 2g)")
+                    f"above the threshold: the correction at every g, its exponent 2g; μ = s.mu "
+                    f"= {mu}, not λ // 2 = {lam // 2})")
         assert not isinstance(h_sigma, (bool, np.bool_)), \
             f"h_sigma is a {type(h_sigma).__name__}: return the number 0 or 1 (−h and h + h are " \
             "not a bool's)"
