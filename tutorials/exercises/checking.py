@@ -80,9 +80,9 @@ def assert_close(mine, expected, what):
 def assert_allclose(mine, expected, rtol, atol, what):
     """np.testing.assert_allclose, its message starting with ``what`` (so that a FAIL
     line names the quantity that differs); an answer of another shape than an array
-    reference is told so, a 0-d answer to a reference of shape (1,) too (a reference that
-    is a number is compared with every element, as NumPy does)."""
-    if np.ndim(expected) and np.shape(mine) != np.shape(expected):
+    reference is told so, a 0-d answer to a reference of shape (1,) too, and an array
+    answer to a reference that is a number (a number is asked for, not an array of it)."""
+    if np.shape(mine) != np.shape(expected):
         raise AssertionError(f"{what} has shape {np.shape(mine)}, the reference "
                              f"{np.shape(expected)}")
     try:
