@@ -116,6 +116,8 @@ def test_a_right_answer_of_another_style_passes_and_passes_the_hidden_cases(name
 
 # what the FAIL line says of a mistake the check can tell (issue 46, item 3)
 SAYS = {
+    ("ex03_td_target", "y squeezed (B = 1: 0-d)"):
+        "y has shape (), the reference (1,)",
     ("ex14_cmaes_covariance", "μ taken as λ // 2, not s.mu"):
         "μ = s.mu = 3, not λ // 2 = 4)",
     ("ex14_cmaes_covariance", "p_c and C squeezed (n = 1: 0-d)"):
@@ -203,7 +205,7 @@ SAYS = {
         "y (only at the rows whose two leading logits are one float spacing apart at 1e-300: "
         "compare the logits as they are, no tolerance)",
     ("ex03_td_target", "y clipped to ±1e6"):
-        "y (at some of the rows whose r and Q⁻ are about 1e300 or 1e-300: no clipping, no small "
+        "y (at some of the rows whose r and Q⁻ are about 1e305 or 1e-310: no clipping, no small "
         "values flushed to 0)",
     ("ex02_layer_norm_backward", "dz of a constant row (ẑ = 0) set to 0"):
         "dz (constant rows: var = 0, ẑ = 0, and dz = inv_std (g − mean g), not 0)",
@@ -212,11 +214,11 @@ SAYS = {
     ("ex01_dense_backward", "float32 from a batch of 64 rows on, cast back"):
         "dW (a batch of 300, x near 1e8) is off the exact sums",
     ("ex01_dense_backward", "gradients below 1e-20 flushed to 0"):
-        "dW (dz of about 1e-300) is off the exact sums by 0.83 × the sum of the terms' sizes, more "
+        "dW (dz of about 1e-306) is off the exact sums by 0.83 × the sum of the terms' sizes, more "
         "than float64's rounding (1e-12): keep every value: no clipping, no small values flushed "
         "to 0",
     ("ex01_dense_backward", "gradients clipped at ±1e12"):
-        "dW (dz of about 1e300) is off the exact sums",
+        "dW (dz of about 1e306) is off the exact sums",
     ("ex01_dense_backward", "db kept as (1, n_out)"): "db has shape (1, 4), the reference (4,)",
     ("ex01_dense_backward", "db squeezed (0-d for n_out = 1)"): "db has shape (), the reference (1,)",
     ("ex01_dense_backward", "dW squeezed ((n_in,) for n_out = 1)"):
@@ -519,7 +521,8 @@ REACHED_BY = {
     "argmax π⁻ the first logit within 1e-18 of the row's max (a tolerance on ties)":
         lambda b, k: b >= 6 and k >= 100,                            # row 5: at 1e-300
     "argmax π⁻ in float32 from 200 actions on": lambda b, k: b >= 4 and k >= 200,
-    "y clipped to ±1e6": lambda b, k: 9 <= b < 30 and k < 100,       # rows 8 on: × 1e300
+    "y clipped to ±1e6": lambda b, k: 9 <= b < 30 and k < 100,       # rows 8 on: × 1e305
+    "y squeezed (B = 1: 0-d)": lambda b, k: b == 1,
 }
 
 
@@ -533,7 +536,8 @@ def test_every_batch_of_the_td_target_check_catches_every_catalogued_mistake():
         args = module.check_batches()[i]
         module.compare_batch(answers.td_target, args)
         for what, (wrong,) in answers.WRONG.items():
-            if not REACHED_BY.get(what, lambda b, k: True)(batch, n_act) or (
+            reached = REACHED_BY.get(what, lambda b, k: b > 1)        # B = 1: one terminal row
+            if not reached(batch, n_act) or (
                     what == "γ hard-coded at 0.97" and module.GAMMAS[i % 3] == 0.97):
                 continue
             args = module.check_batches()[i]                 # fresh: some change their inputs

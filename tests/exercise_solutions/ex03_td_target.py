@@ -136,4 +136,6 @@ WRONG = {
     "argmax π⁻ in float32 from 200 actions on": (_float32_from_200_actions,),
     "y clipped to ±1e6":
         (lambda r, t, g, q, logits: np.clip(td_target(r, t, g, q, logits), -1e6, 1e6),),
+    "y squeezed (B = 1: 0-d)":
+        (lambda r, t, g, q, logits: np.squeeze(td_target(r, t, g, q, logits)),),
 }

@@ -6,12 +6,12 @@ Given dz = ∂loss/∂z of shape (B, n_out), return the gradients
 float64, as everywhere in the package; compute in float64, every step, at
 every batch size, and return float64 (float32 keeps about 7 digits; near
 1e8, none after the point), every value as it comes (no clipping, no small
-values flushed to 0: dz may be 1e300 or 1e-300).
+values flushed to 0: dz may be 1e306 or 1e-306).
 
 Run ``python ex01_dense_backward.py`` to check your answer against central
 finite differences of loss = Σ dz · z on seeded random inputs, and against
 the exact sums, to float64's rounding, on normal values, on batches near 1e8
-(of 5 and of 300 rows) and on dz from 1e-300 to 1e300 (exit code 0 on PASS,
+(of 5 and of 300 rows) and on dz from 1e-306 to 1e306 (exit code 0 on PASS,
 1 on FAIL).
 """
 

@@ -7,7 +7,8 @@ gain (n,), return (dz, dgain, dshift) with shapes (B, n), (n,), (n,).
 Hint: ẑ depends on every element of its row through the mean and variance
 (a constant row too, whose ẑ is 0). The gradients are linear in dh: keep
 every value as it comes (dh may be 1e30 or 1e-30; no clipping, no small
-values flushed to 0).
+values flushed to 0). Float32 may compute it, so the task's values stay in
+float32's range: from 1e-30 to 1e30 in size.
 
 Run ``python ex02_layer_norm_backward.py`` to check against central finite
 differences of the forward pass written out in

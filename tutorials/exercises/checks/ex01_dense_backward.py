@@ -1,6 +1,6 @@
 """The check of ex01: dW, db, dx against central finite differences of loss = Σ dz · z, and
 against their sums computed exactly, to float64's rounding, on a batch of normal values, on
-one near 1e8 (float32 anywhere is off by far more), on dz from 1e-300 to 1e300 and on a large
+one near 1e8 (float32 anywhere is off by far more), on dz from 1e-306 to 1e306 and on a large
 batch; the gradients float64, as the inputs are."""
 
 from fractions import Fraction
@@ -34,12 +34,12 @@ def exactly(dense_backward, rng, big_batch):
     normal values and on one near 1e8: each may be off by float64's rounding of those sums,
     not more (1e-12 of the sum of the terms' sizes); a float32 step anywhere is off by about
     1e-7 of it, on x near 1e8 by 4 in every term (float32 holds 1e8 + u to a multiple of 8); dz
-    of about 1e6 and 1e-13, 1e300 and 1e-300 too (no clipping, no rounding of small values to
-    0), and a batch of ``big_batch`` rows near 1e8 (no other arithmetic for large batches)."""
+    of about 1e6 and 1e-13, 1e306 and 1e-306 too (to the ends of float64's normal range: no
+    clipping, no rounding of small values to 0), and a batch of ``big_batch`` rows near 1e8 (no other arithmetic for large batches)."""
     for where, offset, dz_scale, batch in (
             ("normal values", 0.0, 1.0, 5), ("x near 1e8", 1e8, 1.0, 5),
             ("dz of about 1e6", 0.0, 1e6, 5), ("dz of about 1e-13", 0.0, 1e-13, 5),
-            ("dz of about 1e300", 0.0, 1e300, 5), ("dz of about 1e-300", 0.0, 1e-300, 5),
+            ("dz of about 1e306", 0.0, 1e306, 5), ("dz of about 1e-306", 0.0, 1e-306, 5),
             (f"a batch of {big_batch}, x near 1e8", 1e8, 1.0, big_batch)):
         x = offset + (rng.uniform(0, 4, (batch, 3)) if offset else rng.standard_normal((batch, 3)))
         W, dz = rng.standard_normal((3, 2)), rng.standard_normal((batch, 2)) * dz_scale

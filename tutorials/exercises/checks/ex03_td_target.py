@@ -14,7 +14,7 @@ NAME = "TD target"
 FUNCTIONS = ("td_target",)
 SEED = 2
 CASES = ((6, 3), (2, 2), (20, 7), (30, 4), (9, 200),   # (batch, n_actions): 200 ties in row 0
-         (40, 100))                                    # rows 8 on: integers 0–9
+         (40, 100), (1, 3))                            # rows 8 on: integers 0–9; B = 1
 GAMMAS = (0.97, 0.9, 0.99)                     # γ of batch i: GAMMAS[i % 3]
 
 
@@ -48,8 +48,8 @@ def check_batches(seed=SEED, cases=CASES):
     In a batch of 30 rows or more and fewer than 100 actions, rows 8 on do the same at leaders
     from 0.2 to 3 (any rescaling of the logits, by a temperature or a norm, rounds some such
     pair together). In a batch of 9–29 rows and fewer than 100 actions, rows 8 on
-    (non-terminal) hold r and Q⁻ × 1e300, then × 1e-300 (no clipping, no flushing to 0;
-    compared to each row's size, |r| + γ max |Q⁻|). In a batch of 100 actions or more, rows 8
+    (non-terminal) hold r and Q⁻ × 1e305, then × 1e-310, subnormal (no clipping, no flushing
+    to 0; compared to each row's size, |r| + γ max |Q⁻|). In a batch of 100 actions or more, rows 8
     on (non-terminal) hold integers
     0–9: a few equal maxima among many actions, whose first a sort that is not stable (as
     np.argsort's default) need not put first.
@@ -60,8 +60,9 @@ def check_batches(seed=SEED, cases=CASES):
         r, q_next = rng.standard_normal(batch), rng.standard_normal((batch, n_act))
         logits_next = rng.standard_normal((batch, n_act))
         terminated = (rng.random(batch) < 0.4).astype(float)
-        terminated[:2] = 1.0, 0.0
-        logits_next[1, np.argmin(q_next[1])] = logits_next[1].max() + 1.0  # π⁻ ≠ argmax Q⁻
+        terminated[:2] = (1.0, 0.0)[:batch]
+        if batch > 1:
+            logits_next[1, np.argmin(q_next[1])] = logits_next[1].max() + 1.0  # π⁻ ≠ argmax Q⁻
         logits_next[0] = 0.0                                    # tied: every action 0
         q_next[0] *= 1e8                                        # terminal: y = r exactly
         if batch > 2:
@@ -90,7 +91,7 @@ def check_batches(seed=SEED, cases=CASES):
         if 8 < batch < 30 and n_act < 100:
             half = (batch + 8) // 2
             terminated[8:] = 0.0
-            for rows, k in ((slice(8, half), 1e300), (slice(half, batch), 1e-300)):
+            for rows, k in ((slice(8, half), 1e305), (slice(half, batch), 1e-310)):
                 r[rows], q_next[rows] = r[rows] * k, q_next[rows] * k
         if batch > 8 and n_act >= 100:
             terminated[8:] = 0.0
@@ -116,7 +117,7 @@ def label(y, expected, args, size=1.0):
     top_two = np.sort(logits_next, axis=1)[:, -2:]
     gap = top_two[:, 1] - top_two[:, 0]
     big_or_tiny = np.abs(r) + gamma * np.abs(q_next).max(axis=1)
-    kinds = {"the rows whose r and Q⁻ are about 1e300 or 1e-300: no clipping, no small "
+    kinds = {"the rows whose r and Q⁻ are about 1e305 or 1e-310: no clipping, no small "
              "values flushed to 0": (big_or_tiny > 1e200) | (big_or_tiny < 1e-200),
              "the rows whose two leading logits are one float spacing apart at 1e-300: "
              "compare the logits as they are, no tolerance":
