@@ -197,7 +197,7 @@ SAYS = {
         "∂Q/∂a comes from critic.backward (one forward pass for it), not from finite differences "
         "of the critic",
     ("ex05_actor_gradient", "each gradient's norm clipped at 100"):
-        "W0 (Q × 1e+200: no clipping, no small values flushed to 0)",
+        "W0 (Q × 1e+300: no clipping, no small values flushed to 0)",
     ("ex04_soft_update", "no update for τ < 1e-7"):
         "did not change (τ = 1e-300: a small step is a step too)",
     ("ex03_td_target", "argmax π⁻ the first logit within 1e-18 of the row's max (a tolerance on "

@@ -6,8 +6,8 @@ grads are ∂loss/∂θ_π keyed like ``actor_params``.
 Use ``critic.backward`` to get ∂Q/∂(o, a) — the critic's *input* gradient —
 and backpropagate its action part through the actor with ``actor.backward``
 (one critic.forward for each critic.backward: not finite differences of the
-critic). The loss and gradients as they come (Q may be 1e200 or 1e-200: no
-clipping, no small values flushed to 0).
+critic). The loss and gradients as they come (Q may be 1e300 or 1e-300: no
+clipping, no small values flushed to 0), for a batch of one observation too.
 The critic takes ``np.hstack([obs, actions])``; obs is (B, n_obs).
 
 Run ``python ex05_actor_gradient.py`` to check the loss against its definition

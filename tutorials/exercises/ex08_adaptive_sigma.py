@@ -2,7 +2,7 @@
 
 Task: return the next σ: α σ if the measured action distance d ≤ δ (explore
 more), σ / α otherwise (explore less), for any σ > 0 (the rule has no floor
-and no cap: σ may be 1e-307 or 1e307), d ≥ 0 and δ > 0 (as
+and no cap: σ may be 1e-308 or 1.3e308), d ≥ 0 and δ > 0 (as
 ``mini_drlcma.param_noise``'s AdaptiveSigma requires), d ≤ δ exactly (no
 tolerance: δ may be 1e-300); α defaults to 1.01, as the stub has it.
 

@@ -2,7 +2,8 @@
 key: the keys in a network's order (not sorted), online's in target's order and in
 another, target's matrices not contiguous (so that writing into a ravel() or reshape() of
 one writes into a copy), a 0-d array (a scalar parameter, which target[k][:] cannot index),
-and τ from 1e-300 (on a target at 0, where such a step shows) to 1."""
+and τ from 1e-300 (on a target at 0, where such a step shows, also of 1e-312, subnormal) to
+1."""
 
 import numpy as np
 
@@ -11,7 +12,8 @@ from checking import assert_close, call_keeping_inputs
 NAME = "soft target update"
 FUNCTIONS = ("soft_update",)
 SEED = 3
-CASES = (0.001, 0.5, 1.0, 1e-5, 1e-300)   # τ (1e-5, 1e-300: a small step is a step too)
+CASES = (0.001, 0.5, 1.0, 1e-5, 1e-300,   # τ (1e-5, 1e-300: a small step is a step too)
+         (1e-300, 1e-12))                  # (τ, θ's scale): steps of 1e-312, subnormal
 SHAPES = {"W0": (3, 4), "b0": (4,), "W1": (4, 2), "b1": (2,),   # a network's key order
           "out_gain": ()}                                          # a scalar parameter, 0-d
 
@@ -66,9 +68,11 @@ def assert_every_array_moved(target, before, tau):
 
 def compare(soft_update, seed=SEED, cases=CASES, shapes=SHAPES):
     rng = np.random.default_rng(seed)
-    for tau in cases:
+    for case in cases:
+        tau, theta_scale = case if isinstance(case, tuple) else (case, 1.0)
         for online_keys in (list(shapes), list(shapes)[::-1]):
             target, online = networks(rng, shapes, online_keys, at_zero=tau < 1e-100)
+            online = {k: v * theta_scale for k, v in online.items()}
             before, arrays = {k: v.copy() for k, v in target.items()}, dict(target)
             updated(soft_update, target, online, tau)
             for k in shapes:

@@ -1,7 +1,7 @@
 """The check of ex05: the loss (a number) against its definition, the gradients against
 central finite differences of it, and backpropagated as the task asks (the check counts the
 answer's calls of critic.backward and actor.backward, and of critic.forward: one forward pass
-per backward pass, not the many of finite differences); and, Q scaled by 1e-200 and by 1e200
+per backward pass, not the many of finite differences); and, Q scaled by 1e-300 and by 1e300
 (the critic's last layer so scaled), the loss and gradients scaled alike (no clipping, no
 small values flushed to 0)."""
 
@@ -13,8 +13,8 @@ from checking import (assert_close, assert_close_fd, call_keeping_inputs, numeri
 NAME = "actor gradient through the critic"
 FUNCTIONS = ("actor_gradient",)
 SEED = 4
-CASES = ((2, 4), (3, 1), (2, 3, 4), (1, 3))      # (n_obs, n_act[, batch: 10 if not given])
-SCALES = (1e-200, 1e200)                         # Q × each, in the first case
+CASES = ((2, 4), (3, 1), (2, 3, 4), (1, 3), (2, 2, 1))   # (n_obs, n_act[, batch: 10 if not
+SCALES = (1e-300, 1e300)                                  # given]); Q × each, in the first
 
 
 def count_backward(network, calls: dict, name: str):

@@ -1,5 +1,5 @@
 """The check of ex07: [H16] eq. 44 with purecma's cap, on paths of every length, with d_σ > c_σ
-(as [H16]'s defaults) and with c_σ > d_σ (where the exponent goes below −1, and to −300:
+(as [H16]'s defaults) and with c_σ > d_σ (where the exponent goes below −1, to −300 and −710:
 compared relatively, no absolute tolerance); s.chi_n is the exact E‖N(0, I)‖, not the
 approximation the package stores, then sqrt(n − ½), neither of them."""
 
@@ -19,8 +19,9 @@ CASES = (2, 5, 12)                              # n
 # either side of the cap: the exponent is 1 at 1 + d_σ / c_σ = 4.25
 LENGTHS = (0.2, 1.0, 1.8, 12.0, 40.0, 4.0, 4.5)  # ‖p_σ‖ / E‖N(0, I)‖
 # (c_σ, d_σ): d_σ > c_σ, as [H16]'s defaults have it, and c_σ > d_σ, where a short path's
-# exponent goes below −1, and to −300 at c_σ / d_σ = 375 (the rule caps it above only)
-CONSTANTS = ((0.4, 1.3), (0.9, 0.5), (0.9, 0.0024))
+# exponent goes below −1, to −300 at c_σ / d_σ = 375 and to −710 at 887.5, where σ is
+# subnormal (the rule caps it above only)
+CONSTANTS = ((0.4, 1.3), (0.9, 0.5), (0.9, 0.0024), (0.71, 0.0008))
 
 
 def exact_chi(n):

@@ -33,11 +33,12 @@ def compare(adapt_sigma, seed=SEED, cases=CASES):
 
 
 def edges(adapt_sigma, rng):
-    """σ of 1e-307–1e-4 and of 10–1e307, each way (the rule has no floor and no cap); δ of
+    """σ of 1e-308–1e-4 and of 10–1.3e308, each way (the rule has no floor and no cap); δ of
     1e-300 and 1e300, d at it and one float above it (no tolerance on the tie, absolute or
     relative); α not given (the default, 1.01); d = 0 (an unchanged action: σ grows)."""
     for sigma in (10 ** rng.uniform(-8, -4), 10 ** rng.uniform(1, 3),
-                  10 ** rng.uniform(-300, -10), 10 ** rng.uniform(10, 300), 1e-307, 1e307):
+                  10 ** rng.uniform(-300, -10), 10 ** rng.uniform(10, 300), 1e-307, 1e307,
+                  1e-308, 1.3e308):                   # σ / 1.1 subnormal; σ · 1.1 > 1e308
         for d, expected in ((0.05, sigma * 1.1), (0.3, sigma / 1.1)):
             assert_allclose(adapt_sigma(sigma, d, 0.1, 1.1), expected, 1e-9, 0.0,
                             f"sigma (σ = {sigma:.3g}, d = {d}, δ = 0.1: eq. 2 has no floor and "
