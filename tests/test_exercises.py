@@ -129,14 +129,14 @@ SAYS = {
     ("ex18_the_switch", "the restored head's keys sorted"):
         "the restored head's keys are ['W0', 'b0']: keep θ*'s order ['b0', 'W0']",
     ("ex17_paired_bootstrap_ci", "the bounds rounded to 10 decimals"):
-        "the interval (9 seeds, returns × 1e-20: the bounds as they come, no rounding)",
+        "the interval (9 seeds, returns × 1e-300: the bounds as they come, no rounding)",
     ("ex16_distilled_head_gradient", "the loss an array of shape (1,)"):
         "the loss has shape (1,): return it as a number",
     ("ex16_distilled_head_gradient", "the log-probabilities floored at −1e5"):
-        "loss (the student's logits 1e6 apart within a row: log-probabilities down to −1e6, no "
+        "loss (the student's logits 1e9 apart within a row: log-probabilities down to −3e9, no "
         "floor)",
     ("ex16_distilled_head_gradient", "∂L/∂z below 1e-9 flushed to 0"):
-        "of actions 1–3 (probabilities of about e^−30: ∂L/∂z of about 1e-13, every value as it "
+        "of actions 1–3 (probabilities of about e^−600: ∂L/∂z of about 1e-261, every value as it "
         "comes, no small values flushed to 0)",
     ("ex15_frozen_encoder_policy", "act: the first logit within 1e-18 of the row's max (a "
                                     "tolerance on ties)"):

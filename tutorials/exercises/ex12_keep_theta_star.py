@@ -18,7 +18,7 @@ earlier θ* (strictly greater replaces). The first call has best_return =
 ``cmaes_fitness(returns)`` — CMA-ES *minimises*; a candidate scored by K
 rollouts with undiscounted returns (K,) gets the value
 f = −(1/K) Σ_k G_k  (a float, as it comes: no rounding, no clipping; the
-returns may be 1e-20 or 1e200): a higher mean return is a smaller f.
+returns may be 1e-20 or 1e300): a higher mean return is a smaller f.
 
 Run ``python ex12_keep_theta_star.py`` to check against the rules written out
 in ``checks/ex12_keep_theta_star.py`` (exit code 0 on PASS, 1 on FAIL).

@@ -17,7 +17,7 @@ Figs. 3–4). Task: return ``(low, high)`` for the mean difference A − B:
        means m_(0) ≤ … ≤ m_(n_boot−1) lies at position q/100 · (n_boot − 1).
 
 Both bounds are Python floats, as they come (no rounding: returns may be
-1e-20). n_boot ≥ 2; the stub's default n_boot = 2000 is the task's (the
+1e-300). n_boot ≥ 2; the stub's default n_boot = 2000 is the task's (the
 check calls without it too).
 
 Run ``python ex17_paired_bootstrap_ci.py`` to check against the five steps

@@ -1,6 +1,6 @@
 """The check of ex12: θ* by undiscounted return Σ_t r_t (ties keep the earlier; one float
 spacing replaces), copied (a float32 array stays float32); the fitness and its sign, also of
-returns × 1e-20 and × 1e200 (no rounding, no clipping)."""
+returns × 1e-20 and × 1e300 (no rounding, no clipping)."""
 
 import math
 
@@ -82,7 +82,7 @@ def compare(keep_theta_star, cmaes_fitness, seed=SEED, cases=CASES):
         better = returns + 1.0
         assert cmaes_fitness(better) < cmaes_fitness(returns), \
             "a higher return must be a smaller fitness"
-        for scale in (1e-20, 1e200):                  # no rounding, no clipping of f
+        for scale in (1e-20, 1e300):                  # no rounding, no clipping of f
             scaled = returns * scale
             assert_allclose(cmaes_fitness(scaled), -(sum(scaled) / K), 1e-9, 0.0,
                             f"fitness of {K} returns × {scale:g} (f as it comes: no rounding, "

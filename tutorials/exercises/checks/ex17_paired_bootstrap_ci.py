@@ -189,15 +189,15 @@ def compare(paired_bootstrap_ci, seed=SEED, cases=CASES):
 
 
 def compare_extremes(paired_bootstrap_ci, rng):
-    """Returns × 1e-20 (bounds of about 1e-21: no rounding, compared relatively), and n_boot =
+    """Returns × 1e-300 (bounds of about 1e-301: no rounding, compared relatively), and n_boot =
     2, the fewest the task allows (step 5's positions 0.025 and 0.975)."""
     a, b = results(rng, 9)
-    a, b = ({s: r * 1e-20 for s, r in x.items()} for x in (a, b))
+    a, b = ({s: r * 1e-300 for s, r in x.items()} for x in (a, b))
     run_seed = int(rng.integers(1 << 30))
     mine = paired_bootstrap_ci(a, b, np.random.default_rng(run_seed), n_boot=500)
     assert_allclose(np.asarray(mine, dtype=float),
                     reference(a, b, np.random.default_rng(run_seed), 500), 1e-9, 0.0,
-                    "the interval (9 seeds, returns × 1e-20: the bounds as they come, no "
+                    "the interval (9 seeds, returns × 1e-300: the bounds as they come, no "
                     "rounding)")
     a, b = results(rng, 6)
     run_seed = int(rng.integers(1 << 30))
