@@ -153,7 +153,7 @@ SAYS = {
         "g = 30, ‖p_σ‖ / sqrt(1 − (1 − c_σ)^(2g)) a factor 1 + 1e-11 above the threshold: the "
         "correction at every g, its exponent 2g",
     ("ex13_cmaes_sampling", "Y and X written into buffers kept between calls"):
-        "Y of the first generation changed when the next was sampled",
+        "Y of the first generation changed when the next ones were sampled",
     ("ex13_cmaes_sampling", "Z squeezed (λ = 1 or n = 1 loses an axis)"):
         "Y and X must be (λ, n) = (1, 3), got (3,) and (3,)",
     ("ex12_keep_theta_star", "G as mean(r) · T (Σ_t r_t only up to rounding)"):
@@ -180,9 +180,9 @@ SAYS = {
     ("ex09_flatten_head", "unflatten's pieces made read-only"):
         "unflatten: 'W0' is read-only: a head's arrays are ordinary, writable arrays",
     ("ex09_flatten_head", "unflatten's pieces views of one buffer kept between calls"):
-        "unflatten: 'W0' of a second call shares memory with the first's",
+        "unflatten: 'W0' of a later call (of 4) shares memory with the first's",
     ("ex09_flatten_head", "flatten's vector one buffer kept between calls"):
-        "flatten: a second call's vector shares memory with the first's",
+        "flatten: a later call's vector (of 4) shares memory with the first's",
     ("ex08_adaptive_sigma", "σ kept within [1e-303, 1e303] (an overflow guard)"):
         "sigma (σ = 1e-307, d = 0.3, δ = 0.1: eq. 2 has no floor and no cap)",
     ("ex08_adaptive_sigma", "d ≤ δ + 1e-18 (an absolute tolerance on the tie)"):

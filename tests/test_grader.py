@@ -451,8 +451,8 @@ def test_the_grader_sees_a_buffer_an_answer_keeps_between_calls(tmp_path):
     done = run_grader("ex13_cmaes_sampling.py", "--csv", "out.csv", cwd=tmp_path)
     assert done.returncode == 0, done.stderr
     [row] = read_csv(tmp_path / "out.csv")
-    assert row["result"] == "FAIL" and "Y of the first generation changed when the next was " \
-        "sampled" in row["cause"], row
+    assert row["result"] == "FAIL" and "Y of the first generation changed when the next ones " \
+        "were sampled" in row["cause"], row
 
 
 def test_the_wire_keeps_dtypes_and_scalar_types():

@@ -16,6 +16,7 @@ CASES = ({"W0": (2, 3), "b0": (3,), "gain0": (3,), "W1": (3, 4), "b1": (4,)},
          {"W0": (3, 5), "b0": (5,)}, {"W0": (4, 3)},   # the heads' shapes, in their key order
          {"W0": (2, 3), "out_gain": ()})               # a scalar parameter, 0-d
 TRANSPOSED = ("W1",)                            # held column by column: not C-contiguous
+CALLS = 4                                       # later calls: no buffer used in turn either
 
 
 def not_contiguous(a):
@@ -62,10 +63,10 @@ def compare(flatten_head, unflatten_head, seed=SEED, cases=CASES, transposed=TRA
         for k in shapes:
             assert not np.shares_memory(flat, params[k]), \
                 f"flatten: the vector is a view of params[{k!r}]{alone}: return a new array"
-        again = call_keeping_inputs(flatten_head, (params,), "params")
-        assert not np.shares_memory(again, flat), ("flatten: a second call's vector shares "
-                                                   "memory with the first's: return a new "
-                                                   "array at every call (no buffer kept)")
+        later = [call_keeping_inputs(flatten_head, (params,), "params") for _ in range(CALLS)]
+        assert not any(np.shares_memory(again, flat) for again in later), (
+            f"flatten: a later call's vector (of {CALLS}) shares memory with the first's: return "
+            "a new array at every call (no buffer kept)")
         flat[:] = 0.0   # the flat vector is CMA-ES's to change: the network must not change
         for k in shapes:
             assert_close(params[k].ravel(), np.array(expected[slice(*pieces[k])]),
@@ -86,13 +87,13 @@ def compare(flatten_head, unflatten_head, seed=SEED, cases=CASES, transposed=TRA
             assert same_bits(mine[k], kept[slice(*pieces[k])].reshape(shape)), \
                 f"unflatten: {k!r} is not vec's piece bit for bit (a −0.0 became +0.0: copy, do " \
                 "not add 0)"
-        second = unflattened(unflatten_head, kept + 2.0, params)
+        later = [unflattened(unflatten_head, kept + 2.0 + i, params) for i in range(CALLS)]
         for k in shapes:
             assert mine[k].flags.writeable, (f"unflatten: {k!r} is read-only: a head's arrays "
                                              "are ordinary, writable arrays")
-            assert not np.shares_memory(second[k], mine[k]), (
-                f"unflatten: {k!r} of a second call shares memory with the first's: return new "
-                "arrays at every call (no buffer kept between calls)")
+            assert not any(np.shares_memory(second[k], mine[k]) for second in later), (
+                f"unflatten: {k!r} of a later call (of {CALLS}) shares memory with the first's: "
+                "return new arrays at every call (no buffer kept between calls)")
             assert_close(mine[k], kept[slice(*pieces[k])].reshape(shapes[k]),
                          f"{k} of the first call, after a second")
         for vec_dtype, like_dtype in ((np.float64, np.float32), (np.float32, np.float64)):

@@ -34,8 +34,8 @@ def compare(sample_population, seed=SEED, cases=CASES):
         run_seed = int(rng.integers(1 << 30))
         mine_rng, reference_rng = np.random.default_rng(run_seed), np.random.default_rng(run_seed)
         returned = []
-        for generation in ("", ", the next generation from the same rng: draw exactly "
-                               "rng.standard_normal((λ, n)) per generation, nothing more"):
+        for generation in ("", *[", the next generation from the same rng: draw exactly "
+                                 "rng.standard_normal((λ, n)) per generation, nothing more"] * 3):
             Y, X = sample_population(mean, sigma, B, D, lam, mine_rng)
             returned.append((Y, X, np.copy(Y), np.copy(X)))
             Y_ref, X_ref = reference(mean, sigma, B, D, lam, reference_rng)
@@ -43,8 +43,10 @@ def compare(sample_population, seed=SEED, cases=CASES):
                 f"Y and X must be (λ, n) = {(lam, n)}, got {np.shape(Y)} and {np.shape(X)}"
             assert_close(Y, Y_ref, f"Y = B D Z (n = {n}, λ = {lam}{generation})")
             assert_close(X, X_ref, f"X = m + σ Y (n = {n}, λ = {lam}, σ = {sigma}{generation})")
-        (Y1, X1, Y1_then, X1_then), (Y2, X2, _, _) = returned
-        for name, first, then, second in (("Y", Y1, Y1_then, Y2), ("X", X1, X1_then, X2)):
-            assert np.array_equal(first, then) and not np.shares_memory(first, second), (
-                f"{name} of the first generation changed when the next was sampled (n = {n}, "
-                f"λ = {lam}): return new arrays at every call (no buffer kept between calls)")
+        (Y1, X1, Y1_then, X1_then), *later = returned
+        for name, first, then, part in (("Y", Y1, Y1_then, 0), ("X", X1, X1_then, 1)):
+            assert np.array_equal(first, then) and not any(
+                np.shares_memory(first, generation[part]) for generation in later), (
+                f"{name} of the first generation changed when the next ones were sampled (n = "
+                f"{n}, λ = {lam}): return new arrays at every call (no buffer kept between "
+                "calls, nor a few used in turn)")

@@ -150,9 +150,11 @@ def compare(switch, seed=SEED, cases=CASES):
             assert list(start[part]) == list(star[part]), (
                 f"the restored {part}'s keys are {list(start[part])}: keep θ*'s order "
                 f"{list(star[part])} (μ₀ and every later candidate are read in it)")
-        start["C"] *= 2.0             # CMA-ES updates C in place: the next switch starts at I
-        again = switch(run, make_calibrate(obs, 0.2, []))
-        assert np.array_equal(again["C"], np.eye(n)) and not np.shares_memory(again["C"],
-                                                                               start["C"]), \
-            "C0 of a second switch is not a new identity (it shares memory with the first's, " \
-            "which CMA-ES updates in place): build C0 at every switch"
+        runs = [start]
+        for _ in range(3):            # CMA-ES updates C in place: the next switch starts at I
+            runs[-1]["C"] *= 2.0
+            runs.append(switch(run, make_calibrate(obs, 0.2, [])))
+            assert np.array_equal(runs[-1]["C"], np.eye(n)) and not any(
+                np.shares_memory(runs[-1]["C"], earlier["C"]) for earlier in runs[:-1]), \
+                "C0 of a later switch is not a new identity (it shares memory with an earlier " \
+                "one's, which CMA-ES updated in place): build C0 at every switch"
