@@ -90,6 +90,21 @@ def tied_at_tiny(head):
     return near
 
 
+def compare_two_encoders(act, rng):
+    """act of two policies with other encoders on the same observations (the same array):
+    each gets its own features (nothing kept from one call for the next)."""
+    obs = rng.standard_normal((12, 3)).astype(np.float32)
+    head = {"W0": rng.standard_normal((4, 5)), "b0": rng.standard_normal(5)}
+    for _ in range(2):
+        encoder = {"W": rng.standard_normal((3, 4)).astype(np.float32),
+                   "b": rng.standard_normal(4).astype(np.float32)}
+        actions = np.asarray(act({"encoder": encoder, "head": head}, obs))
+        expected = reference_act(encoder, head, obs)
+        assert np.array_equal(actions, expected), (
+            f"actions of a second policy on the same observations: {np.sum(actions != expected)}"
+            " of 12 wrong (each policy's own encoder: no features kept from an earlier call)")
+
+
 def compare_one_action(act, rng):
     """A head of one action: every observation's action is 0 (the argmax over the actions
     axis, not the batch's)."""
@@ -139,6 +154,13 @@ def compare(with_head, act, seed=SEED, cases=CASES):
             assert not np.shares_memory(mine, theta_s[k]), f"encoder[{k!r}] aliases θ_s: copy it"
         for k in head:
             assert np.array_equal(policy["head"][k], old_head[k]), "the given policy's head changed"
+        assert list(policy) == ["encoder", "head"] and list(policy["encoder"]) == list(frozen), \
+            f"the given policy changed: its keys are now {list(policy)}, its encoder's " \
+            f"{list(policy['encoder'])} (the given policy must not change)"
+        other = with_head(policy, vec + 0.5)
+        assert not any(np.shares_memory(other["encoder"][k], new["encoder"][k]) for k in frozen), \
+            "two new policies share their encoder's arrays: copy θ_s for each (nothing done to " \
+            "one policy may reach another)"
         assert list(new["head"]) == list(order), (f"the new head's keys are {list(new['head'])}: "
                                                   f"keep policy['head']'s order {list(order)} "
                                                   "(a head is read back into a vector in it)")
@@ -184,3 +206,4 @@ def compare(with_head, act, seed=SEED, cases=CASES):
             assert np.array_equal(theta_s[k], frozen[k]), f"θ_s[{k!r}] changed"
     compare_integer_logits(act, rng, cases)
     compare_one_action(act, rng)
+    compare_two_encoders(act, rng)
