@@ -92,4 +92,8 @@ WRONG = {
     "gradients below 1e-20 flushed to 0": (_flushed,),
     "gradients clipped at ±1e12":
         (lambda x, W, dz: tuple(np.clip(g, -1e12, 1e12) for g in dense_backward(x, W, dz)),),
+    "gradients clipped at ±1e305":
+        (lambda x, W, dz: tuple(np.clip(g, -1e305, 1e305) for g in dense_backward(x, W, dz)),),
+    "gradients below 1e-305 flushed to 0":
+        (lambda x, W, dz: tuple(np.where(np.abs(g) < 1e-305, 0.0, g) for g in dense_backward(x, W, dz)),),
 }

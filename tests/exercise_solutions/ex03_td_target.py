@@ -138,4 +138,8 @@ WRONG = {
         (lambda r, t, g, q, logits: np.clip(td_target(r, t, g, q, logits), -1e6, 1e6),),
     "y squeezed (B = 1: 0-d)":
         (lambda r, t, g, q, logits: np.squeeze(td_target(r, t, g, q, logits)),),
+    "y clipped to ±1e305":
+        (lambda r, t, g, q, logits: np.clip(td_target(r, t, g, q, logits), -1e305, 1e305),),
+    "subnormal y flushed to 0":
+        (lambda r, t, g, q, logits: (lambda y: np.where(np.abs(y) < 2.2250738585072014e-308, 0.0, y))(td_target(r, t, g, q, logits)),),
 }

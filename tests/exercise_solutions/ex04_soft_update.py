@@ -106,6 +106,12 @@ def _tiny_tau_skipped(target, online, tau):
     return soft_update(target, online, tau)
 
 
+def _subnormal_steps_flushed(target, online, tau):
+    for k, t in target.items():
+        new = tau * online[k] + (1 - tau) * t
+        t[...] = np.where(np.abs(new) < 2.2250738585072014e-308, 0.0, new)
+
+
 SOLUTION = (soft_update,)
 
 RIGHT = {
@@ -132,4 +138,5 @@ WRONG = {
     "returns after the first key": (_returns_after_the_first_key,),
     "written through target[k][:] (a 0-d array has no axis to slice)": (_written_through_a_slice,),
     "no update for τ < 1e-7": (_tiny_tau_skipped,),
+    "subnormal results flushed to 0": (_subnormal_steps_flushed,),
 }

@@ -60,4 +60,8 @@ WRONG = {
     "the exponent clamped to [−5, 1] (a lower cap as well)":
         (lambda sigma, p, s: sigma * math.exp(min(1.0, max(-5.0, s.c_sigma / s.d_sigma * (
             np.linalg.norm(p) / s.chi_n - 1)))),),
+    "the exponent floored at −700 (an overflow guard)":
+        (lambda sigma, p, s: sigma * math.exp(max(-700.0, min(1.0, s.c_sigma / s.d_sigma * (np.linalg.norm(p) / s.chi_n - 1)))),),
+    "σ returned as an array of shape (1,)":
+        (lambda sigma, p, s: np.array([csa_step_size(sigma, p, s)]),),
 }

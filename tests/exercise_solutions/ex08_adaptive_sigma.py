@@ -64,4 +64,10 @@ WRONG = {
     "d ≤ δ + 1e-18 (an absolute tolerance on the tie)":
         (lambda sigma, d, delta, alpha=1.01: sigma * alpha if d <= delta + 1e-18
          else sigma / alpha,),
+    "σ floored at the smallest normal float":
+        (lambda sigma, d, delta, alpha=1.01: max(sigma * alpha if d <= delta else sigma / alpha, 2.2250738585072014e-308),),
+    "σ capped at 1e308":
+        (lambda sigma, d, delta, alpha=1.01: min(sigma * alpha if d <= delta else sigma / alpha, 1e308),),
+    "σ returned as an array of shape (1,)":
+        (lambda sigma, d, delta, alpha=1.01: np.array([sigma * alpha if d <= delta else sigma / alpha]),),
 }

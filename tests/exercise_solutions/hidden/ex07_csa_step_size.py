@@ -6,4 +6,4 @@ from checks.ex07_csa_step_size import compare as shipped
 
 def compare(csa_step_size):
     shipped(csa_step_size, seed=1006, cases=(3, 7, 20),
-            lengths=(0.3, 0.9, 2.5, 15.0, 60.0, 4.2, 4.3))
+            lengths=(0.3, 0.9, 2.5, 15.0, 60.0, 4.2, 4.3, 0.2))
