@@ -156,4 +156,8 @@ WRONG = {
     "∂Q/∂a by finite differences of critic.forward (critic.backward's result unused)":
         (_differenced_critic,),
     "each gradient's norm clipped at 100": (_gradient_norm_clipped,),
+    "gradients clipped at ±1e250":
+        (lambda *args: (lambda loss, grads: (loss, {k: np.clip(g, -1e250, 1e250) for k, g in grads.items()}))(*actor_gradient(*args)),),
+    "gradients below 1e-250 flushed to 0":
+        (lambda *args: (lambda loss, grads: (loss, {k: np.where(np.abs(g) < 1e-250, 0.0, g) for k, g in grads.items()}))(*actor_gradient(*args)),),
 }

@@ -149,6 +149,15 @@ def _one_flatten_buffer(params):
     return flat
 
 
+def _two_unflatten_buffers(vec, like):
+    """Two buffers per size, used in turn: the third call overwrites the first's pieces."""
+    turn = _KEPT.setdefault(("turn", vec.size), [0])
+    turn[0] += 1
+    buffer = _KEPT.setdefault(("two", vec.size, turn[0] % 2), np.empty(vec.size, vec.dtype))
+    buffer[...] = vec
+    return _views(buffer, like)
+
+
 SOLUTION = (flatten_head, unflatten_head)
 
 RIGHT = {
@@ -181,4 +190,5 @@ WRONG = {
     "unflatten's pieces views of one buffer kept between calls":
         (flatten_head, _one_unflatten_buffer),
     "flatten's vector one buffer kept between calls": (_one_flatten_buffer, unflatten_head),
+    "unflatten's pieces views of two buffers used in turn": (flatten_head, _two_unflatten_buffers),
 }

@@ -149,4 +149,6 @@ WRONG = {
     "G as mean(r) · T (Σ_t r_t only up to rounding)": (_mean_times_length, cmaes_fitness),
     "the fitness rounded to 12 decimals":
         (keep_theta_star, lambda returns: round(cmaes_fitness(returns), 12)),
+    "the returns clipped at ±1e250 in the fitness":
+        (keep_theta_star, lambda returns: cmaes_fitness(np.clip(returns, -1e250, 1e250))),
 }

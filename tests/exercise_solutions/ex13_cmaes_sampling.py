@@ -81,6 +81,15 @@ def _squeezed(mean, sigma, B, D, lam, rng):
     return Y, mean + sigma * Y
 
 
+def _two_buffers_in_turn(mean, sigma, B, D, lam, rng):
+    turn = _KEPT.setdefault("turn", [0])
+    turn[0] += 1
+    Y, X = _KEPT.setdefault((lam, mean.size, turn[0] % 2), (np.empty((lam, mean.size)),
+                                                            np.empty((lam, mean.size))))
+    Y[...], X[...] = sample_population(mean, sigma, B, D, lam, rng)
+    return Y, X
+
+
 SOLUTION = (sample_population,)
 
 RIGHT = {
@@ -102,4 +111,5 @@ WRONG = {
     "Z drawn for an even λ (λ + λ % 2 rows), the first λ kept": (_even_draw,),
     "Y and X written into buffers kept between calls": (_buffers_kept,),
     "Z squeezed (λ = 1 or n = 1 loses an axis)": (_squeezed,),
+    "Y and X written into two buffers used in turn": (_two_buffers_in_turn,),
 }

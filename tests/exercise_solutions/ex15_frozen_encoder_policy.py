@@ -123,6 +123,22 @@ def _act_row_by_row(policy, obs):
     return np.array([int(np.argmax(row)) for row in logits])
 
 
+_FEATURES = {}
+
+
+def _act_with_features_kept(policy, obs):
+    """The features of an observation batch kept by the batch's id ("the encoder is frozen")."""
+    encoder, head = policy["encoder"], policy["head"]
+    features = _FEATURES.setdefault(id(obs), np.tanh(obs @ encoder["W"] + encoder["b"]))
+    return (features @ head["W0"] + head["b0"]).argmax(axis=1)
+
+
+def _encoder_kept_in_the_policy(policy, theta_a):
+    """One copy of θ_s stored in the given policy and shared by every new one."""
+    frozen = policy.setdefault("_frozen", {k: v.copy() for k, v in policy["encoder"].items()})
+    return {"encoder": frozen, "head": with_head(policy, theta_a)["head"]}
+
+
 SOLUTION = (with_head, act)
 
 RIGHT = {
@@ -174,4 +190,7 @@ WRONG = {
     "act: the logits squeezed (a head of one action loses its axis)":
         (with_head,
          lambda policy, obs: np.atleast_1d(np.argmax(np.squeeze(_logits(policy, obs)), axis=-1))),
+    "act: the features kept by the observations' id": (with_head, _act_with_features_kept),
+    "with_head: one copy of θ_s kept in the given policy, shared":
+        (_encoder_kept_in_the_policy, act),
 }

@@ -110,6 +110,10 @@ def _small_dz_flushed(features, q_teacher, tau, W, b):
     return loss, features.T @ dz, dz.sum(axis=0)
 
 
+def _floored_at_1e7(z):
+    return np.maximum(_log_softmax(z), -1e7)
+
+
 SOLUTION = (distill_loss_and_grad,)
 
 RIGHT = {
@@ -150,4 +154,6 @@ WRONG = {
     "the log-probabilities floored at −1e5":
         (_variant(teacher=_floored_log_softmax, student=_floored_log_softmax),),
     "∂L/∂z below 1e-9 flushed to 0": (_small_dz_flushed,),
+    "the log-probabilities floored at −1e7":
+        (_variant(teacher=_floored_at_1e7, student=_floored_at_1e7),),
 }

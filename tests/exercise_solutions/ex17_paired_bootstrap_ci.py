@@ -166,4 +166,6 @@ WRONG = {
     "the bounds rounded to 10 decimals":
         (lambda a, b, rng, n_boot=2000: tuple(round(x, 10)
                                               for x in paired_bootstrap_ci(a, b, rng, n_boot)),),
+    "bounds below 1e-25 in size flushed to 0":
+        (lambda a, b, rng, n_boot=2000: tuple(0.0 if abs(x) < 1e-25 else x for x in paired_bootstrap_ci(a, b, rng, n_boot)),),
 }

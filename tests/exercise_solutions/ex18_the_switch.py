@@ -151,6 +151,17 @@ def _head_keys_sorted(episodes, calibrate):
     return start
 
 
+def _two_identities_in_turn(episodes, calibrate):
+    start = switch(episodes, calibrate)
+    n = len(start["mean"])
+    turn = _IDENTITIES.setdefault("turn", [0])
+    turn[0] += 1
+    C = _IDENTITIES.setdefault((n, turn[0] % 2), np.eye(n))
+    C[...] = np.eye(n)                                              # reset, then handed out
+    start["C"] = C
+    return start
+
+
 SOLUTION = (switch,)
 
 RIGHT = {
@@ -191,4 +202,5 @@ WRONG = {
         _variant(pick=_best_above(-sys.float_info.max)),),
     "C₀ one identity per n, kept between switches": (_identity_kept,),
     "the restored head's keys sorted": (_head_keys_sorted,),
+    "C₀ two identities per n used in turn (reset at each switch)": (_two_identities_in_turn,),
 }
