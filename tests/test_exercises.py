@@ -523,6 +523,8 @@ REACHED_BY = {
     "argmax π⁻ in float32 from 200 actions on": lambda b, k: b >= 4 and k >= 200,
     "y clipped to ±1e6": lambda b, k: 9 <= b < 30 and k < 100,       # rows 8 on: × 1e305
     "y squeezed (B = 1: 0-d)": lambda b, k: b == 1,
+    "y clipped to ±1e305": lambda b, k: 9 <= b < 30 and k < 100,     # rows 8 on: × 1e305
+    "subnormal y flushed to 0": lambda b, k: 9 <= b < 30 and k < 100,   # and × 1e-310
 }
 
 
