@@ -125,7 +125,7 @@ SAYS = {
     ("ex06_cmaes_mean_and_path", "σ taken as 0.7 whatever the sigma given"):
         "σ = 0.3; its added term is 2.333 × c_m σ ⟨y⟩_w",
     ("ex18_the_switch", "C₀ one identity per n, kept between switches"):
-        "C0 must be the (n, n) identity, a new one at every switch",
+        "build C0 at every switch",
     ("ex18_the_switch", "the restored head's keys sorted"):
         "the restored head's keys are ['W0', 'b0']: keep θ*'s order ['b0', 'W0']",
     ("ex17_paired_bootstrap_ci", "the bounds rounded to 10 decimals"):

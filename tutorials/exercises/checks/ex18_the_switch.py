@@ -126,8 +126,8 @@ def compare(switch, seed=SEED, cases=CASES):
                     f"{part}[{k!r}] aliases the episode's array: copy it"
         assert_close(start["sigma"], expected_sigma, "sigma0 (the eq. 2 loop on θ*)")
         assert np.shape(start["C"]) == (n, n) and np.array_equal(start["C"], np.eye(n)), \
-            "C0 must be the (n, n) identity, a new one at every switch (CMA-ES updates the " \
-            "last one in place)"
+            "C0 must be the (n, n) identity (CMA-ES updates the last one in place: build C0 at " \
+            "every switch)"
         assert np.issubdtype(np.asarray(start["C"]).dtype, np.floating), \
             f"C0 has dtype {np.asarray(start['C']).dtype}: a float array (CMA-ES updates it in place)"
         assert np.asarray(start["mean"]).dtype == np.float64, \
