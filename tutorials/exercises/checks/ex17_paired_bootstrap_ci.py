@@ -77,9 +77,8 @@ def paired_by(pairs):
 def percentiles_by(pick):
     """The bounds with ``pick(means, n_boot)`` instead of step 5's linear percentiles."""
     def ci(returns_a, returns_b, rng, n_boot):
-        d = differences(returns_a, returns_b)
-        means = np.sort([sum(d[i] for i in row) / len(d) for row in draws(rng, len(d), n_boot)])
-        return pick(means, n_boot)
+        d = np.array(differences(returns_a, returns_b))
+        return pick(np.sort(d[draws(rng, len(d), n_boot)].mean(axis=1)), n_boot)
     return ci
 
 

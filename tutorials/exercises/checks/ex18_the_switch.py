@@ -153,7 +153,7 @@ def compare(switch, seed=SEED, cases=CASES):
         runs = [start]
         for _ in range(3):            # CMA-ES updates C in place: the next switch starts at I
             runs[-1]["C"] *= 2.0
-            runs.append(switch(run, make_calibrate(obs, 0.2, [])))
+            runs.append(switch(run, lambda encoder, head: 0.1))   # σ₀ told above: C only
             assert np.array_equal(runs[-1]["C"], np.eye(n)) and not any(
                 np.shares_memory(runs[-1]["C"], earlier["C"]) for earlier in runs[:-1]), \
                 "C0 of a later switch is not a new identity (it shares memory with an earlier " \
