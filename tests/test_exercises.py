@@ -140,7 +140,7 @@ SAYS = {
         "comes, no small values flushed to 0)",
     ("ex15_frozen_encoder_policy", "act: the first logit within 1e-18 of the row's max (a "
                                     "tolerance on ties)"):
-        "actions (W0 = 0, b0 = [1e-300, the next float, −1, ...]): 40 of 40 wrong; equal means "
+        "actions (W0 = 0, b0 = [5e-324, 1e-323, −1, ...]): 40 of 40 wrong; equal means "
         "equal: no tolerance on the maxima",
     ("ex15_frozen_encoder_policy", "act: the logits squeezed (a head of one action loses its "
                                     "axis)"):
@@ -173,16 +173,16 @@ SAYS = {
         "actions × 1e-150: the actions as given",
     ("ex10_action_distances", "DQN: the greedy action the first within 1e-18 of the row's max (a "
                                "tolerance on ties)"):
-        "actions 0 and 1 one float spacing apart at 1e-300, their order flipped in some rows: "
+        "actions 0 and 1 one float spacing apart at 1e-322, their order flipped in some rows: "
         "equal means equal, no tolerance",
     ("ex10_action_distances", "DQN: float32 above 150 actions"):
         "DQN distance (B = 10, 300 actions, actions 0 and 1 1e-9 apart",
     ("ex09_flatten_head", "unflatten's pieces made read-only"):
         "unflatten: 'W0' is read-only: a head's arrays are ordinary, writable arrays",
     ("ex09_flatten_head", "unflatten's pieces views of one buffer kept between calls"):
-        "unflatten: 'W0' of a later call (of 4) shares memory with the first's",
+        "a later call changed what this one returned (a buffer kept between calls)",
     ("ex09_flatten_head", "flatten's vector one buffer kept between calls"):
-        "flatten: a later call's vector (of 4) shares memory with the first's",
+        "a later call changed what this one returned (a buffer kept between calls)",
     ("ex08_adaptive_sigma", "σ kept within [1e-303, 1e303] (an overflow guard)"):
         "sigma (σ = 1e-307, d = 0.3, δ = 0.1: eq. 2 has no floor and no cap)",
     ("ex08_adaptive_sigma", "d ≤ δ + 1e-18 (an absolute tolerance on the tie)"):
@@ -202,7 +202,7 @@ SAYS = {
         "did not change (τ = 1e-300: a small step is a step too)",
     ("ex03_td_target", "argmax π⁻ the first logit within 1e-18 of the row's max (a tolerance on "
                         "ties)"):
-        "y (only at the rows whose two leading logits are one float spacing apart at 1e-300: "
+        "y (only at the rows whose two leading logits are one float spacing apart at 5e-324: "
         "compare the logits as they are, no tolerance)",
     ("ex03_td_target", "y clipped to ±1e6"):
         "y (at some of the rows whose r and Q⁻ are about 1e305 or 1e-310: no clipping, no small "

@@ -93,12 +93,13 @@ def assert_allclose(mine, expected, rtol, atol, what):
                              f"\n{details}") from None
 
 
-def call_keeping_inputs(function, args: tuple, names: str, changes: tuple = ()):
+def call_keeping_inputs(function, args: tuple, names: str, changes: tuple = (), again=True):
     """``function(*args)``, which must leave its arguments as they were: AssertionError
     "changes NAME in place" for the first one it changed. ``names`` are the task's names of
     the arguments, in order, space-separated; those in ``changes`` are not compared (ex04's
     target, which the task changes; ex05's networks, which are not data). The reference
-    is then computed from inputs the answer could not have changed."""
+    is then computed from inputs the answer could not have changed. ``again``: the function
+    is then called again with the arrays changed in place (``call_again_changed``)."""
     names = names.split()
     kept = {name: copy.deepcopy(arg) for name, arg in zip(names, args) if name not in changes}
     value = function(*args)
@@ -106,7 +107,35 @@ def call_keeping_inputs(function, args: tuple, names: str, changes: tuple = ()):
         if name in kept and not same(arg, kept[name]):
             raise AssertionError(f"changes {name} in place (the task leaves its inputs as "
                                  "they were: compute into new arrays)")
+    if again:
+        returned = copy.deepcopy(value)
+        call_again_changed(function, args)
+        assert alike(value, returned), ("a later call changed what this one returned (a buffer "
+                                        "kept between calls): return new arrays at every call")
     return value
+
+
+def call_again_changed(function, args: tuple, change=None) -> None:
+    """Call ``function`` again on the same argument objects, their arrays changed in place
+    (by ``change(args)``; by default each reversed along every axis, which keeps a row's
+    probabilities, a symmetric matrix and integer indices what they were), as a training
+    loop refills its buffers and an optimiser updates its parameters: the result must be
+    the one of new arrays holding the same values (AssertionError if not: a result kept
+    from the earlier call, by the arrays' identity). The arguments hold what they held
+    before when it returns."""
+    before = copy.deepcopy(args)
+    (change or reverse_in_place)(args)
+    copies = copy.deepcopy(args)
+    try:
+        again, fresh = function(*args), function(*copies)
+        agree = alike((again, args), (fresh, copies))
+    finally:
+        fill_in_place(args, before)
+    if not agree:
+        raise AssertionError("called again with the same arrays, their values changed in "
+                             "place since the last call, it returns what new arrays holding "
+                             "those values do not get (a result kept from the last call?): "
+                             "compute from what the arrays hold at this call")
 
 
 def same(a, b) -> bool:
@@ -119,6 +148,61 @@ def same(a, b) -> bool:
     if isinstance(a, (list, tuple)):
         return type(a) is type(b) and len(a) == len(b) and all(map(same, a, b))
     return np.shape(a) == np.shape(b) and bool(np.array_equal(a, b))
+
+
+def alike(a, b) -> bool:
+    """``same``, arrays and numbers compared to rtol 1e-9 (a sum may round otherwise when
+    its arrays lie elsewhere in memory)."""
+    if isinstance(a, SimpleNamespace):
+        return isinstance(b, SimpleNamespace) and alike(vars(a), vars(b))
+    if isinstance(a, dict):
+        return isinstance(b, dict) and list(a) == list(b) and all(alike(a[k], b[k]) for k in a)
+    if isinstance(a, (list, tuple)):
+        return type(a) is type(b) and len(a) == len(b) and all(map(alike, a, b))
+    try:
+        return np.shape(a) == np.shape(b) and bool(np.allclose(a, b, rtol=1e-9, atol=0,
+                                                               equal_nan=True))
+    except TypeError:                  # not numbers: an rng, a network
+        return True
+
+
+def reverse_in_place(value) -> None:
+    """Reverse, in place, every writeable array in ``value`` (and in its dicts, lists and
+    tuples) along all its axes; numbers in a dict or list change places. A namespace (a
+    strategy's constants) is left as it is."""
+    if isinstance(value, np.ndarray):
+        if value.flags.writeable and value.dtype.kind in "biuf":
+            value[...] = np.flip(value).copy()
+    elif isinstance(value, (dict, list)):
+        keys = list(value) if isinstance(value, dict) else list(range(len(value)))
+        numbers = [k for k in keys if type(value[k]) in (int, float)]
+        for k, v in zip(numbers, [value[k] for k in reversed(numbers)]):
+            value[k] = v
+        for k in keys:
+            reverse_in_place(value[k])
+    elif isinstance(value, tuple):
+        for v in value:
+            reverse_in_place(v)
+
+
+def fill_in_place(value, source) -> None:
+    """Make ``value`` hold, in place, what its deep copy ``source`` holds (arrays, numbers
+    in dicts and lists, a generator's state; what ``reverse_in_place`` changes and a
+    function may)."""
+    if isinstance(value, np.ndarray):
+        if value.flags.writeable:
+            np.copyto(value, source)
+    elif isinstance(value, np.random.Generator):
+        value.bit_generator.state = source.bit_generator.state
+    elif isinstance(value, (dict, list)):
+        for k in (list(value) if isinstance(value, dict) else range(len(value))):
+            if type(value[k]) in (int, float):
+                value[k] = source[k]
+            else:
+                fill_in_place(value[k], source[k])
+    elif isinstance(value, tuple):
+        for v, s in zip(value, source):
+            fill_in_place(v, s)
 
 
 def same_bits(a, b) -> bool:

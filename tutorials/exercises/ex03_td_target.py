@@ -8,7 +8,7 @@ logits compared in their float64 (float32 would tie logits 1e-9 apart) and
 as they are: a logit may be any float64, in the hundreds too, where exp
 overflows, and two may be 1e-17 apart near 0, where exp (shifted by the
 row's max or not) gives 1.0 for both and ties them; equal means equal (no
-tolerance: two may be one float spacing apart at 1e-300), at any number of
+tolerance: two may be one float spacing apart at 5e-324), at any number of
 actions; y as it comes (r and Q⁻ may be 1e305 or 1e-310: no clipping, no
 flushing). rewards (B,), terminated (B,) of 0/1 floats, q_next_target and
 logits_next_target (B, n_actions). A time-limit truncation is stored as

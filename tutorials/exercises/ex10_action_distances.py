@@ -20,7 +20,7 @@ mean(a²) + mean(ã²) − 2 mean(a ã), which cancels), logits 1e-9 apart
 overflows) and logits 1e-17 apart near 0 (exp of them, shifted by the row's
 max or not, is 1.0 for both and ties them): compare the logits themselves,
 equal meaning equal (no tolerance: two may be one float spacing apart at
-1e-300), at any number of actions. The actions as given (not clipped: a
+1e-322), at any number of actions. The actions as given (not clipped: a
 head without tanh gives actions beyond [−1, 1]), d as it comes (no small
 distance flushed to 0: actions may be 1e-150 apart; below about 1e-154 the
 squares of the differences underflow, in the formula itself).

@@ -9,7 +9,8 @@ highest **undiscounted** return so far, and the switch restores them
 an episode with rewards (T,) played with the dict ``theta_tilde``: its
 return is G = Σ_t r_t (no γ, a sum, not T · mean(r), which rounds
 differently; every G is finite). If G > best_return, return (G, a **copy**
-of theta_tilde, each array as it is, dtype too: the learner changes its
+of theta_tilde, each array as it is, dtype and shape too, a 0-d array (a
+scalar parameter) as a 0-d array: the learner changes its
 arrays in place afterwards); otherwise return (best_return, best_params)
 unchanged. Tie rule: an episode that only *equals* the best keeps the
 earlier θ* (strictly greater replaces). The first call has best_return =

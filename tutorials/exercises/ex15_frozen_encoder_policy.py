@@ -10,14 +10,15 @@ after the switch (sec. 4.4). A policy here is a dict
 and whose head, a dict with ``policy["head"]``'s keys in their order, is the
 vector ``theta_a`` (N,) cut, in that order, each array row by row, into
 **copies** shaped like ``policy["head"]``'s (float64, CMA-ES's vector's
-dtype; the check gives no other). The given policy must not change, and
+dtype; the check gives no other; the head's arrays are W0 (d, K) and b0
+(K,), or W0 alone: no 0-d ones). The given policy must not change, and
 nothing done later to the new policy or to the vector (CMA-ES changes it in
 place) may reach the other.
 
 ``act(policy, obs)`` — the greedy actions argmax_a h(g(o; θ_s); θ_a)_a for a
 batch obs (B, n_obs) (of equal maxima, the first, as np.argmax takes it; a
 sort that is not stable need not put it first; equal means equal, with no
-tolerance: two may be one float spacing apart at 1e-300; a head may have one
+tolerance: two may be one float spacing apart at 5e-324; a head may have one
 action): an array (B,) of np.argmax's integer type, np.intp (int64 on a
 64-bit machine: a smaller type wraps past its range, int8 past 127 actions),
 of shape (1,) for B = 1 too. Use ``encode`` and ``head_logits``; the logits

@@ -21,7 +21,8 @@ dict in θ*'s key order), a new C at every switch (CMA-ES updates C in place:
 a second switch must still start at I), and a mean that shares no memory
 with them (CMA-ES moves its mean in place; the restored θ* must not move
 with it), also when the head holds one array (a head without a bias: its
-reshape is a view). Leave ``episodes`` as it was: the list in its order,
+reshape is a view; the head's arrays are W0 (d, K) and b0 (K,), or W0
+alone: no 0-d ones). Leave ``episodes`` as it was: the list in its order,
 each episode's dicts and arrays (the run's log is not the switch's to
 change).
 

@@ -1,6 +1,6 @@
 """Hidden cases of ex10 (grade.py --hidden): other batches, ties among 3 levels, perturbations of
 1e-7 and 1e-10, near ties, logits × 1000, near ties at 0 1e-17 apart, logits one float spacing
-apart, a few equal maxima among 120 actions, near ties among 1000, one spacing apart at 1e-300,
+apart, a few equal maxima among 120 actions, near ties among 1000, one spacing apart at 1e-322,
 actions × 5 and × 1e-140, another seed."""
 
 from checks.ex10_action_distances import compare as shipped

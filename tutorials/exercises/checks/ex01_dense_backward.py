@@ -13,20 +13,29 @@ NAME = "dense layer backward"
 FUNCTIONS = ("dense_backward",)
 SEED = 0
 CASES = ((3, 4, 5), (7, 2, 1), (5, 5, 8), (4, 1, 3))      # (n_in, n_out, batch)
+EMPTY = (3, 2, 0)                                         # B = 0, after the other cases
 
 
 def compare(dense_backward, seed=SEED, cases=CASES, big_batch=300):
     rng = np.random.default_rng(seed)
+    by_finite_differences(dense_backward, rng, cases)
+    exactly(dense_backward, rng, big_batch)
+    by_finite_differences(dense_backward, rng, (EMPTY,))
+
+
+def by_finite_differences(dense_backward, rng, cases):
+    """dW, db, dx against central finite differences of loss = Σ dz · z."""
     for n_in, n_out, batch in cases:
         x, W = rng.standard_normal((batch, n_in)), rng.standard_normal((n_in, n_out))
         b, dz = rng.standard_normal(n_out), rng.standard_normal((batch, n_out))
         loss = lambda: float(np.sum(dz * (x @ W + b)))  # noqa: E731  ∂loss/∂z = dz
         mine = call_keeping_inputs(dense_backward, (x, W, dz), "x W dz")
-        known = {-1: "the sign", 1 / batch: "a mean over the batch, where the loss sums it"}
+        known = {-1: "the sign"} | ({1 / batch: "a mean over the batch, where the loss sums it"}
+                                    if batch else {})
         for name, grad, array in zip(("dW", "db", "dx"), mine, (W, b, x)):
             numeric = numeric_gradient(loss, array)
-            assert_close_fd(grad, numeric, name + off_by_a_factor(grad, numeric, known))
-    exactly(dense_backward, rng, big_batch)
+            assert_close_fd(grad, numeric, name + off_by_a_factor(grad, numeric, known)
+                            + ("" if batch else " (an empty batch, B = 0)"))
 
 
 def exactly(dense_backward, rng, big_batch):

@@ -38,8 +38,8 @@ def check_batches(seed=SEED, cases=CASES):
     Row 4 (non-terminal, where the batch has it) holds logits offset by 800, its last action
     100 above the rest: exp of them overflows (beyond ~709), their argmax does not.
     Row 5 (non-terminal, where the batch has it and 100 actions or more) leads with actions 0
-    and 1 one float spacing apart at 1e-300, 1 the higher, the rest at −1: a tolerance on
-    equal maxima ties them.
+    and 1 one float spacing apart at 5e-324, the smallest float above 0 (1e-323, 1 the
+    higher), the rest at −1: a tolerance of any size on equal maxima ties them.
     Row 6 (non-terminal, where the batch has it) holds zeros but action 1, 1e-17 above them:
     the logits tell the two apart, exp of them (1.0 both, even shifted by the max) ties them.
     Row 7 (non-terminal, where the batch has it and 3 actions or more) leads with actions 0 and
@@ -77,7 +77,7 @@ def check_batches(seed=SEED, cases=CASES):
             logits_next[4, -1] = logits_next[4].max() + 100.0
         if batch > 5 and n_act >= 100:
             terminated[5], logits_next[5] = 0.0, -1.0
-            logits_next[5, :2] = 1e-300, np.nextafter(1e-300, 1)
+            logits_next[5, :2] = 5e-324, 1e-323      # one spacing: the smallest floats
         if batch > 6:
             terminated[6], logits_next[6] = 0.0, 0.0
             logits_next[6, 1] = 1e-17
@@ -119,7 +119,7 @@ def label(y, expected, args, size=1.0):
     big_or_tiny = np.abs(r) + gamma * np.abs(q_next).max(axis=1)
     kinds = {"the rows whose r and Q⁻ are about 1e305 or 1e-310: no clipping, no small "
              "values flushed to 0": (big_or_tiny > 1e200) | (big_or_tiny < 1e-200),
-             "the rows whose two leading logits are one float spacing apart at 1e-300: "
+             "the rows whose two leading logits are one float spacing apart at 5e-324: "
              "compare the logits as they are, no tolerance":
                  (terminated == 0) & (gap > 0) & (top_two[:, 1] < 1e-290),
              "the rows whose logits lie near 800–900: exp overflows there (beyond ~709); "

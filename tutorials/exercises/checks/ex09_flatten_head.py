@@ -16,7 +16,7 @@ CASES = ({"W0": (2, 3), "b0": (3,), "gain0": (3,), "W1": (3, 4), "b1": (4,)},
          {"W0": (3, 5), "b0": (5,)}, {"W0": (4, 3)},   # the heads' shapes, in their key order
          {"W0": (2, 3), "out_gain": ()})               # a scalar parameter, 0-d
 TRANSPOSED = ("W1",)                            # held column by column: not C-contiguous
-CALLS = 4                                       # later calls: no buffer used in turn either
+CALLS = 64                                      # later calls: no pool of buffers used in turn
 
 
 def not_contiguous(a):

@@ -10,7 +10,7 @@ import math
 
 import numpy as np
 
-from checking import assert_allclose, assert_close
+from checking import assert_allclose, assert_close, call_again_changed
 
 NAME = "action-space distances"
 FUNCTIONS = ("ddpg_distance", "dqn_distance")
@@ -23,7 +23,7 @@ CASES = (((7, 3), (1, 4), (32, 2),              # DDPG: (B, N[, perturbation[, s
           (14, 3, -2), (30, 4, -3), (6, 200, 2),   # −2: near ties at 0, 1e-17 apart; −3:
           (40, 100, -4), (10, 300, -1), (12, 4, -5)))   # one spacing apart at 0.9; −4: a few
 #                                                 equal maxima kept or lowered; −5: one
-#                                                 spacing apart at 1e-300; else integers
+#                                                 spacing apart at 1e-322; else integers
 #                                                 0..levels−1 (ties); × scale
 
 
@@ -46,13 +46,16 @@ def reference_dqn(q, q_tilde):
 
 
 def called(distance, label, first, second, names):
-    """``distance(first, second)`` (the function named ``label``), asserting that it left both inputs as they were."""
+    """``distance(first, second)`` (the function named ``label``), asserting that it left both
+    inputs as they were; then called again on them, ``second`` filled with ``first`` in place
+    (``call_again_changed``)."""
     kept = first.copy(), second.copy()
     d = distance(first, second)
     for name, given, before in zip(names, (first, second), kept):
         assert np.array_equal(given, before), \
             f"{label} changed its input {name} in place: compute on a copy"
     assert isinstance(d, float), f"{label} must return a float, got {type(d)}"
+    call_again_changed(distance, (first, second), change=lambda args: np.copyto(*args[::-1]))
     return d
 
 
@@ -97,11 +100,11 @@ def nearly_tied(rng, batch, k, gap=1e-9, at_zero=False):
 
 def one_spacing_apart(rng, batch, k, tiny=False):
     """Q values whose actions 0 and 1 are a leader and the next float above it (0.9 in row 0,
-    from 0.2 to 3 in the others; ``tiny``: those × 1e-300), the rest −13, and a copy where in
+    from 0.2 to 3 in the others; ``tiny``: those × 1e-322, subnormal), the rest −13, and a copy where in
     some rows (row 0 among them) the two are swapped: the logits tell them apart; divided by
     the row's largest |logit|, by a temperature or a norm, or less the row's mean, some pairs
-    round together, and at 1e-300 any tolerance on equal maxima ties them."""
-    leaders = np.r_[0.9, 0.2 * 15 ** np.linspace(0, 1, batch - 1)] * (1e-300 if tiny else 1)
+    round together, and at 1e-322 any tolerance on equal maxima ties them."""
+    leaders = np.r_[0.9, 0.2 * 15 ** np.linspace(0, 1, batch - 1)] * (1e-322 if tiny else 1)
     q = np.full((batch, k), -13.0)
     q[:, 0], q[:, 1] = leaders, np.nextafter(leaders, np.inf)
     q_tilde, flipped = q.copy(), rng.random(batch) < 0.5
@@ -159,7 +162,7 @@ def compare(ddpg_distance, dqn_distance, seed=SEED, cases=CASES):
                     "their order flipped in some rows: divided by a temperature, a norm or the "
                     "largest |logit|, or less the mean, some pairs round together; compare the "
                     "logits themselves",
-                -5: ", actions 0 and 1 one float spacing apart at 1e-300, their order flipped in "
+                -5: ", actions 0 and 1 one float spacing apart at 1e-322, their order flipped in "
                     "some rows: equal means equal, no tolerance",
                 -4: ", integers 0–9, each row's later equal maxima lowered by 1 or not in the "
                     "copy of half the rows: the first of equal maxima is the greedy action (a "

@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 
-from checking import assert_allclose, assert_close, same_bits
+from checking import assert_allclose, assert_close, call_again_changed, same_bits
 
 NAME = "θ* and the fitness sign"
 FUNCTIONS = ("keep_theta_star", "cmaes_fitness")
@@ -41,17 +41,21 @@ def compare(keep_theta_star, cmaes_fitness, seed=SEED, cases=CASES):
     best_return, best_params, kept = -math.inf, None, []
     run = episodes(rng)
     returns = [sum(float(r) for r in rewards) for rewards, _ in run]   # G = Σ_t r_t
-    # a network's order, not sorted (sorted: W0, W1, b0, b1); b1 in float32 (a copy keeps it)
+    # a network's order, not sorted (sorted: W0, W1, b0, b1); b1 in float32 (a copy keeps it);
+    # a 0-d gain (a scalar parameter, which v[:] cannot index)
     theta_tilde = {"W0": rng.standard_normal((3, 2)), "b0": rng.standard_normal(2),
-                   "W1": rng.standard_normal((2, 2)), "b1": rng.standard_normal(2).astype(np.float32)}
+                   "W1": rng.standard_normal((2, 2)), "b1": rng.standard_normal(2).astype(np.float32),
+                   "gain": np.array(1.5)}
     for i, (rewards, holder) in enumerate(run):
-        theta_tilde = {k: (v + 0.1 * rng.standard_normal(v.shape)).astype(v.dtype)
+        theta_tilde = {k: np.array(v + 0.1 * rng.standard_normal(v.shape), dtype=v.dtype)
                        for k, v in theta_tilde.items()}
         theta_tilde["b0"][0] = -0.0                       # a copy keeps its sign
         kept.append({k: v.copy() for k, v in theta_tilde.items()})
         earlier = best_params
         earlier_kept = None if earlier is None else {k: v.copy() for k, v in earlier.items()}
-        best_return, best_params = keep_theta_star(best_return, best_params, rewards, theta_tilde)
+        args = (best_return, best_params, rewards, theta_tilde)
+        best_return, best_params = keep_theta_star(*args)
+        call_again_changed(keep_theta_star, args)       # θ̃ changed in place: a copy of it now
         if earlier is not None and holder == i:           # replaced: the earlier θ* stays as it was
             assert all(same_bits(earlier[k], v) for k, v in earlier_kept.items()), \
                 f"the earlier θ* changed after episode {i}: return new copies, do not write " \

@@ -9,6 +9,7 @@ from checking import assert_close
 NAME = "CMA-ES sampling"
 FUNCTIONS = ("sample_population",)
 SEED = 13
+GENERATIONS = 64                                    # no pool of buffers used in turn either
 CASES = ((4, 7, 0.3), (2, 6, 2.5), (6, 9, 1.0),    # (n, λ, σ)
          (3, 1, 0.5), (1, 4, 0.8))                 # one candidate; one dimension
 
@@ -35,7 +36,8 @@ def compare(sample_population, seed=SEED, cases=CASES):
         mine_rng, reference_rng = np.random.default_rng(run_seed), np.random.default_rng(run_seed)
         returned = []
         for generation in ("", *[", the next generation from the same rng: draw exactly "
-                                 "rng.standard_normal((λ, n)) per generation, nothing more"] * 3):
+                                 "rng.standard_normal((λ, n)) per generation, nothing more"]
+                           * (GENERATIONS - 1)):
             Y, X = sample_population(mean, sigma, B, D, lam, mine_rng)
             returned.append((Y, X, np.copy(Y), np.copy(X)))
             Y_ref, X_ref = reference(mean, sigma, B, D, lam, reference_rng)

@@ -1,12 +1,12 @@
 """The check of ex15: the new policy's layout and copies, and the greedy actions by the forward
 pass written out, also where two actions are 1e-9 apart, through the bias and through the
 weights (float64 tells them apart, float32 ties them), where two are 1e-17 apart near 0 (exp of
-them ties) and one float spacing apart at 1e-300 (no tolerance); a batch of one observation
+them ties) and one float spacing apart at 5e-324 (no tolerance); a batch of one observation
 gets an array of shape (1,), a head of one action actions 0."""
 
 import numpy as np
 
-from checking import assert_close, same_bits
+from checking import assert_close, call_again_changed, same_bits
 
 NAME = "policy from a flat head on a frozen encoder"
 FUNCTIONS = ("with_head", "act")
@@ -76,6 +76,7 @@ def compare_integer_logits(act, rng, cases):
         policy, obs = saturated_integer_policy(rng, n_act, order)
         expected = reference_act(policy["encoder"], policy["head"], obs)
         actions = np.asarray(act(policy, obs))
+        call_again_changed(act, (policy, obs))        # obs refilled in place: their actions
         assert np.array_equal(actions, expected), (
             f"actions (logits of small integers over {n_act} actions, a few equal at each row's "
             f"maximum): {np.sum(actions != expected)} of 40 wrong; the first of equal maxima, "
@@ -83,10 +84,10 @@ def compare_integer_logits(act, rng, cases):
 
 
 def tied_at_tiny(head):
-    """A copy of ``head`` with W0 = 0 and b0 = [1e-300, the next float, −1, ...]: action 1 leads
-    action 0 by one float spacing at 1e-300 (equal means equal: no tolerance)."""
+    """A copy of ``head`` with W0 = 0 and b0 = [5e-324, 1e-323, −1, ...]: action 1 leads action
+    0 by one float spacing at the smallest float above 0 (equal means equal: no tolerance)."""
     near = {k: np.zeros_like(v) for k, v in head.items()}
-    near["b0"][:2], near["b0"][2:] = (1e-300, np.nextafter(1e-300, 1)), -1.0
+    near["b0"][:2], near["b0"][2:] = (5e-324, 1e-323), -1.0
     return near
 
 
@@ -192,7 +193,7 @@ def compare(with_head, act, seed=SEED, cases=CASES):
                  "float32 weights tie them"),
                 (tied_at_zero(expected_head), "W0 = 0, b0 = [0, 1e-17, −1, ...]",
                  "logits 1e-17 apart near 0: exp of them ties; compare the logits themselves"),
-                (tied_at_tiny(expected_head), "W0 = 0, b0 = [1e-300, the next float, −1, ...]",
+                (tied_at_tiny(expected_head), "W0 = 0, b0 = [5e-324, 1e-323, −1, ...]",
                  "equal means equal: no tolerance on the maxima"),
                 ({k: np.zeros_like(v) for k, v in expected_head.items()}, "W0 = 0, b0 = 0",
                  "every action ties: the first of the maxima, as np.argmax takes it (a sort "

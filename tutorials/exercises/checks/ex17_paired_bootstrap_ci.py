@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 
-from checking import assert_allclose, assert_close
+from checking import assert_allclose, assert_close, call_again_changed
 
 NAME = "paired bootstrap CI"
 FUNCTIONS = ("paired_bootstrap_ci",)
@@ -161,7 +161,10 @@ def compare(paired_bootstrap_ci, seed=SEED, cases=CASES):
     for n_seeds, n_boot, *offset in cases:
         a, b = results(rng, n_seeds, *offset)
         run_seed = int(rng.integers(1 << 30))
-        low, high = paired_bootstrap_ci(a, b, np.random.default_rng(run_seed), n_boot=n_boot)
+        run_rng = np.random.default_rng(run_seed)
+        low, high = paired_bootstrap_ci(a, b, run_rng, n_boot=n_boot)
+        call_again_changed(lambda a, b, rng: paired_bootstrap_ci(a, b, rng, n_boot=n_boot),
+                           (a, b, run_rng))         # the same dicts and rng: a new draw
         expected = reference(a, b, np.random.default_rng(run_seed), n_boot)
         what = f"({n_seeds} seeds, {n_boot} bootstrap samples" + (
             f", returns near {offset[0]:g}: average the differences by seed, the means of A "

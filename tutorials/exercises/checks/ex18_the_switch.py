@@ -25,6 +25,7 @@ LOWEST = -sys.float_info.max                               # the lowest finite f
 LOW = tuple(G / 30 * -LOWEST for G in TIED)                # best: episode 2, all below −1e307
 # (n_obs, d, n_actions, the returns, the head's keys in order: "b0" first is not sorted; "W0"
 # alone is a head without a bias)
+LATER_SWITCHES = 63                                      # no pool of C buffers used in turn
 CASES = ((2, 4, 3, TIED, ("W0", "b0")), (3, 3, 2, NEAR, ("b0", "W0")),
          (2, 3, 2, LOW, ("W0", "b0")), (2, 2, 2, (LOWEST,) * 3, ("b0", "W0")),
          (3, 2, 2, (-3.0, -1.5, -2.0), ("W0",)), (2, 3, 2, ULP, ("W0", "b0")),
@@ -102,7 +103,7 @@ def compare(switch, seed=SEED, cases=CASES):
                 "strictly greater replaces, with no tolerance)"
         try:
             start = call_keeping_inputs(switch, (run, calibrate), "episodes calibrate",
-                                        changes=("calibrate",))
+                                        changes=("calibrate",), again=False)  # counts calls
         except Exception as err:  # noqa: BLE001  a sentinel above every return leaves no θ*
             if not low or isinstance(err, AssertionError):
                 raise
@@ -151,7 +152,7 @@ def compare(switch, seed=SEED, cases=CASES):
                 f"the restored {part}'s keys are {list(start[part])}: keep θ*'s order "
                 f"{list(star[part])} (μ₀ and every later candidate are read in it)")
         runs = [start]
-        for _ in range(3):            # CMA-ES updates C in place: the next switch starts at I
+        for _ in range(LATER_SWITCHES):   # CMA-ES updates C in place: the next starts at I
             runs[-1]["C"] *= 2.0
             runs.append(switch(run, lambda encoder, head: 0.1))   # σ₀ told above: C only
             assert np.array_equal(runs[-1]["C"], np.eye(n)) and not any(
