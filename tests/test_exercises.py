@@ -133,8 +133,8 @@ SAYS = {
     ("ex16_distilled_head_gradient", "the loss an array of shape (1,)"):
         "the loss has shape (1,): return it as a number",
     ("ex16_distilled_head_gradient", "the log-probabilities floored at −1e5"):
-        "loss (the student's logits 1e9 apart within a row: log-probabilities down to −3e9, no "
-        "floor)",
+        "loss (the student's logits 1e300 apart within a row: log-probabilities down to "
+        "−3e300, no floor)",
     ("ex16_distilled_head_gradient", "∂L/∂z below 1e-9 flushed to 0"):
         "of actions 1–3 (probabilities of about e^−600: ∂L/∂z of about 1e-261, every value as it "
         "comes, no small values flushed to 0)",
@@ -354,7 +354,7 @@ SAYS = {
         "actions 0 and 1 1e-9 apart, their order flipped in some rows: float64 tells them apart",
     ("ex10_action_distances", "DQN: the argmax of the softmax exp(q)/Σ exp(q), not shifted by "
                               "the row's max (nan beyond ~709)"):
-        "DQN distance (B = 20, 3 actions, logits × 1000: exp of them overflows",
+        "DQN distance (B = 14, 3 actions, actions 0 and 1 near 0, their order flipped",
     ("ex10_action_distances", "DQN: row loop, argmax of the softmax shifted by the row's max "
                               "(logits 1e-17 apart near 0 tie)"):
         "near 0, their order flipped in some rows: logits 1e-17 apart near 0: exp of them ties",

@@ -1,6 +1,6 @@
 """Exercise 2 — the backward pass of layer normalisation.
 
-Task: layer norm maps each row z of a (B, n) batch to
+Task: layer norm maps each row z of a (B, n) batch (B ≥ 1) to
 ẑ = (z − mean z) / sqrt(var z + ε) and h = ẑ · gain + shift.
 Given dh = ∂loss/∂h (B, n), ẑ (B, n), inv_std = 1/sqrt(var + ε) (B, 1) and
 gain (n,), return (dz, dgain, dshift) with shapes (B, n), (n,), (n,).

@@ -2,8 +2,8 @@
 
 Task: update every array of ``target`` **in place**: θ⁻ ← τ θ + (1 − τ) θ⁻
 for the τ given, a number in (0, 1] (a small step is a step too: τ may be
-1e-300, and on a θ⁻ of 0 such a step shows, subnormal ones too: no
-flushing), where ``online`` holds θ (the same keys, not always in the same
+1e-310, subnormal, and on a θ⁻ of 0 a step of any size shows, down to the
+smallest float, 5e-324: no flushing), where ``online`` holds θ (the same keys, not always in the same
 order, and the same shapes; an array may be 0-d, a scalar parameter). The
 two hold separate arrays (the target network starts as a copy of the online
 one). Return nothing.

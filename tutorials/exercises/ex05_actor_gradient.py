@@ -8,7 +8,9 @@ and backpropagate its action part through the actor with ``actor.backward``
 (one critic.forward for each critic.backward: not finite differences of the
 critic). The loss and gradients as they come (Q may be 1e300 or 1e-300: no
 clipping, no small values flushed to 0), for a batch of one observation too.
-The critic takes ``np.hstack([obs, actions])``; obs is (B, n_obs).
+The critic takes ``np.hstack([obs, actions])``, the actor's actions as they
+are (an actor without tanh gives actions beyond [−1, 1]: no clipping); obs
+is (B, n_obs).
 
 Run ``python ex05_actor_gradient.py`` to check the loss against its definition
 and the gradients against central finite differences of it (exit code 0 on

@@ -22,8 +22,9 @@ max or not, is 1.0 for both and ties them): compare the logits themselves,
 equal meaning equal (no tolerance: two may be one float spacing apart at
 1e-322), at any number of actions. The actions as given (not clipped: a
 head without tanh gives actions beyond [−1, 1]), d as it comes (no small
-distance flushed to 0: actions may be 1e-150 apart; below about 1e-154 the
-squares of the differences underflow, in the formula itself).
+distance flushed to 0: actions may be 1e-153 apart, or 1e150; below about
+1e-154 the squares of the differences underflow, above about 1e154 they
+overflow, in the formula itself).
 (δ is then σ_a = 0.2 for DDPG, the ε-greedy fraction ε = 0.1 for DQN.)
 
 Run ``python ex10_action_distances.py`` to check against both distances

@@ -19,8 +19,8 @@ logs as a log-softmax, z − max z − log Σ exp(z − max z), not as np.log of
 softmax: where a row's values lie over ~745 apart (the check has such rows,
 in Q/τ and in the student's logits), its smaller probabilities underflow to 0.
 The loss a number (not an array of shape (1,)), the log-probabilities and
-gradients as they come (no floor: a row's logits may lie 1e9 apart; no
-small values flushed to 0: a probability may be e^−600). Leave the inputs
+gradients as they come (no floor: a row's logits may lie 1e300 apart; no
+small values flushed to 0: a probability may be e^−736, subnormal). Leave the inputs
 as they were (q_teacher too: shift a copy, not the caller's array).
 
 Run ``python ex16_distilled_head_gradient.py`` to check the loss against the

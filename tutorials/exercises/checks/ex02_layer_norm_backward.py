@@ -13,9 +13,9 @@ FUNCTIONS = ("layer_norm_backward",)
 SEED = 1
 EPS = 1e-5  # added to the variance, as in mini_drlcma.mlp
 # (batch, n, scale of z): var ≈ 9 ≫ ε; var ≈ 1e-5 ≈ ε; var ≈ 1e-8 ≪ ε; a layer of width 1;
-# 0: constant rows (each row one value, var = 0); an empty batch (B = 0)
+# 0: constant rows (each row one value, var = 0)
 CASES = ((4, 6, 3.0), (1, 3, 3.0), (9, 16, 3.0), (5, 6, 3e-3), (3, 4, 1e-4), (4, 1, 3.0),
-         (3, 5, 0.0), (0, 4, 3.0))
+         (3, 5, 0.0))
 SCALES = (1e-30, 1e30)        # dh × each, in the first case (within float32, which ex02 allows)
 
 

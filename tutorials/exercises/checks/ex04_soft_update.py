@@ -2,8 +2,8 @@
 key: the keys in a network's order (not sorted), online's in target's order and in
 another, target's matrices not contiguous (so that writing into a ravel() or reshape() of
 one writes into a copy), a 0-d array (a scalar parameter, which target[k][:] cannot index),
-and τ from 1e-300 (on a target at 0, where such a step shows, also of 1e-312, subnormal) to
-1."""
+and τ from 1e-310 (subnormal; on a target at 0, where such a step shows, also steps of 1e-312
+and of 1e-323, two spacings of the smallest float) to 1."""
 
 import numpy as np
 
@@ -13,7 +13,8 @@ NAME = "soft target update"
 FUNCTIONS = ("soft_update",)
 SEED = 3
 CASES = (0.001, 0.5, 1.0, 1e-5, 1e-300,   # τ (1e-5, 1e-300: a small step is a step too)
-         (1e-300, 1e-12))                  # (τ, θ's scale): steps of 1e-312, subnormal
+         (1e-300, 1e-12), (1e-310, 1.0),   # (τ, θ's scale): steps of 1e-312, τ subnormal,
+         (1e-300, 1e-23))                  # steps of 1e-323 (two spacings of the smallest)
 SHAPES = {"W0": (3, 4), "b0": (4,), "W1": (4, 2), "b1": (2,),   # a network's key order
           "out_gain": ()}                                          # a scalar parameter, 0-d
 
@@ -72,6 +73,8 @@ def compare(soft_update, seed=SEED, cases=CASES, shapes=SHAPES):
         tau, theta_scale = case if isinstance(case, tuple) else (case, 1.0)
         for online_keys in (list(shapes), list(shapes)[::-1]):
             target, online = networks(rng, shapes, online_keys, at_zero=tau < 1e-100)
+            if theta_scale < 1e-20:                       # |θ| ≥ its scale: no step rounds to 0
+                online = {k: np.copysign(1 + abs(v), v) for k, v in online.items()}
             online = {k: v * theta_scale for k, v in online.items()}
             before, arrays = {k: v.copy() for k, v in target.items()}, dict(target)
             updated(soft_update, target, online, tau)

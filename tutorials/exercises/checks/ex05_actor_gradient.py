@@ -1,7 +1,8 @@
 """The check of ex05: the loss (a number) against its definition, the gradients against
 central finite differences of it, and backpropagated as the task asks (the check counts the
 answer's calls of critic.backward and actor.backward, and of critic.forward: one forward pass
-per backward pass, not the many of finite differences); and, Q scaled by 1e-300 and by 1e300
+per backward pass, not the many of finite differences), also for an actor without tanh (its
+actions beyond [−1, 1], not clipped); and, Q scaled by 1e-300 and by 1e300
 (the critic's last layer so scaled), the loss and gradients scaled alike (no clipping, no
 small values flushed to 0)."""
 
@@ -13,8 +14,10 @@ from checking import (assert_close, assert_close_fd, call_keeping_inputs, numeri
 NAME = "actor gradient through the critic"
 FUNCTIONS = ("actor_gradient",)
 SEED = 4
-CASES = ((2, 4), (3, 1), (2, 3, 4), (1, 3), (2, 2, 1))   # (n_obs, n_act[, batch: 10 if not
-SCALES = (1e-300, 1e300)                                  # given]); Q × each, in the first
+CASES = ((2, 4), (3, 1), (2, 3, 4), (1, 3), (2, 2, 1),   # (n_obs, n_act[, batch: 10 if not
+         (2, 3, 6, "identity"))        # given[, the actor's output: tanh if not given]]); an
+SCALES = (1e-300, 1e300)               # actor without tanh, actions beyond [−1, 1]; Q × each,
+#                                        in the first case
 
 
 def count_backward(network, calls: dict, name: str):
@@ -33,14 +36,18 @@ def counted(method, calls: dict, key: str):
     return count
 
 
-def networks(rng, n_obs, n_act, calls):
-    """(actor, critic, their parameters), the backward passes counted in ``calls``."""
+def networks(rng, n_obs, n_act, calls, out="tanh"):
+    """(actor, critic, their parameters), the backward passes counted in ``calls``; the
+    actor's output layer ``out`` (an "identity" one × 5: actions beyond [−1, 1])."""
     from mini_drlcma.mlp import MLP   # the networks (not the answer); no package: one FAIL line
 
-    actor = count_backward(MLP([n_obs, 8, n_act], "tanh", True, "tanh"), calls, "actor")
+    actor = count_backward(MLP([n_obs, 8, n_act], "tanh", True, out), calls, "actor")
     critic = count_backward(MLP([n_obs + n_act, 8, 1], "tanh", True, "identity"), calls,
                             "critic")
-    return actor, critic, actor.init(rng), critic.init(rng)
+    ap, cp = actor.init(rng), critic.init(rng)
+    if out == "identity":
+        ap = {k: v * 5.0 if k == "W1" else v for k, v in ap.items()}
+    return actor, critic, ap, cp
 
 
 def known_factors(batch, n_act) -> dict:
@@ -52,10 +59,11 @@ def known_factors(batch, n_act) -> dict:
 
 def compare(actor_gradient, seed=SEED, cases=CASES):
     rng = np.random.default_rng(seed)
-    for n_obs, n_act, *batch in cases:
+    for n_obs, n_act, *given in cases:
+        batch, out = (given + [10, "tanh"][len(given):])[:2]          # the defaults
         calls = {"critic": 0, "actor": 0, "critic forward": 0}
-        actor, critic, ap, cp = networks(rng, n_obs, n_act, calls)
-        obs = rng.standard_normal((batch[0] if batch else 10, n_obs))
+        actor, critic, ap, cp = networks(rng, n_obs, n_act, calls, out)
+        obs = rng.standard_normal((batch, n_obs))
 
         def loss():  # −mean Q(o, π(o)), by two forward passes
             a = actor.forward(ap, obs)[0]
@@ -76,11 +84,14 @@ def compare(actor_gradient, seed=SEED, cases=CASES):
             f"the loss has shape {np.shape(mine)}: return it as a number (a float or a 0-d "
             "array), the mean over the batch of the critic's (B, 1) output")
         known = known_factors(len(obs), n_act)
-        assert_close(mine, loss(), "loss" + off_by_a_factor(mine, loss(), known))
+        linear = " (an actor without tanh: its actions, beyond [−1, 1], as they are)" \
+            if out == "identity" else ""
+        assert_close(mine, loss(), "loss" + linear + off_by_a_factor(mine, loss(), known))
         numeric = {k: numeric_gradient(loss, ap[k]) for k in ap}
         for k in ap:
-            assert_close_fd(grads[k], numeric[k], k + off_by_a_factor(grads[k], numeric[k], known))
-        for scale in SCALES if (n_obs, n_act, *batch) == cases[0] else ():
+            assert_close_fd(grads[k], numeric[k],
+                            k + linear + off_by_a_factor(grads[k], numeric[k], known))
+        for scale in SCALES if (n_obs, n_act, *given) == cases[0] else ():
             scaled = dict(cp, W1=cp["W1"] * scale, b1=cp["b1"] * scale)      # Q × scale
             mine, grads = call_keeping_inputs(actor_gradient, (actor, critic, ap, scaled, obs),
                                               "actor critic actor_params critic_params obs",

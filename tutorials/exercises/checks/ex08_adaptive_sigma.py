@@ -1,6 +1,6 @@
 """The check of ex08: [dB20] eq. 2, one step, at d = δ (the tie), at the floats just above
-and just below δ, and at random d; at σ far below and far above the usual, to 1e-307 and
-1e307 (no floor, no cap); at δ of 1e-300 and 1e300 (no tolerance on the tie); with α left at
+and just below δ, and at random d; at σ far below and far above the usual, to 5e-324 and
+1.6e308 (no floor, no cap); at δ of 1e-300 and 1e300 (no tolerance on the tie); with α left at
 its default."""
 
 import numpy as np
@@ -33,7 +33,9 @@ def compare(adapt_sigma, seed=SEED, cases=CASES):
 
 
 def edges(adapt_sigma, rng):
-    """σ of 1e-308–1e-4 and of 10–1.3e308, each way (the rule has no floor and no cap); δ of
+    """σ of 1e-308–1e-4 and of 10–1.3e308, each way (the rule has no floor and no cap), and,
+    with α = 2 (exact), σ of the smallest floats, 1e-323 to 5e-324 and back, and of 8e307 to
+    1.6e308 and back; δ of
     1e-300 and 1e300, d at it and one float above it (no tolerance on the tie, absolute or
     relative); α not given (the default, 1.01); d = 0 (an unchanged action: σ grows)."""
     for sigma in (10 ** rng.uniform(-8, -4), 10 ** rng.uniform(1, 3),
@@ -43,6 +45,11 @@ def edges(adapt_sigma, rng):
             assert_allclose(adapt_sigma(sigma, d, 0.1, 1.1), expected, 1e-9, 0.0,
                             f"sigma (σ = {sigma:.3g}, d = {d}, δ = 0.1: eq. 2 has no floor and "
                             "no cap)")
+    for sigma, d, expected in ((1e-323, 0.3, 5e-324), (5e-324, 0.05, 1e-323),
+                               (8e307, 0.05, 1.6e308), (1.6e308, 0.3, 8e307)):
+        assert_allclose(adapt_sigma(sigma, d, 0.1, 2.0), expected, 1e-9, 0.0,  # α = 2: exact
+                        f"sigma (σ = {sigma:.3g}, d = {d}, δ = 0.1, α = 2: eq. 2 has no floor and "
+                        "no cap, down to the smallest float, 5e-324, up to 1.6e308)")
     for delta in (1e-300, 1e300):
         for d, expected in ((delta, 0.4 * 1.1), (np.nextafter(delta, np.inf), 0.4 / 1.1)):
             assert_close(adapt_sigma(0.4, d, delta, 1.1), expected,

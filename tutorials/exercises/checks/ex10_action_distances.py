@@ -17,7 +17,8 @@ FUNCTIONS = ("ddpg_distance", "dqn_distance")
 SEED = 10
 CASES = (((7, 3), (1, 4), (32, 2),              # DDPG: (B, N[, perturbation[, scale]]), B ≠
           (32, 2, 1e-6), (16, 3, 1e-9),          # N: the mean spans both axes; tiny
-          (12, 3, None, 3.0), (12, 3, None, 1e-150)),   # perturbations; actions × scale
+          (12, 3, None, 3.0), (12, 3, None, 1e-150),    # perturbations; actions × scale,
+          (12, 3, None, 1e150), (12, 3, None, 1e-153)),  # to where the squares stay finite
          ((10, 4, 0), (25, 3, 0), (6, 18, 0),   # DQN: (B, n_actions, levels[, scale]); levels
           (16, 3, 2), (12, 4, -1), (20, 3, 0, 1000.0),   # 0: real logits; −1: near ties;
           (14, 3, -2), (30, 4, -3), (6, 200, 2),   # −2: near ties at 0, 1e-17 apart; −3:

@@ -3,8 +3,8 @@ near its target, with other windows), on targets it cannot reach (the cap), on a
 (no step), on a head whose actions ignore θ_a (every d = 0 = δ: d ≤ δ is an increase), and on
 one step whose δ is 1e-13 above, and 1e-13 below, that step's d (float64 tells the sides apart,
 with no tolerance; float32 rounds d by ~1e-7 and puts it on the other side of one of them),
-also at σ = 1e-150 (no absolute tolerance), and on a run to the cap where σ reaches 1e299 (no
-other stop)."""
+also at σ = 1e-150 (no absolute tolerance), and on runs to the cap where σ reaches 1e299, and
+1.1e307, and where it shrinks to 5e-324, the smallest float (no other stop)."""
 
 import math
 
@@ -27,6 +27,17 @@ def linear_head(params, features):
     return features @ params["W0"] + params["b0"]
 
 
+def loud_head(params, features):
+    """1e290 × linear_head: at θ_a = 0, d ≫ δ = 1e-40 for every σ down to 5e-324 (σ ξ of a few
+    subnormal spacings still moves the actions by ~1e-33): σ only shrinks."""
+    return (features @ params["W0"] + params["b0"]) * 1e290
+
+
+def quiet_head(params, features):
+    """1e-290 × linear_head: at θ_a = 0, d ≤ δ = 1e30 for every finite σ: σ only grows."""
+    return (features @ params["W0"] + params["b0"]) * 1e-290
+
+
 def blind_head(params, features):
     """Actions that do not depend on θ_a: every distance is exactly 0."""
     return np.tanh(features[:, :2])
@@ -45,6 +56,9 @@ CASES = ((tiny_head, 0.2, 0.01, 1.05, 3000, 10, 4), (tiny_head, 0.1, 0.5, 1.01, 
          (tiny_head, 0.25, 0.01, 1.05, 3000, 10, 4), (tiny_head, 0.3, 0.01, 1.1, 3000, 8, 3),
          (tiny_head, 0.15, 0.3, 1.1, 3000, 8, 3), (tiny_head, 0.3, 0.01, 1.05, 3000, 5, 2))
 FAR = (tiny_head, 5.0, 0.01, 2.0, 1000, 10, 4)  # last: to the cap, σ to 1e299 (no other stop)
+# at θ_a = 0, σ only shrinks, by halves, to 2^−1074 = 5e-324, the smallest float, or only grows,
+# by doubles, to 2^1020 = 1.1e307 (its perturbations, σ ξ, stay finite): the cap the only stop
+ENDS = ((loud_head, 1e-40, 2.0 ** -996, 2.0, 78, 10, 4), (quiet_head, 1e30, 1.0, 2.0, 1020, 10, 4))
 
 
 def reference(head, head_params, features, delta, rng, sigma, alpha, max_steps, window,
@@ -102,16 +116,20 @@ def compare(calibrate_sigma, seed=SEED, cases=CASES, far=FAR):
             one_step_near_delta(calibrate_sigma, head, head_params, features, run_seed, sigma,
                                 side, factor)
     compare_run(calibrate_sigma, far, params, features, int(rng.integers(1 << 30)))
+    for case, where in zip(ENDS, ("down to 5e-324, the smallest float", "up to 1.1e307")):
+        compare_run(calibrate_sigma, case, at_zero, features, int(rng.integers(1 << 30)),
+                    f", σ only shrinks or grows, {where}: no stop but the cap")
 
 
-def compare_run(calibrate_sigma, case, params, features, run_seed):
-    """One run of ``case`` (head, δ, σ start, α, cap, window, min_moves) from ``run_seed``."""
+def compare_run(calibrate_sigma, case, params, features, run_seed, note=""):
+    """One run of ``case`` (head, δ, σ start, α, cap, window, min_moves) from ``run_seed``;
+    ``note``: what the FAIL line adds."""
     head, delta, sigma, alpha, cap, window, min_moves = case
     kept = {k: v.copy() for k, v in params.items()}
     counted, calls = counting(head, 2 * cap + 1)
-    what = (f"(δ = {delta}, σ start {sigma}, α = {alpha}, cap {cap}, window {window}, "
+    what = (f"(δ = {delta}, σ start {sigma:.3g}, α = {alpha}, cap {cap}, window {window}, "
             f"min_moves {min_moves}{', a head that ignores θ_a: d = δ' if delta == 0 else ''}"
-            f"{', a cap of 0: no step, σ as it started' if cap == 0 else ''})")
+            f"{', a cap of 0: no step, σ as it started' if cap == 0 else ''}{note})")
     try:
         mine = calibrate_sigma(counted, params, features, delta,
                                np.random.default_rng(run_seed), sigma=sigma, alpha=alpha,

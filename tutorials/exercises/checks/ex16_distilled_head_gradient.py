@@ -1,8 +1,9 @@
 """The check of ex16: the loss (a number) against the sum written out (a log-softmax shifted by
 each row's maximum, finite for any offset and any gap within a row), the gradients against
 central finite differences of it; the inputs left as they were; and, against the gradients
-written out, a student whose logits lie 1e9 apart within a row (no floor on the
-log-probabilities) and actions of probability e^−600 (no small values flushed to 0)."""
+written out, a student whose logits lie 1e300 apart within a row (no floor on the
+log-probabilities) and actions of probability e^−600 and e^−736, subnormal (no small values
+flushed to 0)."""
 
 import math
 
@@ -87,27 +88,34 @@ def gradients(features, q_teacher, tau, W, b):
 
 
 def compare_extremes(distill_loss_and_grad, rng):
-    """The student's logits 1e9 apart within a row (the log-probabilities as they come, down
-    to −3e9: no floor), and a student and a teacher whose actions 1–3 have probabilities of
+    """The student's logits 1e300 apart within a row (the log-probabilities as they come, down
+    to −3e300: no floor), and a student and a teacher whose actions 1–3 have probabilities of
     about e^−600 (∂L/∂z of about 1e-261 there: no small values flushed to 0; compared relatively,
-    action 0's, 1 − 1e-261, rounds too coarsely for that), against the loss and the gradients
-    written out."""
+    action 0's, 1 − 1e-261, rounds too coarsely for that), then of about e^−736 (∂L/∂z of
+    about 1e-321, subnormal: compared to within ten spacings of the smallest float, 5e-323),
+    against the loss and the gradients written out."""
     features, W = rng.standard_normal((5, 3)), rng.standard_normal((3, 4))
-    q_teacher, b = rng.standard_normal((5, 4)) * 3.0, 1e9 * np.arange(4.0)
+    q_teacher, b = rng.standard_normal((5, 4)) * 3.0, 1e300 * np.arange(4.0)
     args = (features, q_teacher, 1.0, W, b)
     mine, dW, db = call_keeping_inputs(distill_loss_and_grad, args, "features q_teacher tau W b")
-    where = "the student's logits 1e9 apart within a row: log-probabilities down to −3e9, no floor"
+    where = "the student's logits 1e300 apart within a row: log-probabilities down to −3e300, " \
+        "no floor"
     assert_close(mine, reference_loss(*args), f"loss ({where})")
     for name, grad, expected in zip(("dW", "db"), (dW, db), gradients(*args)):
         assert_close(grad, expected, f"{name} ({where})")
-    W, b = rng.standard_normal((3, 4)) * 1e-3, np.array([0.0, -600.0, -610.0, -620.0])
-    q_teacher = np.array([0.0, -620.0, -590.0, -630.0]) + 1e-3 * rng.standard_normal((5, 4))
-    args = (features, q_teacher, 1.0, W, b)
-    mine, dW, db = call_keeping_inputs(distill_loss_and_grad, args, "features q_teacher tau W b")
-    for name, grad, expected in zip(("dW", "db"), (dW, db), gradients(*args)):
-        assert_allclose(np.asarray(grad)[..., 1:], expected[..., 1:], 1e-6, 0.0,
-                        f"{name} of actions 1–3 (probabilities of about e^−600: ∂L/∂z of about "
-                        "1e-261, every value as it comes, no small values flushed to 0)")
+    for logits, teacher, size, atol in (((-600.0, -610.0, -620.0), (-620.0, -590.0, -630.0),
+                                         "e^−600: ∂L/∂z of about 1e-261", 0.0),
+                                        ((-736.0, -737.0, -738.0), (-760.0, -770.0, -780.0),
+                                         "e^−736, subnormal: ∂L/∂z of about 1e-321", 5e-323)):
+        W, b = rng.standard_normal((3, 4)) * 1e-3, np.array([0.0, *logits])
+        q_teacher = np.array([0.0, *teacher]) + 1e-3 * rng.standard_normal((5, 4))
+        args = (features, q_teacher, 1.0, W, b)
+        mine, dW, db = call_keeping_inputs(distill_loss_and_grad, args,
+                                           "features q_teacher tau W b")
+        for name, grad, expected in zip(("dW", "db"), (dW, db), gradients(*args)):
+            assert_allclose(np.asarray(grad)[..., 1:], expected[..., 1:], 1e-6, atol,
+                            f"{name} of actions 1–3 (probabilities of about {size}, every value "
+                            "as it comes, no small values flushed to 0)")
 
 
 def compare(distill_loss_and_grad, seed=SEED, cases=CASES):
