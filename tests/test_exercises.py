@@ -519,7 +519,8 @@ REACHED_BY = {
     "argmax π⁻ as the first of np.argsort(−logits) (its default sort is not stable)":
         lambda b, k: b >= 9 and k >= 100,                            # rows 8 on: integers
     "argmax π⁻ the first logit within 1e-18 of the row's max (a tolerance on ties)":
-        lambda b, k: b >= 6 and k >= 100,                            # row 5: at 1e-300
+        lambda b, k: b >= 6 and k >= 100,                            # row 5: at 5e-324
+    "equal maxima within 1e-320 (a tolerance on ties)": lambda b, k: b >= 6 and k >= 100,
     "argmax π⁻ in float32 from 200 actions on": lambda b, k: b >= 4 and k >= 200,
     "y clipped to ±1e6": lambda b, k: 9 <= b < 30 and k < 100,       # rows 8 on: × 1e305
     "y squeezed (B = 1: 0-d)": lambda b, k: b == 1,

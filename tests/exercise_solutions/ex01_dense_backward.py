@@ -56,6 +56,25 @@ def _flushed(x, W, dz):
     return grads
 
 
+def _kept_by_identity(function):
+    """``function``, its results kept by the identity of its arguments (held, so that no id is
+    reused): stale once the caller changes an array in place and calls again."""
+    kept = {}
+
+    def answer(*args, **kwargs):
+        key = (*map(id, args), *sorted(kwargs.items()))
+        if key not in kept:
+            kept[key] = (args, function(*args, **kwargs))
+        return kept[key][1]
+    return answer
+
+
+def _summed_in_python(x, W, dz):
+    """Each sample's outer product summed with Python's sum: the int 0 for an empty batch."""
+    return (sum(np.outer(x[i], dz[i]) for i in range(len(x))),
+            sum(dz[i] for i in range(len(x))), dz @ W.T)
+
+
 SOLUTION = (dense_backward,)
 
 RIGHT = {
@@ -96,4 +115,12 @@ WRONG = {
         (lambda x, W, dz: tuple(np.clip(g, -1e305, 1e305) for g in dense_backward(x, W, dz)),),
     "gradients below 1e-305 flushed to 0":
         (lambda x, W, dz: tuple(np.where(np.abs(g) < 1e-305, 0.0, g) for g in dense_backward(x, W, dz)),),
+    'the result kept by the identity of x, W and dz':
+        (_kept_by_identity(dense_backward),),
+    'subnormal gradients flushed to 0':
+        (lambda x, W, dz: tuple(np.where(abs(g) < 2.2250738585072014e-308, 0.0, g) for g in dense_backward(x, W, dz)),),
+    'gradients clipped at ±1e308':
+        (lambda x, W, dz: tuple(np.clip(g, -1e308, 1e308) for g in dense_backward(x, W, dz)),),
+    "dW and db summed with Python's sum (the int 0 for B = 0)":
+        (_summed_in_python,),
 }

@@ -115,6 +115,19 @@ def _small_dz_flushed(dh, z_hat, inv_std, gain):
     return dz, dgain, dshift
 
 
+def _kept_by_identity(function):
+    """``function``, its results kept by the identity of its arguments (held, so that no id is
+    reused): stale once the caller changes an array in place and calls again."""
+    kept = {}
+
+    def answer(*args, **kwargs):
+        key = (*map(id, args), *sorted(kwargs.items()))
+        if key not in kept:
+            kept[key] = (args, function(*args, **kwargs))
+        return kept[key][1]
+    return answer
+
+
 SOLUTION = (layer_norm_backward,)
 
 RIGHT = {
@@ -141,4 +154,6 @@ WRONG = {
     "dh scaled by the gain in place": (_dh_scaled_in_place,),
     "dz of a constant row (ẑ = 0) set to 0": (_constant_rows_zeroed,),
     "|dz| below 1e-8 flushed to 0": (_small_dz_flushed,),
+    'the result kept by the identity of its inputs':
+        (_kept_by_identity(layer_norm_backward),),
 }

@@ -86,6 +86,14 @@ def _float32_from_200_actions(rewards, terminated, gamma, q_next_target, logits_
     return td_target(rewards, terminated, gamma, q_next_target, logits_next_target)
 
 
+def _tied_within_1e_320(rewards, terminated, gamma, q_next_target, logits_next_target):
+    """argmax π⁻ as the first logit within 1e-320 of its row's maximum."""
+    near = logits_next_target >= logits_next_target.max(axis=1, keepdims=True) - 1e-320
+    best = near.argmax(axis=1)
+    chosen = q_next_target[np.arange(len(best)), best]
+    return rewards + (1.0 - terminated) * gamma * chosen
+
+
 SOLUTION = (td_target,)
 
 RIGHT = {
@@ -142,4 +150,6 @@ WRONG = {
         (lambda r, t, g, q, logits: np.clip(td_target(r, t, g, q, logits), -1e305, 1e305),),
     "subnormal y flushed to 0":
         (lambda r, t, g, q, logits: (lambda y: np.where(np.abs(y) < 2.2250738585072014e-308, 0.0, y))(td_target(r, t, g, q, logits)),),
+    'equal maxima within 1e-320 (a tolerance on ties)':
+        (_tied_within_1e_320,),
 }

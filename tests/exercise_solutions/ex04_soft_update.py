@@ -112,6 +112,12 @@ def _subnormal_steps_flushed(target, online, tau):
         t[...] = np.where(np.abs(new) < 2.2250738585072014e-308, 0.0, new)
 
 
+def _flushed_below_1e_315(target, online, tau):
+    soft_update(target, online, tau)
+    for t in target.values():
+        t[abs(t) < 1e-315] = 0.0
+
+
 SOLUTION = (soft_update,)
 
 RIGHT = {
@@ -139,4 +145,8 @@ WRONG = {
     "written through target[k][:] (a 0-d array has no axis to slice)": (_written_through_a_slice,),
     "no update for τ < 1e-7": (_tiny_tau_skipped,),
     "subnormal results flushed to 0": (_subnormal_steps_flushed,),
+    'no step for a subnormal τ (below 2.2e-308)':
+        (lambda target, online, tau: None if tau < 2.2250738585072014e-308 else soft_update(target, online, tau),),
+    'results below 1e-315 flushed to 0':
+        (_flushed_below_1e_315,),
 }

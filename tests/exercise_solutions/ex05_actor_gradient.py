@@ -131,6 +131,28 @@ def _gradient_norm_clipped(actor, critic, actor_params, critic_params, obs):
     return loss, {k: g * min(1.0, 100.0 / norms[k]) if norms[k] else g for k, g in grads.items()}
 
 
+def _kept_by_identity(function):
+    """``function``, its results kept by the identity of its arguments (held, so that no id is
+    reused): stale once the caller changes an array in place and calls again."""
+    kept = {}
+
+    def answer(*args, **kwargs):
+        key = (*map(id, args), *sorted(kwargs.items()))
+        if key not in kept:
+            kept[key] = (args, function(*args, **kwargs))
+        return kept[key][1]
+    return answer
+
+def _actions_clipped(actor, critic, actor_params, critic_params, obs):
+    """The actions clipped to [−1, 1] before the critic, the gradient stopped where clipped."""
+    actions, actor_cache = actor.forward(actor_params, obs)
+    clipped = np.clip(actions, -1.0, 1.0)
+    q, critic_cache = critic.forward(critic_params, np.hstack([obs, clipped]))
+    _, dx = critic.backward(critic_params, critic_cache, np.full_like(q, -1.0 / len(obs)))
+    da = dx[:, obs.shape[1]:] * (clipped == actions)
+    return -float(q.mean()), actor.backward(actor_params, actor_cache, da)[0]
+
+
 SOLUTION = (actor_gradient,)
 
 RIGHT = {
@@ -160,4 +182,8 @@ WRONG = {
         (lambda *args: (lambda loss, grads: (loss, {k: np.clip(g, -1e250, 1e250) for k, g in grads.items()}))(*actor_gradient(*args)),),
     "gradients below 1e-250 flushed to 0":
         (lambda *args: (lambda loss, grads: (loss, {k: np.where(np.abs(g) < 1e-250, 0.0, g) for k, g in grads.items()}))(*actor_gradient(*args)),),
+    'the result kept by the identity of its inputs':
+        (_kept_by_identity(actor_gradient),),
+    'the actions clipped to [−1, 1] before the critic':
+        (_actions_clipped,),
 }

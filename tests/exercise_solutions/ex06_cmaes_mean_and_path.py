@@ -96,6 +96,19 @@ def _squeezed(mean, sigma, p_sigma, Y_sorted, s, B, D):
     return mean + s.c_m * sigma * y_w, (1 - s.c_sigma) * p_sigma + coefficient * C_inv_half @ y_w
 
 
+def _kept_by_identity(function):
+    """``function``, its results kept by the identity of its arguments (held, so that no id is
+    reused): stale once the caller changes an array in place and calls again."""
+    kept = {}
+
+    def answer(*args, **kwargs):
+        key = (*map(id, args), *sorted(kwargs.items()))
+        if key not in kept:
+            kept[key] = (args, function(*args, **kwargs))
+        return kept[key][1]
+    return answer
+
+
 SOLUTION = (mean_and_path,)
 
 RIGHT = {
@@ -127,4 +140,6 @@ WRONG = {
         (_renormalised_near_one,),
     "σ taken as 0.7 whatever the sigma given": (_sigma_at_0_7,),
     "⟨y⟩_w and C^-1/2 squeezed (n = 1: 0-d, matmul fails)": (_squeezed,),
+    'the result kept by the identity of its inputs':
+        (_kept_by_identity(mean_and_path),),
 }

@@ -72,4 +72,6 @@ WRONG = {
         (lambda sigma, p, s: sigma * math.exp(max(-700.0, min(1.0, s.c_sigma / s.d_sigma * (np.linalg.norm(p) / s.chi_n - 1)))),),
     "σ returned as an array of shape (1,)":
         (lambda sigma, p, s: np.array([csa_step_size(sigma, p, s)]),),
+    'a new σ below 1e-311 flushed to 0':
+        (lambda sigma, p_sigma, s: (lambda v: 0.0 if v < 1e-311 else v)(csa_step_size(sigma, p_sigma, s)),),
 }

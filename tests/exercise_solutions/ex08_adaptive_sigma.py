@@ -70,4 +70,6 @@ WRONG = {
         (lambda sigma, d, delta, alpha=1.01: min(sigma * alpha if d <= delta else sigma / alpha, 1e308),),
     "σ returned as an array of shape (1,)":
         (lambda sigma, d, delta, alpha=1.01: np.array([sigma * alpha if d <= delta else sigma / alpha]),),
+    'σ floored at 1e-315':
+        (lambda sigma, d, delta, alpha=1.01: max(adapt_sigma(sigma, d, delta, alpha), 1e-315),),
 }

@@ -158,6 +158,24 @@ def _two_unflatten_buffers(vec, like):
     return _views(buffer, like)
 
 
+def _pool_of(size, function):
+    """``function``'s arrays written into one of ``size`` buffers each, used in turn: the call
+    ``size`` later overwrites what this one returned."""
+    pools, turn = {}, [0]
+
+    def answer(*args):
+        turn[0] += 1
+        fresh = function(*args)
+        out = []
+        for i, a in enumerate(fresh if isinstance(fresh, tuple) else (fresh,)):
+            pool = pools.setdefault((i, a.shape), [np.empty(a.shape) for _ in range(size)])
+            buffer = pool[turn[0] % size]
+            buffer[...] = a
+            out.append(buffer)
+        return tuple(out) if isinstance(fresh, tuple) else out[0]
+    return answer
+
+
 SOLUTION = (flatten_head, unflatten_head)
 
 RIGHT = {
@@ -191,4 +209,6 @@ WRONG = {
         (flatten_head, _one_unflatten_buffer),
     "flatten's vector one buffer kept between calls": (_one_flatten_buffer, unflatten_head),
     "unflatten's pieces views of two buffers used in turn": (flatten_head, _two_unflatten_buffers),
+    "flatten's vector one of a pool of 20 buffers, used in turn":
+        (_pool_of(20, flatten_head), unflatten_head),
 }

@@ -91,6 +91,25 @@ def _float32_above_150_actions(logits, perturbed_logits):
     return dqn_distance(logits, perturbed_logits)
 
 
+def _kept_by_identity(function):
+    """``function``, its results kept by the identity of its arguments (held, so that no id is
+    reused): stale once the caller changes an array in place and calls again."""
+    kept = {}
+
+    def answer(*args, **kwargs):
+        key = (*map(id, args), *sorted(kwargs.items()))
+        if key not in kept:
+            kept[key] = (args, function(*args, **kwargs))
+        return kept[key][1]
+    return answer
+
+
+def _dqn_tied_within_1e_320(logits, perturbed_logits):
+    first = [(q >= q.max(axis=1, keepdims=True) - 1e-320).argmax(axis=1)
+             for q in (logits, perturbed_logits)]
+    return float(np.mean(first[0] != first[1]))
+
+
 SOLUTION = (ddpg_distance, dqn_distance)
 
 RIGHT = {
@@ -142,4 +161,12 @@ WRONG = {
         (ddpg_distance,
          lambda q, p: float(np.mean(_greedy_within_1e_18(q) != _greedy_within_1e_18(p)))),
     "DQN: float32 above 150 actions": (ddpg_distance, _float32_above_150_actions),
+    'DQN: the distance kept by the identity of the logits':
+        (ddpg_distance, _kept_by_identity(dqn_distance)),
+    'DDPG: the actions clipped to [−5, 5]':
+        (lambda a, b: ddpg_distance(np.clip(a, -5, 5), np.clip(b, -5, 5)), dqn_distance),
+    'DDPG: a distance below 1e-152 flushed to 0':
+        (lambda a, b: (lambda d: 0.0 if d < 1e-152 else d)(ddpg_distance(a, b)), dqn_distance),
+    'DQN: equal maxima within 1e-320 (a tolerance on ties)':
+        (ddpg_distance, _dqn_tied_within_1e_320),
 }

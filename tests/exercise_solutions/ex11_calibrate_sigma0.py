@@ -9,12 +9,13 @@ import numpy as np
 def _loop(head, head_params, features, delta, rng, sigma, alpha, max_steps, window, min_moves,
           *, use_window=True, swap=False, return_before=False, cap=True, sorted_keys=False,
           full_window=True, strict=False, more_than=False, paper_window=False,
-          dtype=np.float64, tolerance=0.0, window_read=0, sigma_limit=math.inf):
+          dtype=np.float64, tolerance=0.0, window_read=0, sigma_limit=math.inf,
+          sigma_floor=0.0):
     if paper_window:                                # the paper's 10 and 4, not the arguments
         window, min_moves = 10, 4
     clean = head(head_params, features).astype(dtype)
     ups = []
-    while (not cap or len(ups) < max_steps) and sigma <= sigma_limit:
+    while (not cap or len(ups) < max_steps) and sigma_floor <= sigma <= sigma_limit:
         items = sorted(head_params.items()) if sorted_keys else head_params.items()
         noisy = {k: v + sigma * rng.standard_normal(v.shape) for k, v in items}
         diff = clean - head(noisy, features).astype(dtype)
@@ -179,4 +180,8 @@ WRONG = {
     "d ≤ δ + 1e-17 (a tolerance below the check's 1e-13 × d at σ = 0.01)":
         (_variant(tolerance=1e-17),),
     "the loop also stops once σ exceeds 1e12 (\"diverged\")": (_variant(sigma_limit=1e12),),
+    'the loop also stops once σ exceeds 1e300 (an overflow guard)':
+        (_variant(sigma_limit=1e300),),
+    'the loop also stops once σ is below 1e-301 (an underflow guard)':
+        (_variant(sigma_floor=1e-301),),
 }

@@ -120,6 +120,26 @@ def _mean_times_length(best_return, best_params, rewards, theta_tilde):
     return best_return, best_params
 
 
+def _kept_by_identity(function):
+    """``function``, its results kept by the identity of its arguments (held, so that no id is
+    reused): stale once the caller changes an array in place and calls again."""
+    kept = {}
+
+    def answer(*args, **kwargs):
+        key = (*map(id, args), *sorted(kwargs.items()))
+        if key not in kept:
+            kept[key] = (args, function(*args, **kwargs))
+        return kept[key][1]
+    return answer
+
+def _sliced_copies(best_return, best_params, rewards, theta_tilde):
+    """Each array copied as v[:].copy(): an IndexError on a 0-d array."""
+    G = float(np.sum(rewards))
+    if G > best_return:
+        return G, {k: v[:].copy() for k, v in theta_tilde.items()}
+    return best_return, best_params
+
+
 SOLUTION = (keep_theta_star, cmaes_fitness)
 
 RIGHT = {
@@ -151,4 +171,8 @@ WRONG = {
         (keep_theta_star, lambda returns: round(cmaes_fitness(returns), 12)),
     "the returns clipped at ±1e250 in the fitness":
         (keep_theta_star, lambda returns: cmaes_fitness(np.clip(returns, -1e250, 1e250))),
+    'each array copied as v[:].copy() (a 0-d array cannot be sliced)':
+        (_sliced_copies, cmaes_fitness),
+    'the result kept by the identity of its inputs':
+        (_kept_by_identity(keep_theta_star), cmaes_fitness),
 }

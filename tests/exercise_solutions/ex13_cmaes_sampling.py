@@ -90,6 +90,24 @@ def _two_buffers_in_turn(mean, sigma, B, D, lam, rng):
     return Y, X
 
 
+def _pool_of(size, function):
+    """``function``'s arrays written into one of ``size`` buffers each, used in turn: the call
+    ``size`` later overwrites what this one returned."""
+    pools, turn = {}, [0]
+
+    def answer(*args):
+        turn[0] += 1
+        fresh = function(*args)
+        out = []
+        for i, a in enumerate(fresh if isinstance(fresh, tuple) else (fresh,)):
+            pool = pools.setdefault((i, a.shape), [np.empty(a.shape) for _ in range(size)])
+            buffer = pool[turn[0] % size]
+            buffer[...] = a
+            out.append(buffer)
+        return tuple(out) if isinstance(fresh, tuple) else out[0]
+    return answer
+
+
 SOLUTION = (sample_population,)
 
 RIGHT = {
@@ -112,4 +130,6 @@ WRONG = {
     "Y and X written into buffers kept between calls": (_buffers_kept,),
     "Z squeezed (λ = 1 or n = 1 loses an axis)": (_squeezed,),
     "Y and X written into two buffers used in turn": (_two_buffers_in_turn,),
+    'Y and X written into a pool of 20 buffer pairs, used in turn':
+        (_pool_of(20, sample_population),),
 }

@@ -90,6 +90,19 @@ def _squeezed(C, B, D, p_c, Y_sorted, p_sigma, generation, s):
     return np.squeeze(new_p_c), np.squeeze(new_C), h_sigma          # n = 1: 0-d
 
 
+def _kept_by_identity(function):
+    """``function``, its results kept by the identity of its arguments (held, so that no id is
+    reused): stale once the caller changes an array in place and calls again."""
+    kept = {}
+
+    def answer(*args, **kwargs):
+        key = (*map(id, args), *sorted(kwargs.items()))
+        if key not in kept:
+            kept[key] = (args, function(*args, **kwargs))
+        return kept[key][1]
+    return answer
+
+
 SOLUTION = (covariance_update,)
 
 RIGHT = {
@@ -136,4 +149,6 @@ WRONG = {
                   math.sqrt(1 - (1 - c) ** (2 * g))),),
     "μ taken as λ // 2, not s.mu": (_variant(mu=lambda s, lam: lam // 2),),
     "p_c and C squeezed (n = 1: 0-d)": (_squeezed,),
+    'the result kept by the identity of its inputs':
+        (_kept_by_identity(covariance_update),),
 }

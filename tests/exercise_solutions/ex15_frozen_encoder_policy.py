@@ -139,6 +139,24 @@ def _encoder_kept_in_the_policy(policy, theta_a):
     return {"encoder": frozen, "head": with_head(policy, theta_a)["head"]}
 
 
+def _kept_by_identity(function):
+    """``function``, its results kept by the identity of its arguments (held, so that no id is
+    reused): stale once the caller changes an array in place and calls again."""
+    kept = {}
+
+    def answer(*args, **kwargs):
+        key = (*map(id, args), *sorted(kwargs.items()))
+        if key not in kept:
+            kept[key] = (args, function(*args, **kwargs))
+        return kept[key][1]
+    return answer
+
+def _tied_within_1e_320(policy, obs):
+    s_bar = np.tanh(obs @ policy["encoder"]["W"] + policy["encoder"]["b"])
+    logits = s_bar @ policy["head"]["W0"] + policy["head"]["b0"]
+    return (logits >= logits.max(axis=1, keepdims=True) - 1e-320).argmax(axis=1)
+
+
 SOLUTION = (with_head, act)
 
 RIGHT = {
@@ -193,4 +211,8 @@ WRONG = {
     "act: the features kept by the observations' id": (with_head, _act_with_features_kept),
     "with_head: one copy of θ_s kept in the given policy, shared":
         (_encoder_kept_in_the_policy, act),
+    'act: equal maxima within 1e-320 (a tolerance on ties)':
+        (with_head, _tied_within_1e_320),
+    'act: the actions kept by the identity of the policy and obs':
+        (with_head, _kept_by_identity(act)),
 }

@@ -114,6 +114,23 @@ def _floored_at_1e7(z):
     return np.maximum(_log_softmax(z), -1e7)
 
 
+def _kept_by_identity(function):
+    """``function``, its results kept by the identity of its arguments (held, so that no id is
+    reused): stale once the caller changes an array in place and calls again."""
+    kept = {}
+
+    def answer(*args, **kwargs):
+        key = (*map(id, args), *sorted(kwargs.items()))
+        if key not in kept:
+            kept[key] = (args, function(*args, **kwargs))
+        return kept[key][1]
+    return answer
+
+
+def _floored_at_1e10(z):
+    return np.maximum(_log_softmax(z), -1e10)
+
+
 SOLUTION = (distill_loss_and_grad,)
 
 RIGHT = {
@@ -156,4 +173,10 @@ WRONG = {
     "∂L/∂z below 1e-9 flushed to 0": (_small_dz_flushed,),
     "the log-probabilities floored at −1e7":
         (_variant(teacher=_floored_at_1e7, student=_floored_at_1e7),),
+    'the result kept by the identity of its inputs':
+        (_kept_by_identity(distill_loss_and_grad),),
+    'dW and db below 1e-290 flushed to 0':
+        (lambda *args: (lambda loss, dW, db: (loss, np.where(abs(dW) < 1e-290, 0.0, dW), np.where(abs(db) < 1e-290, 0.0, db)))(*distill_loss_and_grad(*args)),),
+    'the log-probabilities floored at −1e10':
+        (_variant(teacher=_floored_at_1e10, student=_floored_at_1e10),),
 }

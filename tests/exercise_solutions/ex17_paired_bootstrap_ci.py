@@ -117,6 +117,19 @@ def _one_call_per_sample(returns_a, returns_b, rng, n_boot=2000):
     return float(np.quantile(means, 0.025)), float(np.quantile(means, 0.975))
 
 
+def _kept_by_identity(function):
+    """``function``, its results kept by the identity of its arguments (held, so that no id is
+    reused): stale once the caller changes an array in place and calls again."""
+    kept = {}
+
+    def answer(*args, **kwargs):
+        key = (*map(id, args), *sorted(kwargs.items()))
+        if key not in kept:
+            kept[key] = (args, function(*args, **kwargs))
+        return kept[key][1]
+    return answer
+
+
 SOLUTION = (paired_bootstrap_ci,)
 
 RIGHT = {
@@ -168,4 +181,6 @@ WRONG = {
                                               for x in paired_bootstrap_ci(a, b, rng, n_boot)),),
     "bounds below 1e-25 in size flushed to 0":
         (lambda a, b, rng, n_boot=2000: tuple(0.0 if abs(x) < 1e-25 else x for x in paired_bootstrap_ci(a, b, rng, n_boot)),),
+    'the bounds kept by the identity of the dicts and the rng':
+        (_kept_by_identity(paired_bootstrap_ci),),
 }

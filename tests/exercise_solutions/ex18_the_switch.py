@@ -162,6 +162,18 @@ def _two_identities_in_turn(episodes, calibrate):
     return start
 
 
+def _C_of_a_pool(size):
+    """C₀ one of ``size`` identity buffers (of each n), reset and used in turn."""
+    pools, turn = {}, [0]
+
+    def C(n, sigma):
+        turn[0] += 1
+        C0 = pools.setdefault(n, [np.eye(n) for _ in range(size)])[turn[0] % size]
+        C0[...] = np.eye(n)
+        return C0
+    return C
+
+
 SOLUTION = (switch,)
 
 RIGHT = {
@@ -203,4 +215,6 @@ WRONG = {
     "C₀ one identity per n, kept between switches": (_identity_kept,),
     "the restored head's keys sorted": (_head_keys_sorted,),
     "C₀ two identities per n used in turn (reset at each switch)": (_two_identities_in_turn,),
+    'C₀ one of a pool of 20 identity buffers, used in turn':
+        (_variant(C=_C_of_a_pool(20)),),
 }
