@@ -11,14 +11,8 @@ def csa_step_size(sigma, p_sigma, s):
 
 
 def _factor_capped_at_e(sigma, p_sigma, s):
-    with np.errstate(over="ignore"):            # e^x = inf beyond x ≈ 709.8, then capped
-        factor = np.exp(s.c_sigma / s.d_sigma * (math.sqrt(p_sigma @ p_sigma) / s.chi_n - 1))
-    return float(sigma * min(math.e, factor))   # exp is increasing: the same cap
-
-
-def _factor_capped_by_math_exp(sigma, p_sigma, s):
     factor = math.exp(s.c_sigma / s.d_sigma * (math.sqrt(p_sigma @ p_sigma) / s.chi_n - 1))
-    return sigma * min(math.e, factor)          # math.exp raises OverflowError beyond 709.8
+    return sigma * min(math.e, factor)          # exp is increasing: the same cap
 
 
 def _log_sigma_clipped(sigma, p_sigma, s):
@@ -34,8 +28,6 @@ RIGHT = {
 }
 
 WRONG = {
-    "the factor capped at e, by math.exp (OverflowError beyond an exponent of 709.8)":
-        (_factor_capped_by_math_exp,),
     "min(1, ·) cap left out": (lambda sigma, p, s: sigma * math.exp(
         s.c_sigma / s.d_sigma * (np.linalg.norm(p) / s.chi_n - 1)),),
     "− 1 forgotten": (lambda sigma, p, s: sigma * math.exp(

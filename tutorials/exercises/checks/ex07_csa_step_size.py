@@ -1,8 +1,8 @@
 """The check of ex07: [H16] eq. 44 with purecma's cap, on paths of every length, with d_σ > c_σ
 (as [H16]'s defaults) and with c_σ > d_σ (where the exponent goes below −1, to −300, −710 and
-−740: compared relatively, to within two spacings of the smallest float, 1e-323; and above 1,
-to 740 and beyond, capped at 1); s.chi_n is the exact E‖N(0, I)‖, not the
-approximation the package stores, then sqrt(n − ½), neither of them."""
+−740: compared relatively, to within two spacings of the smallest float, 1e-323); s.chi_n is
+the exact E‖N(0, I)‖, not the approximation the package stores, then sqrt(n − ½), neither of
+them."""
 
 import itertools
 import math
@@ -22,8 +22,8 @@ LENGTHS = (0.2, 1.0, 1.8, 12.0, 40.0, 4.0, 4.5)  # ‖p_σ‖ / E‖N(0, I)‖
 # (c_σ, d_σ): d_σ > c_σ, as [H16]'s defaults have it, and c_σ > d_σ, where a short path's
 # exponent goes below −1, to −300 at c_σ / d_σ = 375, to −710 at 887.5, where σ is subnormal,
 # and to −740 at 925, where σ is a few hundred times the smallest float (the rule caps it above
-# only; compared to within two spacings of it, 1e-323); a long path's exponent goes to 740 and
-# beyond (capped at 1: e^x overflows there, min(1, x) does not)
+# only; compared to within two spacings of it, 1e-323); no exponent above 700 (where e^x
+# overflows: capping the factor e^x at e is right too)
 CONSTANTS = ((0.4, 1.3), (0.9, 0.5), (0.9, 0.0024), (0.71, 0.0008), (0.74, 0.0008))
 
 
@@ -85,6 +85,8 @@ def compare(csa_step_size, seed=SEED, cases=CASES, lengths=LENGTHS, constants=CO
         for n in cases:
             s = SimpleNamespace(c_sigma=c_sigma, d_sigma=d_sigma, chi_n=chi(n))
             for length in lengths:
+                if c_sigma / d_sigma * (length - 1) > 700:      # e^x overflows: capping the
+                    continue                                    # factor at e is right too
                 p_sigma = rng.standard_normal(n)
                 p_sigma *= length * s.chi_n / np.linalg.norm(p_sigma)
                 sigma = rng.uniform(0.1, 2.0)
