@@ -58,11 +58,12 @@ def _flushed(x, W, dz):
 
 def _kept_by_identity(function):
     """``function``, its results kept by the identity of its arguments (held, so that no id is
-    reused): stale once the caller changes an array in place and calls again."""
+    reused; numbers by value): stale once the caller changes an array in place and calls again."""
     kept = {}
 
     def answer(*args, **kwargs):
-        key = (*map(id, args), *sorted(kwargs.items()))
+        key = (*(a if type(a) in (int, float) else id(a) for a in args),
+               *sorted(kwargs.items()))
         if key not in kept:
             kept[key] = (args, function(*args, **kwargs))
         return kept[key][1]

@@ -125,7 +125,7 @@ def call_again_changed(function, args: tuple, change=None) -> None:
     before when it returns."""
     before = copy.deepcopy(args)
     (change or reverse_in_place)(args)
-    copies = copy.deepcopy(args)
+    copies = copy_keeping_layout(args)
     try:
         again, fresh = function(*args), function(*copies)
         agree = alike((again, args), (fresh, copies))
@@ -164,6 +164,22 @@ def alike(a, b) -> bool:
                                                                equal_nan=True))
     except TypeError:                  # not numbers: an rng, a network
         return True
+
+
+def copy_keeping_layout(value):
+    """A deep copy of ``value`` whose arrays are laid out in memory as the originals are (one
+    held column by column stays so, as a view of a row-by-row copy: so it also crosses the
+    grader's wire)."""
+    if isinstance(value, np.ndarray):
+        if value.flags.c_contiguous:
+            return value.copy()
+        order = np.argsort([-abs(step) for step in value.strides], kind="stable")
+        return np.ascontiguousarray(value.transpose(order)).transpose(np.argsort(order))
+    if isinstance(value, dict):
+        return {k: copy_keeping_layout(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return type(value)(map(copy_keeping_layout, value))
+    return copy.deepcopy(value)
 
 
 def reverse_in_place(value) -> None:
