@@ -205,7 +205,7 @@ SAYS = {
         "y (only at the rows whose two leading logits are one float spacing apart at 5e-324: "
         "compare the logits as they are, no tolerance)",
     ("ex03_td_target", "y clipped to ±1e6"):
-        "y (at some of the rows whose r and Q⁻ are about 1e305 or 1e-310: no clipping, no small "
+        "y (at some of the rows whose r and Q⁻ are near 1e308 or 1e-310: no clipping, no small "
         "values flushed to 0)",
     ("ex02_layer_norm_backward", "dz of a constant row (ẑ = 0) set to 0"):
         "dz (constant rows: var = 0, ẑ = 0, and dz = inv_std (g − mean g), not 0)",
@@ -242,7 +242,7 @@ SAYS = {
     ("ex03_td_target", "argmax π⁻ of the logits / 1.5 (a temperature)"):
         "one float spacing apart (at 0.2–3), beside logits of −13",
     ("ex03_td_target", "argmax π⁻ of the logits divided by each row's L2 norm"):
-        "one float spacing apart (at 0.2–3), beside logits of −13",
+        "y (only at row 1, whose logits are about 1e300: compare the logits as they are",
     ("ex03_td_target", "argmax π⁻ of the logits less their row's mean"):
         "one float spacing apart (at 0.2–3), beside logits of −13",
     ("ex03_td_target", "argmax π⁻ of the logits divided by the row's largest |logit|"):
@@ -521,10 +521,12 @@ REACHED_BY = {
     "argmax π⁻ the first logit within 1e-18 of the row's max (a tolerance on ties)":
         lambda b, k: b >= 6 and k >= 100,                            # row 5: at 5e-324
     "equal maxima within 1e-320 (a tolerance on ties)": lambda b, k: b >= 6 and k >= 100,
+    "the logits clipped to ±1e10 first": lambda b, k: b >= 9,        # row 1: 1e300 and more
+    "y clipped to ±1e306": lambda b, k: 9 <= b < 30 and k < 100,     # rows 8 on: to 0.85e308
     "argmax π⁻ in float32 from 200 actions on": lambda b, k: b >= 4 and k >= 200,
-    "y clipped to ±1e6": lambda b, k: 9 <= b < 30 and k < 100,       # rows 8 on: × 1e305
+    "y clipped to ±1e6": lambda b, k: 9 <= b < 30 and k < 100,       # rows 8 on: to 0.85e308
     "y squeezed (B = 1: 0-d)": lambda b, k: b == 1,
-    "y clipped to ±1e305": lambda b, k: 9 <= b < 30 and k < 100,     # rows 8 on: × 1e305
+    "y clipped to ±1e305": lambda b, k: 9 <= b < 30 and k < 100,     # rows 8 on: to 0.85e308
     "subnormal y flushed to 0": lambda b, k: 9 <= b < 30 and k < 100,   # and × 1e-310
 }
 

@@ -152,4 +152,8 @@ WRONG = {
         (lambda r, t, g, q, logits: (lambda y: np.where(np.abs(y) < 2.2250738585072014e-308, 0.0, y))(td_target(r, t, g, q, logits)),),
     'equal maxima within 1e-320 (a tolerance on ties)':
         (_tied_within_1e_320,),
+    'the logits clipped to ±1e10 first':
+        (lambda r, t, g, q, logits: td_target(r, t, g, q, np.clip(logits, -1e10, 1e10)),),
+    'y clipped to ±1e306':
+        (lambda *args: np.clip(td_target(*args), -1e306, 1e306),),
 }

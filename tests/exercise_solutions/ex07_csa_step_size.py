@@ -66,4 +66,6 @@ WRONG = {
         (lambda sigma, p, s: np.array([csa_step_size(sigma, p, s)]),),
     'a new σ below 1e-311 flushed to 0':
         (lambda sigma, p_sigma, s: (lambda v: 0.0 if v < 1e-311 else v)(csa_step_size(sigma, p_sigma, s)),),
+    'the new σ capped at 1e100':
+        (lambda sigma, p_sigma, s: min(csa_step_size(sigma, p_sigma, s), 1e100),),
 }

@@ -170,4 +170,6 @@ WRONG = {
         (lambda a, b: (lambda d: 0.0 if d < 1e-152 else d)(ddpg_distance(a, b)), dqn_distance),
     'DQN: equal maxima within 1e-320 (a tolerance on ties)':
         (ddpg_distance, _dqn_tied_within_1e_320),
+    'both distances on the first 256 rows only':
+        (lambda a, b: ddpg_distance(a[:256], b[:256]), lambda q, p: dqn_distance(q[:256], p[:256])),
 }

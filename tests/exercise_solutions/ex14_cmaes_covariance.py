@@ -8,7 +8,7 @@ import numpy as np
 def _update(C, B, D, p_c, Y, p_sigma, g, s, *, correct=True, stall=True, delta_h=True,
             w_circ=True, sum_w=True, mu_eff=True, new_path=True, all_lambda=True,
             power=2, root=True, offset=1, chi=lambda n, s: s.chi_n, strict=True, plain_norm=False,
-            delta_sign=1, correction_at=None, mu=lambda s, lam: s.mu):
+            delta_sign=1, correction_at=None, mu=lambda s, lam: s.mu, floor=0.0):
     n = p_c.size
     y_w = s.weights[:mu(s, len(Y))] @ Y[:mu(s, len(Y))]                        # eq. 41
     correction = 1 - (1 - s.c_sigma) ** (power * g)
@@ -22,7 +22,7 @@ def _update(C, B, D, p_c, Y, p_sigma, g, s, *, correct=True, stall=True, delta_h
     new_p_c = (1 - s.c_c) * p_c + h * math.sqrt(
         s.c_c * (2 - s.c_c) * (s.mu_eff if mu_eff else 1.0)) * y_w             # eq. 45
     Z = (Y @ B) / D                                                            # D⁻¹ Bᵀ y_i, rows
-    mahalanobis_sq = np.sum(Z * Z, axis=1)                                     # ‖C^{-1/2} y_i‖²
+    mahalanobis_sq = np.maximum(np.sum(Z * Z, axis=1), floor)                  # ‖C^{-1/2} y_i‖²
     if plain_norm:
         mahalanobis_sq = np.sum(Y * Y, axis=1)
     w = s.weights.copy()
@@ -152,4 +152,6 @@ WRONG = {
     "p_c and C squeezed (n = 1: 0-d)": (_squeezed,),
     'the result kept by the identity of its inputs':
         (_kept_by_identity(covariance_update),),
+    '‖C^-1/2 y_i‖² floored at 1e-8 in w°':
+        (_variant(floor=1e-8),),
 }

@@ -14,7 +14,8 @@ gives paths long enough to reach it. The cap is above only: the check also
 gives constants with c_σ > d_σ, where a short path's exponent is below −1
 (down to −740, where σ is subnormal: no lower cap of any size), and no
 exponent above 700 (where e^x overflows: capping the factor e^x at e is
-right too). Why does a long path mean "take bigger steps"?
+right too); σ itself any σ > 0 (1e-300, 1e300, 6e307: no floor and no cap
+on σ). Why does a long path mean "take bigger steps"?
 
 Run ``python ex07_csa_step_size.py`` to check against the rule written out in
 ``checks/ex07_csa_step_size.py`` (exit code 0 on PASS, 1 on FAIL).

@@ -2,7 +2,7 @@
 
 Task: the eq. 2 rule compares a distance between the policy π and its
 perturbed copy π̃ with a threshold δ. Write both distances, measured on a
-batch of B observations:
+batch of B observations (every one of them, however large B is):
 
     DDPG:  d = sqrt( (1/N) Σ_{j=1..N} mean_b (π(o_b)_j − π̃(o_b)_j)² )     [dB20 sec. 4.3]
            — the root of the mean over the batch AND the N action dimensions;

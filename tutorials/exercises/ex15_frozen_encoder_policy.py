@@ -11,7 +11,7 @@ and whose head, a dict with ``policy["head"]``'s keys in their order, is the
 vector ``theta_a`` (N,) cut, in that order, each array row by row, into
 **copies** shaped like ``policy["head"]``'s (float64, CMA-ES's vector's
 dtype; the check gives no other; the head's arrays are W0 (d, K) and b0
-(K,), or W0 alone: no 0-d ones). The given policy must not change, and
+(K,), both, in either order). The given policy must not change, and
 nothing done later to the new policy or to the vector (CMA-ES changes it in
 place) may reach the other.
 

@@ -31,7 +31,9 @@ def check_batches(seed=SEED, cases=CASES):
     """The batches the check uses. Each holds a terminal sample (row 0) and a non-terminal
     one whose policy-head action is not the argmax of Q⁻ (row 1), so that every batch
     catches both classic mistakes: max Q⁻ instead of Q⁻ at argmax π⁻, and bootstrapping
-    from a terminal state. Rows 0 and 2 (a non-terminal one, where the batch has it) hold
+    from a terminal state (row 1: π⁻ the last action, Q⁻'s argmax the first); in a batch of 9
+    or more, row 1's logits are 1e300 and more (no clipping of them; a norm or a softmax of
+    them overflows). Rows 0 and 2 (a non-terminal one, where the batch has it) hold
     tied logits, as a zero-initialised head gives: argmax π⁻ is the first of the maxima.
     Row 3 (non-terminal, where the batch has it) leads with actions 0 and 1, 1e-9 apart and 1
     the higher: float64 tells them apart, float32 (a spacing of ~2e-7 there) ties them.
@@ -48,8 +50,9 @@ def check_batches(seed=SEED, cases=CASES):
     In a batch of 30 rows or more and fewer than 100 actions, rows 8 on do the same at leaders
     from 0.2 to 3 (any rescaling of the logits, by a temperature or a norm, rounds some such
     pair together). In a batch of 9–29 rows and fewer than 100 actions, rows 8 on
-    (non-terminal) hold r and Q⁻ × 1e305, then × 1e-310, subnormal (no clipping, no flushing
-    to 0; compared to each row's size, |r| + γ max |Q⁻|). In a batch of 100 actions or more, rows 8
+    (non-terminal) hold r and Q⁻ up to 0.85e308 (y up to 1.7e308), then r, Q⁻ and logits ×
+    1e-310, subnormal (no clipping, no flushing to 0; compared to each row's size, |r| + γ max
+    |Q⁻|). In a batch of 100 actions or more, rows 8
     on (non-terminal) hold integers
     0–9: a few equal maxima among many actions, whose first a sort that is not stable (as
     np.argsort's default) need not put first.
@@ -61,8 +64,9 @@ def check_batches(seed=SEED, cases=CASES):
         logits_next = rng.standard_normal((batch, n_act))
         terminated = (rng.random(batch) < 0.4).astype(float)
         terminated[:2] = (1.0, 0.0)[:batch]
-        if batch > 1:
-            logits_next[1, np.argmin(q_next[1])] = logits_next[1].max() + 1.0  # π⁻ ≠ argmax Q⁻
+        if batch > 1:                   # π⁻ the last action, Q⁻'s argmax the first; in a batch
+            q_next[1] = -np.sort(-q_next[1])            # of 9 or more, logits of 1e300 and more
+            logits_next[1] = (1.0 + np.arange(n_act)) * (1e300 if batch > 8 else 1.0)
         logits_next[0] = 0.0                                    # tied: every action 0
         q_next[0] *= 1e8                                        # terminal: y = r exactly
         if batch > 2:
@@ -91,8 +95,11 @@ def check_batches(seed=SEED, cases=CASES):
         if 8 < batch < 30 and n_act < 100:
             half = (batch + 8) // 2
             terminated[8:] = 0.0
-            for rows, k in ((slice(8, half), 1e305), (slice(half, batch), 1e-310)):
-                r[rows], q_next[rows] = r[rows] * k, q_next[rows] * k
+            largest = np.maximum(abs(r[8:half]), abs(q_next[8:half]).max(axis=1))
+            r[8:half] = r[8:half] / largest * 0.85e308                # each row's largest: 0.85e308
+            q_next[8:half] = q_next[8:half] / np.c_[largest] * 0.85e308
+            for a in (r, q_next, logits_next):
+                a[half:] *= 1e-310
         if batch > 8 and n_act >= 100:
             terminated[8:] = 0.0
             logits_next[8:] = rng.integers(0, 10, (batch - 8, n_act))   # a few equal maxima
@@ -117,14 +124,18 @@ def label(y, expected, args, size=1.0):
     top_two = np.sort(logits_next, axis=1)[:, -2:]
     gap = top_two[:, 1] - top_two[:, 0]
     big_or_tiny = np.abs(r) + gamma * np.abs(q_next).max(axis=1)
-    kinds = {"the rows whose r and Q⁻ are about 1e305 or 1e-310: no clipping, no small "
+    kinds = {"row 1, whose logits are about 1e300: compare the logits as they are (no "
+             "clipping; a norm or a softmax of them overflows)":
+                 (terminated == 0) & (np.abs(logits_next).max(axis=1) > 1e200),
+             "the rows whose r and Q⁻ are near 1e308 or 1e-310: no clipping, no small "
              "values flushed to 0": (big_or_tiny > 1e200) | (big_or_tiny < 1e-200),
              "the rows whose two leading logits are one float spacing apart at 5e-324: "
              "compare the logits as they are, no tolerance":
                  (terminated == 0) & (gap > 0) & (top_two[:, 1] < 1e-290),
              "the rows whose logits lie near 800–900: exp overflows there (beyond ~709); "
              "compare the logits themselves (the argmax of a softmax is theirs)":
-                 (terminated == 0) & (np.abs(logits_next).max(axis=1) > 709),
+                 (terminated == 0) & (np.abs(logits_next).max(axis=1) > 709)
+                 & (np.abs(logits_next).max(axis=1) < 1e200),
              "the rows whose two leading logits are 1e-17 apart near 0: exp of them ties; "
              "compare the logits themselves":
                  (terminated == 0) & (gap > 0) & (gap < 1e-15) & (top_two[:, 1] < 1e-12)

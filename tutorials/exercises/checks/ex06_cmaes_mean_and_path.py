@@ -17,6 +17,7 @@ CASES = ((6, 9, 0.7), (3, 6, 1.5), (10, 10, 1.0), (3, 8, 0.8, 3),   # (n, λ, c_
          (4, 8, 1.1, 4, None, 0.95), (3, 7, 0.9, 3, None, 1 - 1e-7),
          (1, 4, 0.8))                                               # n = 1: still (n,) arrays
 SIGMAS = (0.7, 0.3, 1.9)                        # σ of case i: SIGMAS[i % 3]
+WIDE = 2                        # case 2's axes from 0.01 to 10 long (C's condition 1e6)
 
 
 def default_c_sigma(n, mu_eff):
@@ -68,6 +69,8 @@ def compare(mean_and_path, seed=SEED, cases=CASES):
         s = strategy(lam, n, c_m, *mu_c_sigma)
         B = np.linalg.qr(rng.standard_normal((n, n)))[0]    # a rotation, not I
         D = rng.uniform(0.3, 2.0, n)                        # axes of different lengths
+        if i == WIDE:                                       # from 0.01 to 10, the task's ends
+            D = np.r_[0.01, 10.0, 10 ** rng.uniform(-2, 1, n - 2)]
         mean, p_sigma = rng.standard_normal(n), rng.standard_normal(n)
         Y_sorted = rng.standard_normal((lam, n))
         args = (mean, SIGMAS[i % 3], p_sigma, Y_sorted, s, B, D)

@@ -100,3 +100,18 @@ def compare(csa_step_size, seed=SEED, cases=CASES, lengths=LENGTHS, constants=CO
                 assert_allclose(mine, reference(sigma, p_sigma, s), 1e-9, 1e-323,  # σ e^−740 too
                                 f"sigma (n = {n}, {which}‖p_σ‖ = {length} E‖N(0, I)‖, "
                                 f"{exponent(length, s)})")
+    far_sigmas(csa_step_size, rng)
+
+
+def far_sigmas(csa_step_size, rng):
+    """σ of 1e-300, 1e300 and 6e307 (× e: 1.6e308), on a short path and a capped long one: the
+    rule has no floor and no cap on σ itself."""
+    s = SimpleNamespace(c_sigma=0.4, d_sigma=1.3, chi_n=exact_chi(4))
+    for sigma in (1e-300, 1e300, 6e307):
+        for length in (0.2, 40.0):
+            p_sigma = rng.standard_normal(4)
+            p_sigma *= length * s.chi_n / np.linalg.norm(p_sigma)
+            mine = call_keeping_inputs(csa_step_size, (sigma, p_sigma, s), "sigma p_sigma s")
+            assert_allclose(mine, reference(sigma, p_sigma, s), 1e-9, 0.0,
+                            f"sigma (σ = {sigma:g}, ‖p_σ‖ = {length} E‖N(0, I)‖, "
+                            f"{exponent(length, s)}: no floor and no cap on σ itself)")

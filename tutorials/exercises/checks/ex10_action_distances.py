@@ -4,7 +4,7 @@ taken before the call (a distance must not change its inputs); perturbations of 
 that is not stable need not put first), logits 1e-9 apart (which float32 ties), logits in the
 thousands (where exp overflows), logits 1e-17 apart near 0 (where exp ties them) and logits
 one float spacing apart at leaders from 0.2 to 3 beside logits of −13 (which any rescaling, or
-subtracting the mean, ties in some rows)."""
+subtracting the mean, ties in some rows); and both on a batch of 1000 (every row counts)."""
 
 import math
 
@@ -26,6 +26,7 @@ CASES = (((7, 3), (1, 4), (32, 2),              # DDPG: (B, N[, perturbation[, s
 #                                                 equal maxima kept or lowered; −5: one
 #                                                 spacing apart at 1e-322; else integers
 #                                                 0..levels−1 (ties); × scale
+LARGE = (((1000, 2),), ((1000, 4, 0),))          # a batch of 1000, after the others: every row
 
 
 def reference_ddpg(a, a_tilde):
@@ -136,9 +137,15 @@ def perturbed(rng, a, scale):
                    -1, 1)
 
 
-def compare(ddpg_distance, dqn_distance, seed=SEED, cases=CASES):
+def compare(ddpg_distance, dqn_distance, seed=SEED, cases=CASES, large=LARGE):
     rng = np.random.default_rng(seed)
-    ddpg_cases, dqn_cases = cases
+    for ddpg_cases, dqn_cases in (cases, large):
+        compare_ddpg(ddpg_distance, rng, ddpg_cases)
+        compare_dqn(dqn_distance, rng, dqn_cases)
+
+
+def compare_ddpg(ddpg_distance, rng, ddpg_cases):
+    """The DDPG distance on ``ddpg_cases`` (B, N[, perturbation[, scale]])."""
     for batch, n, *given in ddpg_cases:
         tiny, scale = given + [None, 1.0][len(given):]                # the defaults
         a = np.tanh(rng.standard_normal((batch, n)))
@@ -151,6 +158,10 @@ def compare(ddpg_distance, dqn_distance, seed=SEED, cases=CASES):
             why += f", actions × {scale:g}: the actions as given (no clipping, no small " \
                 "distances flushed to 0)"
         assert_allclose(d, expected, 1e-9, 0.0, f"DDPG distance (B = {batch}, N = {n}{why})")
+
+
+def compare_dqn(dqn_distance, rng, dqn_cases):
+    """The DQN distance on ``dqn_cases`` (B, n_actions, levels[, scale])."""
     for batch, k, levels, *scale in dqn_cases:
         q, q_tilde = (x * (scale[0] if scale else 1.0) for x in logits(rng, batch, k, levels))
         expected = reference_dqn(q, q_tilde)

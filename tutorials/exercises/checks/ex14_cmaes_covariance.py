@@ -145,7 +145,7 @@ def corrected(n, g, epsilon, s):
 def compare(covariance_update, seed=SEED, cases=CASES, near=NEAR):
     rng = np.random.default_rng(seed)
     near_cases = [(n, lam, g, ("ε", epsilon), exact_chi, mu) for n, lam, g, epsilon, mu in near]
-    for n, lam, g, length, *chi_mu in (*cases, *near_cases):
+    for i, (n, lam, g, length, *chi_mu) in enumerate((*cases, *near_cases)):
         chi, mu = (list(chi_mu) + [exact_chi, None][len(chi_mu):])[:2]      # the defaults
         s = strategy(n, lam, chi, mu)
         length, epsilon = (corrected(n, g, length[1], s), length[1]) if isinstance(length, tuple) \
@@ -154,6 +154,8 @@ def compare(covariance_update, seed=SEED, cases=CASES, near=NEAR):
         D = rng.uniform(0.4, 2.0, n)
         C = B @ np.diag(D ** 2) @ B.T
         p_c, Y = rng.standard_normal(n), rng.standard_normal((lam, n)) * D
+        if i == 0:          # the worst step 1e-6 long: ‖C^-1/2 y‖² ~ 1e-12 in w°, no floor
+            Y[-1] *= 1e-6
         p_sigma = path(rng, n, length, s)
         args = (C, B, D, p_c, Y, p_sigma, g, s)
         new_p_c, new_C, h_sigma = call_keeping_inputs(covariance_update, args,
