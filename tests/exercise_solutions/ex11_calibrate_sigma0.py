@@ -184,6 +184,4 @@ WRONG = {
         (_variant(sigma_limit=1e300),),
     'the loop also stops once σ is below 1e-301 (an underflow guard)':
         (_variant(sigma_floor=1e-301),),
-    'the loop also stops once σ underflows to 0':
-        (_variant(sigma_floor=5e-324),),
 }

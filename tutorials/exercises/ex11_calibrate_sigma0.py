@@ -18,9 +18,9 @@ and the loop stops as soon as the last ``window`` = 10 moves hold at least
 ``min_moves`` = 4 increases and at least 4 decreases (σ oscillates around
 its target), or after ``max_steps`` steps (the cap), and on nothing else (σ
 may grow to 1.1e307 on a target out of reach, or shrink to 5e-324, the
-smallest float, and on to 0, on one too near; the task's σ stays finite). Return
-``(sigma, steps)``: the σ after the last update and the number of steps
-taken (a cap of 0 takes no step: σ as it started, and 0). The stub's
+smallest float, on one too near; the task's σ stays finite and above 0).
+Return ``(sigma, steps)``: the σ after the last update and the number of
+steps taken (a cap of 0 takes no step: σ as it started, and 0). The stub's
 defaults are the task's (the check calls without them too).
 
 ``head(params, features)`` maps a (B, d) batch to (B, N) actions; call it

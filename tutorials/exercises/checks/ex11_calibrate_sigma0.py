@@ -56,10 +56,10 @@ CASES = ((tiny_head, 0.2, 0.01, 1.05, 3000, 10, 4), (tiny_head, 0.1, 0.5, 1.01, 
          (tiny_head, 0.25, 0.01, 1.05, 3000, 10, 4), (tiny_head, 0.3, 0.01, 1.1, 3000, 8, 3),
          (tiny_head, 0.15, 0.3, 1.1, 3000, 8, 3), (tiny_head, 0.3, 0.01, 1.05, 3000, 5, 2))
 FAR = (tiny_head, 5.0, 0.01, 2.0, 1000, 10, 4)  # last: to the cap, σ to 1e299 (no other stop)
-# at θ_a = 0, σ only shrinks, by halves, to 2^−1074 = 5e-324, the smallest float, and on to 0
-# (then d = 0 ≤ δ: σ stays 0, its moves increases, and the window stops the loop), or only grows,
-# by doubles, to 2^1020 = 1.1e307 (its perturbations, σ ξ, stay finite): the cap its only stop
-ENDS = ((loud_head, 1e-40, 2.0 ** -996, 2.0, 100, 10, 4), (quiet_head, 1e30, 1.0, 2.0, 1020, 10, 4))
+# at θ_a = 0, σ only shrinks, by halves, to 2^−1074 = 5e-324, the smallest float (not to 0, where
+# a move up and a move down look alike), or only grows, by doubles, to 2^1020 = 1.1e307 (its
+# perturbations, σ ξ, stay finite): the cap the only stop
+ENDS = ((loud_head, 1e-40, 2.0 ** -996, 2.0, 78, 10, 4), (quiet_head, 1e30, 1.0, 2.0, 1020, 10, 4))
 
 
 def reference(head, head_params, features, delta, rng, sigma, alpha, max_steps, window,
@@ -117,11 +117,10 @@ def compare(calibrate_sigma, seed=SEED, cases=CASES, far=FAR):
             one_step_near_delta(calibrate_sigma, head, head_params, features, run_seed, sigma,
                                 side, factor)
     compare_run(calibrate_sigma, far, params, features, int(rng.integers(1 << 30)))
-    for case, where in zip(ENDS, ("σ shrinks to 5e-324, the smallest float, and on to 0: no "
-                                  "stop there, σ = 0 is a σ too", "σ only grows, up to 1.1e307: "
-                                  "no stop but the cap")):
+    for case, where in zip(ENDS, ("σ only shrinks, down to 5e-324, the smallest float",
+                                  "σ only grows, up to 1.1e307")):
         compare_run(calibrate_sigma, case, at_zero, features, int(rng.integers(1 << 30)),
-                    f", {where}")
+                    f", {where}: no stop but the cap")
 
 
 def compare_run(calibrate_sigma, case, params, features, run_seed, note=""):
