@@ -57,9 +57,10 @@ CASES = ((tiny_head, 0.2, 0.01, 1.05, 3000, 10, 4), (tiny_head, 0.1, 0.5, 1.01, 
          (tiny_head, 0.15, 0.3, 1.1, 3000, 8, 3), (tiny_head, 0.3, 0.01, 1.05, 3000, 5, 2))
 FAR = (tiny_head, 5.0, 0.01, 2.0, 1000, 10, 4)  # last: to the cap, σ to 1e299 (no other stop)
 # at θ_a = 0, σ only shrinks, by halves, to 2^−1074 = 5e-324, the smallest float (not to 0, where
-# a move up and a move down look alike), or only grows, by doubles, to 2^1020 = 1.1e307 (its
-# perturbations, σ ξ, stay finite): the cap the only stop
-ENDS = ((loud_head, 1e-40, 2.0 ** -996, 2.0, 78, 10, 4), (quiet_head, 1e30, 1.0, 2.0, 1020, 10, 4))
+# a move up and a move down look alike), or only grows, by doubles, from 2^900 to 2^1020 =
+# 1.1e307 (its perturbations, σ ξ, stay finite): the cap the only stop
+ENDS = ((loud_head, 1e-40, 2.0 ** -996, 2.0, 78, 10, 4),
+        (quiet_head, 1e30, 2.0 ** 900, 2.0, 120, 10, 4))
 
 
 def reference(head, head_params, features, delta, rng, sigma, alpha, max_steps, window,
