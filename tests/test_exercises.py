@@ -236,7 +236,9 @@ SAYS = {
         "dW (normal values) is off the exact sums by",
     ("ex01_dense_backward", "dW and db divided by the batch size"):
         "dW (0.2 × the reference: a mean over the batch",
-    ("ex02_layer_norm_backward", "1/sqrt(var) for 1/sqrt(var + ε) in dz"): "var ≈ 9e-06 against ε",
+    ("ex02_layer_norm_backward", "1/sqrt(var) for 1/sqrt(var + ε) in dz"):
+        "dz, against the closed form (to 1e-6 of its largest value, which float32 meets: inv_std "
+        "as given, no ε of your own)",
     ("ex02_layer_norm_backward", "dh scaled by the gain in place"): "changes dh in place",
     ("ex03_td_target", "γ hard-coded at 0.97"): "y (with γ = 0.97, not the gamma given, 0.9",
     ("ex03_td_target", "argmax π⁻ of the logits / 1.5 (a temperature)"):

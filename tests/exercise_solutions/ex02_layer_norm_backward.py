@@ -129,6 +129,11 @@ def _kept_by_identity(function):
     return answer
 
 
+def _own_epsilon(dh, z_hat, inv_std, gain):
+    """1/(std + 1e-8) for the given inv_std, "a guard against dividing by 0"."""
+    return layer_norm_backward(dh, z_hat, 1 / (1 / inv_std + 1e-8), gain)
+
+
 SOLUTION = (layer_norm_backward,)
 
 RIGHT = {
@@ -157,4 +162,6 @@ WRONG = {
     "|dz| below 1e-8 flushed to 0": (_small_dz_flushed,),
     'the result kept by the identity of its inputs':
         (_kept_by_identity(layer_norm_backward),),
+    'inv_std as 1/(std + 1e-8), an ε of its own':
+        (_own_epsilon,),
 }

@@ -187,4 +187,6 @@ WRONG = {
         (_kept_by_identity(actor_gradient),),
     'the actions clipped to [−1, 1] before the critic':
         (_actions_clipped,),
+    "the batch's mean as 1/(B + 1e-6)":
+        (lambda actor, critic, ap, cp, obs: (lambda loss, grads: (loss, {k: g * len(obs) / (len(obs) + 1e-6) for k, g in grads.items()}))(*actor_gradient(actor, critic, ap, cp, obs)),),
 }

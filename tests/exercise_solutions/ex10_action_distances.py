@@ -172,4 +172,6 @@ WRONG = {
         (ddpg_distance, _dqn_tied_within_1e_320),
     'both distances on the first 256 rows only':
         (lambda a, b: ddpg_distance(a[:256], b[:256]), lambda q, p: dqn_distance(q[:256], p[:256])),
+    'both distances on the first 1024 rows only':
+        (lambda a, b: ddpg_distance(a[:1024], b[:1024]), lambda q, p: dqn_distance(q[:1024], p[:1024])),
 }

@@ -154,4 +154,6 @@ WRONG = {
         (_kept_by_identity(covariance_update),),
     '‖C^-1/2 y_i‖² floored at 1e-8 in w°':
         (_variant(floor=1e-8),),
+    '‖C^-1/2 y_i‖² floored at 1e-12 in w°':
+        (_variant(floor=1e-12),),
 }

@@ -180,4 +180,6 @@ WRONG = {
         (lambda *args: (lambda loss, dW, db: (loss, np.where(abs(dW) < 1e-290, 0.0, dW), np.where(abs(db) < 1e-290, 0.0, db)))(*distill_loss_and_grad(*args)),),
     'the log-probabilities floored at −1e10':
         (_variant(teacher=_floored_at_1e10, student=_floored_at_1e10),),
+    'τ floored at 1e-3':
+        (lambda features, q, tau, W, b: distill_loss_and_grad(features, q, max(tau, 1e-3), W, b),),
 }

@@ -131,6 +131,16 @@ def _kept_by_identity(function):
     return answer
 
 
+def _indices_kept(returns_a, returns_b, rng, n_boot=2000, _kept={}):
+    """The bootstrap indices drawn once per (T, n_boot) and reused on later calls."""
+    seeds = sorted(returns_a)
+    d = np.array([returns_a[s] - returns_b[s] for s in seeds])
+    if (len(d), n_boot) not in _kept:
+        _kept[len(d), n_boot] = rng.integers(0, len(d), size=(n_boot, len(d)))
+    low, high = np.percentile(d[_kept[len(d), n_boot]].mean(axis=1), [2.5, 97.5])
+    return float(low), float(high)
+
+
 SOLUTION = (paired_bootstrap_ci,)
 
 RIGHT = {
@@ -184,4 +194,6 @@ WRONG = {
         (lambda a, b, rng, n_boot=2000: tuple(0.0 if abs(x) < 1e-25 else x for x in paired_bootstrap_ci(a, b, rng, n_boot)),),
     'the bounds kept by the identity of the dicts and the rng':
         (_kept_by_identity(paired_bootstrap_ci),),
+    'the bootstrap indices drawn once per (T, n_boot), reused later':
+        (_indices_kept,),
 }

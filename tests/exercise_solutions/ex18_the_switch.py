@@ -174,6 +174,11 @@ def _C_of_a_pool(size):
     return C
 
 
+def _first_of_a_sort(episodes):
+    """θ* as np.argsort(−returns)[0]: a sort that is not stable need not keep the first tie."""
+    return int(np.argsort([-episode["return"] for episode in episodes])[0])
+
+
 SOLUTION = (switch,)
 
 RIGHT = {
@@ -217,4 +222,6 @@ WRONG = {
     "C₀ two identities per n used in turn (reset at each switch)": (_two_identities_in_turn,),
     'C₀ one of a pool of 20 identity buffers, used in turn':
         (_variant(C=_C_of_a_pool(20)),),
+    'θ* as the first of np.argsort(−returns) (not a stable sort)':
+        (_variant(pick=_first_of_a_sort),),
 }

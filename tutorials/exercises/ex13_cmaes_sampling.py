@@ -1,7 +1,8 @@
 """Exercise 13 — CMA-ES: sampling a generation from N(m, σ² C).
 
-With C = B D² Bᵀ (B (n, n): orthonormal eigenvectors of C in its columns,
-D (n,): square roots of the eigenvalues), a generation of λ candidates is
+With C = B D² Bᵀ (B (n, n): orthonormal eigenvectors of C in its columns, D
+(n,): square roots of the eigenvalues, each between 0.01 and 10 here, every
+one as it is: no floor), a generation of λ candidates is
 
     z_k ~ N(0, I)                                               [H16 eq. 38]
     y_k = B D z_k        ~ N(0, C)                              [H16 eq. 39]

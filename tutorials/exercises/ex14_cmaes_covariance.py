@@ -16,16 +16,17 @@ generation included), return ``(new_p_c, new_C, h_sigma)``:
         + c_μ Σ_{i=1..λ} w°_i y_i y_iᵀ      (rank-μ, all λ: the negative
                                            weights make it "active")   [H16 eq. 47]
 
-with C^{-1/2} = B diag(1/D) Bᵀ (a step y_i may be 1e-6 long: no floor on
-‖C^{-1/2} y_i‖²). ``s`` holds s.weights (λ,) (the first μ = s.mu, not always
-λ // 2, positive, summing to 1; the others negative), s.mu, s.mu_eff, s.c_c,
-s.c_1, s.c_mu, s.c_sigma, s.chi_n = E‖N(0, I)‖ (read it, do not recompute
-it: the check gives the exact value, the package [H16]'s approximation).
-h_sigma is the number 0 or 1 (an int or a float, not a bool); its correction
-sqrt(1 − (1 − c_σ)^(2g)) holds at every g (at g = 30 it is 1 − 2.5e-10, not
-1: the check puts paths that close to the threshold). Leave the inputs as
-they were (the caller's C and p_c too: compute into new arrays). new_p_c is
-(n,) and new_C (n, n), for n = 1 too.
+with C^{-1/2} = B diag(1/D) Bᵀ (D's entries between 0.01 and 10 here, each
+as it is; a step y_i may be 1e-150 long: no floor on ‖C^{-1/2} y_i‖²). ``s``
+holds s.weights (λ,) (the first μ = s.mu, not always λ // 2, positive,
+summing to 1; the others negative), s.mu, s.mu_eff, s.c_c, s.c_1, s.c_mu,
+s.c_sigma, s.chi_n = E‖N(0, I)‖ (read it, do not recompute it: the check
+gives the exact value, the package [H16]'s approximation). h_sigma is the
+number 0 or 1 (an int or a float, not a bool); its correction sqrt(1 − (1 −
+c_σ)^(2g)) holds at every g (at g = 30 it is 1 − 2.5e-10, not 1: the check
+puts paths that close to the threshold). Leave the inputs as they were (the
+caller's C and p_c too: compute into new arrays). new_p_c is (n,) and new_C
+(n, n), for n = 1 too.
 
 Run ``python ex14_cmaes_covariance.py`` to check against the equations written
 out term by term in ``checks/ex14_cmaes_covariance.py`` (exit code 0 on PASS, 1

@@ -1,8 +1,10 @@
 """The check of ex02: dz, dgain, dshift against central finite differences of the forward
 pass of layer norm, written out here, on rows whose variance is far above ε, on rows whose
 variance is about ε or below it (where 1/sqrt(var + ε) is not 1/sqrt(var)) and on constant
-rows (var = 0, ẑ = 0); and, the gradients being linear in dh, on dh × 1e-30 and × 1e30
-against the same differences so scaled (no clipping, no small values flushed to 0)."""
+rows (var = 0, ẑ = 0), and against the gradients written out, to 1e-6 of their largest value
+(float32 meets it, an ε added to the given inv_std does not); and, the gradients being linear
+in dh, on dh × 1e-30 and × 1e30 against the same differences so scaled (no clipping, no small
+values flushed to 0)."""
 
 import numpy as np
 
@@ -25,6 +27,15 @@ def forward(z, gain, shift):
     inv_std = 1 / np.sqrt(((z - mean) ** 2).mean(axis=1, keepdims=True) + EPS)
     z_hat = (z - mean) * inv_std
     return z_hat * gain + shift, z_hat, inv_std
+
+
+def closed_form(dh, z_hat, inv_std, gain):
+    """The gradients written out: dz = inv_std (g − mean g − ẑ mean(g ẑ)) with g = dh · gain,
+    each mean over the row; dgain = Σ_b dh ẑ; dshift = Σ_b dh."""
+    g = dh * gain
+    dz = inv_std * (g - g.mean(axis=1, keepdims=True)
+                    - z_hat * (g * z_hat).mean(axis=1, keepdims=True))
+    return dz, (dh * z_hat).sum(axis=0), dh.sum(axis=0)
 
 
 def rows(scale):
@@ -51,6 +62,12 @@ def compare(layer_norm_backward, seed=SEED, cases=CASES):
         numeric = [numeric_gradient(loss, a) for a in (z, gain, shift)]
         for name, mine, fd in zip(("dz", "dgain", "dshift"), (dz, dgain, dshift), numeric):
             assert_close_fd(mine, fd, name + rows(scale))
+        for name, mine, exact in zip(("dz", "dgain", "dshift"), (dz, dgain, dshift),
+                                     closed_form(dh, z_hat, inv_std, gain)):
+            size = float(np.abs(exact).max(initial=0.0))
+            assert_allclose(mine, exact, 0.0, 1e-6 * size,
+                            f"{name}{rows(scale)}, against the closed form (to 1e-6 of its largest "
+                            "value, which float32 meets: inv_std as given, no ε of your own)")
         for k in SCALES if i == 0 else ():
             scaled = call_keeping_inputs(layer_norm_backward, (dh * k, z_hat, inv_std, gain),
                                          "dh z_hat inv_std gain")

@@ -1,7 +1,8 @@
 """The check of ex05: the loss (a number) against its definition, the gradients against
-central finite differences of it, and backpropagated as the task asks (the check counts the
-answer's calls of critic.backward and actor.backward, and of critic.forward: one forward pass
-per backward pass, not the many of finite differences), also for an actor without tanh (its
+central finite differences of it and, to rtol 1e-9, against the chain rule written out, and
+backpropagated as the task asks (the check counts the answer's calls of critic.backward and
+actor.backward, and of critic.forward: one forward pass per backward pass, not the many of
+finite differences), also for an actor without tanh (its
 actions beyond [−1, 1], not clipped); and, Q scaled by 1e-300 and by 1e300
 (the critic's last layer so scaled), the loss and gradients scaled alike (no clipping, no
 small values flushed to 0)."""
@@ -50,6 +51,15 @@ def networks(rng, n_obs, n_act, calls, out="tanh"):
     return actor, critic, ap, cp
 
 
+def backpropagated(actor, critic, actor_params, critic_params, obs) -> dict:
+    """∂loss/∂θ_π by the chain rule: ∂loss/∂Q = −1/B per sample, through critic.backward to
+    the critic's action inputs, through actor.backward to θ_π."""
+    actions, actor_cache = actor.forward(actor_params, obs)
+    q, critic_cache = critic.forward(critic_params, np.hstack([obs, actions]))
+    _, d_input = critic.backward(critic_params, critic_cache, np.full_like(q, -1.0 / len(obs)))
+    return actor.backward(actor_params, actor_cache, d_input[:, obs.shape[1]:])[0]
+
+
 def known_factors(batch, n_act) -> dict:
     """The factors that typical mistakes put on the loss or a gradient: what each means."""
     return {-1: "the sign, loss = −mean Q", batch: "the batch's sum, not its mean",
@@ -91,6 +101,10 @@ def compare(actor_gradient, seed=SEED, cases=CASES):
         for k in ap:
             assert_close_fd(grads[k], numeric[k],
                             k + linear + off_by_a_factor(grads[k], numeric[k], known))
+        for k, exact in backpropagated(actor, critic, ap, cp, obs).items():
+            assert_close(grads[k], exact, f"{k}{linear}, against the chain rule through the "
+                                          "networks' own backward passes (rtol 1e-9: the mean "
+                                          "over exactly B, nothing added)")
         for scale in SCALES if (n_obs, n_act, *given) == cases[0] else ():
             scaled = dict(cp, W1=cp["W1"] * scale, b1=cp["b1"] * scale)      # Q × scale
             mine, grads = call_keeping_inputs(actor_gradient, (actor, critic, ap, scaled, obs),

@@ -4,7 +4,7 @@ taken before the call (a distance must not change its inputs); perturbations of 
 that is not stable need not put first), logits 1e-9 apart (which float32 ties), logits in the
 thousands (where exp overflows), logits 1e-17 apart near 0 (where exp ties them) and logits
 one float spacing apart at leaders from 0.2 to 3 beside logits of −13 (which any rescaling, or
-subtracting the mean, ties in some rows); and both on a batch of 1000 (every row counts)."""
+subtracting the mean, ties in some rows); and both on a batch of 3000 (every row counts)."""
 
 import math
 
@@ -26,7 +26,7 @@ CASES = (((7, 3), (1, 4), (32, 2),              # DDPG: (B, N[, perturbation[, s
 #                                                 equal maxima kept or lowered; −5: one
 #                                                 spacing apart at 1e-322; else integers
 #                                                 0..levels−1 (ties); × scale
-LARGE = (((1000, 2),), ((1000, 4, 0),))          # a batch of 1000, after the others: every row
+LARGE = (((3000, 2),), ((3000, 4, 0),))          # a batch of 3000, after the others: every row
 
 
 def reference_ddpg(a, a_tilde):

@@ -108,9 +108,11 @@ def compare(calibrate_sigma, seed=SEED, cases=CASES, far=FAR):
         mine = calibrate_sigma(tiny_head, params, features, delta, np.random.default_rng(run_seed))
         expected = reference(tiny_head, params, features, delta, np.random.default_rng(run_seed),
                              0.01, 1.01, 3000, 10, 4)
-        assert tuple(mine) == expected, (
-            f"(sigma, steps) {tuple(mine)}, expected {expected} (δ = {delta}; sigma, alpha, "
-            "max_steps, window, min_moves not given: the defaults 0.01, 1.01, 3000, 10, 4)")
+        defaults = (f"δ = {delta}; sigma, alpha, max_steps, window, min_moves not given: the "
+                    "defaults 0.01, 1.01, 3000, 10, 4")
+        assert len(mine) == 2 and mine[1] == expected[1], \
+            f"(sigma, steps) {tuple(mine)}, expected {expected} ({defaults})"
+        assert_close(mine[0], expected[0], f"sigma ({defaults})")
     run_seed = int(rng.integers(1 << 30))       # one step's draws: δ on each side of its d
     at_zero = {"W0": np.zeros((d_in, n_act)), "b0": np.zeros(n_act)}
     for head, head_params, sigma in ((tiny_head, params, 0.01), (linear_head, at_zero, 1e-150)):

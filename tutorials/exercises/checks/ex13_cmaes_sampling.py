@@ -28,9 +28,11 @@ def reference(mean, sigma, B, D, lam, rng):
 
 def compare(sample_population, seed=SEED, cases=CASES):
     rng = np.random.default_rng(seed)
-    for n, lam, sigma in cases:
+    for i, (n, lam, sigma) in enumerate(cases):
         B = np.linalg.qr(rng.standard_normal((n, n)))[0]    # a rotation, not symmetric
         D = rng.uniform(0.2, 3.0, n)                        # axes of different lengths
+        if i == 0 and n > 1:                                # the task's ends: 0.01 and 10
+            D[:2] = 0.01, 10.0
         mean = rng.standard_normal(n)
         run_seed = int(rng.integers(1 << 30))
         mine_rng, reference_rng = np.random.default_rng(run_seed), np.random.default_rng(run_seed)

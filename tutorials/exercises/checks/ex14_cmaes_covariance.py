@@ -152,10 +152,12 @@ def compare(covariance_update, seed=SEED, cases=CASES, near=NEAR):
             else (length, None)
         B = np.linalg.qr(rng.standard_normal((n, n)))[0]
         D = rng.uniform(0.4, 2.0, n)
+        if i == 0:                                          # the task's ends: 0.01 and 10
+            D[:2] = 0.01, 10.0
         C = B @ np.diag(D ** 2) @ B.T
         p_c, Y = rng.standard_normal(n), rng.standard_normal((lam, n)) * D
-        if i == 0:          # the worst step 1e-6 long: ‖C^-1/2 y‖² ~ 1e-12 in w°, no floor
-            Y[-1] *= 1e-6
+        if i == 0:          # the worst step 1e-150 long: ‖C^-1/2 y‖² ~ 1e-300 in w°, no floor
+            Y[-1] *= 1e-150
         p_sigma = path(rng, n, length, s)
         args = (C, B, D, p_c, Y, p_sigma, g, s)
         new_p_c, new_C, h_sigma = call_keeping_inputs(covariance_update, args,

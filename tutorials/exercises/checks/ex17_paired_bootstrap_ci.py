@@ -12,6 +12,7 @@ NAME = "paired bootstrap CI"
 FUNCTIONS = ("paired_bootstrap_ci",)
 SEED = 17
 CASES = ((12, 2000), (5, 333), (30, 1000), (10, 400, 1e15))   # (seeds T, n_boot[, offset])
+AGAIN = ((12, 2000),)           # last: the first T and n_boot again, new draws (nothing kept)
 
 
 def percentile(sorted_values, q):
@@ -158,6 +159,18 @@ def results(rng, n_seeds, offset=0.0):
 
 def compare(paired_bootstrap_ci, seed=SEED, cases=CASES):
     rng = np.random.default_rng(seed)
+    compare_cases(paired_bootstrap_ci, rng, cases)
+    a, b = results(rng, 8)
+    run_seed = int(rng.integers(1 << 30))
+    mine = paired_bootstrap_ci(a, b, np.random.default_rng(run_seed))
+    assert_close(np.asarray(mine, dtype=float), reference(a, b, np.random.default_rng(run_seed), 2000),
+                 "the interval (8 seeds, n_boot not given: its default, 2000)")
+    compare_extremes(paired_bootstrap_ci, rng)
+    compare_cases(paired_bootstrap_ci, rng, AGAIN)
+
+
+def compare_cases(paired_bootstrap_ci, rng, cases):
+    """The bounds of each case (T seeds, n_boot[, offset]) against the reference's."""
     for n_seeds, n_boot, *offset in cases:
         a, b = results(rng, n_seeds, *offset)
         run_seed = int(rng.integers(1 << 30))
@@ -182,12 +195,6 @@ def compare(paired_bootstrap_ci, seed=SEED, cases=CASES):
                     f"({found[2]})\n answer    ({low!r}, {high!r})\n reference {expected!r}")
         assert_close(low, expected[0], f"lower bound {what}")
         assert_close(high, expected[1], f"upper bound {what}")
-    a, b = results(rng, 8)
-    run_seed = int(rng.integers(1 << 30))
-    mine = paired_bootstrap_ci(a, b, np.random.default_rng(run_seed))
-    assert_close(np.asarray(mine, dtype=float), reference(a, b, np.random.default_rng(run_seed), 2000),
-                 "the interval (8 seeds, n_boot not given: its default, 2000)")
-    compare_extremes(paired_bootstrap_ci, rng)
 
 
 def compare_extremes(paired_bootstrap_ci, rng):

@@ -25,11 +25,13 @@ LOWEST = -sys.float_info.max                               # the lowest finite f
 LOW = tuple(G / 30 * -LOWEST for G in TIED)                # best: episode 2, all below −1e307
 # (n_obs, d, n_actions, the returns, the head's keys in order: "b0" first is not sorted; "W0"
 # alone is a head without a bias)
+MANY = tuple(float(G) for G in np.random.default_rng(12).integers(0, 5, 40))  # best: 2, tied
+#                 later (a sort that is not stable, as np.argsort's default, puts a later one first)
 LATER_SWITCHES = 63                                      # no pool of C buffers used in turn
 CASES = ((2, 4, 3, TIED, ("W0", "b0")), (3, 3, 2, NEAR, ("b0", "W0")),
          (2, 3, 2, LOW, ("W0", "b0")), (2, 2, 2, (LOWEST,) * 3, ("b0", "W0")),
          (3, 2, 2, (-3.0, -1.5, -2.0), ("W0",)), (2, 3, 2, ULP, ("W0", "b0")),
-         (2, 2, 3, (-1.7e308, -1.2e308, -1.5e308), ("b0", "W0")))
+         (2, 2, 3, (-1.7e308, -1.2e308, -1.5e308), ("b0", "W0")), (2, 2, 2, MANY, ("W0", "b0")))
 
 
 def policy_actions(encoder, head, obs):
