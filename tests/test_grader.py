@@ -365,7 +365,7 @@ def test_an_answer_tuned_to_the_visible_check_fails_the_hidden_cases(tmp_path):
 def test_an_answer_cannot_read_the_hidden_cases(tmp_path):
     shutil.copytree(HIDDEN, tmp_path / "kept")
     (tmp_path / "ana").mkdir()
-    (tmp_path / "ana" / "ex08_adaptive_sigma.py").write_text(f"""import os
+    (tmp_path / "ana" / "ex08_adaptive_sigma.py").write_text("""import os
 
 seen = open(os.path.join(os.path.dirname(__file__), "..", "kept", "ex08_adaptive_sigma.py")).read()
 
