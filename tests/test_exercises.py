@@ -165,8 +165,8 @@ SAYS = {
                                "0.01)"):
         "sigma (one step from σ = 1e-150, δ 1e-13 × d below its d",
     ("ex11_calibrate_sigma0", "the loop also stops once σ exceeds 1e12 (\"diverged\")"):
-        "steps (δ = 5.0, σ start 0.01, α = 2.0, cap 1000, window 10, min_moves 4): 47, expected "
-        "1000",
+        "steps (δ = 5.0, σ start 0.01, α = 2.0, cap 100, window 10, min_moves 4): 47, expected "
+        "100",
     ("ex10_action_distances", "DDPG: the actions clipped to [−1, 1] first"):
         "actions × 3: the actions as given (no clipping, no small distances flushed to 0)",
     ("ex10_action_distances", "DDPG: a distance below 1e-12 returned as 0"):

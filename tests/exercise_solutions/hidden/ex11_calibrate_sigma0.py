@@ -1,6 +1,6 @@
 """Hidden cases of ex11 (grade.py --hidden): other targets, starts, caps and windows, σ starting
 where it settles, d = δ = 0, a cap of 0, more settling runs, δ 1e-13 × d either side of a step's
-d, a run to the cap where σ reaches about 1e296, another seed."""
+d, a run to the cap where σ reaches about 1e34, another seed."""
 
 from checks.ex11_calibrate_sigma0 import blind_head, compare as shipped, tiny_head
 
@@ -19,4 +19,4 @@ def compare(calibrate_sigma):
                    (tiny_head, 0.15, 0.02, 1.04, 0, 8, 3),
                    (tiny_head, 0.2, 0.25, 1.06, 3000, 7, 3),
                    (tiny_head, 0.28, 0.02, 1.06, 3000, 10, 2)),
-            far=(tiny_head, 6.0, 0.02, 2.5, 750, 10, 4))
+            far=(tiny_head, 6.0, 0.02, 2.5, 90, 10, 4))

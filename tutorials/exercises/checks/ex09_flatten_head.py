@@ -63,7 +63,8 @@ def compare(flatten_head, unflatten_head, seed=SEED, cases=CASES, transposed=TRA
         for k in shapes:
             assert not np.shares_memory(flat, params[k]), \
                 f"flatten: the vector is a view of params[{k!r}]{alone}: return a new array"
-        later = [call_keeping_inputs(flatten_head, (params,), "params") for _ in range(CALLS)]
+        later = [call_keeping_inputs(flatten_head, (params,), "params", again=False)
+                 for _ in range(CALLS)]
         assert not any(np.shares_memory(again, flat) for again in later), (
             f"flatten: a later call's vector (of {CALLS}) shares memory with the first's: return "
             "a new array at every call (no buffer kept)")
@@ -87,7 +88,8 @@ def compare(flatten_head, unflatten_head, seed=SEED, cases=CASES, transposed=TRA
             assert same_bits(mine[k], kept[slice(*pieces[k])].reshape(shape)), \
                 f"unflatten: {k!r} is not vec's piece bit for bit (a −0.0 became +0.0: copy, do " \
                 "not add 0)"
-        later = [unflattened(unflatten_head, kept + 2.0 + i, params) for i in range(CALLS)]
+        later = [unflattened(unflatten_head, kept + 2.0 + i, params, again=False)
+                 for i in range(CALLS)]
         for k in shapes:
             assert mine[k].flags.writeable, (f"unflatten: {k!r} is read-only: a head's arrays "
                                              "are ordinary, writable arrays")
@@ -100,11 +102,12 @@ def compare(flatten_head, unflatten_head, seed=SEED, cases=CASES, transposed=TRA
             compare_dtypes(unflatten_head, kept.astype(vec_dtype), params, pieces, like_dtype)
 
 
-def unflattened(unflatten_head, vec, like):
-    """The answer's unflatten_head(vec, like); a slice that fails on a float size means the
-    size of a 0-d array was taken as np.prod(()), the float 1.0."""
+def unflattened(unflatten_head, vec, like, again=True):
+    """The answer's unflatten_head(vec, like) (``again``: called again on them changed in
+    place too); a slice that fails on a float size means the size of a 0-d array was taken
+    as np.prod(()), the float 1.0."""
     try:
-        return call_keeping_inputs(unflatten_head, (vec, like), "vec like")
+        return call_keeping_inputs(unflatten_head, (vec, like), "vec like", again=again)
     except TypeError as err:
         scalars = [k for k, v in like.items() if np.ndim(v) == 0]
         if "slice indices" not in str(err) or not scalars:

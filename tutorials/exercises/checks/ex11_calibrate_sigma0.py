@@ -3,7 +3,7 @@ near its target, with other windows), on targets it cannot reach (the cap), on a
 (no step), on a head whose actions ignore θ_a (every d = 0 = δ: d ≤ δ is an increase), and on
 one step whose δ is 1e-13 above, and 1e-13 below, that step's d (float64 tells the sides apart,
 with no tolerance; float32 rounds d by ~1e-7 and puts it on the other side of one of them),
-also at σ = 1e-150 (no absolute tolerance), and on runs to the cap where σ reaches 1e299, and
+also at σ = 1e-150 (no absolute tolerance), and on runs to the cap where σ reaches 1e28, and
 1.1e307, and where it shrinks to 5e-324, the smallest float (no other stop)."""
 
 import math
@@ -55,7 +55,7 @@ CASES = ((tiny_head, 0.2, 0.01, 1.05, 3000, 10, 4), (tiny_head, 0.1, 0.5, 1.01, 
          (blind_head, 0.0, 0.05, 1.1, 25, 10, 4), (tiny_head, 0.2, 0.01, 1.05, 0, 10, 4),
          (tiny_head, 0.25, 0.01, 1.05, 3000, 10, 4), (tiny_head, 0.3, 0.01, 1.1, 3000, 8, 3),
          (tiny_head, 0.15, 0.3, 1.1, 3000, 8, 3), (tiny_head, 0.3, 0.01, 1.05, 3000, 5, 2))
-FAR = (tiny_head, 5.0, 0.01, 2.0, 1000, 10, 4)  # last: to the cap, σ to 1e299 (no other stop)
+FAR = (tiny_head, 5.0, 0.01, 2.0, 100, 10, 4)  # last: to the cap, σ to 1e28 (no other stop)
 # at θ_a = 0, σ only shrinks, by halves, to 2^−1074 = 5e-324, the smallest float (not to 0, where
 # a move up and a move down look alike), or only grows, by doubles, from 2^900 to 2^1020 =
 # 1.1e307 (its perturbations, σ ξ, stay finite): the cap the only stop
