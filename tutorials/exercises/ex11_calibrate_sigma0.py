@@ -24,8 +24,9 @@ steps taken (a cap of 0 takes no step: σ as it started, and 0). The stub's
 defaults are the task's (the check calls without them too).
 
 ``head(params, features)`` maps a (B, d) batch to (B, N) actions; call it
-only on the head's own and the perturbed parameters, once each per step
-(the check counts the calls).
+only on the head's own parameters (once is enough: they do not change) and
+on the perturbed ones, once per step (the check counts the calls: at most
+two per step).
 
 Run ``python ex11_calibrate_sigma0.py`` to check against the loop written out
 in ``checks/ex11_calibrate_sigma0.py``, on a head where σ settles and on
