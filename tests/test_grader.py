@@ -328,6 +328,7 @@ def catalogue(name) -> dict:
     return answers
 
 
+@pytest.mark.slow          # every catalogued answer through both: ~45 s of the fast suite's CPU
 @pytest.mark.filterwarnings("ignore::RuntimeWarning")   # naive softmaxes overflow on purpose
 @pytest.mark.parametrize("name", NAMES)
 def test_the_hidden_cases_agree_with_the_check_on_every_catalogued_answer(name):
