@@ -110,8 +110,9 @@ def call_keeping_inputs(function, args: tuple, names: str, changes: tuple = (), 
     if again:
         returned = copy.deepcopy(value)
         call_again_changed(function, args)
-        assert alike(value, returned), ("a later call changed what this one returned (a buffer "
-                                        "kept between calls): return new arrays at every call")
+        assert same(value, returned, 1e-9), ("a later call changed what this one returned (a "
+                                             "buffer kept between calls): return new arrays at "
+                                             "every call")
     return value
 
 
@@ -128,7 +129,7 @@ def call_again_changed(function, args: tuple, change=None) -> None:
     copies = copy_keeping_layout(args)
     try:
         again, fresh = function(*args), function(*copies)
-        agree = alike((again, args), (fresh, copies))
+        agree = same((again, args), (fresh, copies), 1e-9)
     finally:
         fill_in_place(args, before)
     if not agree:
@@ -138,31 +139,25 @@ def call_again_changed(function, args: tuple, change=None) -> None:
                              "compute from what the arrays hold at this call")
 
 
-def same(a, b) -> bool:
-    """Whether ``a`` holds what ``b`` holds: arrays and numbers equal, dicts with the same
-    keys in the same order, lists, tuples and namespaces item by item."""
+def same(a, b, rtol=0.0) -> bool:
+    """Whether ``a`` holds what ``b`` holds: arrays and numbers equal (with ``rtol``, equal to
+    that relative tolerance: a sum may round otherwise when its arrays lie elsewhere in
+    memory; what is not numbers, an rng or a network, then counts as the same), dicts with
+    the same keys in the same order, lists, tuples and namespaces item by item."""
     if isinstance(a, SimpleNamespace):
-        return isinstance(b, SimpleNamespace) and same(vars(a), vars(b))
+        return isinstance(b, SimpleNamespace) and same(vars(a), vars(b), rtol)
     if isinstance(a, dict):
-        return isinstance(b, dict) and list(a) == list(b) and all(same(a[k], b[k]) for k in a)
+        return isinstance(b, dict) and list(a) == list(b) and \
+            all(same(a[k], b[k], rtol) for k in a)
     if isinstance(a, (list, tuple)):
-        return type(a) is type(b) and len(a) == len(b) and all(map(same, a, b))
-    return np.shape(a) == np.shape(b) and bool(np.array_equal(a, b))
-
-
-def alike(a, b) -> bool:
-    """``same``, arrays and numbers compared to rtol 1e-9 (a sum may round otherwise when
-    its arrays lie elsewhere in memory)."""
-    if isinstance(a, SimpleNamespace):
-        return isinstance(b, SimpleNamespace) and alike(vars(a), vars(b))
-    if isinstance(a, dict):
-        return isinstance(b, dict) and list(a) == list(b) and all(alike(a[k], b[k]) for k in a)
-    if isinstance(a, (list, tuple)):
-        return type(a) is type(b) and len(a) == len(b) and all(map(alike, a, b))
+        return type(a) is type(b) and len(a) == len(b) and \
+            all(same(x, y, rtol) for x, y in zip(a, b))
+    if not rtol:
+        return np.shape(a) == np.shape(b) and bool(np.array_equal(a, b))
     try:
-        return np.shape(a) == np.shape(b) and bool(np.allclose(a, b, rtol=1e-9, atol=0,
+        return np.shape(a) == np.shape(b) and bool(np.allclose(a, b, rtol=rtol, atol=0,
                                                                equal_nan=True))
-    except TypeError:                  # not numbers: an rng, a network
+    except TypeError:
         return True
 
 
