@@ -138,10 +138,11 @@ _IDENTITIES = {}
 
 
 def _identity_kept(episodes, calibrate):
-    """C₀ from a cache of identities, one per n ("build I once"): every switch shares it."""
+    """C₀ from a cache of identities, one per n and run ("build I once"): every switch of a run
+    shares it (the run is held, so that its id is not reused: a later check starts afresh)."""
     start = switch(episodes, calibrate)
     n = len(start["mean"])
-    start["C"] = _IDENTITIES.setdefault(n, np.eye(n))
+    start["C"] = _IDENTITIES.setdefault((n, id(episodes)), (episodes, np.eye(n)))[1]
     return start
 
 
